@@ -1,6 +1,28 @@
 //! Fascicles: seeding on the origin, streamline tracing, metrics.
+//!
+//! [`trace`] is the stage: a [`Field`](crate::Field) in, [`Fascicles`] and a [`TraceReport`]
+//! out; [`fascicle_metrics`] measures the result. One concept per file: `seeding` (where lines
+//! start), `locate` (which tet holds a point), `integrate` (one streamline), `tracer` (the
+//! stage), `metrics`; `random`, `hilbert` and `stratified` are the sampling helpers and
+//! `analytic` holds reference fields with known fascicles.
+
+pub mod analytic;
+pub mod hilbert;
+pub mod integrate;
+pub mod locate;
+pub mod metrics;
+pub mod options;
+pub mod random;
+pub mod seeding;
+pub mod stratified;
+pub mod tracer;
 
 use glam::DVec3;
+use serde::Serialize;
+
+// METRICS
+pub use options::{parse_grid, SeedingMethod, TraceOptions};
+pub use tracer::{trace, TraceReport};
 
 /// Why the tracing of a fascicle stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -76,5 +98,30 @@ impl Fascicles {
     /// Number of lines that ended with `t`.
     pub fn count(&self, t: Termination) -> usize {
         self.lines.iter().filter(|l| l.termination == t).count()
+    }
+}
+
+/// Number of lines per [`Termination`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize)]
+pub struct TerminationCounts {
+    pub reached_insertion: usize,
+    pub left_volume: usize,
+    pub stalled: usize,
+    pub too_long: usize,
+}
+
+impl TerminationCounts {
+    /// Counts the terminations of `fascicles`.
+    pub fn of(fascicles: &Fascicles) -> Self {
+        let mut c = TerminationCounts::default();
+        for l in &fascicles.lines {
+            match l.termination {
+                Termination::ReachedInsertion => c.reached_insertion += 1,
+                Termination::LeftVolume => c.left_volume += 1,
+                Termination::Stalled => c.stalled += 1,
+                Termination::TooLong => c.too_long += 1,
+            }
+        }
+        c
     }
 }

@@ -1,0 +1,586 @@
+//! Integration of one streamline of the fiber field, from a start point to the target
+//! attachment.
+//!
+//! The fiber direction is the continuous recovered nodal gradient `g` interpolated
+//! barycentrically in the containing tet, normalised: `dx/ds = ∓g/|g|` (minus downstream,
+//! towards the insertion; plus upstream, towards the origin), so the parameter `s` is arc
+//! length in mm. It is integrated with the embedded Runge–Kutta pair of Dormand & Prince,
+//! "A family of embedded Runge-Kutta formulae" (J. Comp. Appl. Math. 6, 1980), 5th order
+//! with a 4th-order error estimate, first same as last; the step is accepted when the
+//! estimated local error is below the tolerance (in mm) and resized by the usual
+//! `0.9 (tol/err)^(1/5)` rule (Hairer, Nørsett & Wanner, *Solving ODEs I*, II.4).
+//!
+//! Stage points that fall just outside the mesh use the linear extension of the boundary tet
+//! where the point walk stopped, so steps near the boundary stay well defined. Every accepted
+//! step is then followed as a straight chord through the tets ([`Locator::walk_segment`]):
+//! - a chord that leaves through a face of the target attachment ends the line there, at the
+//!   point where the step's cubic Hermite curve crosses the face's plane (found by bisection):
+//!   lines end exactly on the insertion;
+//! - a chord that leaves elsewhere while the step's curve stays inside (its end and midpoint
+//!   are in the mesh: a curved line along a concave wall) is accepted as it is;
+//! - a step that does leave through the free surface at a shallow angle (the field is tangent
+//!   to the free surface, so these are discretisation effects) *slides*: the rest of the step
+//!   is projected onto the exit face, at most the face's size, and the line continues just
+//!   inside with a step no longer than the slide; a steep exit, or one through the other
+//!   attachment, ends the line as [`Termination::LeftVolume`] at the exit point.
+//!
+//! Output points are taken from the steps' cubic Hermite interpolants at equal arc-length
+//! spacing, so polylines are smooth, evenly sampled and never have a segment longer than the
+//! requested maximum, whatever the step sizes were. Cost: O(steps), each step seven field
+//! evaluations with an O(1) walk from the step's tet.
+
+use glam::DVec3;
+
+use super::locate::{Locator, SegmentEnd};
+use super::Termination;
+use crate::field::Field;
+use crate::surface::Label;
+
+/// Numerical parameters of one streamline, in mm (see [`super::TraceOptions`] for defaults).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepControl {
+    /// Largest accepted local error of a step, mm.
+    pub tolerance: f64,
+    /// Largest step, mm.
+    pub max_step: f64,
+    /// Smallest step, mm: a step this short is accepted whatever its error estimate.
+    pub min_step: f64,
+    /// Largest distance between consecutive output points, mm.
+    pub max_segment: f64,
+    /// Arc length after which the line stops as [`Termination::TooLong`], mm.
+    pub max_length: f64,
+    /// Number of step attempts after which the line stops as [`Termination::TooLong`].
+    pub max_steps: usize,
+    /// Sine of the steepest angle (to the face plane) at which a line crossing the free
+    /// surface slides along it instead of leaving the volume.
+    pub max_slide_sine: f64,
+}
+
+/// Which way along the field a line runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Direction {
+    /// Along `-g`, from the origin towards the insertion.
+    Downstream,
+    /// Along `+g`, towards the origin.
+    Upstream,
+}
+
+impl Direction {
+    fn sign(self) -> f64 {
+        match self {
+            Direction::Downstream => -1.0,
+            Direction::Upstream => 1.0,
+        }
+    }
+
+    /// The attachment the line runs to.
+    pub fn target(self) -> Label {
+        match self {
+            Direction::Downstream => Label::Insertion,
+            Direction::Upstream => Label::Origin,
+        }
+    }
+}
+
+/// Step counts of one or many lines (integers: sums are independent of the order).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct StepStats {
+    pub accepted: u64,
+    pub rejected: u64,
+    /// Steps that crossed the free surface and slid along it.
+    pub slides: u64,
+}
+
+impl StepStats {
+    /// The sum of two counts.
+    pub fn plus(self, o: StepStats) -> StepStats {
+        StepStats {
+            accepted: self.accepted + o.accepted,
+            rejected: self.rejected + o.rejected,
+            slides: self.slides + o.slides,
+        }
+    }
+}
+
+/// One integrated line: points from the start point to the end, with the potential at each.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Streamline {
+    pub points: Vec<DVec3>,
+    pub potential: Vec<f64>,
+    pub termination: Termination,
+    pub stats: StepStats,
+}
+
+// Dormand–Prince 5(4) coefficients.
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const B1: f64 = 35.0 / 384.0;
+const B3: f64 = 500.0 / 1113.0;
+const B4: f64 = 125.0 / 192.0;
+const B5: f64 = -2187.0 / 6784.0;
+const B6: f64 = 11.0 / 84.0;
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+
+/// Consecutive steps that advance less than this fraction of the largest step count as
+/// making no progress; this many in a row stop the line as stalled.
+const IDLE_FRACTION: f64 = 1e-6;
+const MAX_IDLE: u32 = 32;
+
+/// A trial step: its 5th-order end point, the error estimate and the velocity at the end.
+struct Trial {
+    end: DVec3,
+    error: f64,
+    k7: DVec3,
+}
+
+/// The cubic Hermite curve of a step from `y0` to `y1` with end velocities `f0`, `f1` and
+/// parameter `θ` in [0, 1] over a step of length `h`.
+#[derive(Debug, Clone, Copy)]
+struct Hermite {
+    y0: DVec3,
+    y1: DVec3,
+    f0: DVec3,
+    f1: DVec3,
+    h: f64,
+}
+
+impl Hermite {
+    fn at(&self, t: f64) -> DVec3 {
+        let t2 = t * t;
+        let t3 = t2 * t;
+        let h00 = 2.0 * t3 - 3.0 * t2 + 1.0;
+        let h10 = t3 - 2.0 * t2 + t;
+        let h01 = -2.0 * t3 + 3.0 * t2;
+        let h11 = t3 - t2;
+        self.y0 * h00 + self.f0 * (h10 * self.h) + self.y1 * h01 + self.f1 * (h11 * self.h)
+    }
+
+    /// The parameter in `[lo, hi]` where the curve crosses the plane through `q` with normal
+    /// `n` from the inside (`n·(y-q) <= 0`) to the outside, by bisection; `fallback` when the
+    /// ends do not bracket a crossing.
+    fn crossing(&self, n: DVec3, q: DVec3, lo: f64, hi: f64, fallback: f64) -> f64 {
+        let side = |t: f64| n.dot(self.at(t) - q);
+        if !(side(lo) <= 0.0 && side(hi) > 0.0) {
+            return fallback;
+        }
+        let (mut lo, mut hi) = (lo, hi);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if side(mid) > 0.0 {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+}
+
+/// Chords per step when a step's curve is followed through the mesh.
+const CURVE_CHORDS: usize = 8;
+
+/// Where a step's curve, followed as [`CURVE_CHORDS`] chords, first leaves the mesh.
+#[derive(Debug, Clone, Copy)]
+enum CurveEnd {
+    /// The curve stays inside; `tet` holds its end.
+    Inside { tet: u32 },
+    /// The chord from `a` (curve parameter `lo`) to `b` (parameter `hi`) leaves through local
+    /// face `local_face` of `tet` at fraction `u` of the chord.
+    Crossed {
+        tet: u32,
+        local_face: usize,
+        lo: f64,
+        hi: f64,
+        u: f64,
+        a: DVec3,
+        b: DVec3,
+    },
+}
+
+/// Integrates streamlines of one field (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct Integrator<'a> {
+    field: &'a Field,
+    locator: &'a Locator<'a>,
+    control: StepControl,
+    /// Gradients at most this long count as a vanished field.
+    gradient_floor: f64,
+}
+
+/// The points collected along a line at equal arc-length spacing.
+struct Samples {
+    points: Vec<DVec3>,
+    potential: Vec<f64>,
+    /// Arc length of the next sample.
+    next: f64,
+    spacing: f64,
+    /// The last sample is dropped when the end comes closer than this.
+    merge: f64,
+}
+
+impl Samples {
+    fn new(start: DVec3, potential: f64, max_segment: f64) -> Self {
+        Samples {
+            points: vec![start],
+            potential: vec![potential],
+            spacing: max_segment * (1.0 - 1e-3),
+            merge: max_segment * 1e-3,
+            next: max_segment * (1.0 - 1e-3),
+        }
+    }
+}
+
+impl<'a> Integrator<'a> {
+    /// An integrator over `field`, locating points with `locator` (built on `field.mesh`).
+    pub fn new(field: &'a Field, locator: &'a Locator<'a>, control: StepControl) -> Self {
+        let largest = field
+            .gradient
+            .iter()
+            .map(|g| g.length())
+            .filter(|x| x.is_finite())
+            .fold(0.0, f64::max);
+        Integrator {
+            field,
+            locator,
+            control,
+            gradient_floor: largest * 1e-10,
+        }
+    }
+
+    /// The step control in use.
+    pub fn control(&self) -> &StepControl {
+        &self.control
+    }
+
+    /// The recovered gradient interpolated at `p`, located from tet `hint` (extrapolated from
+    /// the nearest boundary tet outside the mesh), with the tet used.
+    pub fn gradient_at(&self, p: DVec3, hint: u32) -> (DVec3, u32) {
+        let hit = self.locator.locate(p, hint);
+        let tet = self.field.mesh.tets[hit.tet as usize];
+        let g = (0..4)
+            .map(|i| self.field.gradient[tet[i] as usize] * hit.bary[i])
+            .sum();
+        (g, hit.tet)
+    }
+
+    /// The P1 potential at `p`, located from tet `hint` (extrapolated outside the mesh).
+    pub fn potential_at(&self, p: DVec3, hint: u32) -> f64 {
+        let hit = self.locator.locate(p, hint);
+        let tet = self.field.mesh.tets[hit.tet as usize];
+        (0..4)
+            .map(|i| self.field.potential[tet[i] as usize] * hit.bary[i])
+            .sum()
+    }
+
+    /// The unit fiber direction at `p` for direction `sign`, or `None` where the field
+    /// vanishes.
+    fn velocity(&self, p: DVec3, hint: u32, sign: f64) -> Option<DVec3> {
+        let (g, _) = self.gradient_at(p, hint);
+        let len = g.length();
+        (len > self.gradient_floor && len.is_finite()).then(|| g * (sign / len))
+    }
+
+    /// One Dormand–Prince step of length `h` from `x` (in tet `tet`) with `k1` the velocity
+    /// at `x`; `None` when the field vanishes at a stage.
+    fn step(&self, x: DVec3, tet: u32, k1: DVec3, h: f64, sign: f64) -> Option<Trial> {
+        let v = |p: DVec3| self.velocity(p, tet, sign);
+        let k2 = v(x + k1 * (h * A21))?;
+        let k3 = v(x + (k1 * A31 + k2 * A32) * h)?;
+        let k4 = v(x + (k1 * A41 + k2 * A42 + k3 * A43) * h)?;
+        let k5 = v(x + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h)?;
+        let k6 = v(x + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h)?;
+        let end = x + (k1 * B1 + k3 * B3 + k4 * B4 + k5 * B5 + k6 * B6) * h;
+        let k7 = v(end)?;
+        let error = ((k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h).length();
+        Some(Trial { end, error, k7 })
+    }
+
+    /// Adds the samples of a step's curve with arc length below `s0 + h * until`.
+    fn sample_curve(&self, out: &mut Samples, curve: &Hermite, s0: f64, until: f64, tet: u32) {
+        let end = s0 + curve.h * until;
+        while out.next < end {
+            let p = curve.at((out.next - s0) / curve.h);
+            out.potential.push(self.potential_at(p, tet));
+            out.points.push(p);
+            out.next += out.spacing;
+        }
+    }
+
+    /// Adds the samples along the polyline `path` starting at arc length `s0`.
+    fn sample_path(&self, out: &mut Samples, path: &[DVec3], s0: f64, tet: u32) {
+        let mut s = s0;
+        for w in path.windows(2) {
+            let len = w[0].distance(w[1]);
+            while len > 0.0 && out.next < s + len {
+                let p = w[0].lerp(w[1], (out.next - s) / len);
+                out.potential.push(self.potential_at(p, tet));
+                out.points.push(p);
+                out.next += out.spacing;
+            }
+            s += len;
+        }
+    }
+
+    /// Closes the line at `end` (in or near tet `tet`).
+    fn finish(
+        &self,
+        mut out: Samples,
+        end: DVec3,
+        tet: u32,
+        termination: Termination,
+        stats: StepStats,
+    ) -> Streamline {
+        if let Some(&last) = out.points.last() {
+            if out.points.len() > 1 && last.distance(end) < out.merge {
+                out.points.pop();
+                out.potential.pop();
+            }
+        }
+        if out.points.last() != Some(&end) {
+            out.potential.push(self.potential_at(end, tet));
+            out.points.push(end);
+        }
+        Streamline {
+            points: out.points,
+            potential: out.potential,
+            termination,
+            stats,
+        }
+    }
+
+    /// Follows a step's curve from tet `tet` as [`CURVE_CHORDS`] chords (see [`CurveEnd`]).
+    fn walk_curve(&self, curve: &Hermite, tet: u32) -> CurveEnd {
+        let mut t = tet;
+        let mut a = curve.y0;
+        for k in 0..CURVE_CHORDS {
+            let lo = k as f64 / CURVE_CHORDS as f64;
+            let hi = (k + 1) as f64 / CURVE_CHORDS as f64;
+            let b = if k + 1 == CURVE_CHORDS {
+                curve.y1
+            } else {
+                curve.at(hi)
+            };
+            match self.locator.walk_segment(t, a, b) {
+                SegmentEnd::Inside { tet } => {
+                    t = tet;
+                    a = b;
+                }
+                SegmentEnd::Crossed {
+                    tet,
+                    local_face,
+                    t: u,
+                    ..
+                } => {
+                    return CurveEnd::Crossed {
+                        tet,
+                        local_face: local_face as usize,
+                        lo,
+                        hi,
+                        u,
+                        a,
+                        b,
+                    }
+                }
+            }
+        }
+        CurveEnd::Inside { tet: t }
+    }
+
+    /// Longest edge of local face `i` of tet `t`.
+    fn face_size(&self, t: u32, i: usize) -> f64 {
+        let f = crate::volume::topology::opposite_face(self.field.mesh.tets[t as usize], i);
+        let [a, b, c] = f.map(|v| self.field.mesh.nodes[v as usize]);
+        a.distance(b).max(b.distance(c)).max(c.distance(a))
+    }
+
+    /// After a step's curve left through the free surface at `exit` (on a face of
+    /// `exit_tet` with outward normal `n` and size `reach`), heading for `end`: the rest of
+    /// the step projected onto the face (at most `reach` long), or else the exit point itself,
+    /// nudged inside, whichever the mesh contains first.
+    fn slide(
+        &self,
+        exit: DVec3,
+        exit_tet: u32,
+        end: DVec3,
+        n: DVec3,
+        reach: f64,
+    ) -> Option<(DVec3, u32)> {
+        let nudge = n * (1e-6 * self.locator.edge_length);
+        let rest = end - exit;
+        let mut tangential = rest - n * rest.dot(n);
+        let len = tangential.length();
+        if len > reach {
+            tangential *= reach / len;
+        }
+        [exit + tangential - nudge, exit - nudge]
+            .into_iter()
+            .find_map(|c| match self.locator.walk_segment(exit_tet, exit, c) {
+                SegmentEnd::Inside { tet } => Some((c, tet)),
+                SegmentEnd::Crossed { .. } => None,
+            })
+    }
+
+    /// Integrates the streamline from `start` (inside tet `start_tet`) in direction `dir`
+    /// (see the module documentation). The first point is `start`; the last is on the target
+    /// attachment for [`Termination::ReachedInsertion`], otherwise where the line stopped.
+    pub fn trace(&self, start: DVec3, start_tet: u32, dir: Direction) -> Streamline {
+        let c = self.control;
+        let sign = dir.sign();
+        let mut stats = StepStats::default();
+        let mut out = Samples::new(start, self.potential_at(start, start_tet), c.max_segment);
+        let (mut x, mut tet, mut s) = (start, start_tet, 0.0f64);
+        let Some(mut k1) = self.velocity(x, tet, sign) else {
+            return self.finish(out, x, tet, Termination::Stalled, stats);
+        };
+        let mut h = (0.5 * self.locator.edge_length).clamp(c.min_step, c.max_step);
+        let mut attempts = 0usize;
+        let mut idle = 0u32;
+        loop {
+            if s >= c.max_length || attempts >= c.max_steps {
+                return self.finish(out, x, tet, Termination::TooLong, stats);
+            }
+            attempts += 1;
+            let Some(trial) = self.step(x, tet, k1, h, sign) else {
+                if h > c.min_step {
+                    h = (h * 0.25).max(c.min_step);
+                    stats.rejected += 1;
+                    continue;
+                }
+                return self.finish(out, x, tet, Termination::Stalled, stats);
+            };
+            let ratio = if trial.error > 0.0 {
+                0.9 * (c.tolerance / trial.error).powf(0.2)
+            } else {
+                5.0
+            };
+            if trial.error > c.tolerance && h > c.min_step {
+                h = (h * ratio.clamp(0.2, 1.0)).max(c.min_step);
+                stats.rejected += 1;
+                continue;
+            }
+            let next_h = (h * ratio.clamp(0.2, 5.0)).clamp(c.min_step, c.max_step);
+            let curve = Hermite {
+                y0: x,
+                y1: trial.end,
+                f0: k1,
+                f1: trial.k7,
+                h,
+            };
+            // The chord decides in the common case; only a chord that leaves the mesh makes
+            // the curve be followed closely.
+            let end = match self.locator.walk_segment(tet, x, trial.end) {
+                SegmentEnd::Inside { tet } => CurveEnd::Inside { tet },
+                SegmentEnd::Crossed { .. } => self.walk_curve(&curve, tet),
+            };
+            match end {
+                CurveEnd::Inside { tet: next_tet } => {
+                    self.sample_curve(&mut out, &curve, s, 1.0, tet);
+                    stats.accepted += 1;
+                    idle = if h < IDLE_FRACTION * c.max_step {
+                        idle + 1
+                    } else {
+                        0
+                    };
+                    if idle > MAX_IDLE {
+                        return self.finish(out, trial.end, next_tet, Termination::Stalled, stats);
+                    }
+                    (x, tet, s, k1, h) = (trial.end, next_tet, s + h, trial.k7, next_h);
+                }
+                CurveEnd::Crossed {
+                    tet: exit_tet,
+                    local_face,
+                    lo,
+                    hi,
+                    u,
+                    a,
+                    b,
+                } => {
+                    let label = self
+                        .locator
+                        .boundary_label(exit_tet, local_face)
+                        .unwrap_or(Label::Free);
+                    let (n, q) = self.locator.face_plane(exit_tet, local_face);
+                    let theta_chord = lo + (hi - lo) * u;
+                    if label == dir.target() {
+                        let theta = curve.crossing(n, q, lo, hi, theta_chord);
+                        self.sample_curve(&mut out, &curve, s, theta, tet);
+                        stats.accepted += 1;
+                        let end = curve.at(theta);
+                        return self.finish(
+                            out,
+                            end,
+                            exit_tet,
+                            Termination::ReachedInsertion,
+                            stats,
+                        );
+                    }
+                    let exit = a.lerp(b, u);
+                    let steep = (b - a).normalize_or_zero().dot(n) > c.max_slide_sine;
+                    if label != Label::Free || steep {
+                        self.sample_curve(&mut out, &curve, s, theta_chord, tet);
+                        return self.finish(out, exit, exit_tet, Termination::LeftVolume, stats);
+                    }
+                    let reach = self.face_size(exit_tet, local_face);
+                    let (next, next_tet, advance) =
+                        match self.slide(exit, exit_tet, trial.end, n, reach) {
+                            Some((next, next_tet)) => {
+                                self.sample_curve(&mut out, &curve, s, theta_chord, tet);
+                                let s_exit = s + theta_chord * h;
+                                self.sample_path(&mut out, &[exit, next], s_exit, exit_tet);
+                                (next, next_tet, theta_chord * h + exit.distance(next))
+                            }
+                            None => {
+                                // Back off to the middle of the curve's inside part.
+                                let half = 0.5 * theta_chord;
+                                let hit = self.locator.locate(curve.at(half), tet);
+                                if !hit.inside {
+                                    self.sample_curve(&mut out, &curve, s, theta_chord, tet);
+                                    return self.finish(
+                                        out,
+                                        exit,
+                                        exit_tet,
+                                        Termination::LeftVolume,
+                                        stats,
+                                    );
+                                }
+                                self.sample_curve(&mut out, &curve, s, half, tet);
+                                (curve.at(half), hit.tet, half * h)
+                            }
+                        };
+                    stats.slides += 1;
+                    idle = if advance < IDLE_FRACTION * c.max_step {
+                        idle + 1
+                    } else {
+                        0
+                    };
+                    let Some(v) = self.velocity(next, next_tet, sign) else {
+                        return self.finish(out, next, next_tet, Termination::Stalled, stats);
+                    };
+                    if idle > MAX_IDLE {
+                        return self.finish(out, next, next_tet, Termination::Stalled, stats);
+                    }
+                    (x, tet, s, k1) = (next, next_tet, s + advance, v);
+                    h = h.min(advance.max(c.min_step));
+                }
+            }
+        }
+    }
+}

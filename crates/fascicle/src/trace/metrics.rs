@@ -1,0 +1,1 @@
+//! Fascicle metrics (placeholder while the tracer is brought up).

@@ -1,0 +1,155 @@
+//! Options of the tracing stage (`fascicle trace`, the `[trace]` table of a config file).
+
+use std::str::FromStr;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// How seeds are placed (`--seeding`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SeedingMethod {
+    /// `--seeds N` spread uniformly by area over the origin faces.
+    #[default]
+    Area,
+    /// `--seeds N` with density proportional to the flux through the origin faces.
+    Flux,
+    /// The paper's regular `--grid NXxNY` over the origin, points off the origin dropped.
+    Grid,
+    /// `--seeds N` through the volume, each traced both ways.
+    Volume,
+}
+
+impl SeedingMethod {
+    /// The name used on the command line and in reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            SeedingMethod::Area => "area",
+            SeedingMethod::Flux => "flux",
+            SeedingMethod::Grid => "grid",
+            SeedingMethod::Volume => "volume",
+        }
+    }
+}
+
+impl FromStr for SeedingMethod {
+    type Err = Error;
+
+    /// Parses `area`, `flux`, `grid` or `volume`.
+    fn from_str(s: &str) -> Result<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "area" => Ok(SeedingMethod::Area),
+            "flux" => Ok(SeedingMethod::Flux),
+            "grid" => Ok(SeedingMethod::Grid),
+            "volume" => Ok(SeedingMethod::Volume),
+            other => Err(Error::input(format!(
+                "unknown seeding '{other}': expected area, flux, grid or volume"
+            ))),
+        }
+    }
+}
+
+/// Parses a grid size `NXxNY` (e.g. `20x30`; `X` and `*` also separate). Both counts must
+/// be at least 1.
+pub fn parse_grid(spec: &str) -> Result<[usize; 2]> {
+    let bad = || {
+        Error::input(format!(
+            "invalid grid '{spec}': expected NXxNY with two positive integers, e.g. 20x20"
+        ))
+    };
+    let mut parts = spec.trim().split(['x', 'X', '*']);
+    let (Some(a), Some(b), None) = (parts.next(), parts.next(), parts.next()) else {
+        return Err(bad());
+    };
+    let nx: usize = a.trim().parse().map_err(|_| bad())?;
+    let ny: usize = b.trim().parse().map_err(|_| bad())?;
+    if nx == 0 || ny == 0 {
+        return Err(bad());
+    }
+    Ok([nx, ny])
+}
+
+/// Options of [`super::trace`]. Lengths are in the mesh's units (mm); `None` takes the default
+/// derived from the mesh's mean edge length `h` or its bounding-box diagonal `D`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TraceOptions {
+    pub seeding: SeedingMethod,
+    /// Number of seeds for area, flux and volume seeding.
+    pub seeds: usize,
+    /// Grid size `[nx, ny]` for grid seeding.
+    pub grid: [usize; 2],
+    /// Local error tolerance per integration step, mm (default `1e-3 h`).
+    pub tolerance_mm: Option<f64>,
+    /// Largest distance between consecutive fascicle points, mm (default `h`).
+    pub max_segment_mm: Option<f64>,
+    /// Largest integration step, mm (default `2 h`).
+    pub max_step_mm: Option<f64>,
+    /// Length after which a line stops as too long, mm (default `5 D`).
+    pub max_length_mm: Option<f64>,
+    /// Step attempts after which a line stops as too long (per direction).
+    pub max_steps: usize,
+    /// Steepest angle to the free surface, degrees, at which a line that crosses it slides
+    /// along it rather than leaving the volume.
+    pub max_slide_angle_deg: f64,
+    /// Seed of the deterministic jitter of the seeding.
+    pub random_seed: u64,
+    /// Memory the fascicles may take, bytes; a larger request is refused up front.
+    pub memory_limit_bytes: u64,
+}
+
+impl Default for TraceOptions {
+    fn default() -> Self {
+        TraceOptions {
+            seeding: SeedingMethod::Area,
+            seeds: 1000,
+            grid: [20, 20],
+            tolerance_mm: None,
+            max_segment_mm: None,
+            max_step_mm: None,
+            max_length_mm: None,
+            max_steps: 100_000,
+            max_slide_angle_deg: 60.0,
+            random_seed: 0,
+            memory_limit_bytes: 4 << 30,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_specs_parse_and_bad_ones_are_explained() {
+        assert_eq!(parse_grid("20x30").unwrap(), [20, 30]);
+        assert_eq!(parse_grid(" 7X7 ").unwrap(), [7, 7]);
+        for bad in ["", "20", "0x5", "3x-1", "1x2x3", "axb"] {
+            let msg = parse_grid(bad).unwrap_err().to_string();
+            assert!(msg.contains("NXxNY"), "{bad}: {msg}");
+        }
+    }
+
+    #[test]
+    fn seeding_names_round_trip() {
+        for m in [
+            SeedingMethod::Area,
+            SeedingMethod::Flux,
+            SeedingMethod::Grid,
+            SeedingMethod::Volume,
+        ] {
+            assert_eq!(m.name().parse::<SeedingMethod>().unwrap(), m);
+        }
+        assert!("poisson".parse::<SeedingMethod>().is_err());
+    }
+
+    #[test]
+    fn options_read_from_toml_with_defaults() {
+        let o: TraceOptions = toml::from_str("seeding = \"flux\"\nseeds = 50\n").unwrap();
+        assert_eq!(o.seeding, SeedingMethod::Flux);
+        assert_eq!(o.seeds, 50);
+        assert_eq!(o.grid, [20, 20]);
+        assert!(toml::from_str::<TraceOptions>("sedes = 5").is_err());
+    }
+}

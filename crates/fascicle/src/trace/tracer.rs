@@ -1,0 +1,542 @@
+//! The tracing stage: seeds, streamlines and their assembly into [`Fascicles`].
+//!
+//! [`trace`] checks the field, places the seeds ([`super::seeding`]), integrates one
+//! streamline per seed ([`super::integrate`]) in parallel over chunks of seeds, and returns
+//! the fascicles in seed order with a [`TraceReport`]. Every line depends on its seed alone
+//! and the results are gathered in seed order, so the output is byte-identical for any
+//! thread count. Cost: O(seeds x steps per line) after an O(n log n) set-up.
+
+use glam::DVec3;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::integrate::{Direction, Integrator, StepControl, StepStats, Streamline};
+use super::locate::Locator;
+use super::options::{SeedingMethod, TraceOptions};
+use super::seeding::{area_seeds, flux_seeds, grid_seeds, volume_seeds, Seed};
+use super::{Fascicle, Fascicles, Termination, TerminationCounts};
+use crate::error::{Error, Result};
+use crate::field::Field;
+use crate::geom::Aabb;
+use crate::progress::Progress;
+use crate::surface::Label;
+
+/// Seeds traced per parallel task (and per progress update).
+const CHUNK: usize = 64;
+
+/// More seeds than this are refused whatever the memory estimate.
+pub const MAX_SEEDS: usize = 100_000_000;
+
+/// Memory per fascicle point (position, potential, arc length), bytes.
+const BYTES_PER_POINT: u64 = 40;
+/// Memory per fascicle besides its points (three vectors and the termination), bytes.
+const BYTES_PER_LINE: u64 = 80;
+
+/// What the tracing did: the parameters in effect, counts and warnings.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TraceReport {
+    pub seeding: SeedingMethod,
+    /// Number of seeds, one fascicle each.
+    pub seeds: usize,
+    /// Grid seeding: the number of grid points considered (`nx * ny`).
+    pub grid_points: Option<usize>,
+    pub terminations: TerminationCounts,
+    /// The step control in effect, mm.
+    pub tolerance_mm: f64,
+    pub max_segment_mm: f64,
+    pub max_step_mm: f64,
+    pub max_length_mm: f64,
+    /// The mesh's mean edge length, mm (the scale of the defaults).
+    pub mean_edge_mm: f64,
+    /// Integration steps over all lines.
+    pub steps: StepStats,
+    /// Points over all fascicles.
+    pub points: usize,
+    pub warnings: Vec<String>,
+}
+
+/// Checks that `field` can be traced: a valid mesh with origin and insertion faces, one
+/// finite potential and gradient per node, and a gradient that does not vanish everywhere.
+pub fn check_field(field: &Field) -> Result<()> {
+    let mesh = &field.mesh;
+    mesh.validate()
+        .map_err(|e| Error::input(format!("the field's mesh is invalid: {e}")))?;
+    if mesh.tets.is_empty() {
+        return Err(Error::input("the field's mesh has no tetrahedra"));
+    }
+    let n = mesh.nodes.len();
+    if field.potential.len() != n || field.gradient.len() != n {
+        return Err(Error::input(format!(
+            "the field has {} potential and {} gradient values for {n} nodes",
+            field.potential.len(),
+            field.gradient.len()
+        )));
+    }
+    if let Some(i) = field.potential.iter().position(|u| !u.is_finite()) {
+        return Err(Error::input(format!(
+            "the potential at node {i} is not finite"
+        )));
+    }
+    if let Some(i) = field.gradient.iter().position(|g| !g.is_finite()) {
+        return Err(Error::input(format!(
+            "the gradient at node {i} is not finite"
+        )));
+    }
+    if field.gradient.iter().all(|g| *g == DVec3::ZERO) {
+        return Err(Error::input(
+            "the field's gradient is zero everywhere: no fascicle direction (was the potential \
+             solved with distinct origin and insertion values?)",
+        ));
+    }
+    if mesh.count_label(Label::Origin) == 0 {
+        return Err(Error::input(
+            "the mesh has no origin faces to seed fascicles on: label the origin attachment \
+             (e.g. --origin top) when meshing",
+        ));
+    }
+    if mesh.count_label(Label::Insertion) == 0 {
+        return Err(Error::input(
+            "the mesh has no insertion faces for fascicles to end on: label the insertion \
+             attachment (e.g. --insertion bottom) when meshing",
+        ));
+    }
+    Ok(())
+}
+
+/// The step control of `options` on a mesh of mean edge `h` and bounding-box diagonal `d`.
+pub fn step_control(options: &TraceOptions, h: f64, d: f64) -> Result<StepControl> {
+    let pick = |v: Option<f64>, default: f64, name: &str| -> Result<f64> {
+        let x = v.unwrap_or(default);
+        if x.is_finite() && x > 0.0 {
+            Ok(x)
+        } else {
+            Err(Error::input(format!(
+                "{name} must be a positive length in mm, got {x}"
+            )))
+        }
+    };
+    let tolerance = pick(options.tolerance_mm, 1e-3 * h, "the tolerance")?;
+    let max_step = pick(options.max_step_mm, 2.0 * h, "the maximum step")?;
+    let max_segment = pick(options.max_segment_mm, h, "the maximum segment")?;
+    let max_length = pick(options.max_length_mm, 5.0 * d, "the maximum length")?;
+    let angle = options.max_slide_angle_deg;
+    if !(0.0..=90.0).contains(&angle) {
+        return Err(Error::input(format!(
+            "the maximum slide angle must be between 0 and 90 degrees, got {angle}"
+        )));
+    }
+    if options.max_steps == 0 {
+        return Err(Error::input("the maximum step count must be at least 1"));
+    }
+    Ok(StepControl {
+        tolerance,
+        max_step,
+        min_step: (1e-6 * h).min(max_step),
+        max_segment,
+        max_length,
+        max_steps: options.max_steps,
+        max_slide_sine: angle.to_radians().sin(),
+    })
+}
+
+/// The number of seeds `options` asks for, refused when zero or beyond what memory allows.
+fn requested_seeds(options: &TraceOptions, control: &StepControl, diagonal: f64) -> Result<usize> {
+    let n = match options.seeding {
+        SeedingMethod::Grid => options.grid[0].saturating_mul(options.grid[1]),
+        _ => options.seeds,
+    };
+    if n == 0 {
+        return Err(Error::input(
+            "no seeds requested: ask for at least one fascicle (--seeds N or --grid NXxNY)",
+        ));
+    }
+    if n > MAX_SEEDS {
+        return Err(Error::Limit(format!(
+            "{n} seeds requested; at most {MAX_SEEDS} are supported: lower --seeds or --grid"
+        )));
+    }
+    let points = (diagonal / control.max_segment).ceil().min(1e12) as u64 + 3;
+    let bytes = (n as u64).saturating_mul(points * BYTES_PER_POINT + BYTES_PER_LINE);
+    if bytes > options.memory_limit_bytes {
+        let gb = |b: u64| b as f64 / (1u64 << 30) as f64;
+        return Err(Error::Limit(format!(
+            "tracing {n} fascicles of up to ~{points} points each (max segment {:.3} mm) needs \
+             about {:.1} GB, above the limit of {:.1} GB: lower --seeds, raise --max-segment, \
+             or raise the memory limit",
+            control.max_segment,
+            gb(bytes),
+            gb(options.memory_limit_bytes)
+        )));
+    }
+    Ok(n)
+}
+
+/// Cumulative chord length along `points`.
+fn arc_lengths(points: &[DVec3]) -> Vec<f64> {
+    let mut s = 0.0;
+    let mut out = Vec::with_capacity(points.len());
+    for (i, p) in points.iter().enumerate() {
+        if i > 0 {
+            s += points[i - 1].distance(*p);
+        }
+        out.push(s);
+    }
+    out
+}
+
+/// Traces the fascicle of one seed: downstream from a surface seed, with the seed itself as
+/// first point; both ways from a volume seed, joined into one line from the origin side.
+fn trace_seed(integrator: &Integrator, seed: &Seed) -> (Fascicle, StepStats) {
+    let down = integrator.trace(seed.start, seed.tet, Direction::Downstream);
+    let (points, potential, termination, stats) = if seed.interior {
+        let up = integrator.trace(seed.start, seed.tet, Direction::Upstream);
+        let termination = match up.termination {
+            Termination::ReachedInsertion => down.termination,
+            other => other,
+        };
+        let stats = up.stats.plus(down.stats);
+        let (mut points, mut potential) = (up.points, up.potential);
+        points.reverse();
+        potential.reverse();
+        points.extend_from_slice(&down.points[1..]);
+        potential.extend_from_slice(&down.potential[1..]);
+        (points, potential, termination, stats)
+    } else {
+        let Streamline {
+            mut points,
+            mut potential,
+            termination,
+            stats,
+        } = down;
+        points[0] = seed.point;
+        potential[0] = integrator.potential_at(seed.point, seed.tet);
+        (points, potential, termination, stats)
+    };
+    let arc_length = arc_lengths(&points);
+    (
+        Fascicle {
+            points,
+            potential,
+            arc_length,
+            termination,
+        },
+        stats,
+    )
+}
+
+/// Places the seeds of `options` (`n` of them, or the kept points of the grid).
+fn place_seeds(
+    field: &Field,
+    locator: &Locator,
+    options: &TraceOptions,
+    n: usize,
+    warnings: &mut Vec<String>,
+) -> Result<Vec<Seed>> {
+    let stream = options.random_seed;
+    let seeds = match options.seeding {
+        SeedingMethod::Area => area_seeds(locator, n, stream)?,
+        SeedingMethod::Flux => flux_seeds(field, locator, n, stream)?,
+        SeedingMethod::Volume => volume_seeds(locator, n, stream),
+        SeedingMethod::Grid => {
+            let [nx, ny] = options.grid;
+            let seeds = grid_seeds(locator, nx, ny)?;
+            if seeds.is_empty() {
+                return Err(Error::input(format!(
+                    "none of the {nx}x{ny} grid points falls on the origin: use a finer --grid \
+                     or --seeding area"
+                )));
+            }
+            if seeds.len() < n {
+                warnings.push(format!(
+                    "{} of the {nx}x{ny} grid points fall on the origin; the others were dropped",
+                    seeds.len()
+                ));
+            }
+            seeds
+        }
+    };
+    Ok(seeds)
+}
+
+/// Traces the fascicles of `field` as `options` asks: seeds on the origin (or through the
+/// volume), one streamline of `-gradient` per seed to the insertion, in seed order.
+///
+/// Errors: an invalid field or mesh, no origin or insertion faces, a gradient that is zero
+/// everywhere, no seeds requested, more seeds than [`MAX_SEEDS`] or than the memory limit of
+/// `options` allows (the message gives the estimate and the options that change it), or
+/// [`Error::Cancelled`] when `progress` asks to stop. Lines that do not reach the insertion
+/// are kept, with their [`Termination`], and counted in the report's warnings.
+pub fn trace(
+    field: &Field,
+    options: &TraceOptions,
+    progress: &dyn Progress,
+) -> Result<(Fascicles, TraceReport)> {
+    check_field(field)?;
+    let locator = Locator::new(&field.mesh)?;
+    let diagonal = Aabb::from_points(&field.mesh.nodes).diagonal();
+    let control = step_control(options, locator.edge_length, diagonal)?;
+    let n = requested_seeds(options, &control, diagonal)?;
+    let mut warnings = Vec::new();
+    let seeds = place_seeds(field, &locator, options, n, &mut warnings)?;
+    let integrator = Integrator::new(field, &locator, control);
+    progress.begin("trace", seeds.len() as u64);
+    let chunks: Vec<Vec<(Fascicle, StepStats)>> = seeds
+        .par_chunks(CHUNK)
+        .map(|chunk| {
+            crate::progress::check_cancelled(progress)?;
+            let lines = chunk.iter().map(|s| trace_seed(&integrator, s)).collect();
+            progress.advance(chunk.len() as u64);
+            Ok(lines)
+        })
+        .collect::<Result<_>>()?;
+    progress.end();
+    let mut lines = Vec::with_capacity(seeds.len());
+    let mut steps = StepStats::default();
+    for (line, stats) in chunks.into_iter().flatten() {
+        steps = steps.plus(stats);
+        lines.push(line);
+    }
+    let fascicles = Fascicles { lines };
+    let terminations = TerminationCounts::of(&fascicles);
+    let missed = fascicles.lines.len() - terminations.reached_insertion;
+    if missed > 0 {
+        warnings.push(format!(
+            "{missed} of {} fascicles did not reach the insertion ({} left the volume, {} \
+             stalled, {} too long)",
+            fascicles.lines.len(),
+            terminations.left_volume,
+            terminations.stalled,
+            terminations.too_long
+        ));
+    }
+    let report = TraceReport {
+        seeding: options.seeding,
+        seeds: fascicles.lines.len(),
+        grid_points: (options.seeding == SeedingMethod::Grid).then_some(n),
+        terminations,
+        tolerance_mm: control.tolerance,
+        max_segment_mm: control.max_segment,
+        max_step_mm: control.max_step,
+        max_length_mm: control.max_length,
+        mean_edge_mm: locator.edge_length,
+        steps,
+        points: fascicles.lines.iter().map(|l| l.points.len()).sum(),
+        warnings,
+    };
+    Ok((fascicles, report))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::progress::Silent;
+    use crate::trace::analytic::{bent_sector, fan_sector, linear_box};
+
+    fn options(seeding: SeedingMethod, seeds: usize) -> TraceOptions {
+        TraceOptions {
+            seeding,
+            seeds,
+            ..TraceOptions::default()
+        }
+    }
+
+    /// Largest distance of a line's points from its chord, relative to its length.
+    fn lateral_deviation(l: &Fascicle) -> f64 {
+        let (a, b) = (l.points[0], *l.points.last().unwrap());
+        let d = (b - a).normalize();
+        let worst = l
+            .points
+            .iter()
+            .map(|p| {
+                let v = *p - a;
+                (v - d * v.dot(d)).length()
+            })
+            .fold(0.0, f64::max);
+        worst / l.length()
+    }
+
+    #[test]
+    fn box_fascicles_are_straight_and_as_long_as_the_box() {
+        let field = linear_box(DVec3::new(20.0, 20.0, 100.0), [4, 4, 20]);
+        let (f, report) = trace(&field, &options(SeedingMethod::Area, 300), &Silent).unwrap();
+        assert_eq!(f.lines.len(), 300);
+        assert_eq!(report.terminations.reached_insertion, 300);
+        assert!(report.warnings.is_empty(), "{:?}", report.warnings);
+        for l in &f.lines {
+            assert_eq!(l.termination, Termination::ReachedInsertion);
+            assert!((l.length() - 100.0).abs() < 1e-9, "{}", l.length());
+            assert!(lateral_deviation(l) < 1e-6);
+            assert!((l.points[0].z - 100.0).abs() < 1e-12);
+            assert!(l.points.last().unwrap().z.abs() < 1e-9);
+            assert!((l.potential[0] - 1.0).abs() < 1e-12);
+            assert!(l.potential.last().unwrap().abs() < 1e-9);
+            for w in l.points.windows(2) {
+                assert!(w[0].distance(w[1]) <= report.max_segment_mm * (1.0 + 1e-12));
+            }
+            assert_eq!(l.points.len(), l.arc_length.len());
+            assert_eq!(l.points.len(), l.potential.len());
+        }
+        // Evenly sampled: every segment but the first (from the seed on the face to the first
+        // sample, which starts just inside) and the last is as long as the others.
+        let l = &f.lines[0];
+        let first = l.points[1].distance(l.points[2]);
+        let n = l.points.len();
+        for w in l.points[1..n - 1].windows(2) {
+            assert!((w[0].distance(w[1]) - first).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn bent_sector_fascicles_reach_the_insertion_along_circles() {
+        let (r0, r1, angle) = (40.0, 60.0, 1.5);
+        let field = bent_sector([r0, r1], angle, 10.0, [4, 40, 2]);
+        let (f, report) = trace(&field, &options(SeedingMethod::Area, 200), &Silent).unwrap();
+        assert_eq!(report.terminations.reached_insertion, 200, "{report:?}");
+        for l in &f.lines {
+            let r = l.points[0].truncate().length();
+            let exact = r * angle;
+            assert!(
+                (l.length() - exact).abs() < 5e-3 * exact,
+                "r {r}: {} vs {exact}",
+                l.length()
+            );
+            let end = *l.points.last().unwrap();
+            // Ends on the plane θ = angle.
+            assert!((end.y.atan2(end.x) - angle).abs() < 1e-9);
+            // Stays on its circle (the mesh is a polygonal approximation of it).
+            for p in &l.points {
+                assert!((p.truncate().length() - r).abs() < 0.1, "{p} from r = {r}");
+            }
+        }
+    }
+
+    #[test]
+    fn fan_fascicles_are_radial_and_reach_the_outer_wall() {
+        let field = fan_sector([20.0, 60.0], 1.0, 10.0, [8, 40, 2]);
+        let (f, report) = trace(&field, &options(SeedingMethod::Flux, 150), &Silent).unwrap();
+        assert_eq!(report.terminations.reached_insertion, 150, "{report:?}");
+        for l in &f.lines {
+            assert!(lateral_deviation(l) < 1e-3, "{}", lateral_deviation(l));
+            assert!((l.length() - 40.0).abs() < 0.2, "{}", l.length());
+        }
+    }
+
+    #[test]
+    fn volume_seeded_fascicles_run_from_origin_to_insertion() {
+        let (r0, r1, angle) = (40.0, 60.0, 1.5);
+        let field = bent_sector([r0, r1], angle, 10.0, [4, 40, 2]);
+        let (f, report) = trace(&field, &options(SeedingMethod::Volume, 100), &Silent).unwrap();
+        assert_eq!(report.terminations.reached_insertion, 100, "{report:?}");
+        for l in &f.lines {
+            let (a, b) = (l.points[0], *l.points.last().unwrap());
+            assert!(a.y.abs() < 1e-9, "starts on the origin plane y = 0: {a}");
+            assert!((b.y.atan2(b.x) - angle).abs() < 1e-9);
+            assert!((l.potential[0] - 1.0).abs() < 1e-9);
+            assert!(l.potential.last().unwrap().abs() < 1e-9);
+            // The potential falls monotonically from origin to insertion.
+            assert!(l.potential.windows(2).all(|w| w[1] <= w[0] + 1e-12));
+            let r = a.truncate().length();
+            assert!((l.length() - r * angle).abs() < 5e-3 * r * angle);
+            assert!(l.arc_length.windows(2).all(|w| w[1] > w[0]));
+        }
+    }
+
+    #[test]
+    fn grid_seeding_traces_every_kept_grid_point() {
+        let field = linear_box(DVec3::new(20.0, 10.0, 50.0), [4, 2, 10]);
+        let mut o = options(SeedingMethod::Grid, 0);
+        o.grid = [6, 3];
+        let (f, report) = trace(&field, &o, &Silent).unwrap();
+        assert_eq!(report.grid_points, Some(18));
+        assert_eq!(f.lines.len(), 18);
+        assert_eq!(f.count(Termination::ReachedInsertion), 18);
+        let first = f.lines[0].points[0];
+        assert!((first - DVec3::new(20.0 / 12.0, 10.0 / 6.0, 50.0)).length() < 1e-9);
+    }
+
+    #[test]
+    fn tracing_is_identical_for_one_and_two_threads() {
+        let field = bent_sector([40.0, 60.0], 1.5, 10.0, [3, 30, 2]);
+        let o = options(SeedingMethod::Area, 300);
+        let run = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| trace(&field, &o, &Silent).unwrap())
+        };
+        let (a, ra) = run(1);
+        let (b, rb) = run(2);
+        assert_eq!(ra, rb);
+        for (x, y) in a.lines.iter().zip(&b.lines) {
+            let bits = |l: &Fascicle| -> Vec<u64> {
+                l.points
+                    .iter()
+                    .flat_map(|p| p.to_array())
+                    .chain(l.potential.iter().copied())
+                    .map(f64::to_bits)
+                    .collect()
+            };
+            assert_eq!(bits(x), bits(y));
+        }
+    }
+
+    #[test]
+    fn bad_requests_are_refused_with_a_reason() {
+        let field = linear_box(DVec3::new(10.0, 10.0, 10.0), [2, 2, 2]);
+        let msg = |o: &TraceOptions, f: &Field| trace(f, o, &Silent).unwrap_err().to_string();
+        assert!(msg(&options(SeedingMethod::Area, 0), &field).contains("no seeds"));
+        let m = msg(&options(SeedingMethod::Area, 50_000_000), &field);
+        assert!(m.contains("GB") && m.contains("--seeds"), "{m}");
+        let m = msg(&options(SeedingMethod::Area, MAX_SEEDS + 1), &field);
+        assert!(m.contains("at most"), "{m}");
+        let mut zero = field.clone();
+        zero.gradient.iter_mut().for_each(|g| *g = DVec3::ZERO);
+        assert!(msg(&TraceOptions::default(), &zero).contains("zero everywhere"));
+        let mut nan = field.clone();
+        nan.potential[3] = f64::NAN;
+        assert!(msg(&TraceOptions::default(), &nan).contains("node 3"));
+        let mut short = field.clone();
+        short.gradient.pop();
+        assert!(msg(&TraceOptions::default(), &short).contains("gradient values"));
+        let mut no_origin = field.clone();
+        no_origin.mesh.face_label.iter_mut().for_each(|l| {
+            if *l == Label::Origin {
+                *l = Label::Free
+            }
+        });
+        assert!(msg(&TraceOptions::default(), &no_origin).contains("no origin faces"));
+        let o = TraceOptions {
+            tolerance_mm: Some(-1.0),
+            ..TraceOptions::default()
+        };
+        assert!(msg(&o, &field).contains("tolerance"));
+        assert!(msg(&TraceOptions::default(), &Field::default()).contains("no tetrahedra"));
+    }
+
+    #[test]
+    fn cancellation_stops_tracing() {
+        struct Stop;
+        impl Progress for Stop {
+            fn is_cancelled(&self) -> bool {
+                true
+            }
+        }
+        let field = linear_box(DVec3::new(10.0, 10.0, 10.0), [2, 2, 2]);
+        let r = trace(&field, &TraceOptions::default(), &Stop);
+        assert!(matches!(r, Err(Error::Cancelled)));
+    }
+
+    #[test]
+    fn reversed_field_leaves_through_the_origin() {
+        // With the gradient reversed the fibres point out of the origin at once.
+        let mut field = linear_box(DVec3::new(10.0, 10.0, 20.0), [2, 2, 4]);
+        field.gradient.iter_mut().for_each(|g| *g = -*g);
+        let (f, report) = trace(&field, &options(SeedingMethod::Area, 20), &Silent).unwrap();
+        assert_eq!(report.terminations.left_volume, 20);
+        assert_eq!(report.warnings.len(), 1);
+        for l in &f.lines {
+            assert!(l.length() < 1e-3);
+        }
+    }
+}
