@@ -1,1 +1,628 @@
-//! Fascicle metrics (placeholder while the tracer is brought up).
+//! Fascicle metrics: counts, length, curvature, pennation, physiological cross-section and
+//! coverage of the volume, computed from the fascicles, the field's mesh and its attachments.
+//!
+//! Definitions (all over the *complete* fascicles, those that reached the insertion, unless
+//! said otherwise; lengths in mm, angles in degrees):
+//! - `length_mm`: polyline length; `sd` is the sample standard deviation (n - 1).
+//! - `curvature_per_mm`: the discrete curvature at an interior vertex is its turning angle
+//!   over half the summed lengths of its two segments; `mean` is the mean over fascicles of
+//!   their total turning over their length, `max` the largest vertex value.
+//! - `pennation_deg`: the angle between a fascicle's chord (first to last point) and the line
+//!   of action, the unit vector from the origin's area centroid to the insertion's.
+//! - `attachment_pennation_deg`: as DTI studies measure it, 90 minus the angle between the
+//!   fascicle's end direction (over the last `end_window_mm`) and the mean outward
+//!   normal of the insertion faces within `attachment_radius_mm` of its end point (the nearest
+//!   face when none is that close); the same at the origin with the first `end_window_mm`.
+//!   The end direction is the derivative of the quadratic through the end vertex and the
+//!   vertices about half the window and the window away (second order, so curved fascicles
+//!   are measured at their end, not along a lagging chord). It
+//!   is the angle between the fascicle and the attachment surface: 90 for a fascicle that
+//!   meets it head on (a fusiform muscle's cap), small for a pennate muscle's aponeurosis.
+//! - `pcsa_mm2`: volume x cos(mean pennation) / mean fascicle length.
+//! - `coverage_mm`: distances from `coverage_samples` points stratified through the volume by
+//!   tet volume to the nearest complete fascicle polyline: mean, 95th percentile (nearest
+//!   rank) and maximum. Lower is better covered; it falls as seeds are added.
+//!
+//! Cost: O(points) for the per-line measures; coverage O((segments + samples) log segments)
+//! with a BVH over runs of consecutive segments. Every reduction runs in a fixed order:
+//! the same metrics for any thread count.
+
+use glam::DVec3;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::locate::mean_edge_length;
+use super::seeding::volume_samples;
+use super::{Fascicle, Fascicles, Termination, TerminationCounts};
+use crate::error::{Error, Result};
+use crate::field::Field;
+use crate::geom::{triangle, Aabb, Bvh};
+use crate::surface::Label;
+use crate::volume::TetMesh;
+
+/// Options of [`fascicle_metrics`]; `None` lengths default to twice the mesh's mean edge.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct MetricsOptions {
+    /// Number of interior points for the coverage distances.
+    pub coverage_samples: usize,
+    /// Arc length over which a fascicle's end direction is taken, mm.
+    pub end_window_mm: Option<f64>,
+    /// Radius around a fascicle's end within which attachment normals are averaged, mm.
+    pub attachment_radius_mm: Option<f64>,
+    /// Seed of the coverage sample points.
+    pub random_seed: u64,
+}
+
+impl Default for MetricsOptions {
+    fn default() -> Self {
+        MetricsOptions {
+            coverage_samples: 4096,
+            end_window_mm: None,
+            attachment_radius_mm: None,
+            random_seed: 0,
+        }
+    }
+}
+
+/// Mean, sample standard deviation, minimum and maximum of some values.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Summary {
+    pub mean: f64,
+    pub sd: f64,
+    pub min: f64,
+    pub max: f64,
+}
+
+impl Summary {
+    /// The summary of `values` in their order; `None` when empty.
+    pub fn of(values: &[f64]) -> Option<Summary> {
+        if values.is_empty() {
+            return None;
+        }
+        let n = values.len() as f64;
+        let mean = values.iter().sum::<f64>() / n;
+        let ss: f64 = values.iter().map(|v| (v - mean) * (v - mean)).sum();
+        let sd = if values.len() > 1 {
+            (ss / (n - 1.0)).sqrt()
+        } else {
+            0.0
+        };
+        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        Some(Summary { mean, sd, min, max })
+    }
+}
+
+/// Mean and largest discrete curvature, 1/mm.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Curvature {
+    pub mean: f64,
+    pub max: f64,
+}
+
+/// Attachment pennation at both ends.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct AttachmentPennation {
+    pub insertion: Option<Summary>,
+    pub origin: Option<Summary>,
+}
+
+/// Distances from interior points to the nearest fascicle, mm.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Coverage {
+    pub samples: usize,
+    pub mean: f64,
+    pub p95: f64,
+    pub max: f64,
+}
+
+/// The metrics of a set of fascicles (see the module documentation for definitions).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FascicleMetrics {
+    /// Number of fascicles (seeds).
+    pub seeded: usize,
+    pub reached_insertion: usize,
+    pub terminations: TerminationCounts,
+    pub length_mm: Option<Summary>,
+    pub curvature_per_mm: Option<Curvature>,
+    pub pennation_deg: Option<Summary>,
+    pub attachment_pennation_deg: AttachmentPennation,
+    /// Unit vector from the origin centroid to the insertion centroid.
+    pub line_of_action: [f64; 3],
+    pub origin_centroid: [f64; 3],
+    pub insertion_centroid: [f64; 3],
+    pub volume_mm3: f64,
+    pub pcsa_mm2: Option<f64>,
+    pub coverage_mm: Option<Coverage>,
+}
+
+/// The boundary faces of one attachment with a BVH, for normals near a point.
+struct Attachment {
+    corners: Vec<[DVec3; 3]>,
+    /// Area vectors (outward normal times area).
+    area_vectors: Vec<DVec3>,
+    bvh: Bvh,
+    centroid: DVec3,
+}
+
+impl Attachment {
+    fn new(mesh: &TetMesh, label: Label) -> Option<Self> {
+        let corners: Vec<[DVec3; 3]> = mesh
+            .faces
+            .iter()
+            .zip(&mesh.face_label)
+            .filter(|(_, &l)| l == label)
+            .map(|(f, _)| f.map(|v| mesh.nodes[v as usize]))
+            .collect();
+        let area_vectors: Vec<DVec3> = corners
+            .iter()
+            .map(|&[a, b, c]| 0.5 * triangle::area_vector(a, b, c))
+            .collect();
+        let area: f64 = area_vectors.iter().map(|v| v.length()).sum();
+        if corners.is_empty() || area.is_nan() || area <= 0.0 {
+            return None;
+        }
+        let centroid = corners
+            .iter()
+            .zip(&area_vectors)
+            .map(|(c, v)| (c[0] + c[1] + c[2]) / 3.0 * v.length())
+            .sum::<DVec3>()
+            / area;
+        let boxes: Vec<Aabb> = corners.iter().map(Aabb::from_points).collect();
+        Some(Attachment {
+            bvh: Bvh::build(&boxes),
+            corners,
+            area_vectors,
+            centroid,
+        })
+    }
+
+    fn distance_squared(&self, f: u32, p: DVec3) -> f64 {
+        let [a, b, c] = self.corners[f as usize];
+        triangle::closest_point(p, a, b, c).0.distance_squared(p)
+    }
+
+    /// The mean outward unit normal of the faces within `radius` of `p`, or of the nearest
+    /// face when none is that close.
+    fn normal_near(&self, p: DVec3, radius: f64) -> DVec3 {
+        let mut faces = Vec::new();
+        let query = Aabb { min: p, max: p }.expanded(radius);
+        self.bvh.for_each_overlapping(&query, |f| {
+            if self.distance_squared(f, p) <= radius * radius {
+                faces.push(f);
+            }
+        });
+        faces.sort_unstable();
+        let sum: DVec3 = faces.iter().map(|&f| self.area_vectors[f as usize]).sum();
+        if sum.length() > 0.0 {
+            return sum.normalize();
+        }
+        self.bvh
+            .nearest(p, f64::INFINITY, |f| self.distance_squared(f, p))
+            .map(|(f, _)| self.area_vectors[f as usize].normalize_or_zero())
+            .unwrap_or(DVec3::ZERO)
+    }
+}
+
+/// The index of the vertex whose arc length is nearest `s`, among `range`.
+fn vertex_near(arc: &[f64], s: f64, range: std::ops::Range<usize>) -> usize {
+    range
+        .min_by(|&i, &j| (arc[i] - s).abs().total_cmp(&(arc[j] - s).abs()))
+        .unwrap_or(0)
+}
+
+/// The unit tangent of a line at its last point (`at_end`) or its first, pointing along the
+/// line: the derivative of the quadratic through the end vertex and the vertices nearest
+/// `window / 2` and `window` of arc length away (second order, one-sided); the chord when
+/// the line has two points.
+fn end_tangent(line: &Fascicle, window: f64, at_end: bool) -> DVec3 {
+    let n = line.points.len();
+    let arc = &line.arc_length;
+    if n < 3 {
+        return (line.points[n - 1] - line.points[0]).normalize_or_zero();
+    }
+    // Distances from the end, increasing, with their vertices.
+    let (i2, i1, i0) = if at_end {
+        let len = arc[n - 1];
+        let i1 = vertex_near(arc, len - 0.5 * window, 1..n - 1);
+        let i0 = vertex_near(arc, len - window, 0..i1);
+        (n - 1, i1, i0)
+    } else {
+        let i1 = vertex_near(arc, 0.5 * window, 1..n - 1);
+        let i0 = vertex_near(arc, window, i1 + 1..n);
+        (0, i1, i0)
+    };
+    let (s0, s1, s2) = (arc[i0], arc[i1], arc[i2]);
+    let (p0, p1, p2) = (line.points[i0], line.points[i1], line.points[i2]);
+    // Derivative at s2 of the quadratic through (s0, p0), (s1, p1), (s2, p2).
+    let d = p0 * ((s2 - s1) / ((s0 - s1) * (s0 - s2)))
+        + p1 * ((s2 - s0) / ((s1 - s0) * (s1 - s2)))
+        + p2 * ((2.0 * s2 - s0 - s1) / ((s2 - s0) * (s2 - s1)));
+    if d.is_finite() {
+        d.normalize_or_zero()
+    } else {
+        (line.points[n - 1] - line.points[0]).normalize_or_zero()
+    }
+}
+
+fn angle_deg(a: DVec3, b: DVec3) -> f64 {
+    a.dot(b).clamp(-1.0, 1.0).acos().to_degrees()
+}
+
+/// Total turning over interior length, and the largest vertex curvature, of a polyline.
+fn curvature(points: &[DVec3]) -> Option<(f64, f64)> {
+    let mut turning = 0.0;
+    let mut weight = 0.0;
+    let mut max = 0.0f64;
+    let segments: Vec<(DVec3, f64)> = points
+        .windows(2)
+        .map(|w| (w[1] - w[0], w[0].distance(w[1])))
+        .filter(|(_, l)| *l > 0.0)
+        .collect();
+    for w in segments.windows(2) {
+        let ((d0, l0), (d1, l1)) = (w[0], w[1]);
+        let theta = angle_deg(d0 / l0, d1 / l1).to_radians();
+        let half = 0.5 * (l0 + l1);
+        turning += theta;
+        weight += half;
+        max = max.max(theta / half);
+    }
+    (weight > 0.0).then(|| (turning / weight, max))
+}
+
+/// Attachment pennation (degrees) of a direction `t` against a normal `n`.
+fn attachment_angle(t: DVec3, n: DVec3) -> f64 {
+    90.0 - angle_deg(t, n).min(angle_deg(t, -n))
+}
+
+/// Distances from `samples` to the nearest polyline of `lines`, over a BVH of runs of
+/// consecutive segments.
+fn coverage(lines: &[&Fascicle], samples: &[DVec3]) -> Option<Coverage> {
+    let total: usize = lines.iter().map(|l| l.points.len()).sum();
+    if total == 0 || samples.is_empty() {
+        return None;
+    }
+    // Runs short enough to stay tight, few enough to keep the tree small.
+    let run = (total / 262_144).max(8);
+    let mut runs: Vec<(u32, u32, u32)> = Vec::new();
+    for (li, l) in lines.iter().enumerate() {
+        let n = l.points.len();
+        let mut start = 0;
+        loop {
+            let end = (start + run).min(n - 1).max(start);
+            runs.push((li as u32, start as u32, end as u32));
+            if end + 1 >= n {
+                break;
+            }
+            start = end;
+        }
+    }
+    let boxes: Vec<Aabb> = runs
+        .iter()
+        .map(|&(l, a, b)| Aabb::from_points(&lines[l as usize].points[a as usize..=b as usize]))
+        .collect();
+    let bvh = Bvh::build(&boxes);
+    let mut distances: Vec<f64> = samples
+        .par_iter()
+        .map(|&p| {
+            let d2 = bvh.nearest(p, f64::INFINITY, |r| {
+                let (l, a, b) = runs[r as usize];
+                let pts = &lines[l as usize].points[a as usize..=b as usize];
+                if pts.len() == 1 {
+                    return pts[0].distance_squared(p);
+                }
+                pts.windows(2)
+                    .map(|w| segment_distance_squared(p, w[0], w[1]))
+                    .fold(f64::INFINITY, f64::min)
+            });
+            d2.map_or(f64::INFINITY, |(_, d)| d.sqrt())
+        })
+        .collect();
+    let mean = distances.iter().sum::<f64>() / distances.len() as f64;
+    distances.sort_by(f64::total_cmp);
+    let rank = ((0.95 * distances.len() as f64).ceil() as usize).clamp(1, distances.len());
+    Some(Coverage {
+        samples: distances.len(),
+        mean,
+        p95: distances[rank - 1],
+        max: *distances.last().unwrap_or(&f64::NAN),
+    })
+}
+
+/// Squared distance from `p` to the segment `ab`.
+pub fn segment_distance_squared(p: DVec3, a: DVec3, b: DVec3) -> f64 {
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    let t = if len2 > 0.0 {
+        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + ab * t).distance_squared(p)
+}
+
+/// Measures `fascicles` traced in `field` (see the module documentation). Errors when the
+/// mesh lacks origin or insertion faces or a line's arrays disagree in length.
+pub fn fascicle_metrics(
+    fascicles: &Fascicles,
+    field: &Field,
+    options: &MetricsOptions,
+) -> Result<FascicleMetrics> {
+    let mesh = &field.mesh;
+    for (i, l) in fascicles.lines.iter().enumerate() {
+        if l.arc_length.len() != l.points.len() || l.potential.len() != l.points.len() {
+            return Err(Error::input(format!(
+                "fascicle {i}: {} points, {} potentials, {} arc lengths",
+                l.points.len(),
+                l.potential.len(),
+                l.arc_length.len()
+            )));
+        }
+    }
+    let origin = Attachment::new(mesh, Label::Origin)
+        .ok_or_else(|| Error::input("the mesh has no origin faces: no line of action"))?;
+    let insertion = Attachment::new(mesh, Label::Insertion)
+        .ok_or_else(|| Error::input("the mesh has no insertion faces: no line of action"))?;
+    let action = (insertion.centroid - origin.centroid).normalize_or_zero();
+    let h = mean_edge_length(mesh);
+    let window = options.end_window_mm.unwrap_or(2.0 * h);
+    let radius = options.attachment_radius_mm.unwrap_or(2.0 * h);
+
+    let complete: Vec<&Fascicle> = fascicles
+        .lines
+        .iter()
+        .filter(|l| l.termination == Termination::ReachedInsertion && l.points.len() >= 2)
+        .collect();
+    let lengths: Vec<f64> = complete.iter().map(|l| l.length()).collect();
+    let pennation: Vec<f64> = complete
+        .iter()
+        .map(|l| {
+            angle_deg(
+                (*l.points.last().unwrap() - l.points[0]).normalize_or_zero(),
+                action,
+            )
+        })
+        .collect();
+    let ends: Vec<(f64, f64)> = complete
+        .par_iter()
+        .map(|l| {
+            let first = l.points[0];
+            let last = *l.points.last().unwrap();
+            let w = window.min(l.length());
+            let t_end = end_tangent(l, w, true);
+            let t_start = end_tangent(l, w, false);
+            (
+                attachment_angle(t_end, insertion.normal_near(last, radius)),
+                attachment_angle(t_start, origin.normal_near(first, radius)),
+            )
+        })
+        .collect();
+    let curvatures: Vec<(f64, f64)> = complete
+        .iter()
+        .filter_map(|l| curvature(&l.points))
+        .collect();
+    let curvature_per_mm = (!curvatures.is_empty()).then(|| Curvature {
+        mean: curvatures.iter().map(|c| c.0).sum::<f64>() / curvatures.len() as f64,
+        max: curvatures.iter().map(|c| c.1).fold(0.0, f64::max),
+    });
+    let volume = mesh.volume();
+    let length_mm = Summary::of(&lengths);
+    let pennation_deg = Summary::of(&pennation);
+    let pcsa_mm2 = match (length_mm, pennation_deg) {
+        (Some(l), Some(p)) if l.mean > 0.0 => Some(volume * p.mean.to_radians().cos() / l.mean),
+        _ => None,
+    };
+    let samples: Vec<DVec3> = volume_samples(
+        mesh,
+        options.coverage_samples,
+        options.random_seed ^ 0xC0FE_57A6_E000_0001,
+    )
+    .into_iter()
+    .map(|(p, _)| p)
+    .collect();
+    let terminations = TerminationCounts::of(fascicles);
+    Ok(FascicleMetrics {
+        seeded: fascicles.lines.len(),
+        reached_insertion: terminations.reached_insertion,
+        terminations,
+        length_mm,
+        curvature_per_mm,
+        pennation_deg,
+        attachment_pennation_deg: AttachmentPennation {
+            insertion: Summary::of(&ends.iter().map(|e| e.0).collect::<Vec<_>>()),
+            origin: Summary::of(&ends.iter().map(|e| e.1).collect::<Vec<_>>()),
+        },
+        line_of_action: action.to_array(),
+        origin_centroid: origin.centroid.to_array(),
+        insertion_centroid: insertion.centroid.to_array(),
+        volume_mm3: volume,
+        pcsa_mm2,
+        coverage_mm: coverage(&complete, &samples),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::progress::Silent;
+    use crate::trace::analytic::{bent_sector, linear_box};
+    use crate::trace::{trace, SeedingMethod, TraceOptions};
+
+    fn traced(field: &Field, n: usize) -> Fascicles {
+        let o = TraceOptions {
+            seeding: SeedingMethod::Area,
+            seeds: n,
+            ..TraceOptions::default()
+        };
+        trace(field, &o, &Silent).unwrap().0
+    }
+
+    #[test]
+    fn box_metrics_match_the_analytic_values() {
+        let field = linear_box(DVec3::new(20.0, 10.0, 100.0), [4, 2, 20]);
+        let f = traced(&field, 200);
+        let m = fascicle_metrics(&f, &field, &MetricsOptions::default()).unwrap();
+        assert_eq!(m.seeded, 200);
+        assert_eq!(m.reached_insertion, 200);
+        let l = m.length_mm.unwrap();
+        assert!((l.mean - 100.0).abs() < 1e-9 && l.sd < 1e-9);
+        assert!((l.min - 100.0).abs() < 1e-9 && (l.max - 100.0).abs() < 1e-9);
+        let p = m.pennation_deg.unwrap();
+        assert!(p.max < 1e-6, "{p:?}");
+        // Straight lines: no curvature.
+        assert!(m.curvature_per_mm.unwrap().max < 1e-9);
+        // The caps meet the fascicles head on: 90 degrees at both attachments.
+        for s in [
+            m.attachment_pennation_deg.insertion,
+            m.attachment_pennation_deg.origin,
+        ] {
+            let s = s.unwrap();
+            assert!((s.min - 90.0).abs() < 1e-6, "{s:?}");
+        }
+        // PCSA of a straight box = its cross-section.
+        assert!(
+            (m.pcsa_mm2.unwrap() - 200.0).abs() < 1e-9,
+            "{:?}",
+            m.pcsa_mm2
+        );
+        assert!((m.volume_mm3 - 20_000.0).abs() < 1e-6);
+        assert!((DVec3::from_array(m.line_of_action) - DVec3::NEG_Z).length() < 1e-12);
+        let c = m.coverage_mm.unwrap();
+        assert_eq!(c.samples, 4096);
+        assert!(c.mean <= c.p95 && c.p95 <= c.max);
+    }
+
+    #[test]
+    fn coverage_distance_falls_as_seeds_increase() {
+        let field = linear_box(DVec3::new(20.0, 20.0, 40.0), [4, 4, 8]);
+        let mut last = f64::INFINITY;
+        for n in [4, 16, 64, 256] {
+            let m =
+                fascicle_metrics(&traced(&field, n), &field, &MetricsOptions::default()).unwrap();
+            let c = m.coverage_mm.unwrap();
+            assert!(c.mean < 0.75 * last, "{n}: {} after {last}", c.mean);
+            last = c.mean;
+        }
+        // 256 straight lines on a 20 x 20 section: spacing 1.25 mm, mean distance well below.
+        assert!(last < 0.6, "{last}");
+    }
+
+    #[test]
+    fn coverage_matches_brute_force_distances() {
+        let field = linear_box(DVec3::new(10.0, 10.0, 20.0), [2, 2, 4]);
+        let f = traced(&field, 9);
+        let lines: Vec<&Fascicle> = f.lines.iter().collect();
+        let samples: Vec<DVec3> = volume_samples(&field.mesh, 300, 1)
+            .into_iter()
+            .map(|s| s.0)
+            .collect();
+        let c = coverage(&lines, &samples).unwrap();
+        let mut brute: Vec<f64> = samples
+            .iter()
+            .map(|&p| {
+                lines
+                    .iter()
+                    .flat_map(|l| l.points.windows(2))
+                    .map(|w| segment_distance_squared(p, w[0], w[1]).sqrt())
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .collect();
+        let mean = brute.iter().sum::<f64>() / brute.len() as f64;
+        brute.sort_by(f64::total_cmp);
+        assert!((c.mean - mean).abs() < 1e-12);
+        assert_eq!(c.p95, brute[284]);
+        assert_eq!(c.max, brute[299]);
+    }
+
+    #[test]
+    fn circular_fascicles_have_curvature_one_over_radius() {
+        let (r0, r1, angle) = (40.0, 60.0, 1.5);
+        let field = bent_sector([r0, r1], angle, 10.0, [4, 40, 2]);
+        let f = traced(&field, 100);
+        let m = fascicle_metrics(&f, &field, &MetricsOptions::default()).unwrap();
+        let mean_inverse_radius: f64 = f
+            .lines
+            .iter()
+            .map(|l| 1.0 / l.points[0].truncate().length())
+            .sum::<f64>()
+            / 100.0;
+        let c = m.curvature_per_mm.unwrap();
+        assert!(
+            (c.mean - mean_inverse_radius).abs() < 0.01 * mean_inverse_radius,
+            "{c:?}"
+        );
+        // Line of action: the chord of the sector's centre line; pennation of each fascicle
+        // is near zero since every chord is parallel to it.
+        assert!(m.pennation_deg.unwrap().max < 1.0, "{:?}", m.pennation_deg);
+        let insertion = m.attachment_pennation_deg.insertion.unwrap();
+        assert!(insertion.min > 89.0, "{insertion:?}");
+    }
+
+    #[test]
+    fn oblique_fascicles_have_the_analytic_pennation() {
+        // Fibres at 20 degrees from the vertical in x-z, origin on the left half of the top of a
+        // 40 x 10 x 20 box, insertion the whole bottom: no fibre touches a side wall.
+        use crate::trace::analytic::field_from_function;
+        use crate::volume::structured::box_mesh;
+        let alpha = 20f64.to_radians();
+        let mesh = box_mesh(DVec3::ZERO, DVec3::new(40.0, 10.0, 20.0), [16, 4, 8], |c| {
+            if c.z > 20.0 - 1e-9 && c.x < 20.0 {
+                Label::Origin
+            } else if c.z < 1e-9 {
+                Label::Insertion
+            } else {
+                Label::Free
+            }
+        });
+        let g = DVec3::new(-alpha.sin(), 0.0, alpha.cos()) / 20.0;
+        let field = field_from_function(mesh, |p| p.dot(g), |_| g);
+        let f = traced(&field, 100);
+        let m = fascicle_metrics(&f, &field, &MetricsOptions::default()).unwrap();
+        assert_eq!(m.reached_insertion, 100);
+        // Line of action (10, 5, 20) -> (20, 5, 0): atan(1/2) from the vertical.
+        let expected = 0.5f64.atan().to_degrees() - 20.0;
+        let p = m.pennation_deg.unwrap();
+        assert!(
+            (p.mean - expected).abs() < 1e-6 && p.sd < 1e-6,
+            "{p:?} vs {expected}"
+        );
+        for s in [
+            m.attachment_pennation_deg.insertion,
+            m.attachment_pennation_deg.origin,
+        ] {
+            let s = s.unwrap();
+            assert!(
+                (s.min - 70.0).abs() < 1e-6 && (s.max - 70.0).abs() < 1e-6,
+                "{s:?}"
+            );
+        }
+        let l = m.length_mm.unwrap();
+        assert!((l.mean - 20.0 / alpha.cos()).abs() < 1e-9, "{l:?}");
+        let cos = expected.to_radians().cos();
+        assert!((m.pcsa_mm2.unwrap() - 8000.0 * cos / l.mean).abs() < 1e-6);
+    }
+
+    #[test]
+    fn empty_fascicles_give_empty_summaries() {
+        let field = linear_box(DVec3::new(10.0, 10.0, 20.0), [2, 2, 4]);
+        let m =
+            fascicle_metrics(&Fascicles::default(), &field, &MetricsOptions::default()).unwrap();
+        assert_eq!(m.seeded, 0);
+        assert!(m.length_mm.is_none() && m.pcsa_mm2.is_none() && m.coverage_mm.is_none());
+        let json = serde_json::to_string(&m).unwrap();
+        assert!(json.contains("\"length_mm\":null"), "{json}");
+        let bad = Fascicles {
+            lines: vec![Fascicle {
+                points: vec![DVec3::ZERO; 2],
+                potential: vec![1.0],
+                arc_length: vec![0.0, 0.0],
+                termination: Termination::ReachedInsertion,
+            }],
+        };
+        let msg = fascicle_metrics(&bad, &field, &MetricsOptions::default())
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("fascicle 0"), "{msg}");
+    }
+}

@@ -20,7 +20,7 @@ pub mod tracer;
 use glam::DVec3;
 use serde::Serialize;
 
-// METRICS
+pub use metrics::{fascicle_metrics, FascicleMetrics, MetricsOptions};
 pub use options::{parse_grid, SeedingMethod, TraceOptions};
 pub use tracer::{trace, TraceReport};
 

@@ -42,6 +42,8 @@ pub struct Seed {
     pub tet: u32,
     /// True for a volume seed (traced upstream and downstream).
     pub interior: bool,
+    /// Outward unit normal of the origin face of a surface seed (zero for volume seeds).
+    pub normal: DVec3,
 }
 
 /// Fraction of the tet height over an origin face by which surface seeds move inward.
@@ -113,6 +115,7 @@ fn surface_seed(locator: &Locator, face: &OriginFace, point: DVec3) -> Seed {
                 start,
                 tet: hit.tet,
                 interior: false,
+                normal: face.normal,
             };
         }
     }
@@ -121,6 +124,7 @@ fn surface_seed(locator: &Locator, face: &OriginFace, point: DVec3) -> Seed {
         start: point,
         tet: face.tet,
         interior: false,
+        normal: face.normal,
     }
 }
 
@@ -294,6 +298,7 @@ pub fn volume_seeds(locator: &Locator, n: usize, stream: u64) -> Vec<Seed> {
             start: point,
             tet,
             interior: true,
+            normal: DVec3::ZERO,
         })
         .collect()
 }

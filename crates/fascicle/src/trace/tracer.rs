@@ -184,6 +184,23 @@ fn arc_lengths(points: &[DVec3]) -> Vec<f64> {
     out
 }
 
+/// Where the streamline through a surface seed's start meets the plane of its origin face,
+/// going upstream along the field's tangent at the start: the seed point corrected for the
+/// small inward offset of the start, so the line begins exactly on its streamline. The seed
+/// point itself when the field runs (nearly) parallel to the face.
+fn origin_point(integrator: &Integrator, seed: &Seed) -> DVec3 {
+    let (g, _) = integrator.gradient_at(seed.start, seed.tet);
+    let up = g.normalize_or_zero();
+    let offset = seed.normal.dot(seed.point - seed.start);
+    let rate = seed.normal.dot(up);
+    let t = offset / rate;
+    if rate > 0.1 && t.is_finite() && t >= 0.0 {
+        seed.start + up * t
+    } else {
+        seed.point
+    }
+}
+
 /// Traces the fascicle of one seed: downstream from a surface seed, with the seed itself as
 /// first point; both ways from a volume seed, joined into one line from the origin side.
 fn trace_seed(integrator: &Integrator, seed: &Seed) -> (Fascicle, StepStats) {
@@ -208,8 +225,8 @@ fn trace_seed(integrator: &Integrator, seed: &Seed) -> (Fascicle, StepStats) {
             termination,
             stats,
         } = down;
-        points[0] = seed.point;
-        potential[0] = integrator.potential_at(seed.point, seed.tet);
+        points[0] = origin_point(integrator, seed);
+        potential[0] = integrator.potential_at(points[0], seed.tet);
         (points, potential, termination, stats)
     };
     let arc_length = arc_lengths(&points);
