@@ -1,4 +1,15 @@
 //! Outputs for other tools: Gmsh geo/pos, ParaView vtp, csv, FE fiber files, tubes, printing
 //! sets and glTF.
 
+pub mod fascicles_csv;
+pub mod fascicles_vtp;
 pub mod pos;
+pub mod streamlines_geo;
+pub mod streamlines_pos;
+
+pub use fascicles_csv::{write_fascicles_csv, write_fascicles_csv_file};
+pub use fascicles_vtp::{fascicles_dataset, read_fascicles_vtp, write_fascicles_vtp};
+pub use streamlines_geo::{
+    write_streamlines_geo, write_streamlines_geo_file, GeoCurve, GeoOptions,
+};
+pub use streamlines_pos::{write_streamlines_pos, write_streamlines_pos_file};

@@ -1,0 +1,74 @@
+//! `streamlines.pos`: the fascicles as a Gmsh post-processing view, one scalar line (`SL`)
+//! per polyline segment carrying the potential at its ends, as Gmsh's own streamline plugin
+//! shows them. O(points).
+
+use std::io::{self, Write};
+use std::path::Path;
+
+use super::pos::{write_view, PosElement};
+use crate::error::Result;
+use crate::io::write_atomic;
+use crate::trace::Fascicles;
+
+/// Writes the view `streamlines` of `fascicles` (see the module documentation).
+pub fn write_streamlines_pos(w: &mut dyn Write, fascicles: &Fascicles) -> io::Result<()> {
+    let elements = fascicles.lines.iter().flat_map(|l| {
+        l.points
+            .windows(2)
+            .zip(l.potential.windows(2))
+            .map(|(p, u)| PosElement::ScalarLine {
+                ends: [p[0], p[1]],
+                values: [u[0], u[1]],
+            })
+    });
+    write_view(w, "streamlines", elements)
+}
+
+/// Writes `streamlines.pos` to `path` atomically.
+pub fn write_streamlines_pos_file(path: &Path, fascicles: &Fascicles) -> Result<()> {
+    write_atomic(path, |w| write_streamlines_pos(w, fascicles))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::export::streamlines_geo::tests::sample;
+
+    #[test]
+    fn view_has_one_scalar_line_per_segment() {
+        let f = sample();
+        let mut out = Vec::new();
+        write_streamlines_pos(&mut out, &f).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], "View \"streamlines\" {");
+        assert_eq!(*lines.last().unwrap(), "};");
+        let segments: usize = f
+            .lines
+            .iter()
+            .map(|l| l.points.len().saturating_sub(1))
+            .sum();
+        let sl: Vec<&&str> = lines.iter().filter(|l| l.starts_with("SL(")).collect();
+        assert_eq!(sl.len(), segments);
+        for l in sl {
+            let coords = &l[3..l.find(')').unwrap()];
+            let values = &l[l.find('{').unwrap() + 1..l.find('}').unwrap()];
+            assert_eq!(
+                coords
+                    .split(',')
+                    .map(|x| x.parse::<f64>().unwrap())
+                    .collect::<Vec<_>>()
+                    .len(),
+                6
+            );
+            assert_eq!(
+                values
+                    .split(',')
+                    .map(|x| x.parse::<f64>().unwrap())
+                    .collect::<Vec<_>>()
+                    .len(),
+                2
+            );
+        }
+    }
+}
