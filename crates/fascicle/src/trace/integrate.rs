@@ -11,8 +11,10 @@
 //! `0.9 (tol/err)^(1/5)` rule (Hairer, Nørsett & Wanner, *Solving ODEs I*, II.4).
 //!
 //! Stage points that fall just outside the mesh use the linear extension of the boundary tet
-//! where the point walk stopped, so steps near the boundary stay well defined. Every accepted
-//! step is then followed as a straight chord through the tets ([`Locator::walk_segment`]):
+//! where the point walk stopped, so steps near the boundary stay well defined. A step whose
+//! stages were all inside the mesh is inside; any other accepted step is followed as a
+//! straight chord through the tets ([`Locator::walk_segment`]), and, when the chord leaves
+//! the mesh, as eight chords along its cubic Hermite curve:
 //! - a chord that leaves through a face of the target attachment ends the line there, at the
 //!   point where the step's cubic Hermite curve crosses the face's plane (found by bisection):
 //!   lines end exactly on the insertion;
@@ -33,6 +35,7 @@ use glam::DVec3;
 
 use super::locate::{Locator, SegmentEnd};
 use super::Termination;
+use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::surface::Label;
 
@@ -149,6 +152,10 @@ struct Trial {
     end: DVec3,
     error: f64,
     k7: DVec3,
+    /// The tet holding `end` (when `inside`).
+    end_tet: u32,
+    /// True when every stage point and the end were inside the mesh.
+    inside: bool,
 }
 
 /// The cubic Hermite curve of a step from `y0` to `y1` with end velocities `f0`, `f1` and
@@ -174,23 +181,46 @@ impl Hermite {
     }
 
     /// The parameter in `[lo, hi]` where the curve crosses the plane through `q` with normal
-    /// `n` from the inside (`n·(y-q) <= 0`) to the outside, by bisection; `fallback` when the
-    /// ends do not bracket a crossing.
+    /// `n` from the inside (`n·(y-q) <= 0`) to the outside, by the Illinois variant of
+    /// regula falsi (the distance to the plane is a cubic in the parameter: a few iterations
+    /// reach rounding level); `fallback` when the ends do not bracket a crossing.
     fn crossing(&self, n: DVec3, q: DVec3, lo: f64, hi: f64, fallback: f64) -> f64 {
         let side = |t: f64| n.dot(self.at(t) - q);
-        if !(side(lo) <= 0.0 && side(hi) > 0.0) {
+        let (mut a, mut b) = (lo, hi);
+        let (mut fa, mut fb) = (side(a), side(b));
+        if !(fa <= 0.0 && fb > 0.0) {
             return fallback;
         }
-        let (mut lo, mut hi) = (lo, hi);
-        for _ in 0..60 {
-            let mid = 0.5 * (lo + hi);
-            if side(mid) > 0.0 {
-                hi = mid;
+        let mut kept = 0i8;
+        for _ in 0..100 {
+            let c = (a * fb - b * fa) / (fb - fa);
+            if !(c > a && c < b) || b - a <= 1e-15 {
+                break;
+            }
+            let fc = side(c);
+            if fc > 0.0 {
+                (b, fb) = (c, fc);
+                if kept == -1 {
+                    fa *= 0.5;
+                }
+                kept = -1;
             } else {
-                lo = mid;
+                (a, fa) = (c, fc);
+                if kept == 1 {
+                    fb *= 0.5;
+                }
+                kept = 1;
+            }
+            if fc == 0.0 {
+                return c;
             }
         }
-        0.5 * (lo + hi)
+        // The bracket end nearer the plane (the scaled values are not the true ones).
+        if side(a).abs() < side(b).abs() {
+            a
+        } else {
+            b
+        }
     }
 }
 
@@ -238,9 +268,13 @@ struct Samples {
 
 impl Samples {
     fn new(start: DVec3, potential: f64, max_segment: f64) -> Self {
+        let mut points = Vec::with_capacity(64);
+        let mut values = Vec::with_capacity(64);
+        points.push(start);
+        values.push(potential);
         Samples {
-            points: vec![start],
-            potential: vec![potential],
+            points,
+            potential: values,
             spacing: max_segment * (1.0 - 1e-3),
             merge: max_segment * 1e-3,
             next: max_segment * (1.0 - 1e-3),
@@ -250,19 +284,34 @@ impl Samples {
 
 impl<'a> Integrator<'a> {
     /// An integrator over `field`, locating points with `locator` (built on `field.mesh`).
-    pub fn new(field: &'a Field, locator: &'a Locator<'a>, control: StepControl) -> Self {
+    /// Errors when the field's potential or gradient do not have one value per node, or the
+    /// locator belongs to a mesh of another size.
+    pub fn new(field: &'a Field, locator: &'a Locator<'a>, control: StepControl) -> Result<Self> {
+        let n = field.mesh.nodes.len();
+        if field.potential.len() != n || field.gradient.len() != n {
+            return Err(Error::input(format!(
+                "the field has {} potential and {} gradient values for {n} nodes",
+                field.potential.len(),
+                field.gradient.len()
+            )));
+        }
+        if locator.mesh.tets.len() != field.mesh.tets.len() || locator.mesh.nodes.len() != n {
+            return Err(Error::input(
+                "the point locator was built on another mesh than the field's",
+            ));
+        }
         let largest = field
             .gradient
             .iter()
             .map(|g| g.length())
             .filter(|x| x.is_finite())
             .fold(0.0, f64::max);
-        Integrator {
+        Ok(Integrator {
             field,
             locator,
             control,
             gradient_floor: largest * 1e-10,
-        }
+        })
     }
 
     /// The step control in use.
@@ -283,42 +332,64 @@ impl<'a> Integrator<'a> {
 
     /// The P1 potential at `p`, located from tet `hint` (extrapolated outside the mesh).
     pub fn potential_at(&self, p: DVec3, hint: u32) -> f64 {
-        let hit = self.locator.locate(p, hint);
-        let tet = self.field.mesh.tets[hit.tet as usize];
-        (0..4)
-            .map(|i| self.field.potential[tet[i] as usize] * hit.bary[i])
-            .sum()
+        self.potential_hit(p, hint).0
     }
 
-    /// The unit fiber direction at `p` for direction `sign`, or `None` where the field
-    /// vanishes.
-    fn velocity(&self, p: DVec3, hint: u32, sign: f64) -> Option<DVec3> {
-        let (g, _) = self.gradient_at(p, hint);
+    /// The P1 potential at `p` and the tet used.
+    fn potential_hit(&self, p: DVec3, hint: u32) -> (f64, u32) {
+        let hit = self.locator.locate(p, hint);
+        let tet = self.field.mesh.tets[hit.tet as usize];
+        let u = (0..4)
+            .map(|i| self.field.potential[tet[i] as usize] * hit.bary[i])
+            .sum();
+        (u, hit.tet)
+    }
+
+    /// The unit fiber direction at `p` for direction `sign`, located from tet `hint`, with
+    /// the tet used and whether `p` is inside it; `None` where the field vanishes.
+    fn velocity(&self, p: DVec3, hint: u32, sign: f64) -> Option<(DVec3, u32, bool)> {
+        let hit = self.locator.locate(p, hint);
+        let tet = self.field.mesh.tets[hit.tet as usize];
+        let g: DVec3 = (0..4)
+            .map(|i| self.field.gradient[tet[i] as usize] * hit.bary[i])
+            .sum();
         let len = g.length();
-        (len > self.gradient_floor && len.is_finite()).then(|| g * (sign / len))
+        (len > self.gradient_floor && len.is_finite())
+            .then(|| (g * (sign / len), hit.tet, hit.inside))
     }
 
     /// One Dormand–Prince step of length `h` from `x` (in tet `tet`) with `k1` the velocity
-    /// at `x`; `None` when the field vanishes at a stage.
+    /// at `x`; `None` when the field vanishes at a stage. Each stage is located from the tet
+    /// of the one before.
     fn step(&self, x: DVec3, tet: u32, k1: DVec3, h: f64, sign: f64) -> Option<Trial> {
-        let v = |p: DVec3| self.velocity(p, tet, sign);
-        let k2 = v(x + k1 * (h * A21))?;
-        let k3 = v(x + (k1 * A31 + k2 * A32) * h)?;
-        let k4 = v(x + (k1 * A41 + k2 * A42 + k3 * A43) * h)?;
-        let k5 = v(x + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h)?;
-        let k6 = v(x + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h)?;
+        let (k2, t2, i2) = self.velocity(x + k1 * (h * A21), tet, sign)?;
+        let (k3, t3, i3) = self.velocity(x + (k1 * A31 + k2 * A32) * h, t2, sign)?;
+        let (k4, t4, i4) = self.velocity(x + (k1 * A41 + k2 * A42 + k3 * A43) * h, t3, sign)?;
+        let p5 = x + (k1 * A51 + k2 * A52 + k3 * A53 + k4 * A54) * h;
+        let (k5, t5, i5) = self.velocity(p5, t4, sign)?;
+        let p6 = x + (k1 * A61 + k2 * A62 + k3 * A63 + k4 * A64 + k5 * A65) * h;
+        let (k6, t6, i6) = self.velocity(p6, t5, sign)?;
         let end = x + (k1 * B1 + k3 * B3 + k4 * B4 + k5 * B5 + k6 * B6) * h;
-        let k7 = v(end)?;
+        let (k7, end_tet, i7) = self.velocity(end, t6, sign)?;
         let error = ((k1 * E1 + k3 * E3 + k4 * E4 + k5 * E5 + k6 * E6 + k7 * E7) * h).length();
-        Some(Trial { end, error, k7 })
+        Some(Trial {
+            end,
+            error,
+            k7,
+            end_tet,
+            inside: i2 && i3 && i4 && i5 && i6 && i7,
+        })
     }
 
     /// Adds the samples of a step's curve with arc length below `s0 + h * until`.
     fn sample_curve(&self, out: &mut Samples, curve: &Hermite, s0: f64, until: f64, tet: u32) {
         let end = s0 + curve.h * until;
+        let mut hint = tet;
         while out.next < end {
             let p = curve.at((out.next - s0) / curve.h);
-            out.potential.push(self.potential_at(p, tet));
+            let (u, t) = self.potential_hit(p, hint);
+            hint = t;
+            out.potential.push(u);
             out.points.push(p);
             out.next += out.spacing;
         }
@@ -447,7 +518,7 @@ impl<'a> Integrator<'a> {
         let mut stats = StepStats::default();
         let mut out = Samples::new(start, self.potential_at(start, start_tet), c.max_segment);
         let (mut x, mut tet, mut s) = (start, start_tet, 0.0f64);
-        let Some(mut k1) = self.velocity(x, tet, sign) else {
+        let Some((mut k1, _, _)) = self.velocity(x, tet, sign) else {
             return self.finish(out, x, tet, Termination::Stalled, stats);
         };
         let mut h = (0.5 * self.locator.edge_length).clamp(c.min_step, c.max_step);
@@ -484,11 +555,15 @@ impl<'a> Integrator<'a> {
                 f1: trial.k7,
                 h,
             };
-            // The chord decides in the common case; only a chord that leaves the mesh makes
-            // the curve be followed closely.
-            let end = match self.locator.walk_segment(tet, x, trial.end) {
-                SegmentEnd::Inside { tet } => CurveEnd::Inside { tet },
-                SegmentEnd::Crossed { .. } => self.walk_curve(&curve, tet),
+            // Away from the boundary every stage was inside: the step is. Otherwise the chord
+            // decides, and a chord that leaves the mesh makes the curve be followed closely.
+            let end = if trial.inside {
+                CurveEnd::Inside { tet: trial.end_tet }
+            } else {
+                match self.locator.walk_segment(tet, x, trial.end) {
+                    SegmentEnd::Inside { tet } => CurveEnd::Inside { tet },
+                    SegmentEnd::Crossed { .. } => self.walk_curve(&curve, tet),
+                }
             };
             match end {
                 CurveEnd::Inside { tet: next_tet } => {
@@ -571,7 +646,7 @@ impl<'a> Integrator<'a> {
                     } else {
                         0
                     };
-                    let Some(v) = self.velocity(next, next_tet, sign) else {
+                    let Some((v, _, _)) = self.velocity(next, next_tet, sign) else {
                         return self.finish(out, next, next_tet, Termination::Stalled, stats);
                     };
                     if idle > MAX_IDLE {

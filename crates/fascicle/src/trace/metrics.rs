@@ -23,9 +23,13 @@
 //!   tet volume to the nearest complete fascicle polyline: mean, 95th percentile (nearest
 //!   rank) and maximum. Lower is better covered; it falls as seeds are added.
 //!
-//! Cost: O(points) for the per-line measures; coverage O((segments + samples) log segments)
-//! with a BVH over runs of consecutive segments. Every reduction runs in a fixed order:
-//! the same metrics for any thread count.
+//! Cost: O(points) for the per-line measures. Coverage measures an even subset of at most
+//! 2000 fascicles exactly (a BVH over their segments), then streams the segments of the
+//! others through a BVH over the sample points, pruned by the distances found so far:
+//! O(segments log samples). Every reduction is exact or runs in a fixed order: the same
+//! metrics for any thread count.
+
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -40,15 +44,17 @@ use crate::geom::{triangle, Aabb, Bvh};
 use crate::surface::Label;
 use crate::volume::TetMesh;
 
-/// Options of [`fascicle_metrics`]; `None` lengths default to twice the mesh's mean edge.
+/// Options of [`fascicle_metrics`]; `None` lengths default to multiples of the mesh's mean
+/// edge `h`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct MetricsOptions {
     /// Number of interior points for the coverage distances.
     pub coverage_samples: usize,
-    /// Arc length over which a fascicle's end direction is taken, mm.
+    /// Arc length over which a fascicle's end direction is taken, mm (default `2 h`).
     pub end_window_mm: Option<f64>,
-    /// Radius around a fascicle's end within which attachment normals are averaged, mm.
+    /// Radius around a fascicle's end within which attachment normals are averaged, mm
+    /// (default `h`).
     pub attachment_radius_mm: Option<f64>,
     /// Seed of the coverage sample points.
     pub random_seed: u64,
@@ -250,23 +256,27 @@ fn angle_deg(a: DVec3, b: DVec3) -> f64 {
     a.dot(b).clamp(-1.0, 1.0).acos().to_degrees()
 }
 
-/// Total turning over interior length, and the largest vertex curvature, of a polyline.
+/// Total turning over interior length, and the largest vertex curvature, of a polyline
+/// (zero-length segments skipped).
 fn curvature(points: &[DVec3]) -> Option<(f64, f64)> {
     let mut turning = 0.0;
     let mut weight = 0.0;
     let mut max = 0.0f64;
-    let segments: Vec<(DVec3, f64)> = points
-        .windows(2)
-        .map(|w| (w[1] - w[0], w[0].distance(w[1])))
-        .filter(|(_, l)| *l > 0.0)
-        .collect();
-    for w in segments.windows(2) {
-        let ((d0, l0), (d1, l1)) = (w[0], w[1]);
-        let theta = angle_deg(d0 / l0, d1 / l1).to_radians();
-        let half = 0.5 * (l0 + l1);
-        turning += theta;
-        weight += half;
-        max = max.max(theta / half);
+    let mut previous: Option<(DVec3, f64)> = None;
+    for w in points.windows(2) {
+        let l1 = w[0].distance(w[1]);
+        if l1 <= 0.0 {
+            continue;
+        }
+        let d1 = (w[1] - w[0]) / l1;
+        if let Some((d0, l0)) = previous {
+            let theta = d0.dot(d1).clamp(-1.0, 1.0).acos();
+            let half = 0.5 * (l0 + l1);
+            turning += theta;
+            weight += half;
+            max = max.max(theta / half);
+        }
+        previous = Some((d1, l1));
     }
     (weight > 0.0).then(|| (turning / weight, max))
 }
@@ -276,23 +286,27 @@ fn attachment_angle(t: DVec3, n: DVec3) -> f64 {
     90.0 - angle_deg(t, n).min(angle_deg(t, -n))
 }
 
-/// Distances from `samples` to the nearest polyline of `lines`, over a BVH of runs of
-/// consecutive segments.
-fn coverage(lines: &[&Fascicle], samples: &[DVec3]) -> Option<Coverage> {
-    let total: usize = lines.iter().map(|l| l.points.len()).sum();
-    if total == 0 || samples.is_empty() {
-        return None;
-    }
-    // Runs short enough to stay tight, few enough to keep the tree small.
-    let run = (total / 262_144).max(8);
+/// Segments per BVH primitive of the direct coverage query: short runs keep the boxes of
+/// curved lines tight.
+const COVERAGE_RUN: usize = 2;
+
+/// Segments per descent of the sample tree when refining.
+const REFINE_RUN: usize = 8;
+
+/// At most this many lines are measured directly; the rest refine the bounds they give.
+const COVERAGE_DIRECT_LINES: usize = 2000;
+
+/// Squared distances from `samples` to the nearest polyline of `lines`, over a BVH of runs
+/// of [`COVERAGE_RUN`] consecutive segments. O((segments + samples) log segments).
+fn nearest_squared(lines: &[&Fascicle], samples: &[DVec3]) -> Vec<f64> {
     let mut runs: Vec<(u32, u32, u32)> = Vec::new();
     for (li, l) in lines.iter().enumerate() {
         let n = l.points.len();
         let mut start = 0;
-        loop {
-            let end = (start + run).min(n - 1).max(start);
+        while start + 1 < n || (n == 1 && start == 0) {
+            let end = (start + COVERAGE_RUN).min(n - 1);
             runs.push((li as u32, start as u32, end as u32));
-            if end + 1 >= n {
+            if end == start {
                 break;
             }
             start = end;
@@ -303,10 +317,10 @@ fn coverage(lines: &[&Fascicle], samples: &[DVec3]) -> Option<Coverage> {
         .map(|&(l, a, b)| Aabb::from_points(&lines[l as usize].points[a as usize..=b as usize]))
         .collect();
     let bvh = Bvh::build(&boxes);
-    let mut distances: Vec<f64> = samples
+    samples
         .par_iter()
         .map(|&p| {
-            let d2 = bvh.nearest(p, f64::INFINITY, |r| {
+            bvh.nearest(p, f64::INFINITY, |r| {
                 let (l, a, b) = runs[r as usize];
                 let pts = &lines[l as usize].points[a as usize..=b as usize];
                 if pts.len() == 1 {
@@ -315,10 +329,98 @@ fn coverage(lines: &[&Fascicle], samples: &[DVec3]) -> Option<Coverage> {
                 pts.windows(2)
                     .map(|w| segment_distance_squared(p, w[0], w[1]))
                     .fold(f64::INFINITY, f64::min)
-            });
-            d2.map_or(f64::INFINITY, |(_, d)| d.sqrt())
+            })
+            .map_or(f64::INFINITY, |(_, d)| d)
         })
-        .collect();
+        .collect()
+}
+
+/// Squared distance between two boxes (0 when they overlap).
+fn box_distance_squared(a: &Aabb, b: &Aabb) -> f64 {
+    let gap = (a.min - b.max).max(b.min - a.max).max(DVec3::ZERO);
+    gap.length_squared()
+}
+
+/// Lowers the squared distances `best` of `samples` with every segment of `lines`: each
+/// segment descends a BVH over the samples, pruned where a node's box is farther than the
+/// largest bound below it. The bounds only fall (an exact atomic minimum), so the result is
+/// the true minimum whatever the order of the segments. O(segments x log samples) when the
+/// bounds are tight.
+fn refine_nearest(lines: &[&Fascicle], samples: &[DVec3], best: &mut [f64]) {
+    let boxes: Vec<Aabb> = samples.iter().map(|&p| Aabb { min: p, max: p }).collect();
+    let tree = Bvh::build(&boxes);
+    // The largest bound in each subtree; children follow their parent in `nodes`.
+    let mut node_max = vec![0.0f64; tree.nodes.len()];
+    for n in (0..tree.nodes.len()).rev() {
+        let node = &tree.nodes[n];
+        node_max[n] = if node.is_leaf() {
+            tree.leaf_primitives(node)
+                .iter()
+                .map(|&i| best[i as usize])
+                .fold(0.0, f64::max)
+        } else {
+            node_max[n + 1].max(node_max[node.index as usize])
+        };
+    }
+    let bounds: Vec<AtomicU64> = best.iter().map(|d| AtomicU64::new(d.to_bits())).collect();
+    let bound = |i: u32| f64::from_bits(bounds[i as usize].load(Ordering::Relaxed));
+    lines.par_iter().for_each(|l| {
+        let mut stack: Vec<u32> = Vec::with_capacity(64);
+        // Runs of segments share one descent; their segments are measured in the leaves.
+        for run in l.points.windows(2).collect::<Vec<_>>().chunks(REFINE_RUN) {
+            let run_box = run
+                .iter()
+                .fold(Aabb::empty(), |b, w| b.union(Aabb::from_points(*w)));
+            stack.push(0);
+            while let Some(n) = stack.pop() {
+                let node = &tree.nodes[n as usize];
+                if box_distance_squared(&node.bbox, &run_box) >= node_max[n as usize] {
+                    continue;
+                }
+                if !node.is_leaf() {
+                    stack.push(node.index);
+                    stack.push(n + 1);
+                    continue;
+                }
+                for &i in tree.leaf_primitives(node) {
+                    let p = samples[i as usize];
+                    if run_box.distance_squared(p) >= bound(i) {
+                        continue;
+                    }
+                    let d = run
+                        .iter()
+                        .map(|w| segment_distance_squared(p, w[0], w[1]))
+                        .fold(f64::INFINITY, f64::min);
+                    // Non-negative floats order like their bits.
+                    bounds[i as usize].fetch_min(d.to_bits(), Ordering::Relaxed);
+                }
+            }
+        }
+    });
+    for (b, a) in best.iter_mut().zip(&bounds) {
+        *b = f64::from_bits(a.load(Ordering::Relaxed));
+    }
+}
+
+/// Distances from `samples` to the nearest polyline of `lines`: exact distances to an even
+/// subset of at most [`COVERAGE_DIRECT_LINES`] lines, lowered by the segments of the others.
+fn coverage(lines: &[&Fascicle], samples: &[DVec3]) -> Option<Coverage> {
+    if lines.iter().all(|l| l.points.is_empty()) || samples.is_empty() {
+        return None;
+    }
+    let stride = lines.len().div_ceil(COVERAGE_DIRECT_LINES).max(1);
+    let direct: Vec<&Fascicle> = lines.iter().step_by(stride).copied().collect();
+    let mut best = nearest_squared(&direct, samples);
+    if stride > 1 {
+        let rest: Vec<&Fascicle> = lines
+            .iter()
+            .enumerate()
+            .filter(|(i, _)| i % stride != 0)
+            .map(|(_, l)| *l)
+            .collect();
+        refine_nearest(&rest, samples, &mut best);
+    }
+    let mut distances: Vec<f64> = best.iter().map(|d| d.sqrt()).collect();
     let mean = distances.iter().sum::<f64>() / distances.len() as f64;
     distances.sort_by(f64::total_cmp);
     let rank = ((0.95 * distances.len() as f64).ceil() as usize).clamp(1, distances.len());
@@ -343,13 +445,15 @@ pub fn segment_distance_squared(p: DVec3, a: DVec3, b: DVec3) -> f64 {
 }
 
 /// Measures `fascicles` traced in `field` (see the module documentation). Errors when the
-/// mesh lacks origin or insertion faces or a line's arrays disagree in length.
+/// mesh is invalid or lacks origin or insertion faces, or a line's arrays disagree in length.
 pub fn fascicle_metrics(
     fascicles: &Fascicles,
     field: &Field,
     options: &MetricsOptions,
 ) -> Result<FascicleMetrics> {
     let mesh = &field.mesh;
+    mesh.validate()
+        .map_err(|e| Error::input(format!("the field's mesh is invalid: {e}")))?;
     for (i, l) in fascicles.lines.iter().enumerate() {
         if l.arc_length.len() != l.points.len() || l.potential.len() != l.points.len() {
             return Err(Error::input(format!(
@@ -366,8 +470,17 @@ pub fn fascicle_metrics(
         .ok_or_else(|| Error::input("the mesh has no insertion faces: no line of action"))?;
     let action = (insertion.centroid - origin.centroid).normalize_or_zero();
     let h = mean_edge_length(mesh);
-    let window = options.end_window_mm.unwrap_or(2.0 * h);
-    let radius = options.attachment_radius_mm.unwrap_or(2.0 * h);
+    let positive = |v: Option<f64>, default: f64, name: &str| -> Result<f64> {
+        match v {
+            None => Ok(default),
+            Some(x) if x.is_finite() && x > 0.0 => Ok(x),
+            Some(x) => Err(Error::input(format!(
+                "the {name} must be a positive length in mm, got {x}"
+            ))),
+        }
+    };
+    let window = positive(options.end_window_mm, 2.0 * h, "end window")?;
+    let radius = positive(options.attachment_radius_mm, h, "attachment radius")?;
 
     let complete: Vec<&Fascicle> = fascicles
         .lines
@@ -536,6 +649,26 @@ mod tests {
     }
 
     #[test]
+    fn refined_coverage_matches_direct_distances() {
+        // More lines than the direct subset: the refinement must give the exact minimum.
+        let field = linear_box(DVec3::new(20.0, 20.0, 10.0), [4, 4, 2]);
+        let f = traced(&field, 4500);
+        let lines: Vec<&Fascicle> = f.lines.iter().collect();
+        let samples: Vec<DVec3> = volume_samples(&field.mesh, 500, 3)
+            .into_iter()
+            .map(|s| s.0)
+            .collect();
+        let direct = nearest_squared(&lines, &samples);
+        let c = coverage(&lines, &samples).unwrap();
+        let mut d: Vec<f64> = direct.iter().map(|x| x.sqrt()).collect();
+        let mean = d.iter().sum::<f64>() / d.len() as f64;
+        d.sort_by(f64::total_cmp);
+        assert_eq!(c.max, d[499]);
+        assert_eq!(c.p95, d[474]);
+        assert!((c.mean - mean).abs() < 1e-15);
+    }
+
+    #[test]
     fn circular_fascicles_have_curvature_one_over_radius() {
         let (r0, r1, angle) = (40.0, 60.0, 1.5);
         let field = bent_sector([r0, r1], angle, 10.0, [4, 40, 2]);
@@ -624,5 +757,13 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(msg.contains("fascicle 0"), "{msg}");
+        let o = MetricsOptions {
+            end_window_mm: Some(f64::NAN),
+            ..MetricsOptions::default()
+        };
+        let msg = fascicle_metrics(&Fascicles::default(), &field, &o)
+            .unwrap_err()
+            .to_string();
+        assert!(msg.contains("end window"), "{msg}");
     }
 }

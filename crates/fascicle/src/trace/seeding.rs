@@ -183,6 +183,13 @@ fn face_flux_density(field: &Field, face: &OriginFace) -> f64 {
 /// face, jittered by `stream`. Errors when there are no origin faces or no flux enters
 /// through them. O(n + faces log faces).
 pub fn flux_seeds(field: &Field, locator: &Locator, n: usize, stream: u64) -> Result<Vec<Seed>> {
+    if field.gradient.len() != field.mesh.nodes.len()
+        || locator.mesh.tets.len() != field.mesh.tets.len()
+    {
+        return Err(Error::input(
+            "flux seeding needs one gradient per node of the field's own mesh",
+        ));
+    }
     let faces = origin_faces(locator)?;
     let weights: Vec<f64> = faces
         .iter()
@@ -271,7 +278,7 @@ fn barycentric_2d(t: &[DVec3; 3], q: DVec3) -> Option<[f64; 3]> {
 }
 
 /// Exactly `n` points stratified in the tets by volume, jittered by `stream`, each with its
-/// tet. O(n + tets log tets).
+/// tet. The mesh must be valid ([`TetMesh::validate`]). O(n + tets log tets).
 pub fn volume_samples(mesh: &TetMesh, n: usize, stream: u64) -> Vec<(DVec3, u32)> {
     let centroids: Vec<DVec3> = (0..mesh.tets.len())
         .map(|t| mesh.corners(t).iter().sum::<DVec3>() / 4.0)

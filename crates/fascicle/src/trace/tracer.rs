@@ -295,7 +295,7 @@ pub fn trace(
     let n = requested_seeds(options, &control, diagonal)?;
     let mut warnings = Vec::new();
     let seeds = place_seeds(field, &locator, options, n, &mut warnings)?;
-    let integrator = Integrator::new(field, &locator, control);
+    let integrator = Integrator::new(field, &locator, control)?;
     progress.begin("trace", seeds.len() as u64);
     let chunks: Vec<Vec<(Fascicle, StepStats)>> = seeds
         .par_chunks(CHUNK)
