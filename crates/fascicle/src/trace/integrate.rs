@@ -1,7 +1,8 @@
 //! Integration of one streamline of the fiber field, from a start point to the target
 //! attachment.
 //!
-//! The fiber direction is the continuous recovered nodal gradient `g` interpolated
+//! The fiber direction is the continuous recovered nodal gradient `g` (by default made
+//! tangent to the free surface at its nodes, [`super::boundary_gradient`]) interpolated
 //! barycentrically in the containing tet, normalised: `dx/ds = ∓g/|g|` (minus downstream,
 //! towards the insertion; plus upstream, towards the origin), so the parameter `s` is arc
 //! length in mm. It is integrated with the embedded Runge–Kutta pair of Dormand & Prince,
@@ -31,8 +32,11 @@
 //! requested maximum, whatever the step sizes were. Cost: O(steps), each step seven field
 //! evaluations with an O(1) walk from the step's tet.
 
+use std::borrow::Cow;
+
 use glam::DVec3;
 
+use super::boundary_gradient::tangential_boundary_gradient;
 use super::locate::{Locator, SegmentEnd};
 use super::Termination;
 use crate::error::{Error, Result};
@@ -249,6 +253,9 @@ enum CurveEnd {
 #[derive(Debug, Clone)]
 pub struct Integrator<'a> {
     field: &'a Field,
+    /// The nodal gradient traced: the field's, or its tangential version at the free
+    /// surface.
+    gradient: Cow<'a, [DVec3]>,
     locator: &'a Locator<'a>,
     control: StepControl,
     /// Gradients at most this long count as a vanished field.
@@ -283,10 +290,17 @@ impl Samples {
 }
 
 impl<'a> Integrator<'a> {
-    /// An integrator over `field`, locating points with `locator` (built on `field.mesh`).
-    /// Errors when the field's potential or gradient do not have one value per node, or the
-    /// locator belongs to a mesh of another size.
-    pub fn new(field: &'a Field, locator: &'a Locator<'a>, control: StepControl) -> Result<Self> {
+    /// An integrator over `field`, locating points with `locator` (built on `field.mesh`);
+    /// with `tangential_boundary` the gradient's normal part is removed at the free surface
+    /// first ([`tangential_boundary_gradient`]). Errors when the field's potential or
+    /// gradient do not have one value per node, or the locator belongs to a mesh of another
+    /// size.
+    pub fn new(
+        field: &'a Field,
+        locator: &'a Locator<'a>,
+        control: StepControl,
+        tangential_boundary: bool,
+    ) -> Result<Self> {
         let n = field.mesh.nodes.len();
         if field.potential.len() != n || field.gradient.len() != n {
             return Err(Error::input(format!(
@@ -306,8 +320,14 @@ impl<'a> Integrator<'a> {
             .map(|g| g.length())
             .filter(|x| x.is_finite())
             .fold(0.0, f64::max);
+        let gradient = if tangential_boundary {
+            Cow::Owned(tangential_boundary_gradient(&field.mesh, &field.gradient))
+        } else {
+            Cow::Borrowed(&field.gradient[..])
+        };
         Ok(Integrator {
             field,
+            gradient,
             locator,
             control,
             gradient_floor: largest * 1e-10,
@@ -325,7 +345,7 @@ impl<'a> Integrator<'a> {
         let hit = self.locator.locate(p, hint);
         let tet = self.field.mesh.tets[hit.tet as usize];
         let g = (0..4)
-            .map(|i| self.field.gradient[tet[i] as usize] * hit.bary[i])
+            .map(|i| self.gradient[tet[i] as usize] * hit.bary[i])
             .sum();
         (g, hit.tet)
     }
@@ -351,7 +371,7 @@ impl<'a> Integrator<'a> {
         let hit = self.locator.locate(p, hint);
         let tet = self.field.mesh.tets[hit.tet as usize];
         let g: DVec3 = (0..4)
-            .map(|i| self.field.gradient[tet[i] as usize] * hit.bary[i])
+            .map(|i| self.gradient[tet[i] as usize] * hit.bary[i])
             .sum();
         let len = g.length();
         (len > self.gradient_floor && len.is_finite())

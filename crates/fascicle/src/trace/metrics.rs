@@ -710,7 +710,13 @@ mod tests {
         });
         let g = DVec3::new(-alpha.sin(), 0.0, alpha.cos()) / 20.0;
         let field = field_from_function(mesh, |p| p.dot(g), |_| g);
-        let f = traced(&field, 100);
+        // The field is made up and not tangent to the free top: trace it as it is.
+        let o = TraceOptions {
+            seeds: 100,
+            tangential_boundary: false,
+            ..TraceOptions::default()
+        };
+        let f = trace(&field, &o, &Silent).unwrap().0;
         let m = fascicle_metrics(&f, &field, &MetricsOptions::default()).unwrap();
         assert_eq!(m.reached_insertion, 100);
         // Line of action (10, 5, 20) -> (20, 5, 0): atan(1/2) from the vertical.

@@ -93,6 +93,10 @@ pub struct TraceOptions {
     /// Steepest angle to the free surface, degrees, at which a line that crosses it slides
     /// along it rather than leaving the volume.
     pub max_slide_angle_deg: f64,
+    /// Remove the normal part of the recovered gradient at the free surface before tracing
+    /// (the zero-flux condition the exact field satisfies; see
+    /// [`super::boundary_gradient`]).
+    pub tangential_boundary: bool,
     /// Seed of the deterministic jitter of the seeding.
     pub random_seed: u64,
     /// Memory the fascicles may take, bytes; a larger request is refused up front.
@@ -111,6 +115,7 @@ impl Default for TraceOptions {
             max_length_mm: None,
             max_steps: 100_000,
             max_slide_angle_deg: 60.0,
+            tangential_boundary: true,
             random_seed: 0,
             memory_limit_bytes: 4 << 30,
         }

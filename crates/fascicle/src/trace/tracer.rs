@@ -295,7 +295,7 @@ pub fn trace(
     let n = requested_seeds(options, &control, diagonal)?;
     let mut warnings = Vec::new();
     let seeds = place_seeds(field, &locator, options, n, &mut warnings)?;
-    let integrator = Integrator::new(field, &locator, control)?;
+    let integrator = Integrator::new(field, &locator, control, options.tangential_boundary)?;
     progress.begin("trace", seeds.len() as u64);
     let chunks: Vec<Vec<(Fascicle, StepStats)>> = seeds
         .par_chunks(CHUNK)
@@ -420,9 +420,10 @@ mod tests {
             let end = *l.points.last().unwrap();
             // Ends on the plane θ = angle.
             assert!((end.y.atan2(end.x) - angle).abs() < 1e-9);
-            // Stays on its circle (the mesh is a polygonal approximation of it).
+            // Stays on its circle (the mesh is a polygonal approximation of it, with 5 mm
+            // radial cells).
             for p in &l.points {
-                assert!((p.truncate().length() - r).abs() < 0.1, "{p} from r = {r}");
+                assert!((p.truncate().length() - r).abs() < 0.2, "{p} from r = {r}");
             }
         }
     }
