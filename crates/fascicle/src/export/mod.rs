@@ -2,7 +2,18 @@
 //! sets and glTF.
 
 pub mod abaqus;
+pub mod fascicles_csv;
+pub mod fascicles_vtp;
 pub mod febio;
 pub mod fiber_csv;
 pub mod fiber_frame;
 pub mod pos;
+pub mod streamlines_geo;
+pub mod streamlines_pos;
+
+pub use fascicles_csv::{write_fascicles_csv, write_fascicles_csv_file};
+pub use fascicles_vtp::{fascicles_dataset, read_fascicles_vtp, write_fascicles_vtp};
+pub use streamlines_geo::{
+    write_streamlines_geo, write_streamlines_geo_file, GeoCurve, GeoOptions,
+};
+pub use streamlines_pos::{write_streamlines_pos, write_streamlines_pos_file};
