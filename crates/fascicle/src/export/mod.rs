@@ -5,4 +5,11 @@ pub mod abaqus;
 pub mod febio;
 pub mod fiber_csv;
 pub mod fiber_frame;
+pub mod overlap;
 pub mod pos;
+pub mod tubes;
+
+pub use tubes::{tubes, FitMode, TubeGroups, TubeOptions, TubeReport};
+
+#[cfg(test)]
+pub(crate) mod test_meshes;

@@ -2,6 +2,7 @@
 
 pub mod aabb;
 pub mod bvh;
+pub mod pseudo_normal;
 pub mod segment_triangle;
 pub mod surface_index;
 pub mod symmetric_eigen;

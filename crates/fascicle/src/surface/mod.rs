@@ -2,6 +2,7 @@
 //! and attachment regions.
 
 pub mod attach;
+pub mod cut;
 pub mod inspect;
 pub mod io;
 pub mod label;
@@ -11,6 +12,7 @@ pub mod topology;
 pub mod weld;
 
 pub use attach::{label_surface, AttachReport, AttachmentSpec};
+pub use cut::{cut_and_cap, split_in_halves, CutReport, HalfSpace};
 pub use inspect::{inspect, InspectReport};
 pub use io::{detect_format, read_surface, read_surface_bytes, write_surface, SurfaceFormat};
 pub use label::{Label, LabelledSurface};

@@ -1,0 +1,330 @@
+//! Exact overlap checks between closed shells: do tubes cross each other or the muscle
+//! surface, and does every tube lie inside it? The precondition of the 3MF body difference and
+//! the verification of `fit`.
+//!
+//! Candidate triangle pairs come from a [`Bvh`] over the triangle boxes (O(n log n) plus the
+//! number of overlapping boxes); each pair is decided by an exact triangle–triangle test on
+//! Shewchuk's adaptive orientation predicates (`robust`). The test is conservative: touching
+//! counts as crossing, which is what a printable, non-overlapping model needs.
+
+use glam::DVec3;
+use rayon::prelude::*;
+use robust::{orient2d, orient3d, Coord, Coord3D};
+
+use crate::geom::pseudo_normal::SignedDistance;
+use crate::geom::{Aabb, Bvh};
+use crate::surface::TriMesh;
+
+/// What the overlap check found.
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize)]
+pub struct OverlapReport {
+    /// Pairs of shells (by shell index) whose triangles cross or touch, sorted.
+    pub crossing_shells: Vec<(u32, u32)>,
+    /// Shells with a triangle crossing or touching the container surface, sorted.
+    pub crossing_container: Vec<u32>,
+    /// Shells lying entirely outside the container, sorted.
+    pub outside_container: Vec<u32>,
+}
+
+impl OverlapReport {
+    /// True when no shell crosses another or the container, and all lie inside it.
+    pub fn is_clear(&self) -> bool {
+        self.crossing_shells.is_empty()
+            && self.crossing_container.is_empty()
+            && self.outside_container.is_empty()
+    }
+
+    /// Every shell involved in a problem, sorted, without repeats.
+    pub fn offenders(&self) -> Vec<u32> {
+        let mut v: Vec<u32> = self
+            .crossing_shells
+            .iter()
+            .flat_map(|&(a, b)| [a, b])
+            .chain(self.crossing_container.iter().copied())
+            .chain(self.outside_container.iter().copied())
+            .collect();
+        v.sort_unstable();
+        v.dedup();
+        v
+    }
+}
+
+/// Checks the shells of `shells` (triangle `t` belongs to shell `shell_of[t]`) against each
+/// other and, when given, against `container` (closed, outward): crossings between different
+/// shells, crossings with the container, and shells outside it (tested at one vertex per
+/// shell, valid once no triangle crosses). Deterministic; parallel over candidate pairs.
+pub fn check_shells(
+    shells: &TriMesh,
+    shell_of: &[u32],
+    container: Option<&TriMesh>,
+) -> OverlapReport {
+    let boxes: Vec<Aabb> = (0..shells.len())
+        .map(|t| Aabb::from_points(&shells.corners(t)))
+        .collect();
+    let bvh = Bvh::build(&boxes);
+    let mut crossing_shells: Vec<(u32, u32)> = bvh
+        .overlapping_pairs()
+        .into_par_iter()
+        .filter_map(|(a, b)| {
+            let (sa, sb) = (shell_of[a as usize], shell_of[b as usize]);
+            if sa == sb {
+                return None;
+            }
+            triangles_intersect(shells.corners(a as usize), shells.corners(b as usize))
+                .then_some((sa.min(sb), sa.max(sb)))
+        })
+        .collect();
+    crossing_shells.sort_unstable();
+    crossing_shells.dedup();
+    let mut report = OverlapReport {
+        crossing_shells,
+        ..OverlapReport::default()
+    };
+    let Some(container) = container else {
+        return report;
+    };
+    let cboxes: Vec<Aabb> = (0..container.len())
+        .map(|t| Aabb::from_points(&container.corners(t)))
+        .collect();
+    let cbvh = Bvh::build(&cboxes);
+    let mut crossing: Vec<u32> = (0..shells.len())
+        .into_par_iter()
+        .filter_map(|t| {
+            let tri = shells.corners(t);
+            let mut hit = false;
+            cbvh.for_each_overlapping(&boxes[t], |c| {
+                if !hit && triangles_intersect(tri, container.corners(c as usize)) {
+                    hit = true;
+                }
+            });
+            hit.then_some(shell_of[t])
+        })
+        .collect();
+    crossing.sort_unstable();
+    crossing.dedup();
+    let sd = SignedDistance::new(container);
+    let mut first_vertex: Vec<(u32, u32)> = shells
+        .triangles
+        .iter()
+        .zip(shell_of)
+        .map(|(t, &s)| (s, t[0]))
+        .collect();
+    first_vertex.sort_unstable();
+    first_vertex.dedup_by_key(|x| x.0);
+    report.outside_container = first_vertex
+        .par_iter()
+        .filter(|(s, v)| {
+            crossing.binary_search(s).is_err() && !sd.is_inside(shells.vertices[*v as usize])
+        })
+        .map(|(s, _)| *s)
+        .collect();
+    report.crossing_container = crossing;
+    report
+}
+
+#[inline]
+fn c3(p: DVec3) -> Coord3D<f64> {
+    Coord3D {
+        x: p.x,
+        y: p.y,
+        z: p.z,
+    }
+}
+
+#[inline]
+fn o3(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
+    orient3d(c3(a), c3(b), c3(c), c3(d))
+}
+
+/// True when the closed triangles `t` and `u` share a point (exact, touching included).
+pub fn triangles_intersect(t: [DVec3; 3], u: [DVec3; 3]) -> bool {
+    let su = u.map(|p| o3(t[0], t[1], t[2], p));
+    if su.iter().all(|&s| s > 0.0) || su.iter().all(|&s| s < 0.0) {
+        return false;
+    }
+    let st = t.map(|p| o3(u[0], u[1], u[2], p));
+    if st.iter().all(|&s| s > 0.0) || st.iter().all(|&s| s < 0.0) {
+        return false;
+    }
+    if su.iter().all(|&s| s == 0.0) {
+        return coplanar_triangles_intersect(t, u);
+    }
+    // Non-coplanar: the intersection segment ends on an edge of one of the two.
+    (0..3).any(|k| segment_meets_triangle(t[k], t[(k + 1) % 3], st[k], st[(k + 1) % 3], u))
+        || (0..3).any(|k| segment_meets_triangle(u[k], u[(k + 1) % 3], su[k], su[(k + 1) % 3], t))
+}
+
+/// Segment `pq` (with orientations `sp`, `sq` against the plane of `tri`) meets `tri`.
+fn segment_meets_triangle(p: DVec3, q: DVec3, sp: f64, sq: f64, tri: [DVec3; 3]) -> bool {
+    if (sp > 0.0 && sq > 0.0) || (sp < 0.0 && sq < 0.0) {
+        return false;
+    }
+    if sp == 0.0 && sq == 0.0 {
+        let axis = dominant_axis(tri);
+        let (a, b) = (project(p, axis), project(q, axis));
+        let tr = tri.map(|x| project(x, axis));
+        return segment_meets_triangle_2d(a, b, tr);
+    }
+    let s: [f64; 3] = [
+        o3(p, q, tri[0], tri[1]),
+        o3(p, q, tri[1], tri[2]),
+        o3(p, q, tri[2], tri[0]),
+    ];
+    s.iter().all(|&x| x >= 0.0) || s.iter().all(|&x| x <= 0.0)
+}
+
+/// The axis (0, 1, 2) along which the triangle's normal is largest: dropping it projects the
+/// plane without collapsing it.
+fn dominant_axis(t: [DVec3; 3]) -> usize {
+    let n = (t[1] - t[0]).cross(t[2] - t[0]).abs();
+    if n.x >= n.y && n.x >= n.z {
+        0
+    } else if n.y >= n.z {
+        1
+    } else {
+        2
+    }
+}
+
+fn project(p: DVec3, drop: usize) -> Coord<f64> {
+    match drop {
+        0 => Coord { x: p.y, y: p.z },
+        1 => Coord { x: p.z, y: p.x },
+        _ => Coord { x: p.x, y: p.y },
+    }
+}
+
+fn coplanar_triangles_intersect(t: [DVec3; 3], u: [DVec3; 3]) -> bool {
+    let axis = dominant_axis(t);
+    let a = t.map(|p| project(p, axis));
+    let b = u.map(|p| project(p, axis));
+    (0..3).any(|k| segment_meets_triangle_2d(a[k], a[(k + 1) % 3], b))
+        || (0..3).any(|k| segment_meets_triangle_2d(b[k], b[(k + 1) % 3], a))
+}
+
+fn segment_meets_triangle_2d(p: Coord<f64>, q: Coord<f64>, t: [Coord<f64>; 3]) -> bool {
+    point_in_triangle_2d(p, t)
+        || point_in_triangle_2d(q, t)
+        || (0..3).any(|k| segments_meet_2d(p, q, t[k], t[(k + 1) % 3]))
+}
+
+fn point_in_triangle_2d(p: Coord<f64>, t: [Coord<f64>; 3]) -> bool {
+    let s = [
+        orient2d(t[0], t[1], p),
+        orient2d(t[1], t[2], p),
+        orient2d(t[2], t[0], p),
+    ];
+    let area = orient2d(t[0], t[1], t[2]);
+    if area == 0.0 {
+        return false; // a degenerate triangle is covered by its edges' tests
+    }
+    s.iter().all(|&x| x >= 0.0) || s.iter().all(|&x| x <= 0.0)
+}
+
+fn segments_meet_2d(a: Coord<f64>, b: Coord<f64>, c: Coord<f64>, d: Coord<f64>) -> bool {
+    let d1 = orient2d(a, b, c);
+    let d2 = orient2d(a, b, d);
+    let d3 = orient2d(c, d, a);
+    let d4 = orient2d(c, d, b);
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
+        return true;
+    }
+    let on = |p: Coord<f64>, q: Coord<f64>, r: Coord<f64>, o: f64| {
+        o == 0.0
+            && r.x >= p.x.min(q.x)
+            && r.x <= p.x.max(q.x)
+            && r.y >= p.y.min(q.y)
+            && r.y <= p.y.max(q.y)
+    };
+    on(a, b, c, d1) || on(a, b, d, d2) || on(c, d, a, d3) || on(c, d, b, d4)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::export::test_meshes::{capped_cylinder, sphere};
+
+    fn tri(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [DVec3; 3] {
+        [a.into(), b.into(), c.into()]
+    }
+
+    #[test]
+    fn triangle_pairs_are_classified_exactly() {
+        let t = tri([0., 0., 0.], [1., 0., 0.], [0., 1., 0.]);
+        // Piercing.
+        assert!(triangles_intersect(
+            t,
+            tri([0.2, 0.2, -1.], [0.2, 0.2, 1.], [2., 2., 0.5])
+        ));
+        // Above.
+        assert!(!triangles_intersect(
+            t,
+            tri([0., 0., 1.], [1., 0., 1.], [0., 1., 2.])
+        ));
+        // Touching at a vertex on the face.
+        assert!(triangles_intersect(
+            t,
+            tri([0.2, 0.2, 0.], [0.2, 0.2, 1.], [1., 1., 1.])
+        ));
+        // Planes cross but the triangles miss each other.
+        assert!(!triangles_intersect(
+            t,
+            tri([2., 2., -1.], [2., 2., 1.], [3., 1., 0.])
+        ));
+        // Coplanar overlapping, coplanar disjoint, coplanar contained.
+        assert!(triangles_intersect(
+            t,
+            tri([0.5, 0.5, 0.], [-0.5, 0.2, 0.], [0.3, -1., 0.])
+        ));
+        assert!(!triangles_intersect(
+            t,
+            tri([2., 2., 0.], [3., 2., 0.], [2., 3., 0.])
+        ));
+        assert!(triangles_intersect(
+            t,
+            tri([0.1, 0.1, 0.], [0.2, 0.1, 0.], [0.1, 0.2, 0.])
+        ));
+        // An edge lying in the other's plane, crossing it.
+        assert!(triangles_intersect(
+            t,
+            tri([-1., 0.3, 0.], [2., 0.3, 0.], [0., 0.3, 1.])
+        ));
+    }
+
+    #[test]
+    fn nested_and_crossing_shells_are_told_apart() {
+        let container = sphere(10.0, 32, 16);
+        let mut shells = TriMesh::default();
+        let mut shell_of = Vec::new();
+        let place = |dx: f64, dz: f64| {
+            let mut c = capped_cylinder(1.0, 4.0, 12, 2);
+            for v in &mut c.vertices {
+                *v += DVec3::new(dx, 0.0, dz);
+            }
+            c
+        };
+        // 0 and 1 cross each other; 2 is clear; 3 crosses the sphere; 4 is outside.
+        for (i, (dx, dz)) in [
+            (0.0, 0.0),
+            (1.5, 1.0),
+            (-5.0, -2.0),
+            (0.0, 8.0),
+            (20.0, 0.0),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let c = place(dx, dz);
+            shell_of.extend(std::iter::repeat_n(i as u32, c.len()));
+            shells.append(&c);
+        }
+        let r = check_shells(&shells, &shell_of, Some(&container));
+        assert_eq!(r.crossing_shells, vec![(0, 1)]);
+        assert_eq!(r.crossing_container, vec![3]);
+        assert_eq!(r.outside_container, vec![4]);
+        assert_eq!(r.offenders(), vec![0, 1, 3, 4]);
+        assert!(!r.is_clear());
+    }
+}
