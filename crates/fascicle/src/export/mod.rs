@@ -7,6 +7,8 @@ pub mod fiber_csv;
 pub mod fiber_frame;
 pub mod overlap;
 pub mod pos;
+pub mod print;
+pub mod threemf;
 pub mod tubes;
 
 pub use tubes::{tubes, FitMode, TubeGroups, TubeOptions, TubeReport};

@@ -1,0 +1,272 @@
+//! The printing set (`fascicle print OUTDIR`, `run --print`): the muscle and its fiber tubes,
+//! each cut in two halves along a plane through the long axis and closed by flat caps, so every
+//! half prints lying on its cap and the halves glue together; and the two-material model (the
+//! muscle with the tubes as cavities, and the tubes) for a dual-extrusion 3MF.
+//!
+//! The plane passes through the area centroid of the surface and contains its long axis and
+//! its middle axis (the principal axes of the area-weighted covariance), so the cut is the
+//! widest section and the halves are as flat as the muscle allows. The muscle halves are cut
+//! from the body with cavities: each shows grooves where the fiber halves lie.
+
+use glam::{DMat3, DVec3};
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::export::threemf::{two_material_model, TwoMaterialModel, TwoMaterialReport};
+use crate::surface::cut::{cut_and_cap, CutReport, HalfSpace, DEFAULT_CAP_GROUP};
+use crate::surface::TriMesh;
+
+/// Area centroid and principal axes of a surface.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PrincipalAxes {
+    pub centroid: [f64; 3],
+    /// Unit axes by decreasing spread: `axes[0]` is the long axis.
+    pub axes: [[f64; 3]; 3],
+    /// Variances along the axes (units²), decreasing.
+    pub variances: [f64; 3],
+}
+
+/// The area-weighted centroid and covariance of the surface `mesh` (exact second moments of
+/// the triangles: `∫ x xᵀ dA = A/12 (Σ vᵢvᵢᵀ + s sᵀ)`, `s = Σ vᵢ`), and its eigenvectors by
+/// cyclic Jacobi rotations. O(n). `None` for a surface without area.
+pub fn principal_axes(mesh: &TriMesh) -> Option<PrincipalAxes> {
+    let origin = mesh.bounding_box().center();
+    let mut area = 0.0;
+    let mut first = DVec3::ZERO;
+    let mut second = DMat3::ZERO;
+    for t in 0..mesh.len() {
+        let [a, b, c] = mesh.corners(t).map(|p| p - origin);
+        let w = crate::geom::triangle::area(a, b, c);
+        if !w.is_finite() || w == 0.0 {
+            continue;
+        }
+        area += w;
+        let s = a + b + c;
+        first += w * s / 3.0;
+        let outer = |v: DVec3| DMat3::from_cols(v * v.x, v * v.y, v * v.z);
+        second += (outer(a) + outer(b) + outer(c) + outer(s)) * (w / 12.0);
+    }
+    if area <= 0.0 {
+        return None;
+    }
+    let mean = first / area;
+    let cov = second * (1.0 / area) - DMat3::from_cols(mean * mean.x, mean * mean.y, mean * mean.z);
+    let (values, vectors) = symmetric_eigen(cov);
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&i, &j| values[j].total_cmp(&values[i]));
+    let axes = order.map(|i| {
+        let v = vectors[i];
+        // A deterministic sign: the largest component positive.
+        let k = v.abs().max_position();
+        (if v[k] < 0.0 { -v } else { v }).to_array()
+    });
+    Some(PrincipalAxes {
+        centroid: (mean + origin).to_array(),
+        axes,
+        variances: order.map(|i| values[i]),
+    })
+}
+
+/// Eigenvalues and unit eigenvectors of a symmetric 3×3 matrix (cyclic Jacobi).
+fn symmetric_eigen(m: DMat3) -> ([f64; 3], [DVec3; 3]) {
+    let mut a = [
+        [m.x_axis.x, m.y_axis.x, m.z_axis.x],
+        [m.x_axis.y, m.y_axis.y, m.z_axis.y],
+        [m.x_axis.z, m.y_axis.z, m.z_axis.z],
+    ];
+    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
+    for _ in 0..50 {
+        let off = a[0][1].abs() + a[0][2].abs() + a[1][2].abs();
+        let scale = a[0][0].abs() + a[1][1].abs() + a[2][2].abs();
+        if off <= 1e-15 * scale || off == 0.0 {
+            break;
+        }
+        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
+            if a[p][q] == 0.0 {
+                continue;
+            }
+            let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
+            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
+            let t = if theta == 0.0 { 1.0 } else { t };
+            let c = 1.0 / (t * t + 1.0).sqrt();
+            let s = t * c;
+            for row in &mut a {
+                let (akp, akq) = (row[p], row[q]);
+                row[p] = c * akp - s * akq;
+                row[q] = s * akp + c * akq;
+            }
+            let (row_p, row_q) = (a[p], a[q]);
+            for k in 0..3 {
+                a[p][k] = c * row_p[k] - s * row_q[k];
+                a[q][k] = s * row_p[k] + c * row_q[k];
+            }
+            for row in &mut v {
+                let (vp, vq) = (row[p], row[q]);
+                row[p] = c * vp - s * vq;
+                row[q] = s * vp + c * vq;
+            }
+        }
+    }
+    let values = [a[0][0], a[1][1], a[2][2]];
+    let vectors = [0, 1, 2].map(|j| DVec3::new(v[0][j], v[1][j], v[2][j]).normalize_or_zero());
+    (values, vectors)
+}
+
+/// The plane of the print cut: through the centroid, containing the long and middle axes
+/// (normal along the short axis). The half-space keeps the side opposite the normal.
+pub fn print_plane(surface: &TriMesh) -> Result<HalfSpace> {
+    let axes =
+        principal_axes(surface).ok_or_else(|| Error::input("the surface has no area to print"))?;
+    HalfSpace::new(
+        DVec3::from_array(axes.centroid),
+        DVec3::from_array(axes.axes[2]),
+    )
+}
+
+/// The printing set.
+#[derive(Debug, Clone)]
+pub struct PrintSet {
+    /// Muscle halves (with grooves where fibers lie), behind and in front of the plane.
+    pub muscle_halves: [TriMesh; 2],
+    /// Fiber tube halves, same sides.
+    pub fiber_halves: [TriMesh; 2],
+    /// The two-material model for the 3MF (whole bodies).
+    pub model: TwoMaterialModel,
+    pub report: PrintReport,
+}
+
+/// What the printing set contains.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PrintReport {
+    pub plane: HalfSpace,
+    pub axes: PrincipalAxes,
+    pub muscle_cuts: [CutReport; 2],
+    pub fiber_cuts: [CutReport; 2],
+    /// Volumes of the halves: muscle a, muscle b, fibers a, fibers b.
+    pub half_volumes: [f64; 4],
+    pub volumes: TwoMaterialReport,
+}
+
+/// Builds the printing set from the closed muscle `surface` and fitted `tubes` (triangle `t` of
+/// tube `tube_of[t]`; pass an empty mesh for a muscle alone). The tubes must lie strictly
+/// inside the surface and apart (see [`crate::export::tubes::TubeOptions::fit`]).
+pub fn print_set(surface: &TriMesh, tubes: &TriMesh, tube_of: &[u32]) -> Result<PrintSet> {
+    let axes =
+        principal_axes(surface).ok_or_else(|| Error::input("the surface has no area to print"))?;
+    let plane = HalfSpace::new(
+        DVec3::from_array(axes.centroid),
+        DVec3::from_array(axes.axes[2]),
+    )?;
+    let model = two_material_model(surface, tubes, tube_of)?;
+    let sides = [plane, plane.flipped()];
+    let mut muscle_halves: [TriMesh; 2] = Default::default();
+    let mut fiber_halves: [TriMesh; 2] = Default::default();
+    let mut muscle_cuts: [CutReport; 2] = Default::default();
+    let mut fiber_cuts: [CutReport; 2] = Default::default();
+    for (k, side) in sides.iter().enumerate() {
+        let (m, r) = cut_and_cap(&model.muscle, side, DEFAULT_CAP_GROUP)?;
+        muscle_halves[k] = m;
+        muscle_cuts[k] = r;
+        if !tubes.is_empty() {
+            let (f, r) = cut_and_cap(tubes, side, DEFAULT_CAP_GROUP)?;
+            fiber_halves[k] = f;
+            fiber_cuts[k] = r;
+        }
+    }
+    let half_volumes = [
+        muscle_halves[0].signed_volume(),
+        muscle_halves[1].signed_volume(),
+        fiber_halves[0].signed_volume(),
+        fiber_halves[1].signed_volume(),
+    ];
+    let report = PrintReport {
+        plane,
+        axes,
+        muscle_cuts,
+        fiber_cuts,
+        half_volumes,
+        volumes: model.report,
+    };
+    Ok(PrintSet {
+        muscle_halves,
+        fiber_halves,
+        model,
+        report,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::export::test_meshes::{
+        assert_closed_outward, capped_cylinder, components, parallel_fascicles,
+    };
+    use crate::export::tubes::{tubes, FitMode, TubeGroups, TubeOptions};
+    use crate::trace::Fascicles;
+    use crate::Silent;
+
+    #[test]
+    fn principal_axes_of_a_box_like_cylinder() {
+        // A cylinder squashed in y: long axis z, middle x, short y.
+        let mut c = capped_cylinder(3.0, 20.0, 40, 8);
+        for v in &mut c.vertices {
+            v.y *= 0.5;
+            *v += DVec3::new(1.0, 2.0, 3.0);
+        }
+        let a = principal_axes(&c).unwrap();
+        assert!(
+            (DVec3::from_array(a.axes[0]) - DVec3::Z).length() < 1e-9,
+            "{:?}",
+            a.axes
+        );
+        assert!((DVec3::from_array(a.axes[1]) - DVec3::X).length() < 1e-9);
+        assert!((DVec3::from_array(a.axes[2]) - DVec3::Y).length() < 1e-9);
+        assert!((DVec3::from_array(a.centroid) - DVec3::new(1.0, 2.0, 13.0)).length() < 1e-9);
+        assert!(a.variances[0] > a.variances[1] && a.variances[1] > a.variances[2]);
+        assert!(principal_axes(&TriMesh::default()).is_none());
+    }
+
+    #[test]
+    fn every_printing_half_is_closed_and_the_halves_fill_the_muscle() {
+        let mut surface = capped_cylinder(5.0, 20.0, 48, 10);
+        for v in &mut surface.vertices {
+            v.y *= 0.8;
+        }
+        let f = Fascicles {
+            lines: parallel_fascicles(4.0, 20.0, 1.5, 20),
+        };
+        let opts = TubeOptions {
+            radius: 0.5,
+            fit: Some(FitMode::PerFascicle),
+            groups: TubeGroups::PerFascicle,
+            ..TubeOptions::default()
+        };
+        let (t, rep) = tubes(&f, Some(&surface), &opts, &Silent).unwrap();
+        let set = print_set(&surface, &t, &t.face_groups.clone()).unwrap();
+        for (k, h) in set.muscle_halves.iter().enumerate() {
+            assert_closed_outward(h, &format!("muscle half {k}"));
+            assert!(h.group_index(DEFAULT_CAP_GROUP).is_some());
+        }
+        for (k, h) in set.fiber_halves.iter().enumerate() {
+            assert_closed_outward(h, &format!("fiber half {k}"));
+        }
+        // The plane contains the long axis z; its normal is the short axis y.
+        assert!(set.report.plane.normal[1].abs() > 0.999);
+        // Lines at y = -1.5, 0 and 1.5: the ones at y = 0 are cut, the others stay whole.
+        let cut_tubes = rep
+            .fascicles
+            .iter()
+            .filter(|&&i| f.lines[i].points[0].y == 0.0)
+            .count();
+        assert!(cut_tubes > 0);
+        assert_eq!(
+            components(&set.fiber_halves[0]) + components(&set.fiber_halves[1]),
+            rep.tubes + cut_tubes
+        );
+        // Muscle halves have a cap with holes where the cut tubes were.
+        assert_eq!(set.report.muscle_cuts[0].holes, cut_tubes);
+        let total: f64 = set.report.half_volumes.iter().sum();
+        let v = surface.signed_volume();
+        assert!((total - v).abs() < 1e-6 * v, "{total} vs {v}");
+    }
+}
