@@ -5,6 +5,7 @@ pub mod abaqus;
 pub mod febio;
 pub mod fiber_csv;
 pub mod fiber_frame;
+pub mod gltf;
 pub mod overlap;
 pub mod pos;
 pub mod print;

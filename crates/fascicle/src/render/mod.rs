@@ -1,1 +1,3 @@
 //! Headless pictures of a surface and its fascicles.
+
+pub mod colormap;
