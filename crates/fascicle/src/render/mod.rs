@@ -1,3 +1,669 @@
-//! Headless pictures of a surface and its fascicles.
+//! Headless pictures of a surface and its fascicles (`render.png`), with no GPU and no
+//! display: an own z-buffer rasteriser.
+//!
+//! The paper's figures show the muscle surface with the streamlines coloured by the potential.
+//! [`render`] draws the fascicles first, opaque, into colour and depth ([`lines`]), then blends
+//! the shaded surface triangles (Lambert plus ambient, two-sided) back to front over them
+//! ([`raster`]), so the surface is a veil through which the fibers show. Colours come from the
+//! viridis colormap ([`colormap`]); a legend gives the quantity and its range ([`text`]). The
+//! picture is split into row bands drawn in parallel, each band taking every primitive in the
+//! same order: the same input gives the same pixels for any thread count.
+//!
+//! Cost: O(P + F) for P primitives and F covered pixel fragments, plus the O(T log T) depth
+//! sort of the T surface triangles.
 
+pub mod camera;
+pub mod canvas;
 pub mod colormap;
+pub mod lines;
+pub mod raster;
+pub mod text;
+
+use std::path::Path;
+
+use glam::DVec3;
+use rayon::prelude::*;
+use serde::Serialize;
+
+pub use camera::{Camera, View};
+use canvas::{Canvas, BAND_ROWS};
+use colormap::ColorScale;
+use lines::{draw_segment, LineStyle, ScreenSegment};
+use raster::{blend_triangle, ScreenTriangle};
+
+use crate::error::{Error, Result};
+use crate::geom::{triangle, Aabb};
+use crate::io::write_bytes_atomic;
+use crate::surface::TriMesh;
+use crate::trace::Fascicles;
+
+/// What the lines are coloured by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ColorBy {
+    /// The potential at each point (1 at the origin, 0 at the insertion).
+    #[default]
+    Potential,
+    /// Each line's length (from [`Scene::line_values`] when given, else its arc length).
+    Length,
+    /// Each line's pennation angle (from [`Scene::line_values`], required).
+    Pennation,
+}
+
+impl ColorBy {
+    /// Parses `potential`, `length` or `pennation`.
+    pub fn parse(s: &str) -> Option<ColorBy> {
+        Some(match s {
+            "potential" => ColorBy::Potential,
+            "length" => ColorBy::Length,
+            "pennation" => ColorBy::Pennation,
+            _ => return None,
+        })
+    }
+
+    /// The legend's name of the quantity.
+    pub fn label(self) -> &'static str {
+        match self {
+            ColorBy::Potential => "potential",
+            ColorBy::Length => "length",
+            ColorBy::Pennation => "pennation (deg)",
+        }
+    }
+}
+
+/// Picture background.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Background {
+    #[default]
+    White,
+    Dark,
+}
+
+impl Background {
+    /// Background colour (sRGB, 0..1) and the text colour on it.
+    pub fn colors(self) -> ([f32; 3], [u8; 3]) {
+        match self {
+            Background::White => ([1.0, 1.0, 1.0], [20, 20, 20]),
+            Background::Dark => ([0.07, 0.07, 0.09], [235, 235, 235]),
+        }
+    }
+}
+
+/// What to draw.
+#[derive(Debug, Clone, Copy)]
+pub struct Scene<'a> {
+    pub surface: Option<&'a TriMesh>,
+    pub fascicles: &'a Fascicles,
+    /// One value per line for [`ColorBy::Length`] and [`ColorBy::Pennation`].
+    pub line_values: Option<&'a [f64]>,
+}
+
+/// How to draw it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RenderOptions {
+    pub view: View,
+    /// Picture size in pixels.
+    pub width: u32,
+    pub height: u32,
+    pub color_by: ColorBy,
+    pub background: Background,
+    /// A title line at the top, if any.
+    pub title: Option<String>,
+    /// Opacity of the surface veil, 0..1.
+    pub surface_alpha: f32,
+    /// Line width in pixels.
+    pub line_width: f64,
+    pub antialias: bool,
+    pub legend: bool,
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            view: View::Front,
+            width: 1600,
+            height: 1200,
+            color_by: ColorBy::Potential,
+            background: Background::White,
+            title: None,
+            surface_alpha: 0.3,
+            line_width: 1.6,
+            antialias: true,
+            legend: true,
+        }
+    }
+}
+
+/// Largest picture side accepted.
+pub const MAX_SIDE: u32 = 16384;
+
+/// The layout of a picture: where the scene, the legend and the title go.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Layout {
+    pub camera: Camera,
+    /// The legend rectangle `[x, y, w, h]` (zero width without a legend).
+    pub legend: [i64; 4],
+    /// Height of the title band at the top.
+    pub title_height: u32,
+    pub text_scale: u32,
+    pub scale: ColorScale,
+}
+
+/// Draws `scene` headlessly. Errors: a picture size outside 16..=16384, `Pennation` without
+/// line values, or line values of the wrong count.
+pub fn render(scene: &Scene, options: &RenderOptions) -> Result<image::RgbaImage> {
+    let values = line_point_values(scene, options.color_by)?;
+    let layout = layout(scene, options, &values)?;
+    let (bg, fg) = options.background.colors();
+    let (w, h) = (options.width as usize, options.height as usize);
+    let mut canvas = Canvas::new(w, h, bg);
+    let segments = project_segments(scene, &values, &layout.camera);
+    let triangles = match scene.surface {
+        Some(s) => shade_surface(s, &layout.camera, options),
+        None => Vec::new(),
+    };
+    let bands = h.div_ceil(BAND_ROWS);
+    let pad = 0.5 * options.line_width + 1.0;
+    let seg_bins = bin_by_band(segments.iter().map(|s| s.bounds(pad)), bands);
+    let tri_bins = bin_by_band(triangles.iter().map(|t| t.bounds()), bands);
+    let style = LineStyle {
+        width: options.line_width,
+        antialias: options.antialias,
+    };
+    canvas.for_each_band(|band| {
+        let b = band.y0 / BAND_ROWS;
+        for &i in &seg_bins[b] {
+            draw_segment(band, &segments[i as usize], style, &layout.scale);
+        }
+        for &i in &tri_bins[b] {
+            blend_triangle(band, &triangles[i as usize]);
+        }
+    });
+    let mut img = canvas.to_rgba();
+    if options.legend {
+        text::draw_legend(
+            &mut img,
+            layout.legend,
+            options.color_by.label(),
+            &layout.scale,
+            layout.text_scale,
+            fg,
+        );
+    }
+    if let Some(t) = &options.title {
+        let s = layout.text_scale as i64;
+        text::draw_text(&mut img, 3 * s, 3 * s, t, layout.text_scale, fg);
+    }
+    Ok(img)
+}
+
+/// Writes `image` as PNG atomically.
+pub fn write_png(path: &Path, image: &image::RgbaImage) -> Result<()> {
+    let mut bytes = Vec::new();
+    image
+        .write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| Error::io(path, "encode PNG", std::io::Error::other(e.to_string())))?;
+    write_bytes_atomic(path, &bytes)
+}
+
+/// The picture layout for `scene` (camera, legend, title), as [`render`] uses it.
+pub fn layout(scene: &Scene, options: &RenderOptions, values: &[Vec<f64>]) -> Result<Layout> {
+    for (name, v) in [("width", options.width), ("height", options.height)] {
+        if !(16..=MAX_SIDE).contains(&v) {
+            return Err(Error::input(format!(
+                "the picture {name} must be between 16 and {MAX_SIDE} pixels, got {v}"
+            )));
+        }
+    }
+    let scale = ColorScale::spanning(values.iter().flatten().copied());
+    let text_scale = ((options.height as f64 / 400.0).round() as u32).max(1);
+    let title_height = if options.title.is_some() {
+        (text::GLYPH_HEIGHT + 6) * text_scale
+    } else {
+        0
+    };
+    let legend_w = if options.legend {
+        text::legend_width(options.color_by.label(), &scale, text_scale).min(options.width / 2)
+    } else {
+        0
+    };
+    let (w, h) = (options.width as f64, options.height as f64);
+    let viewport = [
+        0.0,
+        title_height as f64,
+        w - legend_w as f64,
+        (h - title_height as f64).max(1.0),
+    ];
+    let camera = Camera::fit(options.view, &scene_bounds(scene), viewport, 0.04);
+    let legend_h = (options.height as i64 * 3 / 4).max(1);
+    let legend = [
+        options.width as i64 - legend_w as i64,
+        (options.height as i64 - legend_h) / 2,
+        legend_w as i64,
+        legend_h,
+    ];
+    Ok(Layout {
+        camera,
+        legend,
+        title_height,
+        text_scale,
+        scale,
+    })
+}
+
+/// The box of everything drawn (finite points only).
+pub fn scene_bounds(scene: &Scene) -> Aabb {
+    let mut b = Aabb::empty();
+    if let Some(s) = scene.surface {
+        b = b.union(Aabb::from_points(
+            s.vertices.iter().filter(|p| p.is_finite()),
+        ));
+    }
+    for l in &scene.fascicles.lines {
+        b = b.union(Aabb::from_points(l.points.iter().filter(|p| p.is_finite())));
+    }
+    b
+}
+
+/// Per line, the value at each point for `color_by`.
+pub fn line_point_values(scene: &Scene, color_by: ColorBy) -> Result<Vec<Vec<f64>>> {
+    let lines = &scene.fascicles.lines;
+    if let Some(v) = scene.line_values {
+        if v.len() != lines.len() {
+            return Err(Error::input(format!(
+                "{} line values for {} fascicles",
+                v.len(),
+                lines.len()
+            )));
+        }
+    }
+    Ok(match color_by {
+        ColorBy::Potential => lines
+            .iter()
+            .map(|l| {
+                (0..l.points.len())
+                    .map(|i| l.potential.get(i).copied().unwrap_or(f64::NAN))
+                    .collect()
+            })
+            .collect(),
+        ColorBy::Length | ColorBy::Pennation => {
+            let per_line: Vec<f64> = match (scene.line_values, color_by) {
+                (Some(v), _) => v.to_vec(),
+                (None, ColorBy::Length) => lines.iter().map(|l| l.length()).collect(),
+                _ => {
+                    return Err(Error::input(
+                        "colouring by pennation needs the pennation angle of every fascicle",
+                    ))
+                }
+            };
+            lines
+                .iter()
+                .zip(per_line)
+                .map(|(l, v)| vec![v; l.points.len()])
+                .collect()
+        }
+    })
+}
+
+fn project_segments(scene: &Scene, values: &[Vec<f64>], camera: &Camera) -> Vec<ScreenSegment> {
+    let mut out = Vec::new();
+    for (l, v) in scene.fascicles.lines.iter().zip(values) {
+        let p: Vec<[f64; 3]> = l
+            .points
+            .iter()
+            .map(|&q| {
+                let s = camera.project(q);
+                [s.x, s.y, s.depth]
+            })
+            .collect();
+        for i in 1..p.len() {
+            if p[i - 1].iter().chain(&p[i]).all(|c| c.is_finite()) {
+                out.push(ScreenSegment {
+                    a: p[i - 1],
+                    b: p[i],
+                    value_a: v[i - 1],
+                    value_b: v[i],
+                });
+            }
+        }
+    }
+    out
+}
+
+/// Shaded, projected surface triangles sorted back to front (farthest first; ties in input
+/// order).
+fn shade_surface(s: &TriMesh, camera: &Camera, options: &RenderOptions) -> Vec<ScreenTriangle> {
+    let light = (-camera.direction + 0.35 * camera.up + 0.25 * camera.right).normalize();
+    let base: [f32; 3] = match options.background {
+        Background::White => [0.80, 0.62, 0.56],
+        Background::Dark => [0.88, 0.80, 0.76],
+    };
+    let projected: Vec<[f64; 3]> = s
+        .vertices
+        .par_iter()
+        .map(|&p| {
+            let q = camera.project(p);
+            [q.x, q.y, q.depth]
+        })
+        .collect();
+    let mut tris: Vec<(f64, ScreenTriangle)> = (0..s.len())
+        .into_par_iter()
+        .filter_map(|t| {
+            let [a, b, c] = s.corners(t);
+            let n = triangle::unit_normal(a, b, c);
+            if n == DVec3::ZERO || !n.is_finite() {
+                return None;
+            }
+            let intensity = (0.35 + 0.65 * n.dot(light).abs()) as f32;
+            let [i, j, k] = s.triangles[t];
+            let corners = [
+                projected[i as usize],
+                projected[j as usize],
+                projected[k as usize],
+            ];
+            let tri = ScreenTriangle {
+                corners,
+                color: base.map(|x| (x * intensity).min(1.0)),
+                alpha: options.surface_alpha,
+            };
+            Some((tri.mean_depth(), tri))
+        })
+        .collect();
+    tris.sort_by(|a, b| b.0.total_cmp(&a.0));
+    tris.into_iter().map(|(_, t)| t).collect()
+}
+
+/// For every band of rows, the primitives (in input order) whose box reaches it.
+fn bin_by_band(boxes: impl Iterator<Item = [f64; 4]>, bands: usize) -> Vec<Vec<u32>> {
+    let mut bins = vec![Vec::new(); bands];
+    let rows = BAND_ROWS as f64;
+    for (i, [_, ymin, _, ymax]) in boxes.enumerate() {
+        if !(ymin.is_finite() && ymax.is_finite()) {
+            continue;
+        }
+        let b0 = ((ymin - 1.0) / rows).floor().max(0.0) as usize;
+        let b1 = (((ymax + 1.0) / rows).floor().max(0.0) as usize).min(bands.saturating_sub(1));
+        for bin in bins.iter_mut().take(b1 + 1).skip(b0) {
+            bin.push(i as u32);
+        }
+    }
+    bins
+}
+
+#[cfg(test)]
+mod tests {
+    use super::colormap::distance_to_colormap;
+    use super::*;
+    use crate::export::test_meshes::{capped_cylinder, fascicle};
+    use crate::trace::Termination;
+
+    /// A cylinder with helical fascicles around its axis.
+    fn scene_parts() -> (TriMesh, Fascicles) {
+        let surface = capped_cylinder(5.0, 30.0, 32, 6);
+        let lines = (0..24)
+            .map(|k| {
+                let a0 = k as f64 * std::f64::consts::TAU / 24.0;
+                let r = 1.0 + 3.0 * (k % 4) as f64 / 3.0;
+                let pts = (0..40)
+                    .map(|i| {
+                        let f = i as f64 / 39.0;
+                        let a = a0 + f;
+                        DVec3::new(r * a.cos(), r * a.sin(), 30.0 * f)
+                    })
+                    .collect();
+                fascicle(pts, Termination::ReachedInsertion)
+            })
+            .collect();
+        (surface, Fascicles { lines })
+    }
+
+    fn small(view: View) -> RenderOptions {
+        RenderOptions {
+            view,
+            width: 320,
+            height: 240,
+            ..RenderOptions::default()
+        }
+    }
+
+    fn is_background(p: &image::Rgba<u8>) -> bool {
+        p.0 == [255, 255, 255, 255]
+    }
+
+    #[test]
+    fn background_outside_and_foreground_inside_the_projected_box() {
+        let (s, f) = scene_parts();
+        let scene = Scene {
+            surface: Some(&s),
+            fascicles: &f,
+            line_values: None,
+        };
+        let opts = small(View::Front);
+        let img = render(&scene, &opts).unwrap();
+        let values = line_point_values(&scene, opts.color_by).unwrap();
+        let lay = layout(&scene, &opts, &values).unwrap();
+        let [x0, y0, x1, y1] = lay.camera.projected_box(&scene_bounds(&scene));
+        let legend_x = lay.legend[0] as u32;
+        let (mut inside, mut inside_fg, mut outside_fg) = (0, 0, 0);
+        for (x, y, p) in img.enumerate_pixels() {
+            if x >= legend_x {
+                continue;
+            }
+            let (cx, cy) = (x as f64 + 0.5, y as f64 + 0.5);
+            // Lines reach half their width plus the anti-aliasing pixel beyond their points.
+            let pad = 0.5 * opts.line_width + 1.0;
+            let within = cx >= x0 - pad && cx <= x1 + pad && cy >= y0 - pad && cy <= y1 + pad;
+            if within {
+                inside += 1;
+                inside_fg += !is_background(p) as u32;
+            } else {
+                outside_fg += !is_background(p) as u32;
+            }
+        }
+        assert_eq!(outside_fg, 0, "ink outside the scene's box");
+        // The cylinder seen from the front fills its box.
+        assert!(
+            inside_fg as f64 > 0.9 * inside as f64,
+            "{inside_fg} of {inside}"
+        );
+        // The legend shows: the bar holds colormap colours from one end to the other.
+        let [bx, by, bw, bh] = text::draw_legend(
+            &mut img.clone(),
+            lay.legend,
+            "potential",
+            &lay.scale,
+            lay.text_scale,
+            [20, 20, 20],
+        )
+        .bar;
+        let mid = (bx + bw / 2) as u32;
+        let top = img.get_pixel(mid, by as u32).0;
+        let bottom = img.get_pixel(mid, (by + bh - 1) as u32).0;
+        assert_eq!([top[0], top[1], top[2]], colormap::VIRIDIS[255]);
+        assert_eq!([bottom[0], bottom[1], bottom[2]], colormap::VIRIDIS[0]);
+        let legend_ink = img
+            .enumerate_pixels()
+            .filter(|(x, _, p)| *x >= legend_x && p.0[0] < 60 && p.0[1] < 60 && p.0[2] < 60)
+            .count();
+        assert!(legend_ink > 50, "legend labels missing: {legend_ink}");
+    }
+
+    #[test]
+    fn fascicle_pixels_take_colormap_colours() {
+        let (_, f) = scene_parts();
+        let scene = Scene {
+            surface: None,
+            fascicles: &f,
+            line_values: None,
+        };
+        let opts = RenderOptions {
+            antialias: false,
+            legend: false,
+            line_width: 2.0,
+            ..small(View::Iso)
+        };
+        let img = render(&scene, &opts).unwrap();
+        let drawn: Vec<[u8; 3]> = img
+            .pixels()
+            .filter(|p| !is_background(p))
+            .map(|p| [p.0[0], p.0[1], p.0[2]])
+            .collect();
+        assert!(drawn.len() > 500);
+        assert!(drawn.iter().all(|&c| distance_to_colormap(c) == 0));
+        // Both ends of the potential range are present.
+        let lows = drawn.iter().filter(|&&c| c == colormap::VIRIDIS[0]).count();
+        let highs = drawn
+            .iter()
+            .filter(|&&c| c == colormap::VIRIDIS[255])
+            .count();
+        assert!(lows > 0 && highs > 0);
+        // A fully transparent surface changes no pixel (the same bounds through two corner
+        // points that draw nothing).
+        let (s, _) = scene_parts();
+        let b = s.bounding_box();
+        let mut framed = f.clone();
+        for corner in [b.min, b.max] {
+            framed
+                .lines
+                .push(fascicle(vec![corner], Termination::ReachedInsertion));
+        }
+        let framed_scene = Scene {
+            surface: None,
+            fascicles: &framed,
+            line_values: None,
+        };
+        let img = render(&framed_scene, &opts).unwrap();
+        let veiled = render(
+            &Scene {
+                surface: Some(&s),
+                ..scene
+            },
+            &RenderOptions {
+                surface_alpha: 0.0,
+                antialias: false,
+                legend: false,
+                line_width: 2.0,
+                ..small(View::Iso)
+            },
+        )
+        .unwrap();
+        assert!(veiled == img, "a fully transparent surface changes nothing");
+    }
+
+    #[test]
+    fn different_views_give_different_pictures() {
+        let (s, f) = scene_parts();
+        let scene = Scene {
+            surface: Some(&s),
+            fascicles: &f,
+            line_values: None,
+        };
+        let pics: Vec<image::RgbaImage> = [View::Front, View::Side, View::Top, View::Iso]
+            .iter()
+            .map(|&v| render(&scene, &small(v)).unwrap())
+            .collect();
+        for i in 0..4 {
+            for j in i + 1..4 {
+                let differing = pics[i]
+                    .pixels()
+                    .zip(pics[j].pixels())
+                    .filter(|(a, b)| a != b)
+                    .count();
+                assert!(
+                    differing > 1000,
+                    "views {i} and {j} differ in {differing} pixels"
+                );
+            }
+        }
+        // The top view of an upright cylinder is a disc: its ink is about pi/4 of its box.
+        let top = &pics[2];
+        let ink = top.pixels().filter(|p| !is_background(p)).count() as f64;
+        let values = line_point_values(&scene, ColorBy::Potential).unwrap();
+        let lay = layout(&scene, &small(View::Top), &values).unwrap();
+        let [x0, y0, x1, y1] = lay.camera.projected_box(&scene_bounds(&scene));
+        let legend_ink = top
+            .enumerate_pixels()
+            .filter(|(x, _, p)| *x >= lay.legend[0] as u32 && !is_background(p))
+            .count() as f64;
+        let ratio = (ink - legend_ink) / ((x1 - x0) * (y1 - y0));
+        assert!(
+            (ratio - std::f64::consts::FRAC_PI_4).abs() < 0.05,
+            "{ratio}"
+        );
+    }
+
+    #[test]
+    fn per_line_values_and_options_are_checked() {
+        let (s, f) = scene_parts();
+        let pennation: Vec<f64> = (0..f.lines.len()).map(|k| k as f64).collect();
+        let mut scene = Scene {
+            surface: Some(&s),
+            fascicles: &f,
+            line_values: None,
+        };
+        let penn = RenderOptions {
+            color_by: ColorBy::Pennation,
+            ..small(View::Front)
+        };
+        assert!(render(&scene, &penn)
+            .unwrap_err()
+            .to_string()
+            .contains("pennation"));
+        scene.line_values = Some(&pennation);
+        let img = render(&scene, &penn).unwrap();
+        assert_eq!(img.dimensions(), (320, 240));
+        scene.line_values = Some(&pennation[1..]);
+        assert!(render(&scene, &penn).is_err());
+        scene.line_values = None;
+        let by_length = render(
+            &scene,
+            &RenderOptions {
+                color_by: ColorBy::Length,
+                background: Background::Dark,
+                title: Some("Cylinder phantom".into()),
+                ..small(View::Front)
+            },
+        )
+        .unwrap();
+        // Dark background in the corner; title ink in the top band.
+        assert!(by_length.get_pixel(319, 239).0[0] < 30);
+        assert!(by_length
+            .enumerate_pixels()
+            .any(|(_, y, p)| y < 20 && p.0[0] > 200));
+        for (w, h) in [(0, 100), (100, 8), (20000, 100)] {
+            let o = RenderOptions {
+                width: w,
+                height: h,
+                ..RenderOptions::default()
+            };
+            assert!(render(&scene, &o).is_err());
+        }
+        assert_eq!(ColorBy::parse("length"), Some(ColorBy::Length));
+    }
+
+    #[test]
+    fn pictures_are_identical_for_any_thread_count_and_png_round_trips() {
+        let (s, f) = scene_parts();
+        let scene = Scene {
+            surface: Some(&s),
+            fascicles: &f,
+            line_values: None,
+        };
+        let one = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .unwrap();
+        let a = one.install(|| render(&scene, &small(View::Iso)).unwrap());
+        let b = render(&scene, &small(View::Iso)).unwrap();
+        assert!(a == b, "thread count changed the picture");
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("render.png");
+        write_png(&path, &a).unwrap();
+        let back = image::open(&path).unwrap().to_rgba8();
+        assert!(back == a, "PNG round trip changed the picture");
+    }
+}
