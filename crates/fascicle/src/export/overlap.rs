@@ -52,30 +52,61 @@ impl OverlapReport {
 /// Checks the shells of `shells` (triangle `t` belongs to shell `shell_of[t]`) against each
 /// other and, when given, against `container` (closed, outward): crossings between different
 /// shells, crossings with the container, and shells outside it (tested at one vertex per
-/// shell, valid once no triangle crosses). Deterministic; parallel over candidate pairs.
+/// shell, valid once no triangle crosses).
+///
+/// Shell pairs come from a BVH over the shell boxes; each pair tests the triangles of one shell
+/// against a BVH of the other, stopping at the first crossing, so memory stays linear in the
+/// triangles. Deterministic; parallel over shell pairs and triangles.
 pub fn check_shells(
     shells: &TriMesh,
     shell_of: &[u32],
     container: Option<&TriMesh>,
 ) -> OverlapReport {
-    let boxes: Vec<Aabb> = (0..shells.len())
-        .map(|t| Aabb::from_points(&shells.corners(t)))
+    let count = shell_of.iter().map(|&s| s as usize + 1).max().unwrap_or(0);
+    let mut members: Vec<Vec<u32>> = vec![Vec::new(); count];
+    for (t, &s) in shell_of.iter().enumerate().take(shells.len()) {
+        members[s as usize].push(t as u32);
+    }
+    let tri_box = |t: u32| Aabb::from_points(&shells.corners(t as usize));
+    let indexes: Vec<(Aabb, Bvh)> = members
+        .par_iter()
+        .map(|m| {
+            let boxes: Vec<Aabb> = m.iter().map(|&t| tri_box(t)).collect();
+            let bbox = boxes.iter().fold(Aabb::empty(), |a, b| a.union(*b));
+            (bbox, Bvh::build(&boxes))
+        })
         .collect();
-    let bvh = Bvh::build(&boxes);
-    let mut crossing_shells: Vec<(u32, u32)> = bvh
+    let shell_boxes: Vec<Aabb> = indexes.iter().map(|(b, _)| *b).collect();
+    let shell_bvh = Bvh::build(&shell_boxes);
+    let mut crossing_shells: Vec<(u32, u32)> = shell_bvh
         .overlapping_pairs()
         .into_par_iter()
-        .filter_map(|(a, b)| {
-            let (sa, sb) = (shell_of[a as usize], shell_of[b as usize]);
-            if sa == sb {
-                return None;
-            }
-            triangles_intersect(shells.corners(a as usize), shells.corners(b as usize))
-                .then_some((sa.min(sb), sa.max(sb)))
+        .filter(|&(a, b)| {
+            let (a, b) = (a as usize, b as usize);
+            let (small, large) = if members[a].len() <= members[b].len() {
+                (a, b)
+            } else {
+                (b, a)
+            };
+            let (large_box, large_bvh) = &indexes[large];
+            members[small].iter().any(|&t| {
+                let bx = tri_box(t);
+                if !bx.overlaps(large_box) {
+                    return false;
+                }
+                let tri = shells.corners(t as usize);
+                let mut hit = false;
+                large_bvh.for_each_overlapping(&bx, |k| {
+                    if !hit {
+                        let u = members[large][k as usize];
+                        hit = triangles_intersect(tri, shells.corners(u as usize));
+                    }
+                });
+                hit
+            })
         })
         .collect();
     crossing_shells.sort_unstable();
-    crossing_shells.dedup();
     let mut report = OverlapReport {
         crossing_shells,
         ..OverlapReport::default()
@@ -87,36 +118,34 @@ pub fn check_shells(
         .map(|t| Aabb::from_points(&container.corners(t)))
         .collect();
     let cbvh = Bvh::build(&cboxes);
-    let mut crossing: Vec<u32> = (0..shells.len())
-        .into_par_iter()
-        .filter_map(|t| {
-            let tri = shells.corners(t);
-            let mut hit = false;
-            cbvh.for_each_overlapping(&boxes[t], |c| {
-                if !hit && triangles_intersect(tri, container.corners(c as usize)) {
-                    hit = true;
-                }
-            });
-            hit.then_some(shell_of[t])
-        })
+    let present: Vec<u32> = (0..count as u32)
+        .filter(|&s| !members[s as usize].is_empty())
         .collect();
-    crossing.sort_unstable();
-    crossing.dedup();
-    let sd = SignedDistance::new(container);
-    let mut first_vertex: Vec<(u32, u32)> = shells
-        .triangles
-        .iter()
-        .zip(shell_of)
-        .map(|(t, &s)| (s, t[0]))
-        .collect();
-    first_vertex.sort_unstable();
-    first_vertex.dedup_by_key(|x| x.0);
-    report.outside_container = first_vertex
+    let crossing: Vec<u32> = present
         .par_iter()
-        .filter(|(s, v)| {
-            crossing.binary_search(s).is_err() && !sd.is_inside(shells.vertices[*v as usize])
+        .copied()
+        .filter(|&s| {
+            members[s as usize].iter().any(|&t| {
+                let tri = shells.corners(t as usize);
+                let mut hit = false;
+                cbvh.for_each_overlapping(&tri_box(t), |c| {
+                    if !hit {
+                        hit = triangles_intersect(tri, container.corners(c as usize));
+                    }
+                });
+                hit
+            })
         })
-        .map(|(s, _)| *s)
+        .collect();
+    let sd = SignedDistance::new(container);
+    report.outside_container = present
+        .par_iter()
+        .copied()
+        .filter(|s| {
+            let t = members[*s as usize][0] as usize;
+            let v = shells.triangles[t][0] as usize;
+            crossing.binary_search(s).is_err() && !sd.is_inside(shells.vertices[v])
+        })
         .collect();
     report.crossing_container = crossing;
     report

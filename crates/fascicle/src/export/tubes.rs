@@ -165,11 +165,7 @@ pub fn tubes(
             }
             if let (Some(sd), Some(s)) = (&signed, surface) {
                 let tol = 1e-6 * s.bounding_box().diagonal();
-                if line
-                    .points
-                    .iter()
-                    .any(|&p| sd.signed_distance(p).is_none_or(|d| d > tol))
-                {
+                if !polyline_inside(&line.points, sd, tol) {
                     return Candidate::Outside;
                 }
             }
@@ -271,6 +267,35 @@ pub fn tubes(
     Ok((mesh, report))
 }
 
+/// True when no point of `points` lies outside the surface by more than `tol`.
+///
+/// Only points near the surface need a signed-distance query: with `limit` at least the longest
+/// segment, a point with no surface within `limit` whose predecessor is strictly inside is
+/// inside too (a crossing on the segment between them would lie within `limit` of it), so
+/// bounded queries suffice for all but a few points. O(n log T) for n points.
+pub fn polyline_inside(points: &[DVec3], sd: &SignedDistance, tol: f64) -> bool {
+    let limit = points
+        .windows(2)
+        .map(|w| w[0].distance(w[1]))
+        .fold(tol.max(f64::MIN_POSITIVE), f64::max);
+    let mut previous_inside = false;
+    for &p in points {
+        let d = match sd.signed_distance_within(p, limit) {
+            Some(d) => d,
+            None if previous_inside => continue,
+            None => match sd.signed_distance(p) {
+                Some(d) => d,
+                None => return false,
+            },
+        };
+        if d > tol {
+            return false;
+        }
+        previous_inside = d < 0.0;
+    }
+    !points.is_empty()
+}
+
 enum Candidate {
     Incomplete,
     Outside,
@@ -317,8 +342,11 @@ fn fit_radii(
         .map(|(i, p)| match signed {
             None => Some((i, p, r)),
             Some(sd) => {
+                // Depths beyond `cap` do not limit the radius; the line is inside (checked
+                // above), so a point with no surface within `cap` is at least that deep.
+                let cap = 2.0 * FIT_MARGIN * r + r;
                 let (t, rk) = clearance::surface_fit(&p, r, |q| {
-                    sd.signed_distance(q).map_or(f64::NEG_INFINITY, |d| -d)
+                    sd.signed_distance_within(q, cap).map_or(cap, |d| -d)
                 })?;
                 let t = clean_polyline(&t, rk, 0.5 * rk)?;
                 Some((i, t, rk))
@@ -541,6 +569,26 @@ mod tests {
         };
         let (_, rep) = tubes(&f, Some(&m), &keep_all, &Silent).unwrap();
         assert_eq!(rep.tubes, 2);
+    }
+
+    #[test]
+    fn inside_test_by_continuity_matches_the_pointwise_test() {
+        let m = muscle();
+        let sd = SignedDistance::new(&m);
+        let wavy = |amp: f64| -> Vec<DVec3> {
+            (0..200)
+                .map(|i| {
+                    let z = 20.0 * i as f64 / 199.0;
+                    DVec3::new(amp * (z * 0.7).sin(), 0.3, z)
+                })
+                .collect()
+        };
+        for amp in [0.0, 2.0, 4.8, 5.2, 7.0] {
+            let p = wavy(amp);
+            let pointwise = p.iter().all(|&q| sd.signed_distance(q).unwrap() <= 1e-9);
+            assert_eq!(polyline_inside(&p, &sd, 1e-9), pointwise, "amplitude {amp}");
+        }
+        assert!(!polyline_inside(&[], &sd, 1e-9));
     }
 
     #[test]

@@ -57,7 +57,14 @@ impl<'a> SignedDistance<'a> {
     /// Signed distance from `p` to the surface: negative inside, positive outside; `None` for
     /// an empty surface.
     pub fn signed_distance(&self, p: DVec3) -> Option<f64> {
-        let c = self.index.closest_point(p)?;
+        self.signed_distance_within(p, f64::INFINITY)
+    }
+
+    /// As [`SignedDistance::signed_distance`], but only when the surface comes within
+    /// `limit` of `p` (`None` otherwise): much cheaper deep inside or far outside, where the
+    /// nearest-triangle search would otherwise visit many candidates.
+    pub fn signed_distance_within(&self, p: DVec3, limit: f64) -> Option<f64> {
+        let c = self.index.closest_point_within(p, limit)?;
         let t = c.triangle as usize;
         let tri = self.index.mesh.triangles[t];
         let zeros = c.barycentric.iter().filter(|&&b| b == 0.0).count();
@@ -107,6 +114,13 @@ mod tests {
         // Exactly at a vertex direction (closest point a vertex) inside and outside.
         assert!(sd.is_inside(DVec3::new(0.0, 0.0, 0.0 + 1e-6)));
         assert!(!sd.is_inside(DVec3::new(0.0, 0.0, -1e-6)));
+        assert!(sd
+            .signed_distance_within(DVec3::new(0.0, 0.0, 5.0), 1.0)
+            .is_none());
+        let d = sd
+            .signed_distance_within(DVec3::new(0.0, 0.0, 9.5), 1.0)
+            .unwrap();
+        assert!((d + 0.5).abs() < 1e-12);
     }
 
     #[test]

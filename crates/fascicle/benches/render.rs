@@ -1,0 +1,170 @@
+//! Render and tube benchmarks (issue 7).
+//!
+//! `cargo bench -p fascicle --bench render` prints a markdown table: render time at 1600x1200
+//! for a ~30k-triangle spindle surface with 2,000 fascicles of 100 points, tube generation for
+//! 10,000 fascicles, fitted tubes for 2,000, and the GLB. Set `FASCICLE_BENCH_OUT=DIR` to also
+//! write the pictures there.
+
+use std::time::Instant;
+
+use fascicle::export::gltf::{glb_bytes, GltfScene};
+use fascicle::export::tubes::{tubes, FitMode, TubeOptions};
+use fascicle::render::{render, write_png, RenderOptions, Scene, View};
+use fascicle::{Fascicle, Fascicles, Silent, Termination, TriMesh};
+use glam::DVec3;
+
+/// Radius of the spindle at height z in [0, h].
+fn spindle_radius(z: f64, h: f64) -> f64 {
+    let t = z / h;
+    4.0 + 16.0 * (std::f64::consts::PI * t).sin()
+}
+
+/// A closed spindle (surface of revolution) with `around * rings * 2` triangles.
+fn spindle(around: usize, rings: usize, h: f64) -> TriMesh {
+    let mut v = vec![DVec3::ZERO];
+    for i in 0..=rings {
+        let z = h * i as f64 / rings as f64;
+        let r = spindle_radius(z, h);
+        for j in 0..around {
+            let a = std::f64::consts::TAU * j as f64 / around as f64;
+            v.push(DVec3::new(r * a.cos(), r * a.sin(), z));
+        }
+    }
+    v.push(DVec3::new(0.0, 0.0, h));
+    let id = |i: usize, j: usize| (1 + i * around + j % around) as u32;
+    let top = (v.len() - 1) as u32;
+    let mut t = Vec::new();
+    for j in 0..around {
+        t.push([0, id(0, j + 1), id(0, j)]);
+        t.push([top, id(rings, j), id(rings, j + 1)]);
+    }
+    for i in 0..rings {
+        for j in 0..around {
+            let (a, b, c, d) = (id(i, j), id(i, j + 1), id(i + 1, j + 1), id(i + 1, j));
+            t.push([a, b, c]);
+            t.push([a, c, d]);
+        }
+    }
+    TriMesh::new(v, t)
+}
+
+/// `n` fascicles of `points` points following the spindle, on a sunflower pattern of seeds.
+fn fascicles(n: usize, points: usize, h: f64) -> Fascicles {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let lines = (0..n)
+        .map(|k| {
+            let s = ((k as f64 + 0.5) / n as f64).sqrt() * 0.85;
+            let a0 = k as f64 * golden;
+            let mut pts = Vec::with_capacity(points);
+            let mut pot = Vec::with_capacity(points);
+            let mut arc = Vec::with_capacity(points);
+            let mut len = 0.0;
+            for i in 0..points {
+                let f = i as f64 / (points - 1) as f64;
+                let z = h * (0.02 + 0.96 * f);
+                let r = s * spindle_radius(z, h);
+                let a = a0 + 0.6 * f;
+                let p = DVec3::new(r * a.cos(), r * a.sin(), z);
+                if let Some(&q) = pts.last() {
+                    len += p.distance(q);
+                }
+                pts.push(p);
+                pot.push(1.0 - f);
+                arc.push(len);
+            }
+            Fascicle {
+                points: pts,
+                potential: pot,
+                arc_length: arc,
+                termination: Termination::ReachedInsertion,
+            }
+        })
+        .collect();
+    Fascicles { lines }
+}
+
+fn time<T>(f: impl FnOnce() -> T) -> (T, f64) {
+    let t = Instant::now();
+    let r = f();
+    (r, t.elapsed().as_secs_f64())
+}
+
+fn peak_memory_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmHWM")).and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|v| v.parse::<f64>().ok())
+            })
+        })
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+fn main() {
+    let h = 120.0;
+    let surface = spindle(200, 75, h);
+    let lines = fascicles(2000, 100, h);
+    let out = std::env::var_os("FASCICLE_BENCH_OUT").map(std::path::PathBuf::from);
+    let scene = Scene {
+        surface: Some(&surface),
+        fascicles: &lines,
+        line_values: None,
+    };
+    println!("| task | size | time (s) |");
+    println!("|---|---|---|");
+    for view in [View::Front, View::Iso] {
+        let opts = RenderOptions {
+            view,
+            title: Some("Spindle benchmark".into()),
+            ..RenderOptions::default()
+        };
+        let _ = render(&scene, &opts); // warm up
+        let best = (0..3)
+            .map(|_| time(|| render(&scene, &opts).expect("render")).1)
+            .fold(f64::INFINITY, f64::min);
+        println!(
+            "| render {view:?} 1600x1200 | {} triangles, {} lines x 100 points | {best:.3} |",
+            surface.len(),
+            lines.lines.len()
+        );
+        if let Some(dir) = &out {
+            let img = render(&scene, &opts).expect("render");
+            write_png(
+                &dir.join(format!("bench-{view:?}.png").to_lowercase()),
+                &img,
+            )
+            .expect("png");
+        }
+    }
+    let many = fascicles(10_000, 100, h);
+    let opts = TubeOptions::default();
+    let ((mesh, _), t) = time(|| tubes(&many, None, &opts, &Silent).expect("tubes"));
+    println!(
+        "| tubes (r 0.5, 6 sides) | 10,000 lines x 100 points -> {} triangles | {t:.3} |",
+        mesh.len()
+    );
+    let ((mesh, _), t) = time(|| tubes(&many, Some(&surface), &opts, &Silent).expect("tubes"));
+    println!(
+        "| tubes, inside check | 10,000 lines -> {} triangles | {t:.3} |",
+        mesh.len()
+    );
+    let fit = TubeOptions {
+        radius: 0.5,
+        fit: Some(FitMode::PerFascicle),
+        ..TubeOptions::default()
+    };
+    let ((mesh, rep), t) = time(|| tubes(&lines, Some(&surface), &fit, &Silent).expect("fit"));
+    println!(
+        "| tubes --fit (verified: {:?}, radii {:.3}/{:.3}/{:.3}) | 2,000 lines -> {} triangles | {t:.3} |",
+        rep.verified_clear,
+        rep.radius.min,
+        rep.radius.mean,
+        rep.radius.max,
+        mesh.len()
+    );
+    let (glb, t) = time(|| glb_bytes(&GltfScene::new(Some(&surface), &lines)).expect("glb"));
+    println!("| fibers.glb | {} bytes | {t:.3} |", glb.len());
+    println!("\npeak memory (VmHWM): {:.0} MB", peak_memory_mb());
+}
