@@ -157,8 +157,9 @@ fn main() {
     };
     let ((mesh, rep), t) = time(|| tubes(&lines, Some(&surface), &fit, &Silent).expect("fit"));
     println!(
-        "| tubes --fit (verified: {:?}, radii {:.3}/{:.3}/{:.3}) | 2,000 lines -> {} triangles | {t:.3} |",
+        "| tubes --fit (verified: {:?} in {} rounds, radii {:.3}/{:.3}/{:.3}) | 2,000 lines -> {} triangles | {t:.3} |",
         rep.verified_clear,
+        rep.fit_rounds,
         rep.radius.min,
         rep.radius.mean,
         rep.radius.max,

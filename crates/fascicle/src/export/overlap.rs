@@ -54,9 +54,9 @@ impl OverlapReport {
 /// shells, crossings with the container, and shells outside it (tested at one vertex per
 /// shell, valid once no triangle crosses).
 ///
-/// Shell pairs come from a BVH over the shell boxes; each pair tests the triangles of one shell
-/// against a BVH of the other, stopping at the first crossing, so memory stays linear in the
-/// triangles. Deterministic; parallel over shell pairs and triangles.
+/// Each triangle queries a BVH over all triangles for nearby triangles of other shells, so
+/// memory stays linear in the triangles. Deterministic (the result is sorted); parallel over
+/// triangles.
 pub fn check_shells(
     shells: &TriMesh,
     shell_of: &[u32],
@@ -67,46 +67,34 @@ pub fn check_shells(
     for (t, &s) in shell_of.iter().enumerate().take(shells.len()) {
         members[s as usize].push(t as u32);
     }
-    let tri_box = |t: u32| Aabb::from_points(&shells.corners(t as usize));
-    let indexes: Vec<(Aabb, Bvh)> = members
-        .par_iter()
-        .map(|m| {
-            let boxes: Vec<Aabb> = m.iter().map(|&t| tri_box(t)).collect();
-            let bbox = boxes.iter().fold(Aabb::empty(), |a, b| a.union(*b));
-            (bbox, Bvh::build(&boxes))
-        })
-        .collect();
-    let shell_boxes: Vec<Aabb> = indexes.iter().map(|(b, _)| *b).collect();
-    let shell_bvh = Bvh::build(&shell_boxes);
-    let mut crossing_shells: Vec<(u32, u32)> = shell_bvh
-        .overlapping_pairs()
+    let boxes: Vec<Aabb> = (0..shells.len())
         .into_par_iter()
-        .filter(|&(a, b)| {
-            let (a, b) = (a as usize, b as usize);
-            let (small, large) = if members[a].len() <= members[b].len() {
-                (a, b)
-            } else {
-                (b, a)
-            };
-            let (large_box, large_bvh) = &indexes[large];
-            members[small].iter().any(|&t| {
-                let bx = tri_box(t);
-                if !bx.overlaps(large_box) {
-                    return false;
+        .map(|t| Aabb::from_points(&shells.corners(t)))
+        .collect();
+    let tri_box = |t: u32| boxes[t as usize];
+    let bvh = Bvh::build(&boxes);
+    // Every triangle against the triangles of higher-numbered shells near it: one pass, no
+    // list of all overlapping box pairs (tubes have many within themselves).
+    let mut crossing_shells: Vec<(u32, u32)> = (0..shells.len())
+        .into_par_iter()
+        .flat_map_iter(|t| {
+            let mut found: Vec<(u32, u32)> = Vec::new();
+            let st = shell_of[t];
+            let tri = shells.corners(t);
+            bvh.for_each_overlapping(&boxes[t], |c| {
+                let sc = shell_of[c as usize];
+                if sc > st
+                    && !found.contains(&(st, sc))
+                    && triangles_intersect(tri, shells.corners(c as usize))
+                {
+                    found.push((st, sc));
                 }
-                let tri = shells.corners(t as usize);
-                let mut hit = false;
-                large_bvh.for_each_overlapping(&bx, |k| {
-                    if !hit {
-                        let u = members[large][k as usize];
-                        hit = triangles_intersect(tri, shells.corners(u as usize));
-                    }
-                });
-                hit
-            })
+            });
+            found
         })
         .collect();
     crossing_shells.sort_unstable();
+    crossing_shells.dedup();
     let mut report = OverlapReport {
         crossing_shells,
         ..OverlapReport::default()

@@ -62,32 +62,57 @@ pub fn segment_distance(p1: DVec3, q1: DVec3, p2: DVec3, q2: DVec3) -> f64 {
 
 /// The largest radius, at most `requested`, that the surface allows the polyline `points`,
 /// and the trimmed polyline for it. `depth(p)` is the distance of `p` inside the surface
-/// (negative outside). The line is sampled at spacing `h = requested / 8` (vertices included);
-/// depth is 1-Lipschitz, so the line is deeper than `min(sample depth) - h/2` everywhere. The
-/// ends, which lie on the attachments, are cut back to depth `m r + h/2`. `None` when the line
-/// is nowhere deep enough.
+/// (negative outside; it may be capped from above).
+///
+/// Depth is 1-Lipschitz along the arc length, so the line is sampled by sphere tracing: a step
+/// of `h = requested / 8` where the line is shallower than `need = m requested + h/2`, and of
+/// `depth − need − h/2` where it is deeper (every point skipped is then deeper than `need` and cannot
+/// limit the radius). Between samples one `h` apart the depth is at least the shallower sample
+/// minus `h/2`. The ends, which lie on the attachments, are cut back to depth `m r + h/2`.
+/// `None` when the line is nowhere deep enough.
 pub fn surface_fit(
     points: &[DVec3],
     requested: f64,
     depth: impl Fn(DVec3) -> f64,
 ) -> Option<(Vec<DVec3>, f64)> {
     let h = requested / 8.0;
-    let samples = sample_polyline(points, h);
-    let depths: Vec<f64> = samples.iter().map(|&(_, p)| depth(p)).collect();
-    let deepest = depths.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let need = FIT_MARGIN * requested + 0.5 * h;
+    let arc = arc_lengths(points);
+    let total = arc.last().copied().unwrap_or(0.0);
+    let mut samples: Vec<(f64, f64)> = Vec::new();
+    let mut s = 0.0;
+    loop {
+        let d = depth(point_at(points, &arc, s));
+        samples.push((s, d));
+        if s >= total || samples.len() > 10_000_000 {
+            break;
+        }
+        // Land half a step deeper than `need`, so rounding never drops a jump's landing
+        // point below the trimming threshold.
+        let step = if d.is_nan() {
+            h
+        } else {
+            h.max(d - need - 0.5 * h)
+        };
+        s = (s + step).min(total);
+    }
+    let deepest = samples
+        .iter()
+        .map(|x| x.1)
+        .fold(f64::NEG_INFINITY, f64::max);
     if deepest.is_nan() || deepest <= h {
         return None;
     }
     let target = requested.min((deepest - h) / (2.0 * FIT_MARGIN));
     let threshold = FIT_MARGIN * target + 0.5 * h;
-    let first = depths.iter().position(|&d| d >= threshold)?;
-    let last = depths.iter().rposition(|&d| d >= threshold)?;
+    let first = samples.iter().position(|x| x.1 >= threshold)?;
+    let last = samples.iter().rposition(|x| x.1 >= threshold)?;
     if last <= first {
         return None;
     }
-    let shallowest = depths[first..=last]
+    let shallowest = samples[first..=last]
         .iter()
-        .copied()
+        .map(|x| x.1)
         .fold(f64::INFINITY, f64::min);
     let r = target.min((shallowest - 0.5 * h) / FIT_MARGIN);
     if r.is_nan() || r <= 0.0 {
@@ -96,30 +121,38 @@ pub fn surface_fit(
     Some((cut_polyline(points, samples[first].0, samples[last].0), r))
 }
 
-/// Points along the polyline at spacing at most `h`, each with its arc length; every vertex
-/// is a sample.
-pub fn sample_polyline(points: &[DVec3], h: f64) -> Vec<(f64, DVec3)> {
-    let mut out = Vec::new();
-    let mut s = 0.0;
+/// Arc length at every vertex.
+fn arc_lengths(points: &[DVec3]) -> Vec<f64> {
+    let mut acc = 0.0;
+    let mut out = Vec::with_capacity(points.len());
     for (i, &p) in points.iter().enumerate() {
         if i > 0 {
-            let q = points[i - 1];
-            let len = q.distance(p);
-            let n = if h > 0.0 {
-                (len / h).ceil().min(1e6) as usize
-            } else {
-                1
-            }
-            .max(1);
-            for k in 1..n {
-                let f = k as f64 / n as f64;
-                out.push((s + f * len, q.lerp(p, f)));
-            }
-            s += len;
+            acc += points[i - 1].distance(p);
         }
-        out.push((s, p));
+        out.push(acc);
     }
     out
+}
+
+/// The point at arc length `s` (clamped), by binary search on the vertex arc lengths.
+fn point_at(points: &[DVec3], arc: &[f64], s: f64) -> DVec3 {
+    let Some(&last) = points.last() else {
+        return DVec3::ZERO;
+    };
+    let i = arc.partition_point(|&a| a <= s);
+    if i == 0 {
+        return points[0];
+    }
+    if i >= points.len() {
+        return last;
+    }
+    let len = arc[i] - arc[i - 1];
+    let f = if len > 0.0 {
+        ((s - arc[i - 1]) / len).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    points[i - 1].lerp(points[i], f)
 }
 
 /// The part of the polyline between arc lengths `a <= b`, with interpolated ends.
@@ -248,7 +281,17 @@ mod tests {
         assert_eq!(r, 1.0);
         let (a, b) = (t[0].z, t.last().unwrap().z);
         assert!((FIT_MARGIN + 0.0625..FIT_MARGIN + 0.2).contains(&a), "{a}");
-        assert!((b - (10.0 - a)).abs() < 1e-9);
+        // Sphere tracing evaluates far fewer points than a uniform h-sampling would (160).
+        let calls = std::cell::Cell::new(0);
+        surface_fit(&pts, 1.0, |p| {
+            calls.set(calls.get() + 1);
+            slab(p)
+        });
+        assert!(calls.get() < 60, "{}", calls.get());
+        assert!(
+            (FIT_MARGIN + 0.0625..FIT_MARGIN + 0.2).contains(&(10.0 - b)),
+            "{b}"
+        );
         // A thin slab forces a smaller radius, still clear of the surface.
         let thin = |p: DVec3| 0.1 * slab(p);
         let (t, r) = surface_fit(&pts, 1.0, thin).unwrap();
@@ -263,6 +306,9 @@ mod tests {
         let c = cut_polyline(&pts, 0.5, 2.5);
         let xs: Vec<f64> = c.iter().map(|p| p.x).collect();
         assert_eq!(xs, vec![0.5, 1.0, 2.0, 2.5]);
-        assert_eq!(sample_polyline(&pts, 0.3).len(), 4 * 4 + 1);
+        let arc = arc_lengths(&pts);
+        assert_eq!(point_at(&pts, &arc, 2.25), DVec3::new(2.25, 0.0, 0.0));
+        assert_eq!(point_at(&pts, &arc, 9.0), DVec3::new(4.0, 0.0, 0.0));
+        assert_eq!(point_at(&pts, &arc, -1.0), DVec3::ZERO);
     }
 }
