@@ -8,6 +8,8 @@
 use std::time::Instant;
 
 use fascicle::export::gltf::{glb_bytes, GltfScene};
+use fascicle::export::overlap::check_shells;
+use fascicle::export::tubes::clearance::gaps_to_other_lines;
 use fascicle::export::tubes::{tubes, FitMode, TubeOptions};
 use fascicle::render::{render, write_png, RenderOptions, Scene, View};
 use fascicle::{Fascicle, Fascicles, Silent, Termination, TriMesh};
@@ -83,6 +85,25 @@ fn fascicles(n: usize, points: usize, h: f64) -> Fascicles {
     Fascicles { lines }
 }
 
+/// Tube index of every triangle: tubes are written one after another, each with the same
+/// number of triangles per ring, so recover it from the connected vertex ranges.
+fn vec_shell_of(mesh: &TriMesh, tubes: usize) -> Vec<u32> {
+    // Vertices of tube k are contiguous; a triangle's first vertex tells its tube.
+    let mut starts: Vec<u32> = Vec::with_capacity(tubes);
+    let mut max_seen = 0u32;
+    for t in &mesh.triangles {
+        let lo = *t.iter().min().unwrap_or(&0);
+        if starts.is_empty() || lo > max_seen {
+            starts.push(lo);
+        }
+        max_seen = max_seen.max(*t.iter().max().unwrap_or(&0));
+    }
+    mesh.triangles
+        .iter()
+        .map(|t| (starts.partition_point(|&s| s <= t[0]) - 1) as u32)
+        .collect()
+}
+
 fn time<T>(f: impl FnOnce() -> T) -> (T, f64) {
     let t = Instant::now();
     let r = f();
@@ -114,7 +135,11 @@ fn main() {
     };
     println!("| task | size | time (s) |");
     println!("|---|---|---|");
-    for view in [View::Front, View::Iso] {
+    let skip_render = std::env::var_os("FASCICLE_BENCH_FIT_ONLY").is_some();
+    for view in [View::Front, View::Iso]
+        .into_iter()
+        .filter(|_| !skip_render)
+    {
         let opts = RenderOptions {
             view,
             title: Some("Spindle benchmark".into()),
@@ -138,7 +163,7 @@ fn main() {
             .expect("png");
         }
     }
-    let many = fascicles(10_000, 100, h);
+    let many = fascicles(if skip_render { 10 } else { 10_000 }, 100, h);
     let opts = TubeOptions::default();
     let ((mesh, _), t) = time(|| tubes(&many, None, &opts, &Silent).expect("tubes"));
     println!(
@@ -165,6 +190,17 @@ fn main() {
         rep.radius.max,
         mesh.len()
     );
+    let shell_of = vec_shell_of(&mesh, rep.tubes);
+    let (overlap, t) = time(|| check_shells(&mesh, &shell_of, Some(&surface)));
+    println!(
+        "| exact overlap check of the fitted tubes (clear: {}) | {} triangles vs {} | {t:.3} |",
+        overlap.is_clear(),
+        mesh.len(),
+        surface.len()
+    );
+    let polylines: Vec<Vec<DVec3>> = lines.lines.iter().map(|l| l.points.clone()).collect();
+    let (_, t) = time(|| gaps_to_other_lines(&polylines, 1.2));
+    println!("| clearance between lines | 2,000 lines x 100 points | {t:.3} |");
     let (glb, t) = time(|| glb_bytes(&GltfScene::new(Some(&surface), &lines)).expect("glb"));
     println!("| fibers.glb | {} bytes | {t:.3} |", glb.len());
     println!("\npeak memory (VmHWM): {:.0} MB", peak_memory_mb());

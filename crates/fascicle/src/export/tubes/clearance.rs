@@ -204,18 +204,25 @@ pub fn gaps_to_other_lines(lines: &[Vec<DVec3>], cap: f64) -> Vec<f64> {
         .map(|&(_, a, b)| Aabb::from_points(&[a, b]))
         .collect();
     let bvh = Bvh::build(&boxes);
+    // Nearest other-line segment by a best-first BVH search from the segment's midpoint: for a
+    // segment of length L, `distance + L/2` bounds the distance from the midpoint to the other
+    // segment (hence to its box) from above, so it is a valid search key, and it orders the
+    // candidates like the distance itself. Dense bundles stay cheap: the bound shrinks fast.
     let per_segment: Vec<f64> = segments
         .par_iter()
-        .zip(&boxes)
-        .map(|(&(k, a, b), bx)| {
-            let mut best = cap;
-            bvh.for_each_overlapping(&bx.expanded(cap), |j| {
+        .map(|&(k, a, b)| {
+            let mid = 0.5 * (a + b);
+            let half = 0.5 * a.distance(b);
+            let limit = (cap + half) * (cap + half);
+            bvh.nearest(mid, limit, |j| {
                 let (l, c, d) = segments[j as usize];
-                if l != k {
-                    best = best.min(segment_distance(a, b, c, d));
+                if l == k {
+                    f64::INFINITY
+                } else {
+                    (segment_distance(a, b, c, d) + half).powi(2)
                 }
-            });
-            best
+            })
+            .map_or(cap, |(_, key)| (key.sqrt() - half).clamp(0.0, cap))
         })
         .collect();
     let mut gaps = vec![cap; lines.len()];
