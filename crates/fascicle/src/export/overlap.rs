@@ -3,15 +3,14 @@
 //! the verification of `fit`.
 //!
 //! Candidate triangle pairs come from a [`Bvh`] over the triangle boxes (O(n log n) plus the
-//! number of overlapping boxes); each pair is decided by an exact triangle–triangle test on
-//! Shewchuk's adaptive orientation predicates (`robust`). The test is conservative: touching
-//! counts as crossing, which is what a printable, non-overlapping model needs.
+//! number of overlapping boxes); each pair is decided by the exact Guigue–Devillers test of
+//! [`crate::geom::triangle_intersection`]. Touching counts as crossing, which is what a
+//! printable, non-overlapping model needs.
 
-use glam::DVec3;
 use rayon::prelude::*;
-use robust::{orient2d, orient3d, Coord, Coord3D};
 
 use crate::geom::pseudo_normal::SignedDistance;
+use crate::geom::triangle_intersection::triangles_intersect;
 use crate::geom::{Aabb, Bvh};
 use crate::surface::TriMesh;
 
@@ -85,7 +84,7 @@ pub fn check_shells(
                 let sc = shell_of[c as usize];
                 if sc > st
                     && !found.contains(&(st, sc))
-                    && triangles_intersect(tri, shells.corners(c as usize))
+                    && triangles_intersect(&tri, &shells.corners(c as usize))
                 {
                     found.push((st, sc));
                 }
@@ -118,7 +117,7 @@ pub fn check_shells(
                 let mut hit = false;
                 cbvh.for_each_overlapping(&tri_box(t), |c| {
                     if !hit {
-                        hit = triangles_intersect(tri, container.corners(c as usize));
+                        hit = triangles_intersect(&tri, &container.corners(c as usize));
                     }
                 });
                 hit
@@ -139,132 +138,18 @@ pub fn check_shells(
     report
 }
 
-#[inline]
-fn c3(p: DVec3) -> Coord3D<f64> {
-    Coord3D {
-        x: p.x,
-        y: p.y,
-        z: p.z,
-    }
-}
-
-#[inline]
-fn o3(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
-    orient3d(c3(a), c3(b), c3(c), c3(d))
-}
-
-/// True when the closed triangles `t` and `u` share a point (exact, touching included).
-pub fn triangles_intersect(t: [DVec3; 3], u: [DVec3; 3]) -> bool {
-    let su = u.map(|p| o3(t[0], t[1], t[2], p));
-    if su.iter().all(|&s| s > 0.0) || su.iter().all(|&s| s < 0.0) {
-        return false;
-    }
-    let st = t.map(|p| o3(u[0], u[1], u[2], p));
-    if st.iter().all(|&s| s > 0.0) || st.iter().all(|&s| s < 0.0) {
-        return false;
-    }
-    if su.iter().all(|&s| s == 0.0) {
-        return coplanar_triangles_intersect(t, u);
-    }
-    // Non-coplanar: the intersection segment ends on an edge of one of the two.
-    (0..3).any(|k| segment_meets_triangle(t[k], t[(k + 1) % 3], st[k], st[(k + 1) % 3], u))
-        || (0..3).any(|k| segment_meets_triangle(u[k], u[(k + 1) % 3], su[k], su[(k + 1) % 3], t))
-}
-
-/// Segment `pq` (with orientations `sp`, `sq` against the plane of `tri`) meets `tri`.
-fn segment_meets_triangle(p: DVec3, q: DVec3, sp: f64, sq: f64, tri: [DVec3; 3]) -> bool {
-    if (sp > 0.0 && sq > 0.0) || (sp < 0.0 && sq < 0.0) {
-        return false;
-    }
-    if sp == 0.0 && sq == 0.0 {
-        let axis = dominant_axis(tri);
-        let (a, b) = (project(p, axis), project(q, axis));
-        let tr = tri.map(|x| project(x, axis));
-        return segment_meets_triangle_2d(a, b, tr);
-    }
-    let s: [f64; 3] = [
-        o3(p, q, tri[0], tri[1]),
-        o3(p, q, tri[1], tri[2]),
-        o3(p, q, tri[2], tri[0]),
-    ];
-    s.iter().all(|&x| x >= 0.0) || s.iter().all(|&x| x <= 0.0)
-}
-
-/// The axis (0, 1, 2) along which the triangle's normal is largest: dropping it projects the
-/// plane without collapsing it.
-fn dominant_axis(t: [DVec3; 3]) -> usize {
-    let n = (t[1] - t[0]).cross(t[2] - t[0]).abs();
-    if n.x >= n.y && n.x >= n.z {
-        0
-    } else if n.y >= n.z {
-        1
-    } else {
-        2
-    }
-}
-
-fn project(p: DVec3, drop: usize) -> Coord<f64> {
-    match drop {
-        0 => Coord { x: p.y, y: p.z },
-        1 => Coord { x: p.z, y: p.x },
-        _ => Coord { x: p.x, y: p.y },
-    }
-}
-
-fn coplanar_triangles_intersect(t: [DVec3; 3], u: [DVec3; 3]) -> bool {
-    let axis = dominant_axis(t);
-    let a = t.map(|p| project(p, axis));
-    let b = u.map(|p| project(p, axis));
-    (0..3).any(|k| segment_meets_triangle_2d(a[k], a[(k + 1) % 3], b))
-        || (0..3).any(|k| segment_meets_triangle_2d(b[k], b[(k + 1) % 3], a))
-}
-
-fn segment_meets_triangle_2d(p: Coord<f64>, q: Coord<f64>, t: [Coord<f64>; 3]) -> bool {
-    point_in_triangle_2d(p, t)
-        || point_in_triangle_2d(q, t)
-        || (0..3).any(|k| segments_meet_2d(p, q, t[k], t[(k + 1) % 3]))
-}
-
-fn point_in_triangle_2d(p: Coord<f64>, t: [Coord<f64>; 3]) -> bool {
-    let s = [
-        orient2d(t[0], t[1], p),
-        orient2d(t[1], t[2], p),
-        orient2d(t[2], t[0], p),
-    ];
-    let area = orient2d(t[0], t[1], t[2]);
-    if area == 0.0 {
-        return false; // a degenerate triangle is covered by its edges' tests
-    }
-    s.iter().all(|&x| x >= 0.0) || s.iter().all(|&x| x <= 0.0)
-}
-
-fn segments_meet_2d(a: Coord<f64>, b: Coord<f64>, c: Coord<f64>, d: Coord<f64>) -> bool {
-    let d1 = orient2d(a, b, c);
-    let d2 = orient2d(a, b, d);
-    let d3 = orient2d(c, d, a);
-    let d4 = orient2d(c, d, b);
-    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
-        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
-    {
-        return true;
-    }
-    let on = |p: Coord<f64>, q: Coord<f64>, r: Coord<f64>, o: f64| {
-        o == 0.0
-            && r.x >= p.x.min(q.x)
-            && r.x <= p.x.max(q.x)
-            && r.y >= p.y.min(q.y)
-            && r.y <= p.y.max(q.y)
-    };
-    on(a, b, c, d1) || on(a, b, d, d2) || on(c, d, a, d3) || on(c, d, b, d4)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::export::test_meshes::{capped_cylinder, sphere};
+    use glam::DVec3;
 
     fn tri(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [DVec3; 3] {
         [a.into(), b.into(), c.into()]
+    }
+
+    fn triangles_intersect(t: [DVec3; 3], u: [DVec3; 3]) -> bool {
+        super::triangles_intersect(&t, &u)
     }
 
     #[test]

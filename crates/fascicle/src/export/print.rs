@@ -13,6 +13,7 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::export::threemf::{two_material_model, TwoMaterialModel, TwoMaterialReport};
+use crate::geom::symmetric_eigen::symmetric_eigen;
 use crate::surface::cut::{cut_and_cap, CutReport, HalfSpace, DEFAULT_CAP_GROUP};
 use crate::surface::TriMesh;
 
@@ -27,8 +28,8 @@ pub struct PrincipalAxes {
 }
 
 /// The area-weighted centroid and covariance of the surface `mesh` (exact second moments of
-/// the triangles: `∫ x xᵀ dA = A/12 (Σ vᵢvᵢᵀ + s sᵀ)`, `s = Σ vᵢ`), and its eigenvectors by
-/// cyclic Jacobi rotations. O(n). `None` for a surface without area.
+/// the triangles: `∫ x xᵀ dA = A/12 (Σ vᵢvᵢᵀ + s sᵀ)`, `s = Σ vᵢ`), and its eigenvectors
+/// ([`crate::geom::symmetric_eigen`]). O(n). `None` for a surface without area.
 pub fn principal_axes(mesh: &TriMesh) -> Option<PrincipalAxes> {
     let origin = mesh.bounding_box().center();
     let mut area = 0.0;
@@ -51,65 +52,12 @@ pub fn principal_axes(mesh: &TriMesh) -> Option<PrincipalAxes> {
     }
     let mean = first / area;
     let cov = second * (1.0 / area) - DMat3::from_cols(mean * mean.x, mean * mean.y, mean * mean.z);
-    let (values, vectors) = symmetric_eigen(cov);
-    let mut order = [0usize, 1, 2];
-    order.sort_by(|&i, &j| values[j].total_cmp(&values[i]));
-    let axes = order.map(|i| {
-        let v = vectors[i];
-        // A deterministic sign: the largest component positive.
-        let k = v.abs().max_position();
-        (if v[k] < 0.0 { -v } else { v }).to_array()
-    });
+    let eigen = symmetric_eigen(cov.transpose().to_cols_array_2d());
     Some(PrincipalAxes {
         centroid: (mean + origin).to_array(),
-        axes,
-        variances: order.map(|i| values[i]),
+        axes: eigen.vectors.map(|v| v.to_array()),
+        variances: eigen.values,
     })
-}
-
-/// Eigenvalues and unit eigenvectors of a symmetric 3×3 matrix (cyclic Jacobi).
-fn symmetric_eigen(m: DMat3) -> ([f64; 3], [DVec3; 3]) {
-    let mut a = [
-        [m.x_axis.x, m.y_axis.x, m.z_axis.x],
-        [m.x_axis.y, m.y_axis.y, m.z_axis.y],
-        [m.x_axis.z, m.y_axis.z, m.z_axis.z],
-    ];
-    let mut v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
-    for _ in 0..50 {
-        let off = a[0][1].abs() + a[0][2].abs() + a[1][2].abs();
-        let scale = a[0][0].abs() + a[1][1].abs() + a[2][2].abs();
-        if off <= 1e-15 * scale || off == 0.0 {
-            break;
-        }
-        for (p, q) in [(0, 1), (0, 2), (1, 2)] {
-            if a[p][q] == 0.0 {
-                continue;
-            }
-            let theta = (a[q][q] - a[p][p]) / (2.0 * a[p][q]);
-            let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-            let t = if theta == 0.0 { 1.0 } else { t };
-            let c = 1.0 / (t * t + 1.0).sqrt();
-            let s = t * c;
-            for row in &mut a {
-                let (akp, akq) = (row[p], row[q]);
-                row[p] = c * akp - s * akq;
-                row[q] = s * akp + c * akq;
-            }
-            let (row_p, row_q) = (a[p], a[q]);
-            for k in 0..3 {
-                a[p][k] = c * row_p[k] - s * row_q[k];
-                a[q][k] = s * row_p[k] + c * row_q[k];
-            }
-            for row in &mut v {
-                let (vp, vq) = (row[p], row[q]);
-                row[p] = c * vp - s * vq;
-                row[q] = s * vp + c * vq;
-            }
-        }
-    }
-    let values = [a[0][0], a[1][1], a[2][2]];
-    let vectors = [0, 1, 2].map(|j| DVec3::new(v[0][j], v[1][j], v[2][j]).normalize_or_zero());
-    (values, vectors)
 }
 
 /// The plane of the print cut: through the centroid, containing the long and middle axes

@@ -1,6 +1,7 @@
 //! Test shapes and a closedness check shared by the export and render tests.
 //!
-//! The check is the one the acceptance list asks for until the project's `inspect` is on main:
+//! The check is the one the acceptance list asks for: the project's own `inspect` (watertight:
+//! closed, manifold, consistently oriented, no self-intersections; outward), plus a direct count:
 //! every edge is used exactly twice, in opposite directions (closed, manifold, consistently
 //! oriented), and the signed volume is positive (outward).
 
@@ -39,6 +40,25 @@ pub(crate) fn assert_closed_outward(mesh: &TriMesh, what: &str) {
     }
     let v = mesh.signed_volume();
     assert!(v > 0.0, "{what}: signed volume {v} is not positive");
+    // And the project's own inspection agrees.
+    let r = crate::surface::inspect(mesh, &crate::Silent).expect("inspect");
+    assert!(
+        r.watertight && r.outward && r.closed && r.volume > 0.0,
+        "{what}: inspect says watertight {} outward {} closed {} volume {} (non-manifold edges {}, vertices {}, inconsistent {}, self-intersections {})",
+        r.watertight,
+        r.outward,
+        r.closed,
+        r.volume,
+        r.non_manifold_edges,
+        r.non_manifold_vertices,
+        r.inconsistent_edges,
+        r.self_intersections
+    );
+    assert_eq!(
+        r.non_manifold_edges + r.inconsistent_edges + r.boundary_edges,
+        0,
+        "{what}"
+    );
 }
 
 /// Number of connected components (by shared vertices).

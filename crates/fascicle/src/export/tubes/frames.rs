@@ -42,7 +42,91 @@ pub fn clean_polyline(points: &[DVec3], radius: f64, spacing: f64) -> Option<Vec
     }
     out.push(last);
     remove_kinks(&mut out, radius);
+    truncate_self_approach(&mut out, radius);
     (out.len() >= 2 && out[0].distance(out[out.len() - 1]) > 0.0).then_some(out)
+}
+
+/// Distance (in radii) under which two points of a bending line may make the tube touch itself.
+const SELF_GAP: f64 = 2.2;
+/// Arc-to-chord ratio above which two points count as "the line came back" (a straight or
+/// gently curving line has a ratio close to 1 over a few radii).
+const BENT: f64 = 1.2;
+
+/// Makes the tube around `points` free of self-intersections: a line that bends back near
+/// itself (two points closer than `SELF_GAP r` whose arc length exceeds `BENT` times their
+/// distance; found with a uniform grid, O(n)) is tested exactly, and if its tube
+/// self-intersects it is cut to the longest clean prefix (binary search over exact tests with
+/// [`crate::surface::inspect::self_intersecting_pairs`], O(n log² n)). Straight and gently
+/// curving lines, nearly all fascicles, take the O(n) grid pass only.
+fn truncate_self_approach(points: &mut Vec<DVec3>, radius: f64) {
+    if first_bend_back(points, radius).is_none() {
+        return;
+    }
+    let clean = |n: usize| {
+        crate::surface::inspect::self_intersecting_pairs(&tube_shell(&points[..n], radius, 6))
+            .is_ok_and(|p| p.is_empty())
+    };
+    if clean(points.len()) {
+        return;
+    }
+    // Largest clean prefix: clean(lo) holds, clean(hi) fails.
+    let (mut lo, mut hi) = (2usize, points.len());
+    if !clean(lo) {
+        points.truncate(0);
+        return;
+    }
+    while hi - lo > 1 {
+        let mid = (lo + hi) / 2;
+        if clean(mid) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    points.truncate(lo);
+}
+
+/// The first point that comes back within `SELF_GAP r` of an earlier point from which the arc
+/// length exceeds `BENT` times the distance, if any.
+fn first_bend_back(points: &[DVec3], radius: f64) -> Option<usize> {
+    use std::collections::HashMap;
+    let cell = SELF_GAP * radius;
+    if !(cell > 0.0 && cell.is_finite()) {
+        return None;
+    }
+    let key = |p: DVec3| {
+        let q = (p / cell).floor();
+        (q.x as i64, q.y as i64, q.z as i64)
+    };
+    let mut grid: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
+    let mut arc = Vec::with_capacity(points.len());
+    for (i, &p) in points.iter().enumerate() {
+        let s = if i == 0 {
+            0.0
+        } else {
+            arc[i - 1] + points[i - 1].distance(p)
+        };
+        arc.push(s);
+        let (x, y, z) = key(p);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let Some(list) = grid.get(&(x + dx, y + dy, z + dz)) else {
+                        continue;
+                    };
+                    let back = list.iter().any(|&j| {
+                        let d = points[j].distance(p);
+                        d < cell && s - arc[j] > BENT * d + 1e-9 * radius
+                    });
+                    if back {
+                        return Some(i);
+                    }
+                }
+            }
+        }
+        grid.entry((x, y, z)).or_default().push(i);
+    }
+    None
 }
 
 /// Removes interior points until every segment satisfies the ring condition.
@@ -241,6 +325,8 @@ mod tests {
         p.push(DVec3::new(0.6, 0.0, 7.0));
         let c = clean_polyline(&p, 0.5, 0.25).unwrap();
         assert!(c.len() < p.len());
+        // The part doubling back beside the line is cut off.
+        assert!(c.iter().all(|q| q.x < 0.3), "{c:?}");
         let t = tangents(&c);
         for i in 0..c.len() - 1 {
             let s = (c[i + 1] - c[i]).normalize();
@@ -251,6 +337,29 @@ mod tests {
         assert!(clean_polyline(&[DVec3::ONE, DVec3::ONE], 0.5, 0.25).is_none());
         assert!(clean_polyline(&[DVec3::ONE], 0.5, 0.25).is_none());
         assert!(clean_polyline(&[], 0.5, 0.25).is_none());
+    }
+
+    #[test]
+    fn a_line_folding_back_on_itself_is_cut_before_the_fold() {
+        // Up 10, a U-turn of radius 2 (four radii, a legal bend), down 10 at 4 apart: the tube
+        // of radius 0.5 is fine; with radius 2.5 the branches would overlap.
+        let mut p: Vec<DVec3> = (0..=20)
+            .map(|i| DVec3::new(0.0, 0.0, i as f64 * 0.5))
+            .collect();
+        for k in 1..20 {
+            let a = std::f64::consts::PI * k as f64 / 20.0;
+            p.push(DVec3::new(2.0 - 2.0 * a.cos(), 0.0, 10.0 + 2.0 * a.sin()));
+        }
+        p.extend((0..=20).map(|i| DVec3::new(4.0, 0.0, 10.0 - i as f64 * 0.5)));
+        let thin = clean_polyline(&p, 0.3, 0.15).unwrap();
+        assert!(thin.last().unwrap().distance(DVec3::new(4.0, 0.0, 0.0)) < 1e-12);
+        assert_closed_outward(&tube_shell(&thin, 0.3, 6), "thin U tube");
+        let thick = clean_polyline(&p, 2.5, 1.25).unwrap();
+        assert!(
+            thick.len() < 10 && thick.iter().any(|q| q.x > 1.0),
+            "{thick:?}"
+        );
+        assert_closed_outward(&tube_shell(&thick, 2.5, 6), "thick U tube, cut");
     }
 
     #[test]
