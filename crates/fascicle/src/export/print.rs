@@ -175,6 +175,33 @@ mod tests {
     }
 
     #[test]
+    fn every_phantom_prints_as_two_closed_halves() {
+        use crate::surface::phantom::{phantom, PhantomKind, PhantomOptions};
+        let opts = PhantomOptions {
+            resolution: 8,
+            ..PhantomOptions::default()
+        };
+        for kind in [
+            PhantomKind::Cylinder,
+            PhantomKind::Spindle,
+            PhantomKind::Lbend,
+            PhantomKind::Biceps,
+            PhantomKind::Bipennate,
+            PhantomKind::Fan,
+        ] {
+            let surface = phantom(kind, &opts).unwrap();
+            let set = print_set(&surface, &TriMesh::default(), &[]).unwrap();
+            for (k, h) in set.muscle_halves.iter().enumerate() {
+                assert_closed_outward(h, &format!("{kind:?} half {k}"));
+            }
+            let v = surface.signed_volume();
+            let sum = set.report.half_volumes[0] + set.report.half_volumes[1];
+            assert!((sum - v).abs() < 1e-6 * v, "{kind:?}: {sum} vs {v}");
+            assert!(set.report.muscle_cuts[0].loops >= 1, "{kind:?}");
+        }
+    }
+
+    #[test]
     fn every_printing_half_is_closed_and_the_halves_fill_the_muscle() {
         let mut surface = capped_cylinder(5.0, 20.0, 48, 10);
         for v in &mut surface.vertices {

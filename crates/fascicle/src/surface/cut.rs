@@ -10,9 +10,9 @@
 //! 1. Signed distances `d` to the plane; a vertex is kept when `d <= 0`.
 //! 2. Every triangle with kept and removed corners is clipped (Sutherland–Hodgman against the
 //!    half-space). The section point of an edge is computed once per undirected edge, from its
-//!    lower-indexed end, so neighbours share it; a section point within a relative
-//!    [`SNAP`] of an edge end *is* that end (consistent snapping instead of slivers, and
-//!    vertices exactly on the plane need no special case).
+//!    lower-indexed end, so neighbours share it. Vertices within [`SNAP`] mean edge lengths of
+//!    the plane are first moved onto it and kept, and are then their own section points: no
+//!    slivers where the plane grazes a vertex, a flat cap, and one consistent geometry.
 //! 3. The boundary of the kept triangles is the section: directed edges without an opposite.
 //!    They are chained into closed loops; a loop's signed area in the plane tells an outer
 //!    boundary from a hole (nesting).
@@ -33,7 +33,7 @@ use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 use crate::error::{Error, Result};
 use crate::surface::TriMesh;
 
-/// Relative snapping of section points to edge ends (fraction of the edge).
+/// Vertices closer to the plane than this fraction of the mean edge length are moved onto it.
 pub const SNAP: f64 = 1e-6;
 
 /// The face group given to caps by default.
@@ -248,13 +248,24 @@ struct Clipped {
 
 /// Step 2: clips every triangle against the half-space.
 fn clip_triangles(mesh: &TriMesh, keep: &HalfSpace) -> Clipped {
-    let d: Vec<f64> = mesh
+    let mut d: Vec<f64> = mesh
         .vertices
         .iter()
         .map(|&p| keep.signed_distance(p))
         .collect();
     let mut vertices = mesh.vertices.clone();
+    // Vertices within SNAP mean edge lengths of the plane move onto it (d = 0, kept): all later
+    // interpolation sees the final positions, so the geometry stays consistent.
+    let tau = SNAP * mean_edge_length(mesh);
+    let n = keep.normal();
+    for (v, dv) in vertices.iter_mut().zip(d.iter_mut()) {
+        if dv.abs() <= tau {
+            *v -= *dv * n;
+            *dv = 0.0;
+        }
+    }
     let mut section: HashMap<(u32, u32), u32> = HashMap::new();
+
     let mut triangles = Vec::with_capacity(mesh.len());
     let mut face_groups = Vec::with_capacity(mesh.len());
     let mut kept_from_input = 0;
@@ -304,7 +315,7 @@ fn clip_triangles(mesh: &TriMesh, keep: &HalfSpace) -> Clipped {
 }
 
 /// The vertex where edge `ab` meets the plane: computed once per undirected edge from its
-/// lower-indexed end; snapped to an end within [`SNAP`] of it.
+/// lower-indexed end; an end on the plane is its own section point.
 fn section_point(
     a: u32,
     b: u32,
@@ -317,18 +328,34 @@ fn section_point(
         return p;
     }
     let (dl, dh) = (d[lo as usize], d[hi as usize]);
-    let t = dl / (dl - dh);
-    let p = if t <= SNAP {
+    // The kept end lies on the plane (snapped): it is the section point itself.
+    let p = if dl == 0.0 {
         lo
-    } else if t >= 1.0 - SNAP {
+    } else if dh == 0.0 {
         hi
     } else {
+        let t = dl / (dl - dh);
         let (pl, ph) = (vertices[lo as usize], vertices[hi as usize]);
         vertices.push(pl + (ph - pl) * t);
         (vertices.len() - 1) as u32
     };
     section.insert((lo, hi), p);
     p
+}
+
+/// Mean edge length (each triangle's three edges; 0 for no triangles).
+fn mean_edge_length(mesh: &TriMesh) -> f64 {
+    let total: f64 = (0..mesh.len())
+        .map(|t| {
+            let [a, b, c] = mesh.corners(t);
+            a.distance(b) + b.distance(c) + c.distance(a)
+        })
+        .sum();
+    if mesh.is_empty() {
+        0.0
+    } else {
+        total / (3 * mesh.len()) as f64
+    }
 }
 
 /// Directed edges without an opposite edge, sorted.
