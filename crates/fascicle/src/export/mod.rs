@@ -7,9 +7,14 @@ pub mod fascicles_vtp;
 pub mod febio;
 pub mod fiber_csv;
 pub mod fiber_frame;
+pub mod gltf;
+pub mod overlap;
 pub mod pos;
+pub mod print;
 pub mod streamlines_geo;
 pub mod streamlines_pos;
+pub mod threemf;
+pub mod tubes;
 
 pub use fascicles_csv::{write_fascicles_csv, write_fascicles_csv_file};
 pub use fascicles_vtp::{fascicles_dataset, read_fascicles_vtp, write_fascicles_vtp};
@@ -17,3 +22,7 @@ pub use streamlines_geo::{
     write_streamlines_geo, write_streamlines_geo_file, GeoCurve, GeoOptions,
 };
 pub use streamlines_pos::{write_streamlines_pos, write_streamlines_pos_file};
+pub use tubes::{tubes, FitMode, TubeGroups, TubeOptions, TubeReport};
+
+#[cfg(test)]
+pub(crate) mod test_meshes;
