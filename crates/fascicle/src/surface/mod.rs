@@ -7,6 +7,8 @@ pub mod io;
 pub mod label;
 pub mod mesh;
 pub mod phantom;
+pub mod repair;
+pub mod smooth;
 pub mod topology;
 pub mod weld;
 
@@ -15,4 +17,6 @@ pub use inspect::{inspect, InspectReport};
 pub use io::{detect_format, read_surface, read_surface_bytes, write_surface, SurfaceFormat};
 pub use label::{Label, LabelledSurface};
 pub use mesh::{TriMesh, UNNAMED_GROUP};
+pub use repair::{repair, RepairOptions, RepairReport};
+pub use smooth::{taubin_smooth, SmoothOptions, SmoothReport};
 pub use weld::{default_weld_tolerance, weld, weld_with, WeldOptions, WeldReport};

@@ -28,6 +28,7 @@ pub mod cap;
 pub mod cylinder;
 pub mod defects;
 pub mod fan;
+pub mod fe_export;
 pub mod implicit;
 pub mod lbend;
 pub mod marching_tetrahedra;
