@@ -1,10 +1,17 @@
 //! Attachment regions: which input triangles are the origin and which the insertion.
 //!
 //! A spec is one of `auto`, `top`, `bottom` (optionally `top:x`, `bottom:y`, …), `plane:z>=240`,
-//! `plane:x<=10`, `group:NAME`, `file:PATH`, `cut:N` (the last two are parsed but not yet
-//! supported). Several specs for one side are united (the two heads of the biceps are two
+//! `plane:x<=10`, `group:NAME`, `file:PATH` (the faces within a tolerance of another surface,
+//! such as a tendon or bone model), `cut:N` (the cap made by the N-th `--cut`, the face group
+//! `cut:N`). Several specs for one side are united (the two heads of the biceps are two
 //! origins). [`label_surface`] turns the specs into a [`LabelledSurface`] and an
-//! [`AttachReport`]; it is an error when a spec selects nothing or when the two sides overlap.
+//! [`AttachReport`]; it is an error when a spec selects nothing, when the two sides overlap, or
+//! when a connected component of the surface lacks an origin or an insertion (its potential
+//! would be undetermined).
+//!
+//! `auto` takes the groups named origin/insertion when the file has them, else the two ends
+//! along the principal axis ([`super::auto_attach`]); when only one side is `auto`, each
+//! component's ends are assigned so that the auto side stays clear of the other side's faces.
 //!
 //! `top`/`bottom` follow the paper's rule (the faces at max z / min z): the flat region at the
 //! extreme along the axis, i.e. faces whose normal is within [`FLAT_DEGREES`] of the axis and
@@ -18,9 +25,10 @@ use std::str::FromStr;
 use glam::DVec3;
 use serde::Serialize;
 
+use super::auto_attach::{auto_attachments, face_components, AutoOptions, AutoSelection};
 use super::{Label, LabelledSurface, TriMesh};
 use crate::error::{Error, Result};
-use crate::geom::triangle;
+use crate::geom::{triangle, SurfaceIndex};
 
 /// Faces whose normal is within this many degrees of the axis count as flat caps.
 pub const FLAT_DEGREES: f64 = 5.0;
@@ -43,9 +51,10 @@ pub enum AttachmentSpec {
     },
     /// The faces of a named face group (case-insensitive).
     Group(String),
-    /// Faces listed in a file (not supported yet).
+    /// The faces whose centroid lies within [`AttachOptions::file_tolerance`] of the surface
+    /// in a file (a tendon or bone model, any format `read_surface` reads).
     File(PathBuf),
-    /// The cap made by cutting the surface (not supported yet).
+    /// The cap made by the N-th cut (1-based): the face group `cut:N`.
     Cut(usize),
 }
 
@@ -176,20 +185,42 @@ impl Side {
     }
 }
 
+/// Options of [`label_surface_with`].
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct AttachOptions {
+    /// How `auto` finds the ends.
+    pub auto: AutoOptions,
+    /// Distance from a `file:` surface within which faces are selected; `None` is 1% of the
+    /// muscle's bounding-box diagonal.
+    pub file_tolerance: Option<f64>,
+}
+
 /// Labels every triangle of `mesh` Origin, Insertion or Free from the specs of each side (an
-/// empty list means `auto`).
+/// empty list means `auto`), with default [`AttachOptions`].
 ///
-/// Errors: a spec that selects nothing (naming the groups in the file), `file:`/`cut:` specs
-/// (not supported yet), and overlapping sides. O(n log n).
+/// Errors: a spec that selects nothing (naming the groups in the file), a `file:` surface that
+/// cannot be read, overlapping sides, and a component without an origin or an insertion.
+/// O(n log n).
 pub fn label_surface(
     mesh: &TriMesh,
     origin: &[AttachmentSpec],
     insertion: &[AttachmentSpec],
 ) -> Result<(LabelledSurface, AttachReport)> {
+    label_surface_with(mesh, origin, insertion, &AttachOptions::default())
+}
+
+/// [`label_surface`] with options.
+pub fn label_surface_with(
+    mesh: &TriMesh,
+    origin: &[AttachmentSpec],
+    insertion: &[AttachmentSpec],
+    options: &AttachOptions,
+) -> Result<(LabelledSurface, AttachReport)> {
     if mesh.is_empty() {
         return Err(Error::input("the surface has no triangles to attach to"));
     }
-    let ctx = Context::new(mesh);
+    let mut ctx = Context::new(mesh, options);
     let mut report = AttachReport::default();
     let auto = [AttachmentSpec::Auto];
     let pick = |s: &'_ [AttachmentSpec]| -> Vec<AttachmentSpec> {
@@ -199,8 +230,22 @@ pub fn label_surface(
             s.to_vec()
         }
     };
-    let o = ctx.select_side(Side::Origin, &pick(origin), &mut report)?;
-    let i = ctx.select_side(Side::Insertion, &pick(insertion), &mut report)?;
+    let (origin, insertion) = (pick(origin), pick(insertion));
+    let is_auto = |s: &[AttachmentSpec]| s.contains(&AttachmentSpec::Auto);
+    // An auto side facing an explicit one is chosen after it, to stay clear of it.
+    let (o, i) = if is_auto(&origin) && !is_auto(&insertion) {
+        let i = ctx.select_side(Side::Insertion, &insertion, &mut report)?;
+        ctx.avoid = Some(i.clone());
+        let o = ctx.select_side(Side::Origin, &origin, &mut report)?;
+        (o, i)
+    } else {
+        let o = ctx.select_side(Side::Origin, &origin, &mut report)?;
+        if is_auto(&insertion) && !is_auto(&origin) {
+            ctx.avoid = Some(o.clone());
+        }
+        let i = ctx.select_side(Side::Insertion, &insertion, &mut report)?;
+        (o, i)
+    };
     let overlap = o.iter().zip(&i).filter(|(a, b)| **a && **b).count();
     if overlap > 0 {
         return Err(Error::input(format!(
@@ -231,6 +276,7 @@ pub fn label_surface(
     }
     report.origin_faces = o.iter().filter(|&&x| x).count();
     report.insertion_faces = i.iter().filter(|&&x| x).count();
+    check_components(mesh, &labels)?;
     Ok((
         LabelledSurface {
             mesh: mesh.clone(),
@@ -240,9 +286,59 @@ pub fn label_surface(
     ))
 }
 
+/// Every connected component needs both an origin and an insertion face: otherwise its
+/// potential is undetermined (no origin or insertion) and the solve would fail later.
+fn check_components(mesh: &TriMesh, labels: &[Label]) -> Result<()> {
+    let (component, count) = face_components(mesh);
+    if count <= 1 {
+        return Ok(());
+    }
+    let mut has = vec![[false; 2]; count];
+    let mut faces = vec![0usize; count];
+    let mut boxes = vec![crate::geom::Aabb::empty(); count];
+    for (t, (&c, l)) in component.iter().zip(labels).enumerate() {
+        let c = c as usize;
+        faces[c] += 1;
+        boxes[c] = boxes[c].union(crate::geom::Aabb::from_points(&mesh.corners(t)));
+        match l {
+            Label::Origin => has[c][0] = true,
+            Label::Insertion => has[c][1] = true,
+            Label::Free => {}
+        }
+    }
+    let missing: Vec<String> = (0..count)
+        .filter(|&c| !(has[c][0] && has[c][1]))
+        .take(5)
+        .map(|c| {
+            let p = boxes[c].center();
+            let what = match has[c] {
+                [false, false] => "neither an origin nor an insertion",
+                [false, true] => "no origin",
+                _ => "no insertion",
+            };
+            format!(
+                "component {c} ({} faces around ({:.3}, {:.3}, {:.3})) has {what}",
+                faces[c], p.x, p.y, p.z
+            )
+        })
+        .collect();
+    if missing.is_empty() {
+        return Ok(());
+    }
+    Err(Error::input(format!(
+        "the surface has {count} separate pieces and every one needs its own origin and insertion: {}; give attachment specs that touch every piece (repeat --origin and --insertion), or keep only the largest piece (components = largest)",
+        missing.join("; ")
+    )))
+}
+
 /// Per-face geometry and edge adjacency shared by the selectors.
 struct Context<'a> {
     mesh: &'a TriMesh,
+    options: &'a AttachOptions,
+    /// `auto` along the principal axis, computed on first use.
+    auto: Option<AutoSelection>,
+    /// The other side's faces, which an `auto` side must stay clear of.
+    avoid: Option<Vec<bool>>,
     normals: Vec<DVec3>,
     centroids: Vec<DVec3>,
     /// Faces sharing an edge with each face (by welded positions), flattened with offsets.
@@ -251,7 +347,7 @@ struct Context<'a> {
 }
 
 impl<'a> Context<'a> {
-    fn new(mesh: &'a TriMesh) -> Self {
+    fn new(mesh: &'a TriMesh, options: &'a AttachOptions) -> Self {
         let normals = (0..mesh.len())
             .map(|t| {
                 let [a, b, c] = mesh.corners(t);
@@ -267,6 +363,9 @@ impl<'a> Context<'a> {
         let (adjacency, offsets) = edge_adjacency(mesh);
         Context {
             mesh,
+            options,
+            auto: None,
+            avoid: None,
             normals,
             centroids,
             adjacency,
@@ -291,7 +390,7 @@ impl<'a> Context<'a> {
     }
 
     fn select_side(
-        &self,
+        &mut self,
         side: Side,
         specs: &[AttachmentSpec],
         report: &mut AttachReport,
@@ -320,7 +419,7 @@ impl<'a> Context<'a> {
     }
 
     fn select(
-        &self,
+        &mut self,
         side: Side,
         spec: &AttachmentSpec,
         report: &mut AttachReport,
@@ -337,13 +436,7 @@ impl<'a> Context<'a> {
                         return Ok((faces, format!("group:{name}")));
                     }
                 }
-                let axis = self.mesh.bounding_box().longest_axis();
-                let spec = match side {
-                    Side::Origin => AttachmentSpec::Top { axis },
-                    Side::Insertion => AttachmentSpec::Bottom { axis },
-                };
-                let (faces, _) = self.select(side, &spec, report)?;
-                Ok((faces, spec.to_string()))
+                self.auto_side(side)
             }
             AttachmentSpec::Top { axis } => Ok((self.cap(*axis, true, report), spec.to_string())),
             AttachmentSpec::Bottom { axis } => {
@@ -367,12 +460,105 @@ impl<'a> Context<'a> {
                 Ok((faces, spec.to_string()))
             }
             AttachmentSpec::Group(name) => Ok((self.group_faces(name), spec.to_string())),
-            AttachmentSpec::File(_) | AttachmentSpec::Cut(_) => Err(Error::input(format!(
-                "{} spec '{spec}': file: and cut: attachments are not supported yet; use top, \
-                 bottom, plane:… or group:NAME",
-                side.name()
-            ))),
+            AttachmentSpec::File(path) => {
+                let (faces, tolerance) = self.near_file(path)?;
+                Ok((faces, format!("{spec} within {tolerance:.4}")))
+            }
+            AttachmentSpec::Cut(n) => {
+                let name = format!("cut:{n}");
+                let faces = self.group_faces(&name);
+                if faces.is_empty() {
+                    let cuts: Vec<&str> = self
+                        .mesh
+                        .groups
+                        .iter()
+                        .filter(|g| g.starts_with("cut:"))
+                        .map(|g| g.as_str())
+                        .collect();
+                    return Err(Error::input(format!(
+                        "{} spec '{spec}': the surface has no cap of cut {n} ({}); caps are \
+                         made by --cut, numbered from 1 in the order given",
+                        side.name(),
+                        if cuts.is_empty() {
+                            "it has no cut caps".to_string()
+                        } else {
+                            format!("its cut caps are {}", cuts.join(", "))
+                        }
+                    )));
+                }
+                Ok((faces, format!("group:{name}")))
+            }
         }
+    }
+
+    /// The faces `auto` gives `side` along the principal axis, per component swapped where the
+    /// other side's explicit faces sit on this side's end.
+    fn auto_side(&mut self, side: Side) -> Result<(Vec<u32>, String)> {
+        if self.auto.is_none() {
+            self.auto = Some(auto_attachments(self.mesh, &self.options.auto)?);
+        }
+        let Some(auto) = self.auto.as_mut() else {
+            return Err(Error::input("auto attachment failed"));
+        };
+        if let Some(avoid) = &self.avoid {
+            let mut overlap = vec![[0usize; 2]; auto.choices.len()];
+            for (t, &a) in avoid.iter().enumerate() {
+                if a {
+                    let c = auto.component[t] as usize;
+                    overlap[c][0] += usize::from(auto.origin[t]);
+                    overlap[c][1] += usize::from(auto.insertion[t]);
+                }
+            }
+            // The auto side's end must not be where the other side is.
+            let (mine, theirs) = match side {
+                Side::Origin => (0, 1),
+                Side::Insertion => (1, 0),
+            };
+            for (c, o) in overlap.iter().enumerate() {
+                if o[mine] > o[theirs] {
+                    auto.swap_component(c);
+                }
+            }
+            self.avoid = None;
+        }
+        let chosen = match side {
+            Side::Origin => &auto.origin,
+            Side::Insertion => &auto.insertion,
+        };
+        let faces = (0..chosen.len() as u32)
+            .filter(|&t| chosen[t as usize])
+            .collect();
+        let axes: Vec<String> = auto
+            .choices
+            .iter()
+            .map(|c| format!("({:.3}, {:.3}, {:.3})", c.axis[0], c.axis[1], c.axis[2]))
+            .collect();
+        Ok((faces, format!("auto: ends along the principal axis {}", axes.join(", "))))
+    }
+
+    /// The faces whose centroid is within the tolerance of the surface in `path`.
+    fn near_file(&self, path: &std::path::Path) -> Result<(Vec<u32>, f64)> {
+        use rayon::prelude::*;
+        let other = super::io::read_surface(path)?;
+        let tolerance = self
+            .options
+            .file_tolerance
+            .unwrap_or_else(|| 0.01 * self.mesh.bounding_box().diagonal());
+        if !(tolerance.is_finite() && tolerance >= 0.0) {
+            return Err(Error::input(format!(
+                "the file attachment tolerance must be a non-negative distance, got {tolerance}"
+            )));
+        }
+        let index = SurfaceIndex::new(&other);
+        let faces = (0..self.mesh.len() as u32)
+            .into_par_iter()
+            .filter(|&t| {
+                index
+                    .closest_point_within(self.centroids[t as usize], tolerance)
+                    .is_some()
+            })
+            .collect();
+        Ok((faces, tolerance))
     }
 
     fn group_faces(&self, name: &str) -> Vec<u32> {
@@ -448,7 +634,7 @@ impl<'a> Context<'a> {
 
 /// Edge neighbours of every face, matching edges by vertex *positions* so that soups work:
 /// O(n log n).
-fn edge_adjacency(mesh: &TriMesh) -> (Vec<u32>, Vec<usize>) {
+pub(crate) fn edge_adjacency(mesh: &TriMesh) -> (Vec<u32>, Vec<usize>) {
     // Canonical vertex ids by position.
     let mut order: Vec<u32> = (0..mesh.vertices.len() as u32).collect();
     let key = |v: u32| {
@@ -577,7 +763,7 @@ mod tests {
     }
 
     #[test]
-    fn auto_uses_groups_case_insensitively_else_the_longest_axis() {
+    fn auto_uses_groups_case_insensitively_else_the_principal_axis() {
         let mut c = capped_cylinder(1.0, 4.0, 16, 4);
         c.groups = vec!["surface".into(), "Origin".into(), "INSERTION".into()];
         let (_, r) = label_surface(&c, &[], &[]).unwrap();
@@ -585,8 +771,9 @@ mod tests {
         assert_eq!((r.origin_faces, r.insertion_faces), (16, 16));
         // Without groups: top/bottom along z, the longest axis.
         let c = capped_cylinder(1.0, 4.0, 16, 4);
-        let (_, r) = label_surface(&c, &[AttachmentSpec::Auto], &[AttachmentSpec::Auto]).unwrap();
-        assert_eq!(r.specs[0].resolved, "top:z");
+        let (l, r) = label_surface(&c, &[AttachmentSpec::Auto], &[AttachmentSpec::Auto]).unwrap();
+        assert!(r.specs[0].resolved.starts_with("auto: ends along the principal axis (0.000, 0.000, 1.000)"), "{}", r.specs[0].resolved);
+        assert_eq!(l.labels[c.face_groups.iter().position(|&g| g == 1).unwrap()], Label::Origin);
         assert_eq!((r.origin_faces, r.insertion_faces), (16, 16));
     }
 
@@ -621,10 +808,10 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("overlap in 16 faces"), "{e}");
-        let e = label_surface(&c, &[parse("file:x.txt")], &[])
+        let e = label_surface(&c, &[parse("file:no/such/file.stl")], &[])
             .unwrap_err()
             .to_string();
-        assert!(e.contains("not supported yet"), "{e}");
+        assert!(e.contains("no/such/file.stl"), "{e}");
         // A sphere has no flat cap, but `top` still finds the faces facing up at the pole.
         let s = icosphere(DVec3::ZERO, 1.0, 3);
         let (_, r) = label_surface(&s, &[parse("top")], &[parse("bottom")]).unwrap();

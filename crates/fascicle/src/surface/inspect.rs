@@ -391,22 +391,37 @@ fn signed_volume(mesh: &TriMesh, origin: DVec3) -> f64 {
     })
 }
 
-struct PrincipalAxes {
-    directions: [DVec3; 3],
-    spread: [f64; 3],
+/// Principal directions of a surface and the spread along each.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct PrincipalAxes {
+    /// Unit directions, largest spread first (a right-handed basis).
+    pub(crate) directions: [DVec3; 3],
+    /// Standard deviation of the surface along each direction.
+    pub(crate) spread: [f64; 3],
 }
 
 /// Principal axes of the surface as a uniform sheet: eigenvectors of its area-weighted
 /// covariance. Uses the exact second moment of a triangle,
 /// `∫ x xᵀ dA = A/12 (Σ vᵢvᵢᵀ + s sᵀ)` with `s = Σ vᵢ`, about `origin`.
 fn principal_axes(mesh: &TriMesh, origin: DVec3) -> PrincipalAxes {
+    principal_axes_of(mesh, origin, mesh.len(), |i| i)
+}
+
+/// As [`principal_axes`], over the `count` triangles `face(0..count)` only (one component, a
+/// selection). Deterministic: fixed chunks summed in order.
+pub(crate) fn principal_axes_of(
+    mesh: &TriMesh,
+    origin: DVec3,
+    count: usize,
+    face: impl Fn(usize) -> usize + Sync,
+) -> PrincipalAxes {
     // [area, first moment (3), second moment (6: xx yy zz xy xz yz)]
-    let chunks: Vec<[f64; 10]> = (0..mesh.len().div_ceil(SUM_CHUNK))
+    let chunks: Vec<[f64; 10]> = (0..count.div_ceil(SUM_CHUNK))
         .into_par_iter()
         .map(|c| {
             let mut m = [0.0; 10];
-            for t in c * SUM_CHUNK..((c + 1) * SUM_CHUNK).min(mesh.len()) {
-                let [a, b, d] = mesh.corners(t).map(|p| p - origin);
+            for i in c * SUM_CHUNK..((c + 1) * SUM_CHUNK).min(count) {
+                let [a, b, d] = mesh.corners(face(i)).map(|p| p - origin);
                 let area = triangle::area(a, b, d);
                 let s = a + b + d;
                 m[0] += area;

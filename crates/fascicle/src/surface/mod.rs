@@ -2,6 +2,7 @@
 //! and attachment regions.
 
 pub mod attach;
+pub mod auto_attach;
 pub mod inspect;
 pub mod io;
 pub mod label;
@@ -12,7 +13,8 @@ pub mod smooth;
 pub mod topology;
 pub mod weld;
 
-pub use attach::{label_surface, AttachReport, AttachmentSpec};
+pub use attach::{label_surface, label_surface_with, AttachOptions, AttachReport, AttachmentSpec};
+pub use auto_attach::{auto_attachments, AutoChoice, AutoOptions};
 pub use inspect::{inspect, InspectReport};
 pub use io::{detect_format, read_surface, read_surface_bytes, write_surface, SurfaceFormat};
 pub use label::{Label, LabelledSurface};

@@ -1,0 +1,503 @@
+//! `auto` attachments: the two ends of a muscle along its principal axis.
+//!
+//! Per connected component (faces sharing an edge, matched by position so soups work):
+//!
+//! 1. the principal axis: the eigenvector of largest spread of the area-weighted covariance
+//!    of the surface ([`crate::geom::symmetric_eigen`]), signed so that its largest component
+//!    is positive;
+//! 2. the flat caps: edge-connected regions grown across neighbours whose normals differ by
+//!    less than [`AutoOptions::crease_degrees`] while staying within
+//!    [`AutoOptions::flat_degrees`] of the seed's normal, kept when they are planar (every
+//!    vertex within [`AutoOptions::planarity`] of the region's size from its plane) and not
+//!    tiny ([`AutoOptions::min_cap_area`] of the component). A cut or a scan cropped at a tendon
+//!    leaves exactly such caps, whatever their normal (the L-bend's caps are at 45 degrees to
+//!    its axis, the bipennate's aponeuroses parallel to it);
+//! 3. with two caps or more, they are split into the two ends at the largest gap of their
+//!    centroids along the axis (the two heads of the biceps are one end); with fewer, an end
+//!    without a cap is the faces facing outward along the axis whose centroids lie within
+//!    [`AutoOptions::end_distance`] of the extent from the extreme;
+//! 4. the rule for which end is the origin: **the end with the larger attachment area is the
+//!    origin** (a fan muscle's wide origin, the biceps' two heads); when the areas agree within
+//!    1% (a cylinder), the end toward `+axis`. Where the rule is wrong (the bipennate phantom,
+//!    whose two lateral insertions together are larger than its central origin) the user swaps
+//!    with `--origin`/`--insertion`.
+//!
+//! O(n log n) for the adjacency, O(n) for the rest.
+
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+use super::attach::edge_adjacency;
+use super::inspect::principal_axes_of;
+use super::TriMesh;
+use crate::error::{Error, Result};
+use crate::geom::{triangle, Aabb};
+
+/// How `auto` finds the ends.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct AutoOptions {
+    /// A cap's normals stay within this many degrees of its first face's.
+    pub flat_degrees: f64,
+    /// Neighbouring faces join a cap when their normals differ by less than this.
+    pub crease_degrees: f64,
+    /// Caps smaller than this fraction of their component's area are ignored.
+    pub min_cap_area: f64,
+    /// A cap's vertices lie within this fraction of its size (box diagonal) from its plane.
+    pub planarity: f64,
+    /// Without a cap, an end is the outward faces within this fraction of the extent along the
+    /// axis from the extreme.
+    pub end_distance: f64,
+}
+
+impl Default for AutoOptions {
+    fn default() -> Self {
+        AutoOptions {
+            flat_degrees: 5.0,
+            crease_degrees: 2.0,
+            min_cap_area: 0.002,
+            planarity: 0.01,
+            end_distance: 0.03,
+        }
+    }
+}
+
+/// One chosen attachment of one component.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AutoRegion {
+    /// Faces selected.
+    pub faces: usize,
+    /// Their area.
+    pub area: f64,
+    /// Their area-weighted centroid.
+    pub centroid: [f64; 3],
+    /// Their area-weighted mean unit normal.
+    pub normal: [f64; 3],
+    /// Flat caps in the region (0 when found by distance from the end).
+    pub caps: usize,
+}
+
+/// How the ends of a component were found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AutoMethod {
+    /// Both ends are flat caps.
+    FlatCaps,
+    /// One end is a flat cap, the other the faces near the extreme.
+    CapAndEnd,
+    /// Both ends are the faces near the extremes.
+    Ends,
+}
+
+/// What `auto` chose on one component: what `inspect` shows.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AutoChoice {
+    /// Component number (in order of first face).
+    pub component: usize,
+    /// Faces of the component.
+    pub component_faces: usize,
+    /// The principal axis (unit).
+    pub axis: [f64; 3],
+    /// How the ends were found.
+    pub method: AutoMethod,
+    /// The origin (potential 1).
+    pub origin: AutoRegion,
+    /// The insertion (potential 0).
+    pub insertion: AutoRegion,
+    /// Which rule made which end the origin.
+    pub rule: String,
+}
+
+/// The faces `auto` selects, per side, and the choice per component.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AutoSelection {
+    /// Per face: selected as origin.
+    pub origin: Vec<bool>,
+    /// Per face: selected as insertion.
+    pub insertion: Vec<bool>,
+    /// Per face: its component.
+    pub component: Vec<u32>,
+    /// One choice per component.
+    pub choices: Vec<AutoChoice>,
+}
+
+impl AutoSelection {
+    /// Swaps origin and insertion on component `c`.
+    pub fn swap_component(&mut self, c: usize) {
+        for (t, &k) in self.component.iter().enumerate() {
+            if k as usize == c {
+                std::mem::swap(&mut self.origin[t], &mut self.insertion[t]);
+            }
+        }
+        if let Some(choice) = self.choices.get_mut(c) {
+            std::mem::swap(&mut choice.origin, &mut choice.insertion);
+            choice.rule = format!("swapped to stay clear of the other side's spec ({})", choice.rule);
+        }
+    }
+}
+
+/// Per-face geometry.
+struct Faces {
+    normals: Vec<DVec3>,
+    centroids: Vec<DVec3>,
+    areas: Vec<f64>,
+    adjacency: Vec<u32>,
+    offsets: Vec<usize>,
+}
+
+impl Faces {
+    fn new(mesh: &TriMesh) -> Self {
+        let (adjacency, offsets) = edge_adjacency(mesh);
+        let mut normals = Vec::with_capacity(mesh.len());
+        let mut centroids = Vec::with_capacity(mesh.len());
+        let mut areas = Vec::with_capacity(mesh.len());
+        for t in 0..mesh.len() {
+            let [a, b, c] = mesh.corners(t);
+            normals.push(triangle::unit_normal(a, b, c));
+            centroids.push((a + b + c) / 3.0);
+            areas.push(triangle::area(a, b, c));
+        }
+        Faces {
+            normals,
+            centroids,
+            areas,
+            adjacency,
+            offsets,
+        }
+    }
+
+    fn neighbours(&self, t: usize) -> &[u32] {
+        &self.adjacency[self.offsets[t]..self.offsets[t + 1]]
+    }
+}
+
+/// Components of faces sharing an edge (by position): per face its component, and the count.
+/// O(n) after the adjacency.
+pub fn face_components(mesh: &TriMesh) -> (Vec<u32>, usize) {
+    let (adjacency, offsets) = edge_adjacency(mesh);
+    components_of(mesh.len(), &adjacency, &offsets)
+}
+
+fn components_of(n: usize, adjacency: &[u32], offsets: &[usize]) -> (Vec<u32>, usize) {
+    let mut component = vec![u32::MAX; n];
+    let mut count = 0u32;
+    let mut stack = Vec::new();
+    for seed in 0..n {
+        if component[seed] != u32::MAX {
+            continue;
+        }
+        component[seed] = count;
+        stack.push(seed as u32);
+        while let Some(t) = stack.pop() {
+            for &u in &adjacency[offsets[t as usize]..offsets[t as usize + 1]] {
+                if component[u as usize] == u32::MAX {
+                    component[u as usize] = count;
+                    stack.push(u);
+                }
+            }
+        }
+        count += 1;
+    }
+    (component, count as usize)
+}
+
+/// A flat cap.
+struct Cap {
+    faces: Vec<u32>,
+    centroid: DVec3,
+}
+
+/// Chooses the origin and insertion of every component (see the module doc). Fails with
+/// [`Error::Input`] when a component has no distinct ends.
+pub fn auto_attachments(mesh: &TriMesh, options: &AutoOptions) -> Result<AutoSelection> {
+    if mesh.is_empty() {
+        return Err(Error::input("the surface has no triangles to attach to"));
+    }
+    let faces = Faces::new(mesh);
+    let (component, count) = components_of(mesh.len(), &faces.adjacency, &faces.offsets);
+    let mut members: Vec<Vec<u32>> = vec![Vec::new(); count];
+    for (t, &c) in component.iter().enumerate() {
+        members[c as usize].push(t as u32);
+    }
+    let caps = flat_caps(mesh, &faces, &component, count, options);
+    let mut selection = AutoSelection {
+        origin: vec![false; mesh.len()],
+        insertion: vec![false; mesh.len()],
+        component,
+        choices: Vec::with_capacity(count),
+    };
+    for (c, list) in members.iter().enumerate() {
+        let choice = choose_component(mesh, &faces, c, list, &caps[c], options, &mut selection)?;
+        selection.choices.push(choice);
+    }
+    Ok(selection)
+}
+
+/// The flat caps of every component, in order of their first face.
+fn flat_caps(
+    mesh: &TriMesh,
+    faces: &Faces,
+    component: &[u32],
+    count: usize,
+    options: &AutoOptions,
+) -> Vec<Vec<Cap>> {
+    let mut component_area = vec![0.0; count];
+    for (t, &c) in component.iter().enumerate() {
+        component_area[c as usize] += faces.areas[t];
+    }
+    let cos_crease = options.crease_degrees.to_radians().cos();
+    let cos_flat = options.flat_degrees.to_radians().cos();
+    let mut visited = vec![false; mesh.len()];
+    let mut caps: Vec<Vec<Cap>> = (0..count).map(|_| Vec::new()).collect();
+    let mut stack = Vec::new();
+    for seed in 0..mesh.len() {
+        if visited[seed] || faces.normals[seed] == DVec3::ZERO {
+            continue;
+        }
+        let n0 = faces.normals[seed];
+        let mut region = vec![seed as u32];
+        visited[seed] = true;
+        stack.push(seed as u32);
+        while let Some(t) = stack.pop() {
+            let nt = faces.normals[t as usize];
+            for &u in faces.neighbours(t as usize) {
+                let nu = faces.normals[u as usize];
+                if !visited[u as usize] && nu.dot(nt) >= cos_crease && nu.dot(n0) >= cos_flat {
+                    visited[u as usize] = true;
+                    region.push(u);
+                    stack.push(u);
+                }
+            }
+        }
+        let c = component[seed] as usize;
+        let area: f64 = region.iter().map(|&t| faces.areas[t as usize]).sum();
+        if area < options.min_cap_area * component_area[c] || area <= 0.0 {
+            continue;
+        }
+        let (centroid, normal) = weighted_centroid_normal(faces, &region);
+        let points = region
+            .iter()
+            .flat_map(|&t| mesh.triangles[t as usize])
+            .map(|v| mesh.vertices[v as usize]);
+        let bbox = points.clone().fold(Aabb::empty(), Aabb::include_point);
+        let worst = points
+            .map(|p| (p - centroid).dot(normal).abs())
+            .fold(0.0, f64::max);
+        if worst <= options.planarity * bbox.diagonal() {
+            region.sort_unstable();
+            caps[c].push(Cap {
+                faces: region,
+                centroid,
+            });
+        }
+    }
+    caps
+}
+
+fn weighted_centroid_normal(faces: &Faces, list: &[u32]) -> (DVec3, DVec3) {
+    let mut area = 0.0;
+    let mut centroid = DVec3::ZERO;
+    let mut normal = DVec3::ZERO;
+    for &t in list {
+        let a = faces.areas[t as usize];
+        area += a;
+        centroid += a * faces.centroids[t as usize];
+        normal += a * faces.normals[t as usize];
+    }
+    (centroid / area.max(f64::MIN_POSITIVE), normal.normalize_or_zero())
+}
+
+fn region_report(faces: &Faces, list: &[u32], caps: usize) -> AutoRegion {
+    let (centroid, normal) = weighted_centroid_normal(faces, list);
+    AutoRegion {
+        faces: list.len(),
+        area: list.iter().map(|&t| faces.areas[t as usize]).sum(),
+        centroid: centroid.to_array(),
+        normal: normal.to_array(),
+        caps,
+    }
+}
+
+/// The principal axis of some faces, with its largest component positive.
+fn principal_axis(mesh: &TriMesh, list: &[u32]) -> DVec3 {
+    let origin = list
+        .iter()
+        .map(|&t| mesh.vertices[mesh.triangles[t as usize][0] as usize])
+        .fold(Aabb::empty(), Aabb::include_point)
+        .center();
+    let axes = principal_axes_of(mesh, origin, list.len(), |i| list[i] as usize);
+    let a = axes.directions[0];
+    let k = (0..3)
+        .max_by(|&i, &j| a[i].abs().total_cmp(&a[j].abs()).then(j.cmp(&i)))
+        .unwrap_or(0);
+    if a[k] < 0.0 {
+        -a
+    } else {
+        a
+    }
+}
+
+/// Finds the two ends of one component and records them in `selection`.
+fn choose_component(
+    mesh: &TriMesh,
+    faces: &Faces,
+    c: usize,
+    list: &[u32],
+    caps: &[Cap],
+    options: &AutoOptions,
+    selection: &mut AutoSelection,
+) -> Result<AutoChoice> {
+    let axis = principal_axis(mesh, list);
+    let along = |p: DVec3| p.dot(axis);
+    let (lo, hi) = list
+        .iter()
+        .flat_map(|&t| mesh.triangles[t as usize])
+        .map(|v| along(mesh.vertices[v as usize]))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        });
+    let extent = (hi - lo).max(0.0);
+    // Caps split at the largest gap along the axis.
+    let mut order: Vec<usize> = (0..caps.len()).collect();
+    order.sort_by(|&i, &j| {
+        along(caps[i].centroid)
+            .total_cmp(&along(caps[j].centroid))
+            .then(i.cmp(&j))
+    });
+    let (low_caps, high_caps): (Vec<usize>, Vec<usize>) = match order.len() {
+        0 => (Vec::new(), Vec::new()),
+        1 => {
+            let t = along(caps[order[0]].centroid);
+            if t - lo < hi - t {
+                (order.clone(), Vec::new())
+            } else {
+                (Vec::new(), order.clone())
+            }
+        }
+        _ => {
+            let split = (1..order.len())
+                .max_by(|&i, &j| {
+                    let gi = along(caps[order[i]].centroid) - along(caps[order[i - 1]].centroid);
+                    let gj = along(caps[order[j]].centroid) - along(caps[order[j - 1]].centroid);
+                    gi.total_cmp(&gj).then(j.cmp(&i))
+                })
+                .unwrap_or(1);
+            (order[..split].to_vec(), order[split..].to_vec())
+        }
+    };
+    let reach = options.end_distance * extent;
+    let end_faces = |cap_list: &[usize], high: bool| -> Vec<u32> {
+        if !cap_list.is_empty() {
+            let mut f: Vec<u32> = cap_list
+                .iter()
+                .flat_map(|&i| caps[i].faces.iter().copied())
+                .collect();
+            f.sort_unstable();
+            return f;
+        }
+        let dir = if high { 1.0 } else { -1.0 };
+        list.iter()
+            .copied()
+            .filter(|&t| {
+                let x = along(faces.centroids[t as usize]);
+                let depth = if high { hi - x } else { x - lo };
+                depth <= reach && dir * faces.normals[t as usize].dot(axis) > 0.0
+            })
+            .collect()
+    };
+    let low = end_faces(&low_caps, false);
+    let high = end_faces(&high_caps, true);
+    let describe = || {
+        let b = list
+            .iter()
+            .flat_map(|&t| mesh.triangles[t as usize])
+            .map(|v| mesh.vertices[v as usize])
+            .fold(Aabb::empty(), Aabb::include_point)
+            .center();
+        format!(
+            "component {c} ({} faces around ({:.3}, {:.3}, {:.3}))",
+            list.len(),
+            b.x,
+            b.y,
+            b.z
+        )
+    };
+    if low.is_empty() || high.is_empty() {
+        return Err(Error::input(format!(
+            "auto attachment: {} has no {} end along its principal axis ({:.3}, {:.3}, {:.3}); \
+             give --origin and --insertion specs",
+            describe(),
+            if low.is_empty() { "lower" } else { "upper" },
+            axis.x,
+            axis.y,
+            axis.z
+        )));
+    }
+    if low.iter().any(|t| high.binary_search(t).is_ok()) {
+        return Err(Error::input(format!(
+            "auto attachment: the two ends of {} overlap (it is too short along its axis); \
+             give --origin and --insertion specs",
+            describe()
+        )));
+    }
+    let area = |f: &[u32]| f.iter().map(|&t| faces.areas[t as usize]).sum::<f64>();
+    let (a_low, a_high) = (area(&low), area(&high));
+    let (origin, insertion, rule) = if (a_high - a_low).abs() <= 0.01 * a_high.max(a_low) {
+        (
+            &high,
+            &low,
+            format!(
+                "equal attachment areas ({a_high:.4} and {a_low:.4}): the origin is the end \
+                 toward +axis; swap with --origin/--insertion"
+            ),
+        )
+    } else if a_high > a_low {
+        (
+            &high,
+            &low,
+            format!(
+                "the origin is the end with the larger attachment area ({a_high:.4} vs \
+                 {a_low:.4}); swap with --origin/--insertion"
+            ),
+        )
+    } else {
+        (
+            &low,
+            &high,
+            format!(
+                "the origin is the end with the larger attachment area ({a_low:.4} vs \
+                 {a_high:.4}); swap with --origin/--insertion"
+            ),
+        )
+    };
+    for &t in origin {
+        selection.origin[t as usize] = true;
+    }
+    for &t in insertion {
+        selection.insertion[t as usize] = true;
+    }
+    let caps_in = |f: &Vec<u32>| {
+        if std::ptr::eq(f, &low) {
+            low_caps.len()
+        } else {
+            high_caps.len()
+        }
+    };
+    let method = match (low_caps.is_empty(), high_caps.is_empty()) {
+        (false, false) => AutoMethod::FlatCaps,
+        (true, true) => AutoMethod::Ends,
+        _ => AutoMethod::CapAndEnd,
+    };
+    Ok(AutoChoice {
+        component: c,
+        component_faces: list.len(),
+        axis: axis.to_array(),
+        method,
+        origin: region_report(faces, origin, caps_in(origin)),
+        insertion: region_report(faces, insertion, caps_in(insertion)),
+        rule,
+    })
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,202 @@
+//! `auto` on the phantoms after random rigid motions (issue 6, acceptance), and the attachment
+//! specs built on it.
+
+use glam::{DQuat, DVec3};
+
+use super::*;
+use crate::surface::attach::{label_surface, label_surface_with, AttachOptions, AttachmentSpec};
+use crate::surface::phantom::rng::SplitMix64;
+use crate::surface::phantom::{phantom, PhantomKind, PhantomOptions, INSERTION_GROUP, ORIGIN_GROUP};
+use crate::surface::{Label, UNNAMED_GROUP};
+
+fn clean(kind: PhantomKind) -> TriMesh {
+    phantom(
+        kind,
+        &PhantomOptions {
+            resolution: 8,
+            ..PhantomOptions::default()
+        },
+    )
+    .unwrap()
+}
+
+/// The phantom moved by a random rotation and translation, its groups removed (as an STL
+/// would be); returns the moved mesh and, per face, its original group name.
+fn moved(mesh: &TriMesh, seed: u64) -> (TriMesh, Vec<String>) {
+    let mut rng = SplitMix64::new(seed);
+    let q = DQuat::from_xyzw(
+        rng.next_signed(),
+        rng.next_signed(),
+        rng.next_signed(),
+        rng.next_signed(),
+    )
+    .normalize();
+    let shift = 200.0 * DVec3::new(rng.next_signed(), rng.next_signed(), rng.next_signed());
+    let names = mesh
+        .face_groups
+        .iter()
+        .map(|&g| mesh.groups[g as usize].clone())
+        .collect();
+    let mut m = mesh.clone();
+    for p in &mut m.vertices {
+        *p = q * *p + shift;
+    }
+    m.face_groups = vec![0; m.len()];
+    m.groups = vec![UNNAMED_GROUP.to_string()];
+    (m, names)
+}
+
+fn faces_of(names: &[String], group: &str) -> Vec<bool> {
+    names.iter().map(|n| n == group).collect()
+}
+
+#[test]
+fn auto_finds_the_caps_of_every_phantom_after_random_rigid_motions() {
+    for kind in PhantomKind::ALL {
+        let mesh = clean(kind);
+        for seed in 1..=4 {
+            let (m, names) = moved(&mesh, 1000 * seed + kind as u64);
+            let s = auto_attachments(&m, &AutoOptions::default())
+                .unwrap_or_else(|e| panic!("{kind} seed {seed}: {e}"));
+            let (o, i) = (faces_of(&names, ORIGIN_GROUP), faces_of(&names, INSERTION_GROUP));
+            let straight = s.origin == o && s.insertion == i;
+            let swapped = s.origin == i && s.insertion == o;
+            assert!(
+                straight || swapped,
+                "{kind} seed {seed}: {:#?}",
+                s.choices
+            );
+            assert_eq!(s.choices.len(), 1);
+            let c = &s.choices[0];
+            assert_eq!(c.method, AutoMethod::FlatCaps, "{kind}");
+            // The rule: the larger attachment is the origin, equal ones go by +axis.
+            match kind {
+                // The wide origin of the fan and the two heads of the biceps are larger.
+                PhantomKind::Fan | PhantomKind::Biceps => assert!(straight, "{kind}: {c:#?}"),
+                // The bipennate's two lateral insertions outweigh its central strip: the
+                // documented case for --origin/--insertion.
+                PhantomKind::Bipennate => assert!(swapped, "{kind}: {c:#?}"),
+                _ => assert!(c.rule.contains("equal attachment areas"), "{kind}: {}", c.rule),
+            }
+            let caps = match kind {
+                PhantomKind::Biceps => 3,
+                PhantomKind::Bipennate => 3,
+                _ => 2,
+            };
+            assert_eq!(c.origin.caps + c.insertion.caps, caps, "{kind}");
+            // The reported normals are the caps' outward normals: they point away from each
+            // other's side, and the centroids are far apart.
+            let (no, ni) = (DVec3::from_array(c.origin.normal), DVec3::from_array(c.insertion.normal));
+            let d = DVec3::from_array(c.origin.centroid) - DVec3::from_array(c.insertion.centroid);
+            if kind != PhantomKind::Bipennate {
+                assert!(no.dot(d) > 0.0 && ni.dot(d) < 0.0, "{kind}: {c:#?}");
+            }
+            assert!(d.length() > 30.0);
+        }
+    }
+}
+
+#[test]
+fn without_flat_caps_the_ends_are_the_faces_near_the_extremes() {
+    let sphere = crate::test_shapes::icosphere(DVec3::ZERO, 1.0, 3);
+    // Stretch it into an ellipsoid along (1, 1, 0).
+    let axis = DVec3::new(1.0, 1.0, 0.0).normalize();
+    let mut m = sphere.clone();
+    for p in &mut m.vertices {
+        *p += 2.0 * p.dot(axis) * axis;
+    }
+    let s = auto_attachments(&m, &AutoOptions::default()).unwrap();
+    let c = &s.choices[0];
+    assert_eq!(c.method, AutoMethod::Ends);
+    assert!(DVec3::from_array(c.axis).dot(axis) > 0.999);
+    for region in [&c.origin, &c.insertion] {
+        let centre = DVec3::from_array(region.centroid);
+        assert!(centre.dot(axis).abs() > 2.8, "{region:?}");
+        assert!(region.faces > 0);
+    }
+    // A larger end distance takes more faces.
+    let wide = auto_attachments(
+        &m,
+        &AutoOptions {
+            end_distance: 0.1,
+            ..AutoOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(wide.choices[0].origin.faces > c.origin.faces);
+}
+
+#[test]
+fn two_muscles_get_their_own_ends_and_one_spec_for_both_is_an_error() {
+    let a = clean(PhantomKind::Cylinder);
+    let mut b = clean(PhantomKind::Spindle);
+    for p in &mut b.vertices {
+        *p += DVec3::new(100.0, 0.0, 0.0);
+    }
+    let mut two = a.clone();
+    two.append(&b);
+    two.face_groups = vec![0; two.len()];
+    two.groups = vec![UNNAMED_GROUP.to_string()];
+    let s = auto_attachments(&two, &AutoOptions::default()).unwrap();
+    assert_eq!(s.choices.len(), 2);
+    let (l, r) = label_surface(&two, &[], &[]).unwrap();
+    assert_eq!(r.origin_faces + r.insertion_faces, l.count(Label::Origin) + l.count(Label::Insertion));
+    // One origin spec that touches only the cylinder: the spindle would have no origin.
+    let e = label_surface(&two, &["plane:x<=50".parse().unwrap()], &["bottom".parse().unwrap()])
+        .unwrap_err();
+    let text = e.to_string();
+    assert!(matches!(e, Error::Input(_)));
+    assert!(
+        text.contains("separate pieces") && text.contains("has no origin") && text.contains("component 1"),
+        "{text}"
+    );
+}
+
+#[test]
+fn an_explicit_side_makes_auto_take_the_other_end() {
+    let (m, names) = moved(&clean(PhantomKind::Cylinder), 77);
+    let top = faces_of(&names, ORIGIN_GROUP);
+    let bottom = faces_of(&names, INSERTION_GROUP);
+    // Write the top cap as a tendon file: `file:` selects it, auto takes the bottom, on
+    // whichever side the file is given.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tendon.obj");
+    let mut cap = m.clone();
+    crate::surface::repair::edit::retain_triangles(&mut cap, &top);
+    crate::surface::io::write_surface(&path, &cap).unwrap();
+    let spec: AttachmentSpec = format!("file:{}", path.display()).parse().unwrap();
+    let label = |l: &crate::surface::LabelledSurface, which: Label| -> Vec<bool> {
+        l.labels.iter().map(|&x| x == which).collect()
+    };
+    let (l, r) = label_surface(&m, std::slice::from_ref(&spec), &[]).unwrap();
+    assert_eq!(label(&l, Label::Origin), top);
+    assert_eq!(label(&l, Label::Insertion), bottom);
+    assert!(r.specs[0].resolved.contains("within"), "{:?}", r.specs);
+    let (l, _) = label_surface(&m, &[], std::slice::from_ref(&spec)).unwrap();
+    assert_eq!(label(&l, Label::Insertion), top);
+    assert_eq!(label(&l, Label::Origin), bottom);
+    // A tolerance of zero still finds the faces lying on the file's surface.
+    let (l, _) = label_surface_with(
+        &m,
+        &[spec],
+        &[],
+        &AttachOptions {
+            file_tolerance: Some(0.0),
+            ..AttachOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(label(&l, Label::Origin), top);
+}
+
+#[test]
+fn cut_specs_take_the_cut_caps_and_name_the_missing_ones() {
+    let mut m = clean(PhantomKind::Cylinder);
+    let top = m.group_index(ORIGIN_GROUP).unwrap() as usize;
+    m.groups[top] = "cut:1".into();
+    let (l, r) = label_surface(&m, &["cut:1".parse().unwrap()], &[]).unwrap();
+    assert_eq!(r.specs[0].resolved, "group:cut:1");
+    assert!(l.count(Label::Origin) > 0 && l.count(Label::Insertion) > 0);
+    let e = label_surface(&m, &["cut:2".parse().unwrap()], &[]).unwrap_err().to_string();
+    assert!(e.contains("no cap of cut 2") && e.contains("cut:1"), "{e}");
+}
