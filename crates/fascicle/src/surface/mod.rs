@@ -2,19 +2,25 @@
 //! and attachment regions.
 
 pub mod attach;
+pub mod auto_attach;
 pub mod cut;
 pub mod inspect;
 pub mod io;
 pub mod label;
 pub mod mesh;
 pub mod phantom;
+pub mod repair;
+pub mod smooth;
 pub mod topology;
 pub mod weld;
 
-pub use attach::{label_surface, AttachReport, AttachmentSpec};
+pub use attach::{label_surface, label_surface_with, AttachOptions, AttachReport, AttachmentSpec};
+pub use auto_attach::{auto_attachments, AutoChoice, AutoOptions};
 pub use cut::{cut_and_cap, split_in_halves, CutReport, HalfSpace};
 pub use inspect::{inspect, InspectReport};
 pub use io::{detect_format, read_surface, read_surface_bytes, write_surface, SurfaceFormat};
 pub use label::{Label, LabelledSurface};
 pub use mesh::{TriMesh, UNNAMED_GROUP};
+pub use repair::{repair, RepairOptions, RepairReport};
+pub use smooth::{taubin_smooth, SmoothOptions, SmoothReport};
 pub use weld::{default_weld_tolerance, weld, weld_with, WeldOptions, WeldReport};
