@@ -161,7 +161,7 @@ pub fn run(args: SolveCmdArgs, ctx: &Context) -> Result<()> {
         fascicle::field::msh_views::write_field_msh_file(p, &field)?;
     }
     if let Some(p) = &args.pos {
-        fascicle::field::potential_pos::write_potential_pos_file(p, &field)?;
+        fascicle::field::potential_pos::write_potential_pos_file(p, &field, true)?;
     }
     ctx.print_summary(&report, || {
         format!(

@@ -21,7 +21,8 @@ use crate::io::write_atomic;
 use crate::trace::{Fascicles, Termination};
 
 /// The Gmsh curve type written per fascicle.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
 pub enum GeoCurve {
     /// `Spline`: interpolates every point.
     #[default]
@@ -31,7 +32,7 @@ pub enum GeoCurve {
 }
 
 /// Options of [`write_streamlines_geo`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 pub struct GeoOptions {
     pub curve: GeoCurve,
     /// Write a `Physical Curve` group per termination reason present.

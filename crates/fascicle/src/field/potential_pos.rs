@@ -1,5 +1,6 @@
-//! `potential.pos`: a Gmsh post-processing view of the potential over the tets (one `SS`
-//! element per tet with its four nodal values), the paper's figure 4. Opened alone with
+//! `potential.pos`: a Gmsh post-processing view of the potential, the paper's figure 4: over
+//! the tets (one `SS` element per tet with its four nodal values) or, much smaller and what the
+//! figure shows, over the boundary faces (one `ST` element per face). Opened alone with
 //! `gmsh potential.pos`; the coordinates are inline, so it needs no mesh file.
 
 use std::io::{self, Write};
@@ -26,9 +27,31 @@ pub fn write_potential_pos(w: &mut dyn Write, field: &Field) -> io::Result<()> {
     )
 }
 
-/// Writes `potential.pos` to `path` atomically.
-pub fn write_potential_pos_file(path: &Path, field: &Field) -> Result<()> {
-    write_atomic(path, |w| write_potential_pos(w, field))
+/// Writes the view `potential` of `field` over its boundary faces (O(faces)).
+pub fn write_potential_surface_pos(w: &mut dyn Write, field: &Field) -> io::Result<()> {
+    let mesh = &field.mesh;
+    let n = mesh.nodes.len();
+    write_view(
+        w,
+        "potential",
+        mesh.faces
+            .iter()
+            .filter(|f| f.iter().all(|&v| (v as usize) < n))
+            .map(|f| PosElement::ScalarTriangle {
+                corners: f.map(|v| mesh.nodes[v as usize]),
+                values: f.map(|v| field.potential[v as usize]),
+            }),
+    )
+}
+
+/// Writes `potential.pos` to `path` atomically: over the tets with `volume`, else over the
+/// boundary faces.
+pub fn write_potential_pos_file(path: &Path, field: &Field, volume: bool) -> Result<()> {
+    if volume {
+        write_atomic(path, |w| write_potential_pos(w, field))
+    } else {
+        write_atomic(path, |w| write_potential_surface_pos(w, field))
+    }
 }
 
 #[cfg(test)]
@@ -52,5 +75,16 @@ mod tests {
             .map(|&v| f.potential[v as usize].to_string())
             .collect();
         assert_eq!(values, want.join(","));
+    }
+
+    #[test]
+    fn surface_view_has_one_scalar_triangle_per_boundary_face() {
+        let f = solved_box();
+        let mut out = Vec::new();
+        write_potential_surface_pos(&mut out, &f).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        assert_eq!(text.matches("ST(").count(), f.mesh.faces.len());
+        assert_eq!(text.matches("SS(").count(), 0);
+        assert!(f.mesh.faces.len() < f.mesh.tets.len());
     }
 }

@@ -42,6 +42,8 @@ use super::Termination;
 use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::surface::Label;
+use crate::volume::topology::opposite_face;
+use crate::volume::TetMesh;
 
 /// Numerical parameters of one streamline, in mm (see [`super::TraceOptions`] for defaults).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -256,6 +258,9 @@ pub struct Integrator<'a> {
     /// The nodal gradient traced: the field's, or its tangential version at the free
     /// surface.
     gradient: Cow<'a, [DVec3]>,
+    /// The one potential of every node of the origin and of the insertion faces, when each
+    /// attachment has one (Dirichlet conditions): `[origin, insertion]`.
+    attachment_levels: [Option<f64>; 2],
     locator: &'a Locator<'a>,
     control: StepControl,
     /// Gradients at most this long count as a vanished field.
@@ -325,13 +330,36 @@ impl<'a> Integrator<'a> {
         } else {
             Cow::Borrowed(&field.gradient[..])
         };
+        let attachment_levels = [Label::Origin, Label::Insertion]
+            .map(|label| attachment_level(&field.mesh, &field.potential, label));
         Ok(Integrator {
             field,
             gradient,
+            attachment_levels,
             locator,
             control,
             gradient_floor: largest * 1e-10,
         })
+    }
+
+    /// True when the boundary face `local_face` of tet `t` lies on the level set of the
+    /// target attachment: all three nodes carry its Dirichlet potential. Such a free face
+    /// belongs to the discrete attachment (the lattice mesher rounds the rim of a cap onto
+    /// side faces), and the field ends on it as on the attachment itself.
+    fn on_target_level(&self, t: u32, local_face: usize, dir: Direction) -> bool {
+        let level = match dir {
+            Direction::Downstream => self.attachment_levels[1],
+            Direction::Upstream => self.attachment_levels[0],
+        };
+        let Some(level) = level else {
+            return false;
+        };
+        let Some(tet) = self.field.mesh.tets.get(t as usize) else {
+            return false;
+        };
+        opposite_face(*tet, local_face)
+            .iter()
+            .all(|&v| self.field.potential.get(v as usize) == Some(&level))
     }
 
     /// The step control in use.
@@ -628,6 +656,17 @@ impl<'a> Integrator<'a> {
                         );
                     }
                     let exit = a.lerp(b, u);
+                    if self.on_target_level(exit_tet, local_face, dir) {
+                        self.sample_curve(&mut out, &curve, s, theta_chord, tet);
+                        stats.accepted += 1;
+                        return self.finish(
+                            out,
+                            exit,
+                            exit_tet,
+                            Termination::ReachedInsertion,
+                            stats,
+                        );
+                    }
                     let steep = (b - a).normalize_or_zero().dot(n) > c.max_slide_sine;
                     if label != Label::Free || steep {
                         self.sample_curve(&mut out, &curve, s, theta_chord, tet);
@@ -678,4 +717,26 @@ impl<'a> Integrator<'a> {
             }
         }
     }
+}
+
+/// The potential shared by every node of the faces labelled `label`, or `None` when they
+/// differ (a flux condition) or there are none. O(faces).
+fn attachment_level(mesh: &TetMesh, potential: &[f64], label: Label) -> Option<f64> {
+    let mut level = None;
+    for (f, _) in mesh
+        .faces
+        .iter()
+        .zip(&mesh.face_label)
+        .filter(|(_, &l)| l == label)
+    {
+        for &v in f {
+            let u = *potential.get(v as usize)?;
+            match level {
+                None => level = Some(u),
+                Some(l) if l == u => {}
+                Some(_) => return None,
+            }
+        }
+    }
+    level
 }

@@ -444,6 +444,17 @@ pub fn segment_distance_squared(p: DVec3, a: DVec3, b: DVec3) -> f64 {
     (a + ab * t).distance_squared(p)
 }
 
+/// Pennation of one fascicle, degrees: the angle between its chord (first to last point) and
+/// the unit `line_of_action`; NaN for a line of fewer than two points.
+pub fn line_pennation_deg(line: &Fascicle, line_of_action: DVec3) -> f64 {
+    match (line.points.first(), line.points.last()) {
+        (Some(&a), Some(&b)) if line.points.len() >= 2 => {
+            angle_deg((b - a).normalize_or_zero(), line_of_action)
+        }
+        _ => f64::NAN,
+    }
+}
+
 /// Measures `fascicles` traced in `field` (see the module documentation). Errors when the
 /// mesh is invalid or lacks origin or insertion faces, or a line's arrays disagree in length.
 pub fn fascicle_metrics(
@@ -490,12 +501,7 @@ pub fn fascicle_metrics(
     let lengths: Vec<f64> = complete.iter().map(|l| l.length()).collect();
     let pennation: Vec<f64> = complete
         .iter()
-        .map(|l| {
-            angle_deg(
-                (*l.points.last().unwrap() - l.points[0]).normalize_or_zero(),
-                action,
-            )
-        })
+        .map(|l| line_pennation_deg(l, action))
         .collect();
     let ends: Vec<(f64, f64)> = complete
         .par_iter()

@@ -33,7 +33,7 @@ pub enum MesherKind {
 }
 
 /// Options of the meshing stage. Sizes are in the surface's units.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MeshOptions {
     /// Lattice cell size (edge of the BCC cube). Wins over `resolution`.
     pub cell_size: Option<f64>,

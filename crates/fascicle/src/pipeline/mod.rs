@@ -1,0 +1,191 @@
+//! The whole chain of `fascicle run`: prepare the surface, attach, mesh, solve, trace,
+//! measure, and write every output into a folder that appears complete or not at all.
+//!
+//! Data flows one way: [`prepare_surface`] → [`crate::surface::label_surface_with`] →
+//! [`crate::volume::mesh`] → [`crate::field::solve::solve`] → [`crate::trace::trace`] →
+//! [`crate::trace::metrics::fascicle_metrics`] → [`outputs`]. Every output goes into a
+//! [`crate::io::StagedDir`]: an existing folder is replaced (with `force`) only once the new
+//! results are complete, so a failure midway leaves an earlier result untouched.
+
+pub mod config;
+pub mod outputs;
+pub mod report;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+pub use config::{
+    default_memory_limit, default_print_tubes, default_tubes, parse_memory, OutputOptions,
+    RunConfig, BYTES_PER_TET,
+};
+pub use report::{InputInfo, PrintSummary, RunReport, SurfaceSummary};
+
+use crate::error::{Error, Result};
+use crate::field::solve::solve;
+use crate::io::StagedDir;
+use crate::progress::{check_cancelled, Progress};
+use crate::surface::cut::{cut_and_cap, CutReport, HalfSpace};
+use crate::surface::repair::{repair, RepairOptions, RepairReport};
+use crate::surface::{inspect, label_surface_with, TriMesh};
+use crate::trace::metrics::fascicle_metrics;
+use crate::trace::trace;
+use crate::volume::mesh;
+
+/// Seconds per stage, in the order they ran.
+#[derive(Debug, Default)]
+pub(crate) struct Timer {
+    seconds: BTreeMap<String, f64>,
+}
+
+impl Timer {
+    pub(crate) fn time<T>(&mut self, stage: &str, work: impl FnOnce() -> Result<T>) -> Result<T> {
+        let start = Instant::now();
+        let out = work()?;
+        self.seconds
+            .insert(stage.to_string(), start.elapsed().as_secs_f64());
+        Ok(out)
+    }
+}
+
+/// Repairs `mesh` (when `repair` is given) and then applies `cuts` in order, the cap of cut
+/// `k` (1-based) going into the face group `cut:k`. Returns the prepared surface, the repair
+/// report and one report per cut.
+///
+/// Errors: what repair cannot fix (a surface it cannot close), a cut of a surface that is not
+/// closed, or a cut that leaves nothing.
+pub fn prepare_surface(
+    mesh: &TriMesh,
+    repair_options: Option<&RepairOptions>,
+    cuts: &[HalfSpace],
+    progress: &dyn Progress,
+) -> Result<(TriMesh, Option<RepairReport>, Vec<CutReport>)> {
+    let (mut surface, repair_report) = match repair_options {
+        Some(options) => {
+            let (s, r) = repair(mesh, options, progress)?;
+            (s, Some(r))
+        }
+        None => (mesh.clone(), None),
+    };
+    let mut cut_reports = Vec::with_capacity(cuts.len());
+    for (k, cut) in cuts.iter().enumerate() {
+        check_cancelled(progress)?;
+        let (s, r) = cut_and_cap(&surface, cut, &format!("cut:{}", k + 1))?;
+        if s.is_empty() {
+            return Err(Error::input(format!(
+                "cut {} (plane through {:?} with normal {:?}) leaves nothing of the surface; keep the other side",
+                k + 1,
+                cut.point,
+                cut.normal
+            )));
+        }
+        surface = s;
+        cut_reports.push(r);
+    }
+    Ok((surface, repair_report, cut_reports))
+}
+
+/// Runs the whole chain on `surface` (described by `input`) with `config` and writes every
+/// output into the folder `outdir` (replacing an existing one only with `force`, and only once
+/// the new results are complete). Returns the report also written as `report.json`.
+///
+/// Errors: an existing `outdir` without `force` (checked before any work), an `outdir` that is
+/// a file or cannot be created, and every stage's errors (they name the stage's input);
+/// [`Error::Cancelled`] when `progress` asks to stop. On error nothing is left behind.
+pub fn run(
+    surface: &TriMesh,
+    input: InputInfo,
+    config: &RunConfig,
+    outdir: &Path,
+    force: bool,
+    progress: &dyn Progress,
+) -> Result<(RunReport, PathBuf)> {
+    let staged = StagedDir::create(outdir, force)?;
+    let mut timer = Timer::default();
+    let mut warnings = Vec::new();
+
+    let (prepared, repair_report, cuts) = timer.time("prepare", || {
+        prepare_surface(surface, config.repair.as_ref(), &config.cuts, progress)
+    })?;
+    if let Some(r) = &repair_report {
+        stage_warnings(&mut warnings, "repair", &r.warnings);
+    }
+    let inspected = timer.time("inspect", || inspect(&prepared, progress))?;
+    check_cancelled(progress)?;
+
+    let (labelled, attach) = timer.time("attach", || {
+        label_surface_with(&prepared, &config.origin, &config.insertion, &config.attach)
+    })?;
+    stage_warnings(&mut warnings, "attach", &attach.warnings);
+    check_cancelled(progress)?;
+
+    let (tets, mesh_report) =
+        timer.time("mesh", || mesh(&labelled, &config.mesh_options(), progress))?;
+    stage_warnings(&mut warnings, "mesh", &mesh_report.warnings);
+    check_cancelled(progress)?;
+
+    let (field, solve_report) = timer.time("solve", || solve(tets, &config.solve, progress))?;
+    stage_warnings(&mut warnings, "solve", &solve_report.warnings);
+    check_cancelled(progress)?;
+
+    let (fascicles, trace_report) =
+        timer.time("trace", || trace(&field, &config.trace_options(), progress))?;
+    stage_warnings(&mut warnings, "trace", &trace_report.warnings);
+    let metrics = timer.time("metrics", || {
+        fascicle_metrics(&fascicles, &field, &config.metrics)
+    })?;
+    check_cancelled(progress)?;
+
+    let results = outputs::Results {
+        surface: &prepared,
+        field: &field,
+        fascicles: &fascicles,
+        metrics: &metrics,
+    };
+    let written = outputs::write_all(&staged, &results, &config.outputs, &mut timer, progress)?;
+    for (stage, w) in &written.warnings {
+        stage_warnings(&mut warnings, stage, w);
+    }
+
+    let report = RunReport {
+        fascicle_version: crate::VERSION,
+        input,
+        parameters: config.clone(),
+        surface: SurfaceSummary {
+            vertices: prepared.vertices.len(),
+            triangles: prepared.len(),
+            holes_filled: repair_report.as_ref().map_or(0, |r| r.holes_filled),
+            watertight: inspected.watertight,
+            area: inspected.area,
+            volume: inspected.volume,
+            repair: repair_report,
+            cuts,
+            inspect: inspected,
+        },
+        attach,
+        mesh: mesh_report,
+        solve: solve_report,
+        trace: trace_report,
+        fascicles: metrics,
+        tubes: written.tubes,
+        print: written.print,
+        outputs: written
+            .files
+            .iter()
+            .cloned()
+            .chain(["report.json".to_string()])
+            .collect(),
+        warnings,
+        timings_s: timer.seconds,
+    };
+    crate::io::write_bytes_atomic(&staged.file("report.json"), report.to_json().as_bytes())?;
+    let target = staged.commit()?;
+    Ok((report, target))
+}
+
+fn stage_warnings(all: &mut Vec<String>, stage: &str, warnings: &[String]) {
+    all.extend(warnings.iter().map(|w| format!("{stage}: {w}")));
+}
+
+#[cfg(test)]
+mod tests;

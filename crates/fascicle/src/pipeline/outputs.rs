@@ -1,0 +1,226 @@
+//! Writing the outputs of a run into its staging folder (see DESIGN.md, "Outputs of `run`").
+
+use std::path::Path;
+
+use glam::DVec3;
+
+use super::config::OutputOptions;
+use super::report::PrintSummary;
+use super::Timer;
+use crate::error::{Error, Result};
+use crate::export::gltf::{write_glb, GltfScene};
+use crate::export::print::print_set;
+use crate::export::threemf::write_two_material_3mf;
+use crate::export::tubes::{tubes, TubeOptions, TubeReport};
+use crate::export::{
+    write_fascicles_csv_file, write_fascicles_vtp, write_streamlines_geo_file,
+    write_streamlines_pos_file,
+};
+use crate::field::potential_pos::write_potential_pos_file;
+use crate::field::vtu::write_field_vtu;
+use crate::field::Field;
+use crate::io::StagedDir;
+use crate::progress::{check_cancelled, Progress};
+use crate::render::{render, write_png, ColorBy, RenderOptions, Scene};
+use crate::surface::{write_surface, TriMesh};
+use crate::trace::metrics::{line_pennation_deg, FascicleMetrics};
+use crate::trace::Fascicles;
+use crate::volume::msh::write_msh_file;
+
+/// The results a run writes.
+pub struct Results<'a> {
+    /// The prepared surface.
+    pub surface: &'a TriMesh,
+    pub field: &'a Field,
+    pub fascicles: &'a Fascicles,
+    pub metrics: &'a FascicleMetrics,
+}
+
+/// What [`write_all`] wrote.
+#[derive(Debug, Default)]
+pub struct Written {
+    /// Files relative to the output folder, in order.
+    pub files: Vec<String>,
+    /// Warnings by stage.
+    pub warnings: Vec<(String, Vec<String>)>,
+    pub tubes: Option<TubeReport>,
+    pub print: Option<PrintSummary>,
+}
+
+/// Names of the files every run writes, in order (the optional ones follow: fibers.stl,
+/// render.png, fibers.glb, print/…; report.json comes last).
+pub const CORE_FILES: [&str; 8] = [
+    "surface.stl",
+    "mesh.msh",
+    "field.vtu",
+    "potential.pos",
+    "streamlines.geo",
+    "streamlines.pos",
+    "fascicles.vtp",
+    "fascicles.csv",
+];
+
+/// Writes every output of `results` selected by `options` into `dir`, timing each under
+/// `write:NAME` (tubes, render and print under their own names).
+pub(crate) fn write_all(
+    dir: &StagedDir,
+    results: &Results,
+    options: &OutputOptions,
+    timer: &mut Timer,
+    progress: &dyn Progress,
+) -> Result<Written> {
+    let mut written = Written::default();
+    for name in CORE_FILES {
+        check_cancelled(progress)?;
+        let path = dir.file(name);
+        timer.time(&format!("write:{name}"), || {
+            write_core_file(name, &path, results, options)
+        })?;
+        written.files.push(name.to_string());
+    }
+    if let Some(tube_options) = &options.tubes {
+        check_cancelled(progress)?;
+        let (mesh, report) = timer.time("tubes", || {
+            tubes(results.fascicles, Some(results.surface), tube_options, progress)
+        })?;
+        if mesh.is_empty() {
+            written.warnings.push((
+                "tubes".into(),
+                vec!["no fascicle could be made into a tube: fibers.stl not written".into()],
+            ));
+        } else {
+            write_surface(&dir.file("fibers.stl"), &mesh)?;
+            written.files.push("fibers.stl".into());
+        }
+        written
+            .warnings
+            .push(("tubes".into(), report.warnings.clone()));
+        written.tubes = Some(report);
+    }
+    if let Some(render_options) = &options.render {
+        check_cancelled(progress)?;
+        timer.time("render", || {
+            render_picture(&dir.file("render.png"), results, render_options)
+        })?;
+        written.files.push("render.png".into());
+    }
+    if options.glb {
+        check_cancelled(progress)?;
+        timer.time("write:fibers.glb", || {
+            write_glb(
+                &dir.file("fibers.glb"),
+                &GltfScene::new(Some(results.surface), results.fascicles),
+            )
+        })?;
+        written.files.push("fibers.glb".into());
+    }
+    if let Some(print_tubes) = &options.print {
+        check_cancelled(progress)?;
+        let (files, summary) = timer.time("print", || {
+            write_print_set(dir, results, print_tubes, progress)
+        })?;
+        written
+            .warnings
+            .push(("print".into(), summary.tubes.warnings.clone()));
+        written.files.extend(files);
+        written.print = Some(summary);
+    }
+    Ok(written)
+}
+
+fn write_core_file(
+    name: &str,
+    path: &Path,
+    results: &Results,
+    options: &OutputOptions,
+) -> Result<()> {
+    let field = results.field;
+    let fascicles = results.fascicles;
+    match name {
+        "surface.stl" => write_surface(path, results.surface),
+        "mesh.msh" => write_msh_file(path, &field.mesh, options.binary_msh),
+        "field.vtu" => write_field_vtu(path, field),
+        "potential.pos" => write_potential_pos_file(path, field, options.potential_pos_volume),
+        "streamlines.geo" => write_streamlines_geo_file(path, fascicles, &options.geo),
+        "streamlines.pos" => write_streamlines_pos_file(path, fascicles),
+        "fascicles.vtp" => write_fascicles_vtp(path, fascicles),
+        "fascicles.csv" => write_fascicles_csv_file(path, fascicles),
+        other => Err(Error::input(format!("no output named {other}"))),
+    }
+}
+
+/// One value per line for the colour of `render.png`: lengths or pennation angles.
+pub fn line_values(
+    fascicles: &Fascicles,
+    metrics: &FascicleMetrics,
+    color_by: ColorBy,
+) -> Option<Vec<f64>> {
+    match color_by {
+        ColorBy::Potential => None,
+        ColorBy::Length => Some(fascicles.lines.iter().map(|l| l.length()).collect()),
+        ColorBy::Pennation => {
+            let action = DVec3::from_array(metrics.line_of_action);
+            Some(
+                fascicles
+                    .lines
+                    .iter()
+                    .map(|l| line_pennation_deg(l, action))
+                    .collect(),
+            )
+        }
+    }
+}
+
+fn render_picture(path: &Path, results: &Results, options: &RenderOptions) -> Result<()> {
+    let values = line_values(results.fascicles, results.metrics, options.color_by);
+    let scene = Scene {
+        surface: Some(results.surface),
+        fascicles: results.fascicles,
+        line_values: values.as_deref(),
+    };
+    let picture = render(&scene, options)?;
+    write_png(path, &picture)
+}
+
+/// The printing set in `print/`: muscle_a/b.stl and fibers_a/b.stl (halves with flat caps)
+/// and muscle_fibers.3mf (the two-material model). Returns the files written.
+fn write_print_set(
+    dir: &StagedDir,
+    results: &Results,
+    tube_options: &TubeOptions,
+    progress: &dyn Progress,
+) -> Result<(Vec<String>, PrintSummary)> {
+    let (tube_mesh, tube_report) = tubes(
+        results.fascicles,
+        Some(results.surface),
+        tube_options,
+        progress,
+    )?;
+    let set = print_set(results.surface, &tube_mesh, &tube_mesh.face_groups)?;
+    let folder = dir.file("print");
+    std::fs::create_dir_all(&folder)
+        .map_err(|e| Error::io(&folder, "create the printing folder", e))?;
+    let mut files = Vec::new();
+    let halves = [
+        ("muscle_a.stl", &set.muscle_halves[0]),
+        ("muscle_b.stl", &set.muscle_halves[1]),
+        ("fibers_a.stl", &set.fiber_halves[0]),
+        ("fibers_b.stl", &set.fiber_halves[1]),
+    ];
+    for (name, mesh) in halves {
+        if mesh.is_empty() {
+            continue;
+        }
+        write_surface(&folder.join(name), mesh)?;
+        files.push(format!("print/{name}"));
+    }
+    write_two_material_3mf(&folder.join("muscle_fibers.3mf"), &set.model)?;
+    files.push("print/muscle_fibers.3mf".into());
+    Ok((
+        files,
+        PrintSummary {
+            tubes: tube_report,
+            set: set.report,
+        },
+    ))
+}

@@ -1,0 +1,209 @@
+use std::collections::BTreeMap;
+use std::fs;
+use std::path::Path;
+
+use super::*;
+use crate::export::read_fascicles_vtp;
+use crate::field::vtu::read_field_vtu;
+use crate::surface::phantom::{phantom, PhantomKind, PhantomOptions};
+use crate::surface::{read_surface, AttachmentSpec, Label};
+use crate::volume::msh::read_msh_file;
+use crate::Silent;
+
+fn small_config(seeds: usize) -> RunConfig {
+    let mut config = RunConfig::default();
+    config.mesh.resolution = Some(12);
+    config.trace.seeds = seeds;
+    config.metrics.coverage_samples = 256;
+    config.outputs.render = Some(crate::render::RenderOptions {
+        width: 160,
+        height: 120,
+        ..Default::default()
+    });
+    config
+}
+
+fn input_of(kind: PhantomKind, resolution: usize) -> (TriMesh, InputInfo) {
+    let surface = phantom(
+        kind,
+        &PhantomOptions {
+            resolution,
+            ..PhantomOptions::default()
+        },
+    )
+    .unwrap();
+    let info = InputInfo {
+        source: format!("phantom:{kind:?}"),
+        format: "phantom".into(),
+        vertices: surface.vertices.len(),
+        triangles: surface.len(),
+        scale: 1.0,
+    };
+    (surface, info)
+}
+
+fn folder_bytes(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in fs::read_dir(&d).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                let name = path.strip_prefix(dir).unwrap().display().to_string();
+                out.insert(name, fs::read(&path).unwrap());
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn cylinder_run_writes_every_output_and_they_read_back() {
+    let (surface, info) = input_of(PhantomKind::Cylinder, 10);
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let (report, target) =
+        run(&surface, info, &small_config(50), &out, false, &Silent).unwrap();
+    assert_eq!(target, out);
+    let files = folder_bytes(&out);
+    for name in outputs::CORE_FILES
+        .iter()
+        .chain(&["fibers.stl", "render.png", "fibers.glb", "report.json"])
+    {
+        assert!(files.contains_key(*name), "{name} missing");
+    }
+    assert_eq!(files.len(), report.outputs.len());
+
+    // The prepared surface is the phantom: closed, 100 mm long, volume pi r^2 L.
+    let prepared = read_surface(&out.join("surface.stl")).unwrap();
+    assert_eq!(prepared.len(), report.surface.triangles);
+    assert!(report.surface.watertight);
+    let exact = std::f64::consts::PI * 400.0 * 100.0;
+    assert!((report.surface.volume - exact).abs() < 0.03 * exact);
+
+    // Mesh and field agree with the report; both attachments are present.
+    let (mesh, _) = read_msh_file(&out.join("mesh.msh")).unwrap();
+    assert_eq!(mesh.tets.len(), report.mesh.tets);
+    assert!(mesh.face_label.contains(&Label::Origin));
+    assert!(mesh.face_label.contains(&Label::Insertion));
+    let field = read_field_vtu(&out.join("field.vtu")).unwrap();
+    assert_eq!(field.potential.len(), report.mesh.nodes);
+    assert!(field.potential.iter().all(|&u| (-1e-9..=1.0 + 1e-9).contains(&u)));
+    assert!(report.solve.residual < 1e-6);
+
+    // Every fascicle reaches the insertion and is about 100 mm long.
+    let lines = read_fascicles_vtp(&out.join("fascicles.vtp")).unwrap();
+    assert_eq!(lines.lines.len(), 50);
+    assert_eq!(report.fascicles.seeded, 50);
+    assert_eq!(report.fascicles.reached_insertion, 50, "{:?}", report.trace);
+    let length = report.fascicles.length_mm.unwrap();
+    assert!((length.mean - 100.0).abs() < 1.0, "{length:?}");
+    assert!(report.tubes.as_ref().unwrap().tubes > 0);
+
+    // report.json carries the keys DESIGN.md promises.
+    let json: serde_json::Value = serde_json::from_slice(&files["report.json"]).unwrap();
+    for key in ["input", "surface", "mesh", "solve", "fascicles", "timings_s"] {
+        assert!(json.get(key).is_some(), "report.json lacks {key}");
+    }
+    assert_eq!(json["mesh"]["tets"], report.mesh.tets);
+    assert!(json["fascicles"]["length_mm"]["mean"].is_number());
+    assert!(json["timings_s"]["solve"].is_number());
+    assert_eq!(json["parameters"]["origin"], serde_json::json!([]));
+}
+
+#[test]
+fn an_existing_folder_survives_without_force_and_a_failed_forced_run() {
+    let (surface, info) = input_of(PhantomKind::Cylinder, 10);
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let mut config = small_config(10);
+    config.outputs.render = None;
+    config.outputs.glb = false;
+    config.outputs.tubes = None;
+    run(&surface, info.clone(), &config, &out, false, &Silent).unwrap();
+    let before = folder_bytes(&out);
+
+    let again = run(&surface, info.clone(), &config, &out, false, &Silent).unwrap_err();
+    assert!(again.to_string().contains("--force"), "{again}");
+    // A forced run that fails at the attachment stage: the old folder is untouched.
+    let mut bad = config.clone();
+    bad.origin = vec![AttachmentSpec::Group("tendon".into())];
+    let failed = run(&surface, info, &bad, &out, true, &Silent).unwrap_err();
+    assert!(failed.to_string().contains("tendon"), "{failed}");
+    assert_eq!(folder_bytes(&out), before);
+    let leftovers: Vec<_> = fs::read_dir(tmp.path()).unwrap().collect();
+    assert_eq!(leftovers.len(), 1, "staging folders left behind");
+}
+
+#[test]
+fn outputs_are_byte_identical_for_one_and_two_threads() {
+    let (surface, info) = input_of(PhantomKind::Spindle, 10);
+    let tmp = tempfile::tempdir().unwrap();
+    let config = small_config(40);
+    let mut folders = Vec::new();
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let out = tmp.path().join(format!("t{threads}"));
+        pool.install(|| run(&surface, info.clone(), &config, &out, false, &Silent))
+            .unwrap();
+        folders.push(folder_bytes(&out));
+    }
+    let [one, two] = [&folders[0], &folders[1]];
+    assert_eq!(one.keys().collect::<Vec<_>>(), two.keys().collect::<Vec<_>>());
+    for (name, bytes) in one {
+        if name == "report.json" {
+            assert_eq!(without_timings(bytes), without_timings(&two[name]));
+        } else {
+            assert!(bytes == &two[name], "{name} differs between 1 and 2 threads");
+        }
+    }
+}
+
+/// report.json with every timing removed (keys `timings_s` and `*_seconds`).
+fn without_timings(bytes: &[u8]) -> serde_json::Value {
+    fn strip(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Object(map) => {
+                map.retain(|k, _| k != "timings_s" && !k.ends_with("seconds"));
+                map.values_mut().for_each(strip);
+            }
+            serde_json::Value::Array(items) => items.iter_mut().for_each(strip),
+            _ => {}
+        }
+    }
+    let mut v: serde_json::Value = serde_json::from_slice(bytes).unwrap();
+    strip(&mut v);
+    v
+}
+
+#[test]
+fn cuts_become_attachments_and_the_printing_set_is_closed() {
+    let (surface, info) = input_of(PhantomKind::Cylinder, 10);
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let mut config = small_config(30);
+    config.cuts = vec![HalfSpace::parse("z<=80").unwrap()];
+    config.origin = vec![AttachmentSpec::Cut(1)];
+    config.insertion = vec![AttachmentSpec::Bottom { axis: 2 }];
+    config.outputs.print = Some(default_print_tubes());
+    let (report, _) = run(&surface, info, &config, &out, false, &Silent).unwrap();
+    assert_eq!(report.surface.cuts.len(), 1);
+    assert_eq!(report.fascicles.reached_insertion, 30);
+    let length = report.fascicles.length_mm.unwrap();
+    assert!((length.mean - 80.0).abs() < 1.0, "{length:?}");
+    let print = report.print.unwrap();
+    for half in ["muscle_a.stl", "muscle_b.stl", "fibers_a.stl", "fibers_b.stl"] {
+        let mesh = read_surface(&out.join("print").join(half)).unwrap();
+        let check = inspect(&mesh, &Silent).unwrap();
+        assert!(check.watertight, "{half} is not watertight");
+        assert!(mesh.signed_volume() > 0.0, "{half}");
+    }
+    let v = print.set.volumes;
+    assert!((v.muscle_volume + v.fibers_volume - v.surface_volume).abs() < 0.01 * v.surface_volume);
+    assert!(out.join("print/muscle_fibers.3mf").is_file());
+}
