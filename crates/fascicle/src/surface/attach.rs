@@ -36,8 +36,9 @@ pub const FLAT_DEGREES: f64 = 5.0;
 /// One attachment spec, as given on the command line or in a config file.
 #[derive(Debug, Clone, PartialEq)]
 pub enum AttachmentSpec {
-    /// Recorded groups named origin/insertion (also Origin/Insertion/Electrode/Ground) when
-    /// present, else `top`/`bottom` along the longest bounding-box axis.
+    /// Recorded groups named origin/insertion (any case; also electrode/ground) when present,
+    /// else the two ends along the principal axis of each component
+    /// ([`super::auto_attach::auto_attachments`]).
     Auto,
     /// The flat cap at the maximum along `axis` (0 = x, 1 = y, 2 = z).
     Top { axis: usize },
@@ -51,8 +52,8 @@ pub enum AttachmentSpec {
     },
     /// The faces of a named face group (case-insensitive).
     Group(String),
-    /// The faces whose centroid lies within [`AttachOptions::file_tolerance`] of the surface
-    /// in a file (a tendon or bone model, any format `read_surface` reads).
+    /// The faces whose corners and centroid lie within [`AttachOptions::file_tolerance`] of
+    /// the surface in a file (a tendon or bone model, any format `read_surface` reads).
     File(PathBuf),
     /// The cap made by the N-th cut (1-based): the face group `cut:N`.
     Cut(usize),
@@ -246,6 +247,7 @@ pub fn label_surface_with(
         let i = ctx.select_side(Side::Insertion, &insertion, &mut report)?;
         (o, i)
     };
+    check_components(mesh, &o, &i)?;
     let overlap = o.iter().zip(&i).filter(|(a, b)| **a && **b).count();
     if overlap > 0 {
         return Err(Error::input(format!(
@@ -276,7 +278,6 @@ pub fn label_surface_with(
     }
     report.origin_faces = o.iter().filter(|&&x| x).count();
     report.insertion_faces = i.iter().filter(|&&x| x).count();
-    check_components(mesh, &labels)?;
     Ok((
         LabelledSurface {
             mesh: mesh.clone(),
@@ -287,8 +288,10 @@ pub fn label_surface_with(
 }
 
 /// Every connected component needs both an origin and an insertion face: otherwise its
-/// potential is undetermined (no origin or insertion) and the solve would fail later.
-fn check_components(mesh: &TriMesh, labels: &[Label]) -> Result<()> {
+/// potential is undetermined (no origin or insertion) and the solve would fail later. Checked
+/// before the overlap of the sides, so that one spec covering a whole piece is reported as the
+/// other pieces' missing side. O(n log n).
+fn check_components(mesh: &TriMesh, origin: &[bool], insertion: &[bool]) -> Result<()> {
     let (component, count) = face_components(mesh);
     if count <= 1 {
         return Ok(());
@@ -296,15 +299,12 @@ fn check_components(mesh: &TriMesh, labels: &[Label]) -> Result<()> {
     let mut has = vec![[false; 2]; count];
     let mut faces = vec![0usize; count];
     let mut boxes = vec![crate::geom::Aabb::empty(); count];
-    for (t, (&c, l)) in component.iter().zip(labels).enumerate() {
+    for (t, &c) in component.iter().enumerate() {
         let c = c as usize;
         faces[c] += 1;
         boxes[c] = boxes[c].union(crate::geom::Aabb::from_points(&mesh.corners(t)));
-        match l {
-            Label::Origin => has[c][0] = true,
-            Label::Insertion => has[c][1] = true,
-            Label::Free => {}
-        }
+        has[c][0] |= origin.get(t).copied().unwrap_or(false);
+        has[c][1] |= insertion.get(t).copied().unwrap_or(false);
     }
     let missing: Vec<String> = (0..count)
         .filter(|&c| !(has[c][0] && has[c][1]))
@@ -531,12 +531,21 @@ impl<'a> Context<'a> {
         let axes: Vec<String> = auto
             .choices
             .iter()
-            .map(|c| format!("({:.3}, {:.3}, {:.3})", c.axis[0], c.axis[1], c.axis[2]))
+            .map(|c| {
+                // No "-0.000" for a component that rounds to zero.
+                let [x, y, z] = c.axis.map(|v| if v.abs() < 5e-4 { 0.0 } else { v });
+                format!("({x:.3}, {y:.3}, {z:.3})")
+            })
             .collect();
-        Ok((faces, format!("auto: ends along the principal axis {}", axes.join(", "))))
+        Ok((
+            faces,
+            format!("auto: ends along the principal axis {}", axes.join(", ")),
+        ))
     }
 
-    /// The faces whose centroid is within the tolerance of the surface in `path`.
+    /// The faces whose corners and centroid all lie within the tolerance of the surface in
+    /// `path` (a face merely touching it, such as a side face sharing the rim of a cap, is not
+    /// taken). O(n log m) for m triangles in the file.
     fn near_file(&self, path: &std::path::Path) -> Result<(Vec<u32>, f64)> {
         use rayon::prelude::*;
         let other = super::io::read_surface(path)?;
@@ -549,13 +558,22 @@ impl<'a> Context<'a> {
                 "the file attachment tolerance must be a non-negative distance, got {tolerance}"
             )));
         }
+        if other.is_empty() {
+            return Err(Error::input(format!(
+                "attachment file {} has no triangles",
+                path.display()
+            )));
+        }
+        // Rounding of coordinates written and read back: a tolerance of zero still takes the
+        // faces lying on the other surface.
+        let reach = tolerance.max(1e-9 * self.mesh.bounding_box().diagonal());
         let index = SurfaceIndex::new(&other);
+        let near = |p: DVec3| index.closest_point_within(p, reach).is_some();
         let faces = (0..self.mesh.len() as u32)
             .into_par_iter()
             .filter(|&t| {
-                index
-                    .closest_point_within(self.centroids[t as usize], tolerance)
-                    .is_some()
+                near(self.centroids[t as usize])
+                    && self.mesh.corners(t as usize).into_iter().all(near)
             })
             .collect();
         Ok((faces, tolerance))
@@ -772,8 +790,17 @@ mod tests {
         // Without groups: top/bottom along z, the longest axis.
         let c = capped_cylinder(1.0, 4.0, 16, 4);
         let (l, r) = label_surface(&c, &[AttachmentSpec::Auto], &[AttachmentSpec::Auto]).unwrap();
-        assert!(r.specs[0].resolved.starts_with("auto: ends along the principal axis (0.000, 0.000, 1.000)"), "{}", r.specs[0].resolved);
-        assert_eq!(l.labels[c.face_groups.iter().position(|&g| g == 1).unwrap()], Label::Origin);
+        assert!(
+            r.specs[0]
+                .resolved
+                .starts_with("auto: ends along the principal axis (0.000, 0.000, 1.000)"),
+            "{}",
+            r.specs[0].resolved
+        );
+        assert_eq!(
+            l.labels[c.face_groups.iter().position(|&g| g == 1).unwrap()],
+            Label::Origin
+        );
         assert_eq!((r.origin_faces, r.insertion_faces), (16, 16));
     }
 

@@ -43,8 +43,18 @@ pub struct AutoOptions {
     pub crease_degrees: f64,
     /// Caps smaller than this fraction of their component's area are ignored.
     pub min_cap_area: f64,
+    /// A cap has at least this many faces: one or two are a facet of a coarse curved side
+    /// (the narrow end of a spindle is an octagon), not a cut.
+    pub min_cap_faces: usize,
     /// A cap's vertices lie within this fraction of its size (box diagonal) from its plane.
     pub planarity: f64,
+    /// A cap's rim is a crease: across at least half of its boundary edges the normal turns by
+    /// at least this many degrees (a cut or a cropped tendon turns by about 90; the facets of a
+    /// curved side, such as the planar strips of a faceted cylinder, by much less).
+    pub rim_degrees: f64,
+    /// Caps are split into the two ends at the largest gap of their centroids along the axis
+    /// when that gap is at least this fraction of the extent; otherwise they are one end.
+    pub split_gap: f64,
     /// Without a cap, an end is the outward faces within this fraction of the extent along the
     /// axis from the extreme.
     pub end_distance: f64,
@@ -56,7 +66,10 @@ impl Default for AutoOptions {
             flat_degrees: 5.0,
             crease_degrees: 2.0,
             min_cap_area: 0.002,
+            min_cap_faces: 3,
             planarity: 0.01,
+            rim_degrees: 30.0,
+            split_gap: 0.2,
             end_distance: 0.03,
         }
     }
@@ -131,7 +144,10 @@ impl AutoSelection {
         }
         if let Some(choice) = self.choices.get_mut(c) {
             std::mem::swap(&mut choice.origin, &mut choice.insertion);
-            choice.rule = format!("swapped to stay clear of the other side's spec ({})", choice.rule);
+            choice.rule = format!(
+                "swapped to stay clear of the other side's spec ({})",
+                choice.rule
+            );
         }
     }
 }
@@ -247,23 +263,29 @@ fn flat_caps(
     }
     let cos_crease = options.crease_degrees.to_radians().cos();
     let cos_flat = options.flat_degrees.to_radians().cos();
-    let mut visited = vec![false; mesh.len()];
+    let cos_rim = options.rim_degrees.to_radians().cos();
+    // Per face, the seed of the region it joined (u32::MAX: none yet).
+    let mut owner = vec![u32::MAX; mesh.len()];
     let mut caps: Vec<Vec<Cap>> = (0..count).map(|_| Vec::new()).collect();
     let mut stack = Vec::new();
     for seed in 0..mesh.len() {
-        if visited[seed] || faces.normals[seed] == DVec3::ZERO {
+        if owner[seed] != u32::MAX || faces.normals[seed] == DVec3::ZERO {
             continue;
         }
+        let id = seed as u32;
         let n0 = faces.normals[seed];
-        let mut region = vec![seed as u32];
-        visited[seed] = true;
-        stack.push(seed as u32);
+        let mut region = vec![id];
+        owner[seed] = id;
+        stack.push(id);
         while let Some(t) = stack.pop() {
             let nt = faces.normals[t as usize];
             for &u in faces.neighbours(t as usize) {
                 let nu = faces.normals[u as usize];
-                if !visited[u as usize] && nu.dot(nt) >= cos_crease && nu.dot(n0) >= cos_flat {
-                    visited[u as usize] = true;
+                if owner[u as usize] == u32::MAX
+                    && nu.dot(nt) >= cos_crease
+                    && nu.dot(n0) >= cos_flat
+                {
+                    owner[u as usize] = id;
                     region.push(u);
                     stack.push(u);
                 }
@@ -271,7 +293,13 @@ fn flat_caps(
         }
         let c = component[seed] as usize;
         let area: f64 = region.iter().map(|&t| faces.areas[t as usize]).sum();
-        if area < options.min_cap_area * component_area[c] || area <= 0.0 {
+        if area < options.min_cap_area * component_area[c]
+            || area <= 0.0
+            || region.len() < options.min_cap_faces
+        {
+            continue;
+        }
+        if !rim_is_a_crease(faces, &region, &owner, id, cos_rim) {
             continue;
         }
         let (centroid, normal) = weighted_centroid_normal(faces, &region);
@@ -294,6 +322,23 @@ fn flat_caps(
     caps
 }
 
+/// True when across at least half of the edges leaving `region` (faces owned by `id`) the
+/// normal turns by more than the rim angle (`cos_rim` its cosine). A closed region without
+/// boundary (a whole flat-sided component) counts as a crease.
+fn rim_is_a_crease(faces: &Faces, region: &[u32], owner: &[u32], id: u32, cos_rim: f64) -> bool {
+    let (mut rim, mut sharp) = (0usize, 0usize);
+    for &t in region {
+        let nt = faces.normals[t as usize];
+        for &u in faces.neighbours(t as usize) {
+            if owner[u as usize] != id {
+                rim += 1;
+                sharp += usize::from(faces.normals[u as usize].dot(nt) <= cos_rim);
+            }
+        }
+    }
+    2 * sharp >= rim
+}
+
 fn weighted_centroid_normal(faces: &Faces, list: &[u32]) -> (DVec3, DVec3) {
     let mut area = 0.0;
     let mut centroid = DVec3::ZERO;
@@ -304,7 +349,10 @@ fn weighted_centroid_normal(faces: &Faces, list: &[u32]) -> (DVec3, DVec3) {
         centroid += a * faces.centroids[t as usize];
         normal += a * faces.normals[t as usize];
     }
-    (centroid / area.max(f64::MIN_POSITIVE), normal.normalize_or_zero())
+    (
+        centroid / area.max(f64::MIN_POSITIVE),
+        normal.normalize_or_zero(),
+    )
 }
 
 fn region_report(faces: &Faces, list: &[u32], caps: usize) -> AutoRegion {
@@ -318,22 +366,95 @@ fn region_report(faces: &Faces, list: &[u32], caps: usize) -> AutoRegion {
     }
 }
 
-/// The principal axis of some faces, with its largest component positive.
-fn principal_axis(mesh: &TriMesh, list: &[u32]) -> DVec3 {
+/// The principal axes of some faces (largest spread first), each signed so that its largest
+/// component is positive (the first of equal ones).
+fn signed_principal_axes(mesh: &TriMesh, list: &[u32]) -> [DVec3; 3] {
     let origin = list
         .iter()
         .map(|&t| mesh.vertices[mesh.triangles[t as usize][0] as usize])
         .fold(Aabb::empty(), Aabb::include_point)
         .center();
     let axes = principal_axes_of(mesh, origin, list.len(), |i| list[i] as usize);
-    let a = axes.directions[0];
-    let k = (0..3)
-        .max_by(|&i, &j| a[i].abs().total_cmp(&a[j].abs()).then(j.cmp(&i)))
-        .unwrap_or(0);
-    if a[k] < 0.0 {
-        -a
+    axes.directions.map(|a| {
+        let big = a.abs().max_element();
+        let k = (0..3).find(|&i| a[i].abs() >= big - 1e-12).unwrap_or(0);
+        if a[k] < 0.0 {
+            -a
+        } else {
+            a
+        }
+    })
+}
+
+/// The smallest and largest coordinate of the faces' vertices along `axis`.
+fn range_along(mesh: &TriMesh, list: &[u32], axis: DVec3) -> (f64, f64) {
+    list.iter()
+        .flat_map(|&t| mesh.triangles[t as usize])
+        .map(|v| mesh.vertices[v as usize].dot(axis))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+            (a.min(x), b.max(x))
+        })
+}
+
+/// The axis the ends lie along and the caps at its lower and upper end.
+struct Split {
+    axis: DVec3,
+    low: Vec<usize>,
+    high: Vec<usize>,
+}
+
+/// Splits the caps into the two ends: along the first principal axis (then the second, the
+/// third) on which the largest gap between consecutive cap centroids is at least
+/// [`AutoOptions::split_gap`] of the extent. A fan as wide as it is long may have its width as
+/// first axis, on which its two caps coincide; its second axis separates them. When no axis
+/// separates the caps (one cap, or all at one end such as two heads of an uncut muscle) they are
+/// the end of the first axis nearer to them, and the other end is found by distance.
+fn split_caps(mesh: &TriMesh, list: &[u32], caps: &[Cap], options: &AutoOptions) -> Split {
+    let axes = signed_principal_axes(mesh, list);
+    if caps.len() >= 2 {
+        for axis in axes {
+            let (lo, hi) = range_along(mesh, list, axis);
+            let along = |i: usize| caps[i].centroid.dot(axis);
+            let mut order: Vec<usize> = (0..caps.len()).collect();
+            order.sort_by(|&i, &j| along(i).total_cmp(&along(j)).then(i.cmp(&j)));
+            let (split, gap) = (1..order.len())
+                .map(|k| (k, along(order[k]) - along(order[k - 1])))
+                .fold(
+                    (1, f64::NEG_INFINITY),
+                    |best, x| if x.1 > best.1 { x } else { best },
+                );
+            if gap >= options.split_gap * (hi - lo) && gap > 0.0 {
+                return Split {
+                    axis,
+                    low: order[..split].to_vec(),
+                    high: order[split..].to_vec(),
+                };
+            }
+        }
+    }
+    let axis = axes[0];
+    let all: Vec<usize> = (0..caps.len()).collect();
+    if all.is_empty() {
+        return Split {
+            axis,
+            low: all.clone(),
+            high: all,
+        };
+    }
+    let (lo, hi) = range_along(mesh, list, axis);
+    let mean = all.iter().map(|&i| caps[i].centroid.dot(axis)).sum::<f64>() / all.len() as f64;
+    if mean - lo < hi - mean {
+        Split {
+            axis,
+            low: all,
+            high: Vec::new(),
+        }
     } else {
-        a
+        Split {
+            axis,
+            low: Vec::new(),
+            high: all,
+        }
     }
 }
 
@@ -347,44 +468,14 @@ fn choose_component(
     options: &AutoOptions,
     selection: &mut AutoSelection,
 ) -> Result<AutoChoice> {
-    let axis = principal_axis(mesh, list);
+    let Split {
+        axis,
+        low: low_caps,
+        high: high_caps,
+    } = split_caps(mesh, list, caps, options);
     let along = |p: DVec3| p.dot(axis);
-    let (lo, hi) = list
-        .iter()
-        .flat_map(|&t| mesh.triangles[t as usize])
-        .map(|v| along(mesh.vertices[v as usize]))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
-            (a.min(x), b.max(x))
-        });
+    let (lo, hi) = range_along(mesh, list, axis);
     let extent = (hi - lo).max(0.0);
-    // Caps split at the largest gap along the axis.
-    let mut order: Vec<usize> = (0..caps.len()).collect();
-    order.sort_by(|&i, &j| {
-        along(caps[i].centroid)
-            .total_cmp(&along(caps[j].centroid))
-            .then(i.cmp(&j))
-    });
-    let (low_caps, high_caps): (Vec<usize>, Vec<usize>) = match order.len() {
-        0 => (Vec::new(), Vec::new()),
-        1 => {
-            let t = along(caps[order[0]].centroid);
-            if t - lo < hi - t {
-                (order.clone(), Vec::new())
-            } else {
-                (Vec::new(), order.clone())
-            }
-        }
-        _ => {
-            let split = (1..order.len())
-                .max_by(|&i, &j| {
-                    let gi = along(caps[order[i]].centroid) - along(caps[order[i - 1]].centroid);
-                    let gj = along(caps[order[j]].centroid) - along(caps[order[j - 1]].centroid);
-                    gi.total_cmp(&gj).then(j.cmp(&i))
-                })
-                .unwrap_or(1);
-            (order[..split].to_vec(), order[split..].to_vec())
-        }
-    };
     let reach = options.end_distance * extent;
     let end_faces = |cap_list: &[usize], high: bool| -> Vec<u32> {
         if !cap_list.is_empty() {
