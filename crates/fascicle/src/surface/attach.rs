@@ -159,6 +159,8 @@ pub struct AttachReport {
     pub insertion_area: f64,
     /// For every spec, as written, what it resolved to and how many faces it selected.
     pub specs: Vec<SpecReport>,
+    /// What `auto` chose per component when it used the ends along the principal axis.
+    pub auto: Vec<super::auto_attach::AutoChoice>,
     pub warnings: Vec<String>,
 }
 
@@ -436,7 +438,13 @@ impl<'a> Context<'a> {
                         return Ok((faces, format!("group:{name}")));
                     }
                 }
-                self.auto_side(side)
+                let chosen = self.auto_side(side)?;
+                report.auto = self
+                    .auto
+                    .as_ref()
+                    .map(|a| a.choices.clone())
+                    .unwrap_or_default();
+                Ok(chosen)
             }
             AttachmentSpec::Top { axis } => Ok((self.cap(*axis, true, report), spec.to_string())),
             AttachmentSpec::Bottom { axis } => {

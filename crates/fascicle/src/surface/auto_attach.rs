@@ -8,14 +8,19 @@
 //! 2. the flat caps: edge-connected regions grown across neighbours whose normals differ by
 //!    less than [`AutoOptions::crease_degrees`] while staying within
 //!    [`AutoOptions::flat_degrees`] of the seed's normal, kept when they are planar (every
-//!    vertex within [`AutoOptions::planarity`] of the region's size from its plane) and not
-//!    tiny ([`AutoOptions::min_cap_area`] of the component). A cut or a scan cropped at a tendon
-//!    leaves exactly such caps, whatever their normal (the L-bend's caps are at 45 degrees to
-//!    its axis, the bipennate's aponeuroses parallel to it);
+//!    vertex within [`AutoOptions::planarity`] of the region's size from its plane), not tiny
+//!    ([`AutoOptions::min_cap_area`] of the component, [`AutoOptions::min_cap_faces`] faces)
+//!    and bounded by a crease (across [`AutoOptions::rim_fraction`] of their boundary edges the
+//!    normal turns by [`AutoOptions::rim_degrees`] or more; the facets of a curved side do not).
+//!    A cut or a scan cropped at a tendon leaves exactly such caps, whatever their normal (the
+//!    L-bend's caps are at 45 degrees to its axis, the bipennate's aponeuroses parallel to it);
 //! 3. with two caps or more, they are split into the two ends at the largest gap of their
-//!    centroids along the axis (the two heads of the biceps are one end); with fewer, an end
-//!    without a cap is the faces facing outward along the axis whose centroids lie within
-//!    [`AutoOptions::end_distance`] of the extent from the extreme;
+//!    centroids along the first principal axis on which that gap is at least
+//!    [`AutoOptions::split_gap`] of the extent (then that axis is the one reported; a fan as
+//!    wide as long may need its second axis); the two heads of the biceps are one end. With
+//!    fewer caps, or caps all at one end, an end without a cap is the faces facing outward
+//!    along the axis whose centroids lie within [`AutoOptions::end_distance`] of the extent
+//!    from the extreme;
 //! 4. the rule for which end is the origin: **the end with the larger attachment area is the
 //!    origin** (a fan muscle's wide origin, the biceps' two heads); when the areas agree within
 //!    1% (a cylinder), the end toward `+axis`. Where the rule is wrong (the bipennate phantom,
@@ -48,10 +53,13 @@ pub struct AutoOptions {
     pub min_cap_faces: usize,
     /// A cap's vertices lie within this fraction of its size (box diagonal) from its plane.
     pub planarity: f64,
-    /// A cap's rim is a crease: across at least half of its boundary edges the normal turns by
-    /// at least this many degrees (a cut or a cropped tendon turns by about 90; the facets of a
+    /// A cap's rim is a crease: across at least [`AutoOptions::rim_fraction`] of its boundary
+    /// edges the normal turns by at least this many degrees (a cut or a cropped tendon turns by about 90; the facets of a
     /// curved side, such as the planar strips of a faceted cylinder, by much less).
     pub rim_degrees: f64,
+    /// The fraction of a cap's boundary edges that must be creases (see `rim_degrees`): a
+    /// region whose growth stopped at a gentle bend is a patch of a curved side, not a cap.
+    pub rim_fraction: f64,
     /// Caps are split into the two ends at the largest gap of their centroids along the axis
     /// when that gap is at least this fraction of the extent; otherwise they are one end.
     pub split_gap: f64,
@@ -69,6 +77,7 @@ impl Default for AutoOptions {
             min_cap_faces: 3,
             planarity: 0.01,
             rim_degrees: 30.0,
+            rim_fraction: 0.9,
             split_gap: 0.2,
             end_distance: 0.03,
         }
@@ -299,7 +308,7 @@ fn flat_caps(
         {
             continue;
         }
-        if !rim_is_a_crease(faces, &region, &owner, id, cos_rim) {
+        if !rim_is_a_crease(faces, &region, &owner, id, cos_rim, options.rim_fraction) {
             continue;
         }
         let (centroid, normal) = weighted_centroid_normal(faces, &region);
@@ -322,10 +331,17 @@ fn flat_caps(
     caps
 }
 
-/// True when across at least half of the edges leaving `region` (faces owned by `id`) the
+/// True when across at least `fraction` of the edges leaving `region` (faces owned by `id`) the
 /// normal turns by more than the rim angle (`cos_rim` its cosine). A closed region without
 /// boundary (a whole flat-sided component) counts as a crease.
-fn rim_is_a_crease(faces: &Faces, region: &[u32], owner: &[u32], id: u32, cos_rim: f64) -> bool {
+fn rim_is_a_crease(
+    faces: &Faces,
+    region: &[u32],
+    owner: &[u32],
+    id: u32,
+    cos_rim: f64,
+    fraction: f64,
+) -> bool {
     let (mut rim, mut sharp) = (0usize, 0usize);
     for &t in region {
         let nt = faces.normals[t as usize];
@@ -336,7 +352,7 @@ fn rim_is_a_crease(faces: &Faces, region: &[u32], owner: &[u32], id: u32, cos_ri
             }
         }
     }
-    2 * sharp >= rim
+    sharp as f64 >= fraction * rim as f64
 }
 
 fn weighted_centroid_normal(faces: &Faces, list: &[u32]) -> (DVec3, DVec3) {
@@ -588,6 +604,73 @@ fn choose_component(
         insertion: region_report(faces, insertion, caps_in(insertion)),
         rule,
     })
+}
+
+/// One side of what `auto` would choose, as `inspect` shows it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SideSummary {
+    /// Faces selected.
+    pub faces: usize,
+    /// Their area.
+    pub area: f64,
+    /// Their area-weighted centroid.
+    pub centroid: [f64; 3],
+}
+
+/// What the default attachment specs (`auto` on both sides) would choose on a surface: the
+/// `auto_attachment` of `inspect`'s report.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct AutoAttachmentSummary {
+    /// What each side's `auto` resolved to (`group:origin`, or the ends along the axis).
+    pub resolved: Vec<String>,
+    /// The origin, when `auto` succeeded.
+    pub origin: Option<SideSummary>,
+    /// The insertion, when `auto` succeeded.
+    pub insertion: Option<SideSummary>,
+    /// The choice per component when the ends along the principal axis were used.
+    pub components: Vec<AutoChoice>,
+    /// Why `auto` failed (then `mesh` and `run` need explicit specs).
+    pub error: Option<String>,
+}
+
+/// Runs the default specs (`auto`, `auto`) through [`super::attach::label_surface`] and
+/// summarises the result or the failure. O(n log n).
+pub fn auto_summary(mesh: &TriMesh) -> AutoAttachmentSummary {
+    match super::attach::label_surface(mesh, &[], &[]) {
+        Ok((labelled, report)) => {
+            let side = |which: super::Label| {
+                let (mut faces, mut area, mut moment) = (0usize, 0.0, DVec3::ZERO);
+                for (t, &l) in labelled.labels.iter().enumerate() {
+                    if l == which {
+                        let [a, b, c] = mesh.corners(t);
+                        let w = triangle::area(a, b, c);
+                        faces += 1;
+                        area += w;
+                        moment += w * (a + b + c) / 3.0;
+                    }
+                }
+                SideSummary {
+                    faces,
+                    area,
+                    centroid: (moment / area.max(f64::MIN_POSITIVE)).to_array(),
+                }
+            };
+            AutoAttachmentSummary {
+                resolved: report.specs.iter().map(|s| s.resolved.clone()).collect(),
+                origin: Some(side(super::Label::Origin)),
+                insertion: Some(side(super::Label::Insertion)),
+                components: report.auto,
+                error: None,
+            }
+        }
+        Err(e) => AutoAttachmentSummary {
+            resolved: Vec::new(),
+            origin: None,
+            insertion: None,
+            components: Vec::new(),
+            error: Some(e.to_string()),
+        },
+    }
 }
 
 #[cfg(test)]

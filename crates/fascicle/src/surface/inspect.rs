@@ -108,6 +108,8 @@ pub struct InspectReport {
     pub extent_along_axis: f64,
     /// Triangles per face group, in group order.
     pub groups: Vec<GroupReport>,
+    /// What the default attachment specs (`auto`) would choose, or why they fail.
+    pub auto_attachment: super::auto_attach::AutoAttachmentSummary,
 }
 
 /// One boundary loop.
@@ -212,6 +214,7 @@ pub fn inspect(mesh: &TriMesh, progress: &dyn Progress) -> Result<InspectReport>
         principal_spread: axes.spread,
         extent_along_axis: extent_along(mesh, axes.directions[0]),
         groups: group_reports(mesh),
+        auto_attachment: super::auto_attach::auto_summary(mesh),
     })
 }
 
@@ -537,6 +540,24 @@ impl InspectReport {
     }
 }
 
+/// One line: the origin and insertion `auto` would choose, or why it fails.
+fn auto_line(a: &super::auto_attach::AutoAttachmentSummary) -> String {
+    match (&a.origin, &a.insertion, &a.error) {
+        (Some(o), Some(i), None) => format!(
+            "origin {} faces, area {:.3} at {}; insertion {} faces, area {:.3} at {} ({})",
+            o.faces,
+            o.area,
+            fmt_point(o.centroid),
+            i.faces,
+            i.area,
+            fmt_point(i.centroid),
+            a.resolved.first().map(String::as_str).unwrap_or("auto")
+        ),
+        (_, _, Some(e)) => format!("fails: {e}"),
+        _ => "fails".to_string(),
+    }
+}
+
 fn yes_no(b: bool) -> &'static str {
     if b {
         "yes"
@@ -604,6 +625,7 @@ impl fmt::Display for InspectReport {
                 "extent along axis",
                 format!("{:.3}", self.extent_along_axis),
             ),
+            ("auto attachment", auto_line(&self.auto_attachment)),
         ];
         let width = rows.iter().map(|(k, _)| k.len()).max().unwrap_or(0);
         for (k, v) in &rows {

@@ -219,3 +219,50 @@ fn cut_specs_take_the_cut_caps_and_name_the_missing_ones() {
         .to_string();
     assert!(e.contains("no cap of cut 2") && e.contains("cut:1"), "{e}");
 }
+
+#[test]
+fn inspect_shows_what_auto_would_choose_or_why_it_fails() {
+    let (m, names) = moved(&clean(PhantomKind::Cylinder), 5);
+    let r = crate::surface::inspect::inspect(&m, &crate::progress::Silent).unwrap();
+    let a = &r.auto_attachment;
+    assert!(a.error.is_none(), "{a:?}");
+    let (o, i) = (a.origin.as_ref().unwrap(), a.insertion.as_ref().unwrap());
+    let count = |g: &str| names.iter().filter(|n| *n == g).count();
+    // Equal caps: the origin is toward +axis, whichever group that is.
+    assert_eq!(
+        o.faces + i.faces,
+        count(ORIGIN_GROUP) + count(INSERTION_GROUP)
+    );
+    let cap = std::f64::consts::PI * 20.0 * 20.0;
+    assert!((o.area - cap).abs() < 0.05 * cap && (i.area - cap).abs() < 0.05 * cap);
+    let d = DVec3::from_array(o.centroid) - DVec3::from_array(i.centroid);
+    assert!((d.length() - 100.0).abs() < 1e-6, "{d}");
+    assert_eq!(a.components.len(), 1);
+    assert!(DVec3::from_array(a.components[0].axis).dot(d) > 0.0);
+    let table = r.to_table();
+    let line = table
+        .lines()
+        .find(|l| l.starts_with("auto attachment"))
+        .unwrap();
+    assert!(
+        line.contains(&format!("origin {} faces", o.faces)) && line.contains("principal axis"),
+        "{line}"
+    );
+    // With groups, auto takes them.
+    let g = clean(PhantomKind::Cylinder);
+    let r = crate::surface::inspect::inspect(&g, &crate::progress::Silent).unwrap();
+    assert_eq!(
+        r.auto_attachment.resolved,
+        ["group:origin", "group:insertion"]
+    );
+    // A single triangle has no two ends: the reason is shown.
+    let mut one = g.clone();
+    one.triangles.truncate(1);
+    one.face_groups.truncate(1);
+    let r = crate::surface::inspect::inspect(&one, &crate::progress::Silent).unwrap();
+    let e = r.auto_attachment.error.as_deref().unwrap_or("");
+    assert!(
+        !e.is_empty() && r.to_table().contains("auto attachment"),
+        "{e}"
+    );
+}
