@@ -21,6 +21,14 @@ const EXAMPLES: &str = "\
 Examples:
   fascicle phantom biceps -o biceps.obj        write a synthetic two-headed muscle
   fascicle inspect biceps.obj                  check a surface: holes, orientation, volume
+  fascicle repair scan.stl -o clean.stl        weld, orient, fill holes; --cut 'z<=40' cuts flat
+  fascicle mesh clean.stl -o mesh.msh          tetrahedra with origin/insertion faces
+  fascicle solve mesh.msh -o field.vtu         the Laplace potential and its gradient
+  fascicle trace field.vtu -o fascicles.vtp    the fascicles, their lengths and pennation
+  fascicle tubes fascicles.vtp -o fibers.stl   printable tubes around the fascicles
+  fascicle render out -o render.png            a picture of a run folder
+  fascicle print out                           printable halves and a two-material 3MF
+  fascicle export field.vtu --to febio         fiber directions for FE models
 
 Every option can also be set in a TOML file given with --config (keys are the long option \
 names; a [SUBCOMMAND] table applies to one subcommand); options on the command line win.
@@ -66,10 +74,20 @@ pub enum Command {
     Phantom(commands::phantom::PhantomArgs),
     /// Check a surface: components, holes, orientation, self-intersections, volume, axes.
     Inspect(commands::inspect::InspectArgs),
+    /// Repair a surface: weld, drop bad triangles, orient outward, fill holes; cut flat.
+    Repair(commands::repair::RepairCmdArgs),
     /// Fill a surface with tetrahedra whose boundary faces are labelled origin/insertion/free.
     Mesh(commands::mesh::MeshArgs),
     /// Solve the Laplace potential on a tet mesh (ours or Gmsh's) and its gradient.
     Solve(commands::solve::SolveCmdArgs),
+    /// Trace the fascicles (streamlines of the gradient) of a solved field, with metrics.
+    Trace(commands::trace::TraceCmdArgs),
+    /// Thicken fascicles into closed tubes for 3D printing.
+    Tubes(commands::tubes::TubesCmdArgs),
+    /// Draw a run's surface and fascicles into a PNG picture (headless).
+    Render(commands::render::RenderCmdArgs),
+    /// Write the printing set of a run: muscle and fiber halves, and a two-material 3MF.
+    Print(commands::print::PrintArgs),
     /// Write fiber directions for FE models: FEBio, Abaqus or CSV, numbered like the mesh.
     Export(commands::export::ExportArgs),
 }

@@ -4,13 +4,18 @@ pub mod export;
 pub mod inspect;
 pub mod mesh;
 pub mod phantom;
+pub mod print;
+pub mod render;
+pub mod repair;
 pub mod solve;
+pub mod trace;
+pub mod tubes;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
-use anyhow::{bail, Result};
+use anyhow::{anyhow, bail, Result};
 use clap::Args;
 use serde::Serialize;
 
@@ -95,6 +100,11 @@ pub fn run(command: Command, ctx: &Context) -> Result<()> {
         Command::Export(a) => export::run(a, ctx),
         Command::Mesh(a) => mesh::run(a, ctx),
         Command::Solve(a) => solve::run(a, ctx),
+        Command::Repair(a) => repair::run(a, ctx),
+        Command::Trace(a) => trace::run(a, ctx),
+        Command::Tubes(a) => tubes::run(a, ctx),
+        Command::Render(a) => render::run(a, ctx),
+        Command::Print(a) => print::run(a, ctx),
     }
 }
 
@@ -145,5 +155,66 @@ impl AttachArgs {
     )> {
         let parse = |v: &[String]| -> Result<Vec<_>> { v.iter().map(|s| Ok(s.parse()?)).collect() };
         Ok((parse(&self.origin)?, parse(&self.insertion)?))
+    }
+}
+
+/// Names `path` in a library error that does not already name a file, so the user learns
+/// which input could not be processed. Interruption stays [`fascicle::Error::Cancelled`].
+pub fn in_file(path: &Path) -> impl Fn(fascicle::Error) -> anyhow::Error + '_ {
+    move |e| match e {
+        fascicle::Error::Input(m) | fascicle::Error::Limit(m) | fascicle::Error::External(m) => {
+            anyhow!("{}: {m}", path.display())
+        }
+        other => other.with_path(path).into(),
+    }
+}
+
+/// The inputs of a run folder (`surface.stl`, `fascicles.vtp`) or the files given instead,
+/// shared by `render` and `print`.
+#[derive(Debug, Args, Clone)]
+pub struct RunFolderInput {
+    /// A run folder (from `fascicle run`) holding surface.stl and fascicles.vtp.
+    #[arg(value_name = "OUTDIR", required_unless_present_all = ["surface", "fascicles"])]
+    pub outdir: Option<PathBuf>,
+    /// The muscle surface (instead of OUTDIR/surface.stl).
+    #[arg(long, value_name = "SURFACE")]
+    pub surface: Option<PathBuf>,
+    /// The fascicles (instead of OUTDIR/fascicles.vtp).
+    #[arg(long, value_name = "FASCICLES.vtp")]
+    pub fascicles: Option<PathBuf>,
+}
+
+impl RunFolderInput {
+    /// The surface and fascicle files: the flags, else the run folder's files.
+    pub fn paths(&self) -> Result<(PathBuf, PathBuf)> {
+        let from_dir = |name: &str| -> Result<PathBuf> {
+            let Some(dir) = &self.outdir else {
+                bail!("give a run folder OUTDIR, or both --surface and --fascicles");
+            };
+            if !dir.is_dir() {
+                bail!(
+                    "{}: not a folder (expected a run folder with surface.stl and fascicles.vtp)",
+                    dir.display()
+                );
+            }
+            let p = dir.join(name);
+            if !p.exists() {
+                bail!(
+                    "{}: missing; the run folder needs surface.stl and fascicles.vtp \
+                     (or give --surface and --fascicles)",
+                    p.display()
+                );
+            }
+            Ok(p)
+        };
+        let surface = match &self.surface {
+            Some(p) => p.clone(),
+            None => from_dir("surface.stl")?,
+        };
+        let fascicles = match &self.fascicles {
+            Some(p) => p.clone(),
+            None => from_dir("fascicles.vtp")?,
+        };
+        Ok((surface, fascicles))
     }
 }

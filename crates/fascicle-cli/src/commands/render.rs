@@ -1,0 +1,210 @@
+//! `fascicle render OUTDIR -o PICTURE.png`: the muscle surface as a veil over its fascicles,
+//! coloured with viridis, drawn headless.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+use clap::{Args, ValueEnum};
+use fascicle::export::read_fascicles_vtp;
+use fascicle::geom::DVec3;
+use fascicle::render::{render, write_png, ColorBy, RenderOptions, Scene, View, MAX_SIDE};
+use fascicle::surface::io::read_surface;
+use fascicle::{Fascicles, Termination};
+use serde::Serialize;
+
+use super::{in_file, Context, RunFolderInput};
+
+/// The camera.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ViewChoice {
+    /// Looking along +y, z up.
+    Front,
+    /// Looking along -x, z up.
+    Side,
+    /// Looking down -z, y up.
+    Top,
+    /// Looking along (-1, 1, -1), z up.
+    Iso,
+}
+
+/// What the fascicles are coloured by.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ColorByChoice {
+    /// The potential along each line (1 at the origin, 0 at the insertion).
+    Potential,
+    /// Each line's length.
+    Length,
+    /// Each line's pennation: the angle of its chord to the mean seed-to-end direction.
+    Pennation,
+}
+
+/// Picture options, shared by `render` and `run`.
+#[derive(Debug, Args, Clone)]
+pub struct RenderArgs {
+    /// The camera direction.
+    #[arg(long, value_enum, default_value = "front")]
+    pub view: ViewChoice,
+    /// Picture size in pixels, WIDTHxHEIGHT.
+    #[arg(long, value_name = "WxH", default_value = "1600x1200")]
+    pub size: String,
+    /// The colour of the fascicles.
+    #[arg(long, value_enum, default_value = "potential")]
+    pub color_by: ColorByChoice,
+}
+
+impl Default for RenderArgs {
+    fn default() -> Self {
+        RenderArgs {
+            view: ViewChoice::Front,
+            size: "1600x1200".into(),
+            color_by: ColorByChoice::Potential,
+        }
+    }
+}
+
+impl RenderArgs {
+    /// The library's options.
+    pub fn options(&self) -> Result<RenderOptions> {
+        let [width, height] = parse_size(&self.size)?;
+        Ok(RenderOptions {
+            view: match self.view {
+                ViewChoice::Front => View::Front,
+                ViewChoice::Side => View::Side,
+                ViewChoice::Top => View::Top,
+                ViewChoice::Iso => View::Iso,
+            },
+            width,
+            height,
+            color_by: match self.color_by {
+                ColorByChoice::Potential => ColorBy::Potential,
+                ColorByChoice::Length => ColorBy::Length,
+                ColorByChoice::Pennation => ColorBy::Pennation,
+            },
+            ..RenderOptions::default()
+        })
+    }
+}
+
+/// Parses `WxH` (e.g. `800x600`), each side between 16 and [`MAX_SIDE`] pixels.
+pub fn parse_size(spec: &str) -> Result<[u32; 2]> {
+    let bad = || {
+        anyhow::anyhow!(
+            "--size {spec:?}: expected WIDTHxHEIGHT in pixels, each 16 to {MAX_SIDE}, e.g. 800x600"
+        )
+    };
+    let (w, h) = spec.trim().split_once(['x', 'X']).ok_or_else(bad)?;
+    let w: u32 = w.trim().parse().map_err(|_| bad())?;
+    let h: u32 = h.trim().parse().map_err(|_| bad())?;
+    if !(16..=MAX_SIDE).contains(&w) || !(16..=MAX_SIDE).contains(&h) {
+        return Err(bad());
+    }
+    Ok([w, h])
+}
+
+/// Per line, the angle in degrees between its chord (first to last point) and the mean
+/// direction from the seeds to the ends of the complete lines (the line of action, estimated
+/// without the field's attachments). NaN for a line without length. O(points).
+pub fn chord_pennation(fascicles: &Fascicles) -> Vec<f64> {
+    let complete: Vec<_> = fascicles
+        .lines
+        .iter()
+        .filter(|l| l.termination == Termination::ReachedInsertion && l.points.len() > 1)
+        .collect();
+    let pool: Vec<_> = if complete.is_empty() {
+        fascicles
+            .lines
+            .iter()
+            .filter(|l| l.points.len() > 1)
+            .collect()
+    } else {
+        complete
+    };
+    let n = pool.len().max(1) as f64;
+    let start: DVec3 = pool.iter().filter_map(|l| l.points.first()).sum::<DVec3>() / n;
+    let end: DVec3 = pool.iter().filter_map(|l| l.points.last()).sum::<DVec3>() / n;
+    let axis = (end - start).normalize_or_zero();
+    fascicles
+        .lines
+        .iter()
+        .map(|l| match (l.points.first(), l.points.last()) {
+            (Some(&a), Some(&b)) if axis != DVec3::ZERO && a != b => {
+                let c = (b - a).normalize().dot(axis).clamp(-1.0, 1.0);
+                c.acos().to_degrees()
+            }
+            _ => f64::NAN,
+        })
+        .collect()
+}
+
+/// Arguments of `fascicle render`.
+#[derive(Debug, Args)]
+#[command(after_help = "\
+Draws the muscle surface shaded and semi-transparent over the fascicles, coloured with the
+viridis colormap, with a legend; headless (no GPU, no display). The inputs are a run folder's
+surface.stl and fascicles.vtp, or the files given with --surface and --fascicles.
+--color-by pennation uses each line's chord against the mean seed-to-end direction.
+
+Examples:
+  fascicle render out -o render.png
+  fascicle render out --view iso --size 800x600 --color-by length -o iso.png
+  fascicle render --surface clean.stl --fascicles f.vtp -o picture.png")]
+pub struct RenderCmdArgs {
+    #[command(flatten)]
+    pub input: RunFolderInput,
+    /// Output picture (.png).
+    #[arg(short, long, value_name = "PICTURE.png")]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub render: RenderArgs,
+}
+
+#[derive(Serialize)]
+struct Summary {
+    output: String,
+    width: u32,
+    height: u32,
+    view: View,
+    color_by: ColorBy,
+    surface_triangles: usize,
+    fascicles: usize,
+}
+
+/// Runs `fascicle render`.
+pub fn run(args: RenderCmdArgs, ctx: &Context) -> Result<()> {
+    ctx.check_output(&args.output)?;
+    let options = args.render.options()?;
+    let (surface_path, fascicles_path) = args.input.paths()?;
+    let surface = read_surface(&surface_path)?;
+    let fascicles = read_fascicles_vtp(&fascicles_path)?;
+    if fascicles.lines.is_empty() && surface.is_empty() {
+        bail!("{}: no fascicles to draw", fascicles_path.display());
+    }
+    let pennation = (options.color_by == ColorBy::Pennation).then(|| chord_pennation(&fascicles));
+    let scene = Scene {
+        surface: Some(&surface),
+        fascicles: &fascicles,
+        line_values: pennation.as_deref(),
+    };
+    let image = render(&scene, &options).map_err(in_file(&fascicles_path))?;
+    write_png(&args.output, &image)?;
+    let summary = Summary {
+        output: args.output.display().to_string(),
+        width: image.width(),
+        height: image.height(),
+        view: options.view,
+        color_by: options.color_by,
+        surface_triangles: surface.len(),
+        fascicles: fascicles.lines.len(),
+    };
+    ctx.print_summary(&summary, || {
+        format!(
+            "{}: {}x{} pixels, {:?} view, {} fascicles coloured by {}\n",
+            summary.output,
+            summary.width,
+            summary.height,
+            options.view,
+            summary.fascicles,
+            options.color_by.label()
+        )
+    })
+}

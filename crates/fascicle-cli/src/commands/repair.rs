@@ -1,0 +1,289 @@
+//! `fascicle repair SURFACE -o FILE`: a closed, manifold, outward surface from a scan or an FE
+//! export, optionally cut flat with planes first (`--cut 'z<=40'`) and smoothed.
+
+use std::path::PathBuf;
+
+use anyhow::{Context as _, Result};
+use clap::{Args, ValueEnum};
+use fascicle::surface::cut::{cut_and_cap, CutReport, HalfSpace};
+use fascicle::surface::io::write_surface;
+use fascicle::surface::repair::{repair, ComponentPolicy, RepairOptions, RepairReport};
+use fascicle::surface::smooth::MAX_ITERATIONS;
+use fascicle::{Progress, TriMesh};
+use serde::Serialize;
+
+use super::{in_file, Context, SurfaceInput};
+
+/// Which connected components `repair` keeps.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ValueEnum)]
+pub enum ComponentsChoice {
+    /// The component of largest area; the others are dropped with a warning naming them.
+    #[default]
+    Largest,
+    /// Every component (several muscles in one file).
+    All,
+}
+
+/// Surface preparation options, shared by `repair` and `run`.
+#[derive(Debug, Args, Clone, Default)]
+pub struct RepairArgs {
+    /// Keep the half-space AXIS<=V or AXIS>=V (AXIS x, y or z) and close the section with a
+    /// flat cap in the face group cut:N (N-th --cut); repeatable. Use the cap as an
+    /// attachment with --origin cut:1.
+    #[arg(long = "cut", value_name = "AXIS<=V")]
+    pub cut: Vec<String>,
+    /// Taubin smoothing iterations for noisy scans (volume kept within 0.5%; caps and
+    /// attachment groups stay fixed). 0: off.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub smooth: usize,
+    /// Which connected components to keep.
+    #[arg(long, value_enum, default_value = "largest")]
+    pub components: ComponentsChoice,
+    /// Do not fill holes: a surface left open is reported, not closed (and cannot be meshed
+    /// reliably).
+    #[arg(long)]
+    pub no_fill: bool,
+}
+
+impl RepairArgs {
+    /// The library's repair options and the parsed cuts, in the order given.
+    pub fn options(&self) -> Result<(RepairOptions, Vec<HalfSpace>)> {
+        if self.smooth > MAX_ITERATIONS {
+            anyhow::bail!(
+                "--smooth {} is too many iterations: at most {MAX_ITERATIONS}",
+                self.smooth
+            );
+        }
+        let cuts = self
+            .cut
+            .iter()
+            .map(|c| HalfSpace::parse(c).with_context(|| format!("--cut {c:?}")))
+            .collect::<Result<Vec<_>>>()?;
+        let mut options = RepairOptions {
+            components: match self.components {
+                ComponentsChoice::Largest => ComponentPolicy::Largest,
+                ComponentsChoice::All => ComponentPolicy::All,
+            },
+            fill_holes: !self.no_fill,
+            require_closed: !self.no_fill,
+            ..RepairOptions::default()
+        };
+        options.smooth.iterations = self.smooth;
+        Ok((options, cuts))
+    }
+}
+
+/// What `prepare` did: the cuts, and the repair (a first repair without smoothing when the
+/// input had to be closed before it could be cut).
+#[derive(Debug, Clone, Serialize)]
+pub struct PrepareReport {
+    /// The repair that closed an open input so it could be cut (cuts need a closed surface).
+    pub pre_repair: Option<RepairReport>,
+    /// One report per `--cut`, in order; its cap is the face group `cut:N`.
+    pub cuts: Vec<CutSummary>,
+    /// The final repair.
+    pub repair: RepairReport,
+}
+
+/// One cut and its cap group.
+#[derive(Debug, Clone, Serialize)]
+pub struct CutSummary {
+    pub spec: String,
+    pub group: String,
+    #[serde(flatten)]
+    pub report: CutReport,
+}
+
+/// Cuts `mesh` with every half-space of `cuts` (caps `cut:1`, `cut:2`, ...), then repairs it.
+/// A surface that is not closed is repaired (without smoothing) before it is cut. `specs`
+/// name the cuts in the report.
+pub fn prepare(
+    mesh: &TriMesh,
+    options: &RepairOptions,
+    cuts: &[HalfSpace],
+    specs: &[String],
+    progress: &dyn Progress,
+) -> fascicle::Result<(TriMesh, PrepareReport)> {
+    let mut pre_repair = None;
+    let mut current = mesh.clone();
+    let mut summaries = Vec::with_capacity(cuts.len());
+    for (i, cut) in cuts.iter().enumerate() {
+        let group = format!("cut:{}", i + 1);
+        let result = match cut_and_cap(&current, cut, &group) {
+            Err(_) if pre_repair.is_none() && i == 0 => {
+                let mut closing = options.clone();
+                closing.smooth.iterations = 0;
+                closing.require_closed = true;
+                closing.fill_holes = true;
+                let (closed, r) = repair(&current, &closing, progress)?;
+                pre_repair = Some(r);
+                current = closed;
+                cut_and_cap(&current, cut, &group)
+            }
+            other => other,
+        };
+        let spec = specs.get(i).cloned().unwrap_or_else(|| group.clone());
+        let (kept, report) =
+            result.map_err(|e| fascicle::Error::input(format!("--cut {spec}: {e}")))?;
+        if kept.is_empty() {
+            return Err(fascicle::Error::input(format!(
+                "--cut {spec} removes the whole surface: nothing lies on the kept side"
+            )));
+        }
+        current = kept;
+        summaries.push(CutSummary {
+            spec,
+            group,
+            report,
+        });
+    }
+    let (repaired, report) = repair(&current, options, progress)?;
+    Ok((
+        repaired,
+        PrepareReport {
+            pre_repair,
+            cuts: summaries,
+            repair: report,
+        },
+    ))
+}
+
+/// Arguments of `fascicle repair`.
+#[derive(Debug, Args)]
+#[command(after_help = "\
+Steps, each counted in the summary: weld duplicate vertices, drop degenerate and duplicate
+triangles, remove the interior faces of finite-element exports, resolve non-manifold edges
+and pinched vertices, orient consistently and outward, keep the largest component (or all),
+fill holes (Liepa 2003: minimum-weight triangulation, refinement, fairing; patches go into
+the face group `filled`), optionally smooth (Taubin), and check that the result is closed.
+
+--cut keeps one side of a plane and closes the section with a flat cap, as the paper cut its
+biceps below the fork: the caps become the face groups cut:1, cut:2, ... of an OBJ or PLY
+output, usable as attachments (`fascicle mesh out.obj --origin cut:1`). Cuts need a closed
+surface: an open input is repaired first, then cut, then checked again.
+
+Examples:
+  fascicle repair scan.stl -o clean.stl
+  fascicle repair scan.stl --smooth 10 -o smooth.obj
+  fascicle repair biceps.obj --cut 'z<=240' --cut 'z>=20' -o cut.obj
+  fascicle repair two_muscles.stl --components all -o both.stl")]
+pub struct RepairCmdArgs {
+    #[command(flatten)]
+    pub input: SurfaceInput,
+    /// Output surface (.stl, .obj or .ply; face groups such as cut:1 are kept in OBJ and PLY).
+    #[arg(short, long, value_name = "FILE")]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub repair: RepairArgs,
+}
+
+/// Runs `fascicle repair`.
+pub fn run(args: RepairCmdArgs, ctx: &Context) -> Result<()> {
+    ctx.check_output(&args.output)?;
+    let (options, cuts) = args.repair.options()?;
+    let surface = args.input.read()?;
+    let (repaired, report) = prepare(&surface, &options, &cuts, &args.repair.cut, &ctx.progress)
+        .map_err(in_file(&args.input.path))?;
+    ctx.finish_progress();
+    if let Some(pre) = &report.pre_repair {
+        ctx.warn(&pre.warnings);
+    }
+    ctx.warn(&report.repair.warnings);
+    write_surface(&args.output, &repaired)?;
+    ctx.print_summary(&report, || {
+        let mut text = String::new();
+        if let Some(pre) = &report.pre_repair {
+            text.push_str("closed before cutting:\n");
+            text.push_str(&changes(pre));
+        }
+        for c in &report.cuts {
+            text.push_str(&format!(
+                "cut {}: {} section loop(s) ({} hole(s)) capped by {} triangles, area {:.1}, group {}\n",
+                c.spec, c.report.loops, c.report.holes, c.report.cap_triangles, c.report.cap_area, c.group
+            ));
+        }
+        text.push_str(&changes(&report.repair));
+        let r = &report.repair;
+        text.push_str(&format!(
+            "{}: {} vertices, {} triangles, area {:.1}, volume {:.1}; {}\n",
+            args.output.display(),
+            r.vertices,
+            r.triangles,
+            r.area,
+            r.volume,
+            if r.watertight {
+                "watertight".to_string()
+            } else {
+                format!("NOT watertight ({} boundary edges)", r.boundary_edges)
+            }
+        ));
+        text
+    })
+}
+
+/// One line per change the report lists (nothing for steps that changed nothing).
+fn changes(r: &RepairReport) -> String {
+    let mut out = format!(
+        "  input: {} vertices, {} triangles\n",
+        r.input_vertices, r.input_triangles
+    );
+    let mut line = |n: usize, what: &str| {
+        if n > 0 {
+            out.push_str(&format!("  {n} {what}\n"));
+        }
+    };
+    line(r.weld.exact_merged, "vertices welded at equal positions");
+    line(
+        r.weld.tolerance_merged,
+        "vertices welded within the tolerance",
+    );
+    line(
+        r.degenerate_triangles_dropped,
+        "degenerate triangles dropped",
+    );
+    line(r.slivers_split, "slivers split into their neighbours");
+    line(r.duplicate_triangles_dropped, "duplicate triangles dropped");
+    line(
+        r.interior_faces_removed,
+        "interior (FE element) faces removed",
+    );
+    line(r.non_manifold_edges_resolved, "non-manifold edges resolved");
+    line(
+        r.non_manifold_edges - r.non_manifold_edges_resolved.min(r.non_manifold_edges),
+        "non-manifold edges left",
+    );
+    line(r.pinched_vertices_split, "pinched vertices split");
+    line(
+        r.triangles_flipped,
+        "triangles flipped to agree with their neighbours",
+    );
+    line(r.non_orientable_edges, "edges left inconsistently oriented");
+    line(r.inverted_components, "components wound inward reversed");
+    line(r.components_dropped.len(), "components dropped");
+    line(r.unreferenced_vertices_removed, "unused vertices removed");
+    line(
+        r.self_intersections,
+        "self-intersecting triangle pairs (not repaired)",
+    );
+    for h in &r.holes {
+        out.push_str(&format!(
+            "  hole of {} edges (perimeter {:.2}) at ({:.1}, {:.1}, {:.1}) filled: {} triangles, area {:.2}\n",
+            h.vertices,
+            h.perimeter,
+            h.centroid[0],
+            h.centroid[1],
+            h.centroid[2],
+            h.patch_triangles,
+            h.patch_area
+        ));
+    }
+    if let Some(s) = &r.smoothing {
+        out.push_str(&format!(
+            "  smoothed: {} iterations, volume {:+.3}%, largest move {:.3}\n",
+            s.iterations,
+            100.0 * s.relative_volume_change,
+            s.max_displacement
+        ));
+    }
+    out
+}

@@ -1,0 +1,242 @@
+//! `fascicle trace FIELD.vtu -o FASCICLES.vtp`: streamlines of the gradient from seeds on the
+//! origin, with their metrics.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context as _, Result};
+use clap::{Args, ValueEnum};
+use fascicle::export::{
+    write_fascicles_csv_file, write_fascicles_vtp, write_streamlines_geo_file,
+    write_streamlines_pos_file, GeoOptions,
+};
+use fascicle::field::vtu::read_field_vtu;
+use fascicle::trace::metrics::{fascicle_metrics, FascicleMetrics, MetricsOptions};
+use fascicle::trace::options::{parse_grid, SeedingMethod, TraceOptions};
+use fascicle::trace::{trace, TraceReport};
+use serde::Serialize;
+
+use super::{in_file, Context};
+
+/// Where seeds are placed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SeedingChoice {
+    /// --seeds N spread evenly by area over the origin faces.
+    Area,
+    /// --seeds N with density proportional to the flux: equal cross-section per fascicle.
+    Flux,
+    /// The paper's regular --grid NXxNY over the origin, points off the origin dropped.
+    Grid,
+    /// --seeds N through the volume, each traced both ways (even coverage).
+    Volume,
+}
+
+/// Tracing options, shared by `trace` and `run`. (The step tolerance is `--tolerance` of
+/// `fascicle trace`; it is `--trace-tolerance` here so that `run` can also have the solver's
+/// `--tolerance`.)
+#[derive(Debug, Args, Clone, Default)]
+pub struct TraceArgs {
+    /// Number of fascicles (area, flux and volume seeding; default 1000).
+    #[arg(long, value_name = "N", conflicts_with = "grid")]
+    pub seeds: Option<usize>,
+    /// Regular seed grid NXxNY over the origin (implies --seeding grid).
+    #[arg(long, value_name = "NXxNY")]
+    pub grid: Option<String>,
+    /// How seeds are placed (default area, or grid with --grid).
+    #[arg(long, value_enum)]
+    pub seeding: Option<SeedingChoice>,
+    /// Local error tolerance of an integration step, mm (default 1e-3 mean edge lengths).
+    #[arg(long = "trace-tolerance", value_name = "MM")]
+    pub trace_tolerance: Option<f64>,
+    /// Length at which a line stops as too long, mm (default 5 bounding-box diagonals).
+    #[arg(long, value_name = "MM")]
+    pub max_length: Option<f64>,
+    /// Seed of the jitter of the seed placement (same seed, same fascicles).
+    #[arg(long, value_name = "S", default_value_t = 0)]
+    pub random_seed: u64,
+}
+
+impl TraceArgs {
+    /// The library's options.
+    pub fn options(&self) -> Result<TraceOptions> {
+        let mut o = TraceOptions {
+            random_seed: self.random_seed,
+            ..TraceOptions::default()
+        };
+        if let Some(g) = &self.grid {
+            o.grid = parse_grid(g)?;
+            o.seeding = SeedingMethod::Grid;
+        }
+        if let Some(s) = self.seeding {
+            o.seeding = match s {
+                SeedingChoice::Area => SeedingMethod::Area,
+                SeedingChoice::Flux => SeedingMethod::Flux,
+                SeedingChoice::Grid => SeedingMethod::Grid,
+                SeedingChoice::Volume => SeedingMethod::Volume,
+            };
+        }
+        if self.grid.is_some() && o.seeding != SeedingMethod::Grid {
+            bail!(
+                "--grid places seeds on a grid: it cannot be combined with --seeding {}",
+                o.seeding.name()
+            );
+        }
+        if let Some(n) = self.seeds {
+            if n == 0 {
+                bail!("--seeds must be at least 1");
+            }
+            o.seeds = n;
+        }
+        let positive = |name: &str, v: Option<f64>| -> Result<Option<f64>> {
+            match v {
+                Some(x) if !(x.is_finite() && x > 0.0) => {
+                    bail!("{name} must be a positive length in mm, not {x}")
+                }
+                other => Ok(other),
+            }
+        };
+        o.tolerance_mm = positive("--tolerance", self.trace_tolerance)?;
+        o.max_length_mm = positive("--max-length", self.max_length)?;
+        Ok(o)
+    }
+}
+
+/// Arguments of `fascicle trace`.
+#[derive(Debug, Args)]
+#[command(after_help = "\
+Each seed on the origin is followed along the gradient of the potential, from tet to
+neighbouring tet, by an adaptive Runge-Kutta integrator, until it reaches the insertion (a
+complete fascicle), leaves the volume, stalls or grows too long. The summary gives the counts
+per reason and the metrics over the complete fascicles: length (mean, sd, min, max), pennation
+against the line of action (origin centroid to insertion centroid) and against the insertion
+surface, PCSA (volume x cos(pennation) / mean length) and coverage (distance from interior
+points to the nearest fascicle).
+
+Outputs: FASCICLES.vtp (polylines; point data potential, arc_length; cell data length,
+termination) for ParaView, and when asked --csv (fascicle,point,x,y,z,potential,arc_length),
+--geo (Gmsh curves, as the paper's converter wrote) and --pos (a Gmsh view).
+
+Examples:
+  fascicle trace field.vtu -o fascicles.vtp
+  fascicle trace field.vtu --seeds 250 --seeding flux --csv f.csv -o fascicles.vtp
+  fascicle trace field.vtu --grid 7x7 --geo streamlines.geo -o fascicles.vtp")]
+pub struct TraceCmdArgs {
+    /// The solved field (field.vtu from `fascicle solve`).
+    #[arg(value_name = "FIELD.vtu")]
+    pub field: PathBuf,
+    /// Output fascicles (.vtp).
+    #[arg(short, long, value_name = "FASCICLES.vtp")]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub trace: TraceArgs,
+    /// Local error tolerance of an integration step, mm (default 1e-3 mean edge lengths).
+    #[arg(long, value_name = "MM", conflicts_with = "trace_tolerance")]
+    pub tolerance: Option<f64>,
+    /// Also write the fascicles as CSV.
+    #[arg(long, value_name = "FILE.csv")]
+    pub csv: Option<PathBuf>,
+    /// Also write the fascicles as Gmsh curves (.geo).
+    #[arg(long, value_name = "FILE.geo")]
+    pub geo: Option<PathBuf>,
+    /// Also write the fascicles as a Gmsh view (.pos).
+    #[arg(long, value_name = "FILE.pos")]
+    pub pos: Option<PathBuf>,
+}
+
+#[derive(Serialize)]
+struct Summary<'a> {
+    output: String,
+    #[serde(flatten)]
+    metrics: &'a FascicleMetrics,
+    trace: &'a TraceReport,
+}
+
+/// Runs `fascicle trace`.
+pub fn run(mut args: TraceCmdArgs, ctx: &Context) -> Result<()> {
+    for p in [
+        Some(&args.output),
+        args.csv.as_ref(),
+        args.geo.as_ref(),
+        args.pos.as_ref(),
+    ]
+    .into_iter()
+    .flatten()
+    {
+        ctx.check_output(p)?;
+    }
+    if args.tolerance.is_some() {
+        args.trace.trace_tolerance = args.tolerance;
+    }
+    let options = args.trace.options()?;
+    let field = read_field_vtu(&args.field)?;
+    let (fascicles, report) =
+        trace(&field, &options, &ctx.progress).map_err(in_file(&args.field))?;
+    ctx.finish_progress();
+    ctx.warn(&report.warnings);
+    let metrics = fascicle_metrics(&fascicles, &field, &MetricsOptions::default())
+        .map_err(in_file(&args.field))
+        .context("measuring the fascicles")?;
+    write_fascicles_vtp(&args.output, &fascicles)?;
+    if let Some(p) = &args.csv {
+        write_fascicles_csv_file(p, &fascicles)?;
+    }
+    if let Some(p) = &args.geo {
+        write_streamlines_geo_file(p, &fascicles, &GeoOptions::default())?;
+    }
+    if let Some(p) = &args.pos {
+        write_streamlines_pos_file(p, &fascicles)?;
+    }
+    let summary = Summary {
+        output: args.output.display().to_string(),
+        metrics: &metrics,
+        trace: &report,
+    };
+    ctx.print_summary(&summary, || {
+        format!("{}\n{}", summary.output, metrics_table(&metrics))
+    })
+}
+
+/// The metrics as an aligned table (shared with `run`).
+pub fn metrics_table(m: &FascicleMetrics) -> String {
+    let pct = |n: usize| 100.0 * n as f64 / m.seeded.max(1) as f64;
+    let t = &m.terminations;
+    let mut out = format!(
+        "  seeded                 {}\n  reached insertion      {} ({:.1}%)\n  \
+         left volume            {}\n  stalled                {}\n  too long               {}\n",
+        m.seeded,
+        m.reached_insertion,
+        pct(m.reached_insertion),
+        t.left_volume,
+        t.stalled,
+        t.too_long
+    );
+    let summary = |name: &str, unit: &str, s: &Option<fascicle::trace::metrics::Summary>| match s {
+        Some(s) => format!(
+            "  {name:<22} mean {:.2} {unit}, sd {:.2}, min {:.2}, max {:.2}\n",
+            s.mean, s.sd, s.min, s.max
+        ),
+        None => format!("  {name:<22} - (no complete fascicle)\n"),
+    };
+    out.push_str(&summary("length", "mm", &m.length_mm));
+    out.push_str(&summary("pennation", "deg", &m.pennation_deg));
+    out.push_str(&summary(
+        "pennation at insertion",
+        "deg",
+        &m.attachment_pennation_deg.insertion,
+    ));
+    out.push_str(&format!(
+        "  volume                 {:.1} mm³\n",
+        m.volume_mm3
+    ));
+    match m.pcsa_mm2 {
+        Some(p) => out.push_str(&format!("  PCSA                   {p:.1} mm²\n")),
+        None => out.push_str("  PCSA                   -\n"),
+    }
+    match &m.coverage_mm {
+        Some(c) => out.push_str(&format!(
+            "  coverage               mean {:.2} mm, 95% {:.2} mm, max {:.2} mm from a fascicle\n",
+            c.mean, c.p95, c.max
+        )),
+        None => out.push_str("  coverage               -\n"),
+    }
+    out
+}
