@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context as _, Result};
+use anyhow::Result;
 use clap::{Args, ValueEnum};
 use fascicle::surface::cut::{cut_and_cap, CutReport, HalfSpace};
 use fascicle::surface::io::write_surface;
@@ -57,7 +57,7 @@ impl RepairArgs {
         let cuts = self
             .cut
             .iter()
-            .map(|c| HalfSpace::parse(c).with_context(|| format!("--cut {c:?}")))
+            .map(|c| HalfSpace::parse(c).map_err(|e| anyhow::anyhow!("--cut {c:?}: {e}")))
             .collect::<Result<Vec<_>>>()?;
         let mut options = RepairOptions {
             components: match self.components {
