@@ -331,6 +331,34 @@ fn tubes_are_closed_with_positive_volume_and_fit_inside() {
     let fit = inspect(d, "fit.stl");
     assert_eq!(fit["watertight"], true);
     assert_eq!(fit["components"], 5);
+    // The same from a config file.
+    fs::write(
+        d.join("t.toml"),
+        "[tubes]\nfit = true\nfit_mode = \"common\"\nmax_fibers = 3\ntube_radius = 3.0\n",
+    )
+    .unwrap();
+    let r = ok(
+        d,
+        &[
+            "tubes",
+            "out/fascicles.vtp",
+            "--config",
+            "t.toml",
+            "--surface",
+            "out/surface.stl",
+            "-o",
+            "cfg.stl",
+            "--json",
+        ],
+    )
+    .json();
+    assert_eq!(r["tubes"], 3);
+    assert_eq!(r["fit"], "common");
+    let radii: Vec<f64> = r["radii"].as_array().unwrap().iter().map(f).collect();
+    assert!(
+        radii.iter().all(|&x| x == radii[0]),
+        "one common radius: {radii:?}"
+    );
     let r = fascicle(
         d,
         &[

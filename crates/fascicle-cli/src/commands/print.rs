@@ -8,7 +8,7 @@ use clap::Args;
 use fascicle::export::print::{print_set, PrintReport};
 use fascicle::export::read_fascicles_vtp;
 use fascicle::export::threemf::write_two_material_3mf;
-use fascicle::export::tubes::{tubes, FitMode, TubeGroups, TubeReport};
+use fascicle::export::tubes::{tubes, TubeGroups, TubeReport};
 use fascicle::surface::io::{read_surface, write_surface};
 use serde::Serialize;
 
@@ -31,7 +31,7 @@ pub const PRINT_FILES: [&str; 5] = [
 #[derive(Debug, Args)]
 #[command(after_help = "\
 Thickens up to --max-fibers well-spread fascicles (default 49, as the paper printed) into
-tubes fitted inside the muscle and apart from each other, then cuts the muscle and the tubes
+tubes fitted inside the muscle and apart from each other (always, as if --fit), then cuts the muscle and the tubes
 in two halves along the plane through the long and middle axes; each half is closed by a flat
 cap, so it prints lying on it, and the halves glue together (the muscle halves show grooves
 where the fiber halves lie). Also writes muscle_fibers.3mf: the muscle with the tubes as
@@ -75,9 +75,13 @@ pub fn run(args: PrintArgs, ctx: &Context) -> Result<()> {
     for f in &files {
         ctx.check_output(f)?;
     }
-    let mut options = args.tubes.options()?;
+    // The tubes must be fitted: the muscle body has them as cavities.
+    let mut options = TubeArgs {
+        fit: true,
+        ..args.tubes.clone()
+    }
+    .options()?;
     options.max_fibers = options.max_fibers.or(Some(DEFAULT_PRINT_FIBERS));
-    options.fit = options.fit.or(Some(FitMode::PerFascicle));
     options.groups = TubeGroups::PerFascicle;
     let surface = read_surface(&surface_path)?;
     let fascicles = read_fascicles_vtp(&fascicles_path)?;

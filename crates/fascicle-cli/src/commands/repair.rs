@@ -202,6 +202,9 @@ pub fn run(args: RepairCmdArgs, ctx: &Context) -> Result<()> {
                 c.spec, c.report.loops, c.report.holes, c.report.cap_triangles, c.report.cap_area, c.group
             ));
         }
+        if !report.cuts.is_empty() {
+            text.push_str("repair after cutting:\n");
+        }
         text.push_str(&changes(&report.repair));
         let r = &report.repair;
         text.push_str(&format!(
@@ -227,41 +230,87 @@ fn changes(r: &RepairReport) -> String {
         "  input: {} vertices, {} triangles\n",
         r.input_vertices, r.input_triangles
     );
-    let mut line = |n: usize, what: &str| {
+    fn count(out: &mut String, n: usize, what: &str) {
         if n > 0 {
             out.push_str(&format!("  {n} {what}\n"));
         }
-    };
-    line(r.weld.exact_merged, "vertices welded at equal positions");
-    line(
+    }
+    count(
+        &mut out,
+        r.weld.exact_merged,
+        "vertices welded at equal positions",
+    );
+    count(
+        &mut out,
         r.weld.tolerance_merged,
         "vertices welded within the tolerance",
     );
-    line(
+    count(
+        &mut out,
         r.degenerate_triangles_dropped,
         "degenerate triangles dropped",
     );
-    line(r.slivers_split, "slivers split into their neighbours");
-    line(r.duplicate_triangles_dropped, "duplicate triangles dropped");
-    line(
+    count(
+        &mut out,
+        r.slivers_split,
+        "slivers split into their neighbours",
+    );
+    count(
+        &mut out,
+        r.duplicate_triangles_dropped,
+        "duplicate triangles dropped",
+    );
+    count(
+        &mut out,
         r.interior_faces_removed,
         "interior (FE element) faces removed",
     );
-    line(r.non_manifold_edges_resolved, "non-manifold edges resolved");
-    line(
+    count(
+        &mut out,
+        r.non_manifold_edges_resolved,
+        "non-manifold edges resolved",
+    );
+    count(
+        &mut out,
         r.non_manifold_edges - r.non_manifold_edges_resolved.min(r.non_manifold_edges),
         "non-manifold edges left",
     );
-    line(r.pinched_vertices_split, "pinched vertices split");
-    line(
+    count(&mut out, r.pinched_vertices_split, "pinched vertices split");
+    count(
+        &mut out,
+        r.vertices_split,
+        "vertex copies made to separate sheets",
+    );
+    count(
+        &mut out,
         r.triangles_flipped,
         "triangles flipped to agree with their neighbours",
     );
-    line(r.non_orientable_edges, "edges left inconsistently oriented");
-    line(r.inverted_components, "components wound inward reversed");
-    line(r.components_dropped.len(), "components dropped");
-    line(r.unreferenced_vertices_removed, "unused vertices removed");
-    line(
+    count(
+        &mut out,
+        r.non_orientable_edges,
+        "edges left inconsistently oriented",
+    );
+    if r.inverted {
+        out.push_str("  the surface was wound inward: reversed\n");
+    } else {
+        count(
+            &mut out,
+            r.inverted_components,
+            "components wound inward reversed",
+        );
+    }
+    count(&mut out, r.components_dropped.len(), "components dropped");
+    if r.components_kept.len() > 1 {
+        count(&mut out, r.components_kept.len(), "components kept");
+    }
+    count(
+        &mut out,
+        r.unreferenced_vertices_removed,
+        "unused vertices removed",
+    );
+    count(
+        &mut out,
         r.self_intersections,
         "self-intersecting triangle pairs (not repaired)",
     );

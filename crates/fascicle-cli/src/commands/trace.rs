@@ -102,6 +102,7 @@ impl TraceArgs {
 
 /// Arguments of `fascicle trace`.
 #[derive(Debug, Args)]
+#[command(mut_arg("trace_tolerance", |a| a.hide(true)))]
 #[command(after_help = "\
 Each seed on the origin is followed along the gradient of the potential, from tet to
 neighbouring tet, by an adaptive Runge-Kutta integrator, until it reaches the insertion (a
@@ -128,7 +129,8 @@ pub struct TraceCmdArgs {
     pub output: PathBuf,
     #[command(flatten)]
     pub trace: TraceArgs,
-    /// Local error tolerance of an integration step, mm (default 1e-3 mean edge lengths).
+    /// Local error tolerance of an integration step, mm (default 1e-3 mean edge lengths;
+    /// also --trace-tolerance).
     #[arg(long, value_name = "MM", conflicts_with = "trace_tolerance")]
     pub tolerance: Option<f64>,
     /// Also write the fascicles as CSV.

@@ -34,10 +34,12 @@ pub struct TubeArgs {
     /// paper printed 49).
     #[arg(long, value_name = "N")]
     pub max_fibers: Option<usize>,
-    /// Shrink radii so no tube crosses another or the muscle surface (per-fascicle by
-    /// default, or one common radius).
-    #[arg(long, value_enum, value_name = "MODE", num_args = 0..=1, default_missing_value = "per-fascicle")]
-    pub fit: Option<FitChoice>,
+    /// Shrink radii so no tube crosses another or the muscle surface (with --surface).
+    #[arg(long)]
+    pub fit: bool,
+    /// How --fit chooses radii.
+    #[arg(long, value_enum, default_value = "per-fascicle")]
+    pub fit_mode: FitChoice,
 }
 
 impl Default for TubeArgs {
@@ -46,7 +48,8 @@ impl Default for TubeArgs {
             tube_radius: 0.5,
             tube_sides: 6,
             max_fibers: None,
-            fit: None,
+            fit: false,
+            fit_mode: FitChoice::PerFascicle,
         }
     }
 }
@@ -73,7 +76,7 @@ impl TubeArgs {
             radius: self.tube_radius,
             sides: self.tube_sides,
             max_fibers: self.max_fibers,
-            fit: self.fit.map(|f| match f {
+            fit: self.fit.then_some(match self.fit_mode {
                 FitChoice::PerFascicle => FitMode::PerFascicle,
                 FitChoice::Common => FitMode::Common,
             }),

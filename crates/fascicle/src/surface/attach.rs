@@ -533,7 +533,10 @@ impl<'a> Context<'a> {
             .iter()
             .map(|c| format!("({:.3}, {:.3}, {:.3})", c.axis[0], c.axis[1], c.axis[2]))
             .collect();
-        Ok((faces, format!("auto: ends along the principal axis {}", axes.join(", "))))
+        Ok((
+            faces,
+            format!("auto: ends along the principal axis {}", axes.join(", ")),
+        ))
     }
 
     /// The faces whose centroid is within the tolerance of the surface in `path`.
@@ -772,8 +775,17 @@ mod tests {
         // Without groups: top/bottom along z, the longest axis.
         let c = capped_cylinder(1.0, 4.0, 16, 4);
         let (l, r) = label_surface(&c, &[AttachmentSpec::Auto], &[AttachmentSpec::Auto]).unwrap();
-        assert!(r.specs[0].resolved.starts_with("auto: ends along the principal axis (0.000, 0.000, 1.000)"), "{}", r.specs[0].resolved);
-        assert_eq!(l.labels[c.face_groups.iter().position(|&g| g == 1).unwrap()], Label::Origin);
+        assert!(
+            r.specs[0]
+                .resolved
+                .starts_with("auto: ends along the principal axis (0.000, 0.000, 1.000)"),
+            "{}",
+            r.specs[0].resolved
+        );
+        assert_eq!(
+            l.labels[c.face_groups.iter().position(|&g| g == 1).unwrap()],
+            Label::Origin
+        );
         assert_eq!((r.origin_faces, r.insertion_faces), (16, 16));
     }
 

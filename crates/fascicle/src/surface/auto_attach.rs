@@ -131,7 +131,10 @@ impl AutoSelection {
         }
         if let Some(choice) = self.choices.get_mut(c) {
             std::mem::swap(&mut choice.origin, &mut choice.insertion);
-            choice.rule = format!("swapped to stay clear of the other side's spec ({})", choice.rule);
+            choice.rule = format!(
+                "swapped to stay clear of the other side's spec ({})",
+                choice.rule
+            );
         }
     }
 }
@@ -304,7 +307,10 @@ fn weighted_centroid_normal(faces: &Faces, list: &[u32]) -> (DVec3, DVec3) {
         centroid += a * faces.centroids[t as usize];
         normal += a * faces.normals[t as usize];
     }
-    (centroid / area.max(f64::MIN_POSITIVE), normal.normalize_or_zero())
+    (
+        centroid / area.max(f64::MIN_POSITIVE),
+        normal.normalize_or_zero(),
+    )
 }
 
 fn region_report(faces: &Faces, list: &[u32], caps: usize) -> AutoRegion {

@@ -86,9 +86,8 @@ mod tests {
                 // Flat x wall: the x part is gone, the z part (along the wall) stays.
                 assert!(fixed[i].x.abs() < 1e-12, "{p} {}", fixed[i]);
                 assert!((fixed[i].z - 1.0 / 20.0).abs() < 1e-12);
-            } else if on_y_wall_only {
-                assert_eq!(fixed[i], f.gradient[i]);
-            } else if on_cap_only || interior {
+            } else if on_y_wall_only || on_cap_only || interior {
+                // The gradient has no y part, and caps and the interior are left alone.
                 assert_eq!(fixed[i], f.gradient[i]);
             }
         }

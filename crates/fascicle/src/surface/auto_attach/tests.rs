@@ -6,7 +6,9 @@ use glam::{DQuat, DVec3};
 use super::*;
 use crate::surface::attach::{label_surface, label_surface_with, AttachOptions, AttachmentSpec};
 use crate::surface::phantom::rng::SplitMix64;
-use crate::surface::phantom::{phantom, PhantomKind, PhantomOptions, INSERTION_GROUP, ORIGIN_GROUP};
+use crate::surface::phantom::{
+    phantom, PhantomKind, PhantomOptions, INSERTION_GROUP, ORIGIN_GROUP,
+};
 use crate::surface::{Label, UNNAMED_GROUP};
 
 fn clean(kind: PhantomKind) -> TriMesh {
@@ -58,14 +60,13 @@ fn auto_finds_the_caps_of_every_phantom_after_random_rigid_motions() {
             let (m, names) = moved(&mesh, 1000 * seed + kind as u64);
             let s = auto_attachments(&m, &AutoOptions::default())
                 .unwrap_or_else(|e| panic!("{kind} seed {seed}: {e}"));
-            let (o, i) = (faces_of(&names, ORIGIN_GROUP), faces_of(&names, INSERTION_GROUP));
+            let (o, i) = (
+                faces_of(&names, ORIGIN_GROUP),
+                faces_of(&names, INSERTION_GROUP),
+            );
             let straight = s.origin == o && s.insertion == i;
             let swapped = s.origin == i && s.insertion == o;
-            assert!(
-                straight || swapped,
-                "{kind} seed {seed}: {:#?}",
-                s.choices
-            );
+            assert!(straight || swapped, "{kind} seed {seed}: {:#?}", s.choices);
             assert_eq!(s.choices.len(), 1);
             let c = &s.choices[0];
             assert_eq!(c.method, AutoMethod::FlatCaps, "{kind}");
@@ -76,7 +77,11 @@ fn auto_finds_the_caps_of_every_phantom_after_random_rigid_motions() {
                 // The bipennate's two lateral insertions outweigh its central strip: the
                 // documented case for --origin/--insertion.
                 PhantomKind::Bipennate => assert!(swapped, "{kind}: {c:#?}"),
-                _ => assert!(c.rule.contains("equal attachment areas"), "{kind}: {}", c.rule),
+                _ => assert!(
+                    c.rule.contains("equal attachment areas"),
+                    "{kind}: {}",
+                    c.rule
+                ),
             }
             let caps = match kind {
                 PhantomKind::Biceps => 3,
@@ -86,7 +91,10 @@ fn auto_finds_the_caps_of_every_phantom_after_random_rigid_motions() {
             assert_eq!(c.origin.caps + c.insertion.caps, caps, "{kind}");
             // The reported normals are the caps' outward normals: they point away from each
             // other's side, and the centroids are far apart.
-            let (no, ni) = (DVec3::from_array(c.origin.normal), DVec3::from_array(c.insertion.normal));
+            let (no, ni) = (
+                DVec3::from_array(c.origin.normal),
+                DVec3::from_array(c.insertion.normal),
+            );
             let d = DVec3::from_array(c.origin.centroid) - DVec3::from_array(c.insertion.centroid);
             if kind != PhantomKind::Bipennate {
                 assert!(no.dot(d) > 0.0 && ni.dot(d) < 0.0, "{kind}: {c:#?}");
@@ -140,14 +148,23 @@ fn two_muscles_get_their_own_ends_and_one_spec_for_both_is_an_error() {
     let s = auto_attachments(&two, &AutoOptions::default()).unwrap();
     assert_eq!(s.choices.len(), 2);
     let (l, r) = label_surface(&two, &[], &[]).unwrap();
-    assert_eq!(r.origin_faces + r.insertion_faces, l.count(Label::Origin) + l.count(Label::Insertion));
+    assert_eq!(
+        r.origin_faces + r.insertion_faces,
+        l.count(Label::Origin) + l.count(Label::Insertion)
+    );
     // One origin spec that touches only the cylinder: the spindle would have no origin.
-    let e = label_surface(&two, &["plane:x<=50".parse().unwrap()], &["bottom".parse().unwrap()])
-        .unwrap_err();
+    let e = label_surface(
+        &two,
+        &["plane:x<=50".parse().unwrap()],
+        &["bottom".parse().unwrap()],
+    )
+    .unwrap_err();
     let text = e.to_string();
     assert!(matches!(e, Error::Input(_)));
     assert!(
-        text.contains("separate pieces") && text.contains("has no origin") && text.contains("component 1"),
+        text.contains("separate pieces")
+            && text.contains("has no origin")
+            && text.contains("component 1"),
         "{text}"
     );
 }
@@ -197,6 +214,8 @@ fn cut_specs_take_the_cut_caps_and_name_the_missing_ones() {
     let (l, r) = label_surface(&m, &["cut:1".parse().unwrap()], &[]).unwrap();
     assert_eq!(r.specs[0].resolved, "group:cut:1");
     assert!(l.count(Label::Origin) > 0 && l.count(Label::Insertion) > 0);
-    let e = label_surface(&m, &["cut:2".parse().unwrap()], &[]).unwrap_err().to_string();
+    let e = label_surface(&m, &["cut:2".parse().unwrap()], &[])
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("no cap of cut 2") && e.contains("cut:1"), "{e}");
 }
