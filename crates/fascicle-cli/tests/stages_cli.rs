@@ -92,6 +92,22 @@ fn repair_fills_the_holes_of_a_phantom_to_a_watertight_surface() {
     assert_eq!(fixed["inconsistent_edges"], 0);
     let (v, v0) = (f(&fixed["volume"]), f(&inspect(d, "clean.obj")["volume"]));
     assert!((v - v0).abs() / v0 < 0.01, "volume {v} vs clean {v0}");
+    // --no-fill reports the holes instead of closing them.
+    let open = ok(
+        d,
+        &[
+            "repair",
+            "holes.obj",
+            "--no-fill",
+            "-o",
+            "open.obj",
+            "--json",
+        ],
+    )
+    .json();
+    assert_eq!(open["repair"]["holes_filled"], 0);
+    assert_eq!(open["repair"]["watertight"], false);
+    assert_eq!(inspect(d, "open.obj")["boundary_loops"], 3);
     // The table lists every filled hole.
     let text = ok(d, &["repair", "holes.obj", "-o", "again.stl"]).stdout;
     assert_eq!(text.matches("hole of ").count(), 3, "{text}");

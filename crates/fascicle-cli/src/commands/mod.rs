@@ -218,3 +218,144 @@ impl RunFolderInput {
         Ok((surface, fascicles))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use clap::{CommandFactory, Parser};
+
+    use super::*;
+
+    /// Every stage's options in one command, as `run` flattens them.
+    #[derive(Debug, Parser)]
+    struct AllStages {
+        #[command(flatten)]
+        attach: AttachArgs,
+        #[command(flatten)]
+        repair: repair::RepairArgs,
+        #[command(flatten)]
+        size: mesh::MeshSizeArgs,
+        #[command(flatten)]
+        solve: solve::SolveArgs,
+        #[command(flatten)]
+        trace: trace::TraceArgs,
+        #[command(flatten)]
+        tubes: tubes::TubeArgs,
+        #[command(flatten)]
+        render: render::RenderArgs,
+    }
+
+    #[test]
+    fn stage_options_flatten_into_one_command_without_clashes() {
+        AllStages::command().debug_assert();
+        let a = AllStages::try_parse_from([
+            "run",
+            "--cut",
+            "z<=40",
+            "--cut",
+            "x>=-3",
+            "--smooth",
+            "4",
+            "--components",
+            "all",
+            "--tolerance",
+            "1e-8",
+            "--trace-tolerance",
+            "0.01",
+            "--grid",
+            "5x6",
+            "--max-length",
+            "300",
+            "--tube-radius",
+            "0.8",
+            "--fit",
+            "--fit-mode",
+            "common",
+            "--size",
+            "640x480",
+            "--view",
+            "iso",
+            "--color-by",
+            "length",
+        ])
+        .unwrap();
+        let (r, cuts) = a.repair.options().unwrap();
+        assert_eq!(cuts.len(), 2);
+        assert_eq!(cuts[0].normal, [0.0, 0.0, 1.0]);
+        assert_eq!(cuts[1].normal, [-1.0, 0.0, 0.0]);
+        assert_eq!(r.smooth.iterations, 4);
+        assert_eq!(
+            r.components,
+            fascicle::surface::repair::ComponentPolicy::All
+        );
+        assert!(r.fill_holes && r.require_closed);
+        assert_eq!(a.solve.options().unwrap().tolerance, 1e-8);
+        let t = a.trace.options().unwrap();
+        assert_eq!(t.tolerance_mm, Some(0.01));
+        assert_eq!(t.grid, [5, 6]);
+        assert_eq!(t.seeding, fascicle::trace::SeedingMethod::Grid);
+        assert_eq!(t.max_length_mm, Some(300.0));
+        let tube = a.tubes.options().unwrap();
+        assert_eq!(tube.radius, 0.8);
+        assert_eq!(tube.fit, Some(fascicle::export::FitMode::Common));
+        let p = a.render.options().unwrap();
+        assert_eq!((p.width, p.height), (640, 480));
+        assert_eq!(p.view, fascicle::render::View::Iso);
+        assert_eq!(p.color_by, fascicle::render::ColorBy::Length);
+    }
+
+    #[test]
+    fn stage_defaults_match_the_library_defaults() {
+        let a = AllStages::try_parse_from(["run"]).unwrap();
+        let (r, cuts) = a.repair.options().unwrap();
+        assert!(cuts.is_empty());
+        assert_eq!(r, fascicle::surface::repair::RepairOptions::default());
+        assert_eq!(
+            a.trace.options().unwrap(),
+            fascicle::trace::TraceOptions::default()
+        );
+        assert_eq!(
+            a.tubes.options().unwrap(),
+            fascicle::export::TubeOptions::default()
+        );
+        assert_eq!(
+            a.render.options().unwrap(),
+            fascicle::render::RenderOptions::default()
+        );
+        // The Default impls are the command line's defaults.
+        assert_eq!(repair::RepairArgs::default().options().unwrap().0, r);
+        assert_eq!(
+            trace::TraceArgs::default().options().unwrap(),
+            fascicle::trace::TraceOptions::default()
+        );
+        assert_eq!(
+            tubes::TubeArgs::default().options().unwrap(),
+            fascicle::export::TubeOptions::default()
+        );
+        assert_eq!(
+            render::RenderArgs::default().options().unwrap(),
+            fascicle::render::RenderOptions::default()
+        );
+    }
+
+    #[test]
+    fn bad_stage_options_are_explained() {
+        let parse = |args: &[&str]| {
+            AllStages::try_parse_from(std::iter::once("run").chain(args.iter().copied())).unwrap()
+        };
+        let e = parse(&["--cut", "q<=1"]).repair.options().unwrap_err();
+        assert!(e.to_string().contains("--cut"), "{e}");
+        let e = parse(&["--seeds", "0"]).trace.options().unwrap_err();
+        assert!(e.to_string().contains("--seeds"), "{e}");
+        let e = parse(&["--grid", "3x3", "--seeding", "flux"])
+            .trace
+            .options()
+            .unwrap_err();
+        assert!(e.to_string().contains("--grid"), "{e}");
+        let e = parse(&["--tube-sides", "2"]).tubes.options().unwrap_err();
+        assert!(e.to_string().contains("--tube-sides"), "{e}");
+        for size in ["640", "0x10", "20000x20", "axb"] {
+            let e = parse(&["--size", size]).render.options().unwrap_err();
+            assert!(e.to_string().contains("--size"), "{size}: {e}");
+        }
+    }
+}
