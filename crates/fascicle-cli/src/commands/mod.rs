@@ -4,13 +4,18 @@ pub mod export;
 pub mod inspect;
 pub mod mesh;
 pub mod phantom;
+pub mod print;
+pub mod render;
+pub mod repair;
 pub mod solve;
+pub mod trace;
+pub mod tubes;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
-use anyhow::{bail, Result};
+use anyhow::{anyhow, bail, Result};
 use clap::Args;
 use serde::Serialize;
 
@@ -95,6 +100,11 @@ pub fn run(command: Command, ctx: &Context) -> Result<()> {
         Command::Export(a) => export::run(a, ctx),
         Command::Mesh(a) => mesh::run(a, ctx),
         Command::Solve(a) => solve::run(a, ctx),
+        Command::Repair(a) => repair::run(a, ctx),
+        Command::Trace(a) => trace::run(a, ctx),
+        Command::Tubes(a) => tubes::run(a, ctx),
+        Command::Render(a) => render::run(a, ctx),
+        Command::Print(a) => print::run(a, ctx),
     }
 }
 
@@ -145,5 +155,207 @@ impl AttachArgs {
     )> {
         let parse = |v: &[String]| -> Result<Vec<_>> { v.iter().map(|s| Ok(s.parse()?)).collect() };
         Ok((parse(&self.origin)?, parse(&self.insertion)?))
+    }
+}
+
+/// Names `path` in a library error that does not already name a file, so the user learns
+/// which input could not be processed. Interruption stays [`fascicle::Error::Cancelled`].
+pub fn in_file(path: &Path) -> impl Fn(fascicle::Error) -> anyhow::Error + '_ {
+    move |e| match e {
+        fascicle::Error::Input(m) | fascicle::Error::Limit(m) | fascicle::Error::External(m) => {
+            anyhow!("{}: {m}", path.display())
+        }
+        other => other.with_path(path).into(),
+    }
+}
+
+/// The inputs of a run folder (`surface.stl`, `fascicles.vtp`) or the files given instead,
+/// shared by `render` and `print`.
+#[derive(Debug, Args, Clone)]
+pub struct RunFolderInput {
+    /// A run folder (from `fascicle run`) holding surface.stl and fascicles.vtp.
+    #[arg(value_name = "OUTDIR", required_unless_present_all = ["surface", "fascicles"])]
+    pub outdir: Option<PathBuf>,
+    /// The muscle surface (instead of OUTDIR/surface.stl).
+    #[arg(long, value_name = "SURFACE")]
+    pub surface: Option<PathBuf>,
+    /// The fascicles (instead of OUTDIR/fascicles.vtp).
+    #[arg(long, value_name = "FASCICLES.vtp")]
+    pub fascicles: Option<PathBuf>,
+}
+
+impl RunFolderInput {
+    /// The surface and fascicle files: the flags, else the run folder's files.
+    pub fn paths(&self) -> Result<(PathBuf, PathBuf)> {
+        let from_dir = |name: &str| -> Result<PathBuf> {
+            let Some(dir) = &self.outdir else {
+                bail!("give a run folder OUTDIR, or both --surface and --fascicles");
+            };
+            if !dir.is_dir() {
+                bail!(
+                    "{}: not a folder (expected a run folder with surface.stl and fascicles.vtp)",
+                    dir.display()
+                );
+            }
+            let p = dir.join(name);
+            if !p.exists() {
+                bail!(
+                    "{}: missing; the run folder needs surface.stl and fascicles.vtp \
+                     (or give --surface and --fascicles)",
+                    p.display()
+                );
+            }
+            Ok(p)
+        };
+        let surface = match &self.surface {
+            Some(p) => p.clone(),
+            None => from_dir("surface.stl")?,
+        };
+        let fascicles = match &self.fascicles {
+            Some(p) => p.clone(),
+            None => from_dir("fascicles.vtp")?,
+        };
+        Ok((surface, fascicles))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use clap::{CommandFactory, Parser};
+
+    use super::*;
+
+    /// Every stage's options in one command, as `run` flattens them.
+    #[derive(Debug, Parser)]
+    struct AllStages {
+        #[command(flatten)]
+        attach: AttachArgs,
+        #[command(flatten)]
+        repair: repair::RepairArgs,
+        #[command(flatten)]
+        size: mesh::MeshSizeArgs,
+        #[command(flatten)]
+        solve: solve::SolveArgs,
+        #[command(flatten)]
+        trace: trace::TraceArgs,
+        #[command(flatten)]
+        tubes: tubes::TubeArgs,
+        #[command(flatten)]
+        render: render::RenderArgs,
+    }
+
+    #[test]
+    fn stage_options_flatten_into_one_command_without_clashes() {
+        AllStages::command().debug_assert();
+        let a = AllStages::try_parse_from([
+            "run",
+            "--cut",
+            "z<=40",
+            "--cut",
+            "x>=-3",
+            "--smooth",
+            "4",
+            "--components",
+            "all",
+            "--tolerance",
+            "1e-8",
+            "--trace-tolerance",
+            "0.01",
+            "--grid",
+            "5x6",
+            "--max-length",
+            "300",
+            "--tube-radius",
+            "0.8",
+            "--fit",
+            "--fit-mode",
+            "common",
+            "--size",
+            "640x480",
+            "--view",
+            "iso",
+            "--color-by",
+            "length",
+        ])
+        .unwrap();
+        let (r, cuts) = a.repair.options().unwrap();
+        assert_eq!(cuts.len(), 2);
+        assert_eq!(cuts[0].normal, [0.0, 0.0, 1.0]);
+        assert_eq!(cuts[1].normal, [-1.0, 0.0, 0.0]);
+        assert_eq!(r.smooth.iterations, 4);
+        assert_eq!(
+            r.components,
+            fascicle::surface::repair::ComponentPolicy::All
+        );
+        assert!(r.fill_holes && r.require_closed);
+        assert_eq!(a.solve.options().unwrap().tolerance, 1e-8);
+        let t = a.trace.options().unwrap();
+        assert_eq!(t.tolerance_mm, Some(0.01));
+        assert_eq!(t.grid, [5, 6]);
+        assert_eq!(t.seeding, fascicle::trace::SeedingMethod::Grid);
+        assert_eq!(t.max_length_mm, Some(300.0));
+        let tube = a.tubes.options().unwrap();
+        assert_eq!(tube.radius, 0.8);
+        assert_eq!(tube.fit, Some(fascicle::export::FitMode::Common));
+        let p = a.render.options().unwrap();
+        assert_eq!((p.width, p.height), (640, 480));
+        assert_eq!(p.view, fascicle::render::View::Iso);
+        assert_eq!(p.color_by, fascicle::render::ColorBy::Length);
+    }
+
+    #[test]
+    fn stage_defaults_match_the_library_defaults() {
+        let a = AllStages::try_parse_from(["run"]).unwrap();
+        let (r, cuts) = a.repair.options().unwrap();
+        assert!(cuts.is_empty());
+        assert_eq!(r, fascicle::surface::repair::RepairOptions::default());
+        assert_eq!(
+            a.trace.options().unwrap(),
+            fascicle::trace::TraceOptions::default()
+        );
+        assert_eq!(
+            a.tubes.options().unwrap(),
+            fascicle::export::TubeOptions::default()
+        );
+        assert_eq!(
+            a.render.options().unwrap(),
+            fascicle::render::RenderOptions::default()
+        );
+        // The Default impls are the command line's defaults.
+        assert_eq!(repair::RepairArgs::default().options().unwrap().0, r);
+        assert_eq!(
+            trace::TraceArgs::default().options().unwrap(),
+            fascicle::trace::TraceOptions::default()
+        );
+        assert_eq!(
+            tubes::TubeArgs::default().options().unwrap(),
+            fascicle::export::TubeOptions::default()
+        );
+        assert_eq!(
+            render::RenderArgs::default().options().unwrap(),
+            fascicle::render::RenderOptions::default()
+        );
+    }
+
+    #[test]
+    fn bad_stage_options_are_explained() {
+        let parse = |args: &[&str]| {
+            AllStages::try_parse_from(std::iter::once("run").chain(args.iter().copied())).unwrap()
+        };
+        let e = parse(&["--cut", "q<=1"]).repair.options().unwrap_err();
+        assert!(e.to_string().contains("--cut"), "{e}");
+        let e = parse(&["--seeds", "0"]).trace.options().unwrap_err();
+        assert!(e.to_string().contains("--seeds"), "{e}");
+        let e = parse(&["--grid", "3x3", "--seeding", "flux"])
+            .trace
+            .options()
+            .unwrap_err();
+        assert!(e.to_string().contains("--grid"), "{e}");
+        let e = parse(&["--tube-sides", "2"]).tubes.options().unwrap_err();
+        assert!(e.to_string().contains("--tube-sides"), "{e}");
+        for size in ["640", "0x10", "20000x20", "axb"] {
+            let e = parse(&["--size", size]).render.options().unwrap_err();
+            assert!(e.to_string().contains("--size"), "{size}: {e}");
+        }
     }
 }
