@@ -19,6 +19,8 @@ millimetres).";
 
 const EXAMPLES: &str = "\
 Examples:
+  fascicle run --phantom biceps -o out         the whole chain on a built-in muscle
+  fascicle run scan.stl -o out                 ... on a scan: every output in out/
   fascicle phantom biceps -o biceps.obj        write a synthetic two-headed muscle
   fascicle inspect biceps.obj                  check a surface: holes, orientation, volume
   fascicle repair scan.stl -o clean.stl        weld, orient, fill holes; --cut 'z<=40' cuts flat
@@ -70,6 +72,8 @@ pub struct GlobalArgs {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
+    /// The whole chain: repair, attach, mesh, solve, trace, measure; writes every output.
+    Run(Box<commands::run::RunArgs>),
     /// Write a synthetic muscle surface (cylinder, spindle, lbend, biceps, bipennate, fan).
     Phantom(commands::phantom::PhantomArgs),
     /// Check a surface: components, holes, orientation, self-intersections, volume, axes.

@@ -7,6 +7,7 @@ pub mod phantom;
 pub mod print;
 pub mod render;
 pub mod repair;
+pub mod run;
 pub mod solve;
 pub mod trace;
 pub mod tubes;
@@ -95,6 +96,7 @@ fn write_stdout(text: &str) {
 /// Runs one subcommand.
 pub fn run(command: Command, ctx: &Context) -> Result<()> {
     match command {
+        Command::Run(a) => run::run_command(*a, ctx),
         Command::Phantom(a) => phantom::run(a, ctx),
         Command::Inspect(a) => inspect::run(a, ctx),
         Command::Export(a) => export::run(a, ctx),

@@ -81,7 +81,12 @@ pub(crate) fn write_all(
     if let Some(tube_options) = &options.tubes {
         check_cancelled(progress)?;
         let (mesh, report) = timer.time("tubes", || {
-            tubes(results.fascicles, Some(results.surface), tube_options, progress)
+            tubes(
+                results.fascicles,
+                Some(results.surface),
+                tube_options,
+                progress,
+            )
         })?;
         if mesh.is_empty() {
             written.warnings.push((

@@ -64,13 +64,13 @@ fn cylinder_run_writes_every_output_and_they_read_back() {
     let (surface, info) = input_of(PhantomKind::Cylinder, 10);
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
-    let (report, target) =
-        run(&surface, info, &small_config(50), &out, false, &Silent).unwrap();
+    let (report, target) = run(&surface, info, &small_config(50), &out, false, &Silent).unwrap();
     assert_eq!(target, out);
     let files = folder_bytes(&out);
-    for name in outputs::CORE_FILES
-        .iter()
-        .chain(&["fibers.stl", "render.png", "fibers.glb", "report.json"])
+    for name in
+        outputs::CORE_FILES
+            .iter()
+            .chain(&["fibers.stl", "render.png", "fibers.glb", "report.json"])
     {
         assert!(files.contains_key(*name), "{name} missing");
     }
@@ -90,7 +90,10 @@ fn cylinder_run_writes_every_output_and_they_read_back() {
     assert!(mesh.face_label.contains(&Label::Insertion));
     let field = read_field_vtu(&out.join("field.vtu")).unwrap();
     assert_eq!(field.potential.len(), report.mesh.nodes);
-    assert!(field.potential.iter().all(|&u| (-1e-9..=1.0 + 1e-9).contains(&u)));
+    assert!(field
+        .potential
+        .iter()
+        .all(|&u| (-1e-9..=1.0 + 1e-9).contains(&u)));
     assert!(report.solve.residual < 1e-6);
 
     // Every fascicle reaches the insertion and is about 100 mm long.
@@ -104,7 +107,14 @@ fn cylinder_run_writes_every_output_and_they_read_back() {
 
     // report.json carries the keys DESIGN.md promises.
     let json: serde_json::Value = serde_json::from_slice(&files["report.json"]).unwrap();
-    for key in ["input", "surface", "mesh", "solve", "fascicles", "timings_s"] {
+    for key in [
+        "input",
+        "surface",
+        "mesh",
+        "solve",
+        "fascicles",
+        "timings_s",
+    ] {
         assert!(json.get(key).is_some(), "report.json lacks {key}");
     }
     assert_eq!(json["mesh"]["tets"], report.mesh.tets);
@@ -154,12 +164,18 @@ fn outputs_are_byte_identical_for_one_and_two_threads() {
         folders.push(folder_bytes(&out));
     }
     let [one, two] = [&folders[0], &folders[1]];
-    assert_eq!(one.keys().collect::<Vec<_>>(), two.keys().collect::<Vec<_>>());
+    assert_eq!(
+        one.keys().collect::<Vec<_>>(),
+        two.keys().collect::<Vec<_>>()
+    );
     for (name, bytes) in one {
         if name == "report.json" {
             assert_eq!(without_timings(bytes), without_timings(&two[name]));
         } else {
-            assert!(bytes == &two[name], "{name} differs between 1 and 2 threads");
+            assert!(
+                bytes == &two[name],
+                "{name} differs between 1 and 2 threads"
+            );
         }
     }
 }
@@ -197,7 +213,12 @@ fn cuts_become_attachments_and_the_printing_set_is_closed() {
     let length = report.fascicles.length_mm.unwrap();
     assert!((length.mean - 80.0).abs() < 1.0, "{length:?}");
     let print = report.print.unwrap();
-    for half in ["muscle_a.stl", "muscle_b.stl", "fibers_a.stl", "fibers_b.stl"] {
+    for half in [
+        "muscle_a.stl",
+        "muscle_b.stl",
+        "fibers_a.stl",
+        "fibers_b.stl",
+    ] {
         let mesh = read_surface(&out.join("print").join(half)).unwrap();
         let check = inspect(&mesh, &Silent).unwrap();
         assert!(check.watertight, "{half} is not watertight");

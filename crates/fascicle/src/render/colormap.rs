@@ -288,7 +288,8 @@ impl ColorScale {
         }
     }
 
-    /// The scale spanning the finite values of `values` (`[0, 1]` for none).
+    /// The scale spanning the finite values of `values` (`[0, 1]` for none); an end within
+    /// 0.1% of the span from zero is zero (a solver's round-off, not a value to label).
     pub fn spanning(values: impl IntoIterator<Item = f64>) -> Self {
         let (lo, hi) = values
             .into_iter()
@@ -297,10 +298,10 @@ impl ColorScale {
                 (a.min(v), b.max(v))
             });
         if lo > hi {
-            ColorScale::new(0.0, 1.0)
-        } else {
-            ColorScale::new(lo, hi)
+            return ColorScale::new(0.0, 1.0);
         }
+        let snap = |v: f64| if v.abs() <= 1e-3 * (hi - lo) { 0.0 } else { v };
+        ColorScale::new(snap(lo), snap(hi))
     }
 
     /// The table index of `value` (clamped; NaN maps to entry 0).
@@ -359,6 +360,10 @@ mod tests {
         assert_eq!(
             ColorScale::spanning([f64::NAN, 3.0, 1.0]),
             ColorScale::new(1.0, 3.0)
+        );
+        assert_eq!(
+            ColorScale::spanning([-2e-5, 0.5, 1.0]),
+            ColorScale::new(0.0, 1.0)
         );
         assert_eq!(distance_to_colormap(VIRIDIS[77]), 0);
         assert!(distance_to_colormap([255, 0, 0]) > 1000);

@@ -261,6 +261,10 @@ pub struct Integrator<'a> {
     /// The one potential of every node of the origin and of the insertion faces, when each
     /// attachment has one (Dirichlet conditions): `[origin, insertion]`.
     attachment_levels: [Option<f64>; 2],
+    /// The origin and insertion faces with a BVH each, to land lines that stop next to them.
+    landings: [Landing; 2],
+    /// Largest minus smallest finite potential.
+    potential_span: f64,
     locator: &'a Locator<'a>,
     control: StepControl,
     /// Gradients at most this long count as a vanished field.
@@ -332,10 +336,21 @@ impl<'a> Integrator<'a> {
         };
         let attachment_levels = [Label::Origin, Label::Insertion]
             .map(|label| attachment_level(&field.mesh, &field.potential, label));
+        let landings =
+            [Label::Origin, Label::Insertion].map(|label| Landing::new(&field.mesh, label));
+        let (lo, hi) = field
+            .potential
+            .iter()
+            .filter(|u| u.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &u| {
+                (lo.min(u), hi.max(u))
+            });
         Ok(Integrator {
             field,
             gradient,
             attachment_levels,
+            landings,
+            potential_span: (hi - lo).max(0.0),
             locator,
             control,
             gradient_floor: largest * 1e-10,
@@ -560,7 +575,62 @@ impl<'a> Integrator<'a> {
     /// Integrates the streamline from `start` (inside tet `start_tet`) in direction `dir`
     /// (see the module documentation). The first point is `start`; the last is on the target
     /// attachment for [`Termination::ReachedInsertion`], otherwise where the line stopped.
+    ///
+    /// A line that stops short (stalled, too long or out through the free surface) within
+    /// [`LANDING_EDGES`] mean edges of the target attachment is ended on the attachment's
+    /// closest point: the lattice mesher rounds the rim of a cap, and near a rim the discrete
+    /// field can turn into the wall for the last fraction of a cell, where the exact field
+    /// ends on the attachment. A line is stopped for landing when it spends a window of
+    /// [`PROGRESS_WINDOW`] steps next to the target either within [`LANDING_POTENTIAL`] of its
+    /// potential or advancing less than a mean edge (crawling along the wall).
     pub fn trace(&self, start: DVec3, start_tet: u32, dir: Direction) -> Streamline {
+        let mut line = self.trace_unlanded(start, start_tet, dir);
+        if line.termination != Termination::ReachedInsertion {
+            self.land(&mut line, dir);
+        }
+        line
+    }
+
+    /// Ends `line` on the target attachment when it stopped next to it (see [`Self::trace`]).
+    fn land(&self, line: &mut Streamline, dir: Direction) {
+        let Some(&end) = line.points.last() else {
+            return;
+        };
+        let Some((q, level)) = self.landing_point(end, dir) else {
+            return;
+        };
+        if q != end {
+            line.points.push(q);
+            line.potential.push(level);
+        }
+        line.termination = Termination::ReachedInsertion;
+    }
+
+    /// Index of the target attachment of `dir` in `attachment_levels` and `landings`.
+    fn target_side(dir: Direction) -> usize {
+        match dir {
+            Direction::Downstream => 1,
+            Direction::Upstream => 0,
+        }
+    }
+
+    /// True when potential `u` is within [`LANDING_POTENTIAL`] of the target's level.
+    fn at_level(&self, u: f64, dir: Direction) -> bool {
+        self.attachment_levels[Self::target_side(dir)]
+            .is_some_and(|level| (u - level).abs() <= LANDING_POTENTIAL * self.potential_span)
+    }
+
+    /// The closest point of the target attachment to `p` and its potential, when the target
+    /// has a Dirichlet level and `p` lies within [`LANDING_EDGES`] mean edges of its faces.
+    fn landing_point(&self, p: DVec3, dir: Direction) -> Option<(DVec3, f64)> {
+        let side = Self::target_side(dir);
+        let level = self.attachment_levels[side]?;
+        let reach = LANDING_EDGES * self.locator.edge_length;
+        let q = self.landings[side].closest_within(p, reach)?;
+        Some((q, level))
+    }
+
+    fn trace_unlanded(&self, start: DVec3, start_tet: u32, dir: Direction) -> Streamline {
         let c = self.control;
         let sign = dir.sign();
         let mut stats = StepStats::default();
@@ -572,9 +642,27 @@ impl<'a> Integrator<'a> {
         let mut h = (0.5 * self.locator.edge_length).clamp(c.min_step, c.max_step);
         let mut attempts = 0usize;
         let mut idle = 0u32;
+        let mut checkpoint = f64::NAN;
+        let mut was_near = false;
+        let mut s_checkpoint = 0.0;
         loop {
             if s >= c.max_length || attempts >= c.max_steps {
                 return self.finish(out, x, tet, Termination::TooLong, stats);
+            }
+            if attempts % PROGRESS_WINDOW == 0 {
+                // The potential falls monotonically along a downstream line (rises upstream):
+                // a window of steps without progress is a line caught at the wall, and a whole
+                // window spent next to the target is one crawling along its rim.
+                let u = self.potential_at(x, tet);
+                let near = self.landing_point(x, dir).is_some();
+                let crawling = s - s_checkpoint < self.locator.edge_length;
+                if attempts > 0
+                    && (sign * (u - checkpoint) <= 1e-9 * self.potential_span
+                        || (near && was_near && (crawling || self.at_level(u, dir))))
+                {
+                    return self.finish(out, x, tet, Termination::Stalled, stats);
+                }
+                (checkpoint, s_checkpoint, was_near) = (u, s, near);
             }
             attempts += 1;
             let Some(trial) = self.step(x, tet, k1, h, sign) else {
@@ -739,4 +827,52 @@ fn attachment_level(mesh: &TetMesh, potential: &[f64], label: Label) -> Option<f
         }
     }
     level
+}
+
+/// A line may be landed on its target when its potential is within this fraction of the
+/// potential span of the target's level (see [`Integrator::trace`]).
+pub const LANDING_POTENTIAL: f64 = 0.02;
+/// ... and within this many mean edge lengths of the target faces.
+pub const LANDING_EDGES: f64 = 1.5;
+/// Step attempts between checks that a line still makes progress in potential.
+pub const PROGRESS_WINDOW: usize = 64;
+
+/// The boundary faces of one attachment with a BVH, for closest points.
+#[derive(Debug, Clone, Default)]
+struct Landing {
+    corners: Vec<[DVec3; 3]>,
+    bvh: crate::geom::Bvh,
+}
+
+impl Landing {
+    fn new(mesh: &TetMesh, label: Label) -> Self {
+        let n = mesh.nodes.len();
+        let corners: Vec<[DVec3; 3]> = mesh
+            .faces
+            .iter()
+            .zip(&mesh.face_label)
+            .filter(|(f, &l)| l == label && f.iter().all(|&v| (v as usize) < n))
+            .map(|(f, _)| f.map(|v| mesh.nodes[v as usize]))
+            .collect();
+        let boxes: Vec<crate::geom::Aabb> = corners
+            .iter()
+            .map(|c| crate::geom::Aabb::from_points(c.as_slice()))
+            .collect();
+        Landing {
+            bvh: crate::geom::Bvh::build(&boxes),
+            corners,
+        }
+    }
+
+    /// The closest point of the faces to `p` within `reach`.
+    fn closest_within(&self, p: DVec3, reach: f64) -> Option<DVec3> {
+        let closest = |t: u32| {
+            let [a, b, c] = self.corners[t as usize];
+            crate::geom::triangle::closest_point(p, a, b, c).0
+        };
+        let (t, _) = self
+            .bvh
+            .nearest(p, reach * reach, |t| closest(t).distance_squared(p))?;
+        Some(closest(t))
+    }
 }

@@ -115,7 +115,7 @@ impl Default for TraceOptions {
             max_length_mm: None,
             max_steps: 100_000,
             max_slide_angle_deg: 60.0,
-            tangential_boundary: true,
+            tangential_boundary: false,
             random_seed: 0,
             memory_limit_bytes: 4 << 30,
         }

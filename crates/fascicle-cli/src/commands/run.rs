@@ -1,0 +1,264 @@
+//! `fascicle run (SURFACE | --phantom NAME) -o OUTDIR`: the whole chain, every output.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Result};
+use clap::Args;
+use fascicle::pipeline::{
+    default_print_tubes, default_tubes, parse_memory, run, InputInfo, RunConfig, RunReport,
+};
+use fascicle::surface::io::detect_format;
+use fascicle::surface::phantom::{phantom, PhantomKind, PhantomOptions, DEFAULT_RESOLUTION};
+use fascicle::TriMesh;
+
+use super::mesh::MeshSizeArgs;
+use super::render::RenderArgs;
+use super::repair::RepairArgs;
+use super::solve::SolveArgs;
+use super::trace::{metrics_table, TraceArgs};
+use super::tubes::TubeArgs;
+use super::{AttachArgs, Context};
+
+/// Arguments of `fascicle run`.
+#[derive(Debug, Args)]
+#[command(after_help = "\
+The chain: repair the surface (weld, clean, orient, fill holes), apply --cut planes, find the
+attachments (--origin/--insertion, default auto), fill the muscle with tetrahedra, solve
+Laplace's equation (potential 1 on the origin, 0 on the insertion), trace the fascicles from
+the origin to the insertion, measure them, and write every output into OUTDIR:
+
+  surface.stl       the prepared, closed surface
+  mesh.msh          tets, Gmsh MSH 4.1, physical groups Body, Origin, Insertion, Surface
+  field.vtu         potential and gradient per node, fiber direction and quality per tet
+  potential.pos     Gmsh view of the potential on the surface (--pos-volume: every tet)
+  streamlines.geo   one Gmsh curve per fascicle
+  streamlines.pos   Gmsh view of the fascicles coloured by the potential
+  fascicles.vtp     polylines for ParaView: potential, arc_length; length, termination
+  fascicles.csv     fascicle,point,x,y,z,potential,arc_length
+  fibers.stl        closed tubes around up to 100 fascicles (--max-fibers, --no-tubes)
+  render.png        a picture of the surface and the fascicles (--no-render)
+  fibers.glb        surface and fascicles for any glTF viewer or Blender (--no-glb)
+  print/            with --print: muscle and fiber halves and a two-material 3MF
+  report.json       parameters, counts, quality, residual, metrics, seconds per stage
+
+OUTDIR appears complete or not at all: an existing OUTDIR is replaced only with --force, and
+only once the new results are complete.
+
+Examples:
+  fascicle run --phantom biceps -o out
+  fascicle run scan.stl --origin top --insertion bottom --seeds 2000 -o out
+  fascicle run scan.stl --cut 'z<=240' --origin cut:1 --insertion bottom -o out
+  fascicle run biceps.obj --resolution 40 --refine 1 --print -o fine")]
+pub struct RunArgs {
+    /// The muscle surface (STL, OBJ, PLY, VTK or VTP); or use --phantom.
+    #[arg(value_name = "SURFACE", required_unless_present = "phantom")]
+    pub input: Option<PathBuf>,
+    /// Use a built-in phantom muscle instead of a file: cylinder, spindle, lbend, biceps,
+    /// bipennate or fan.
+    #[arg(long, value_name = "NAME", conflicts_with = "input")]
+    pub phantom: Option<String>,
+    /// Tessellation density of the phantom surface.
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_RESOLUTION, requires = "phantom")]
+    pub phantom_resolution: usize,
+    /// Multiply the input's coordinates by this factor (e.g. 1000 for a file in metres).
+    #[arg(long, value_name = "FACTOR")]
+    pub scale: Option<f64>,
+    /// The output folder.
+    #[arg(short, long, value_name = "OUTDIR")]
+    pub output: PathBuf,
+    #[command(flatten)]
+    pub repair: RepairArgs,
+    /// Take the surface as it is (no welding, hole filling or orientation).
+    #[arg(long)]
+    pub no_repair: bool,
+    #[command(flatten)]
+    pub attach: AttachArgs,
+    #[command(flatten)]
+    pub size: MeshSizeArgs,
+    #[command(flatten)]
+    pub solve: SolveArgs,
+    #[command(flatten)]
+    pub trace: TraceArgs,
+    #[command(flatten)]
+    pub tubes: TubeArgs,
+    #[command(flatten)]
+    pub render: RenderArgs,
+    /// Write mesh.msh in binary.
+    #[arg(long)]
+    pub binary: bool,
+    /// Write potential.pos over every tet instead of the boundary (large).
+    #[arg(long)]
+    pub pos_volume: bool,
+    /// Do not write fibers.stl.
+    #[arg(long)]
+    pub no_tubes: bool,
+    /// Do not write render.png.
+    #[arg(long)]
+    pub no_render: bool,
+    /// Do not write fibers.glb.
+    #[arg(long)]
+    pub no_glb: bool,
+    /// Also write the printing set into OUTDIR/print (49 fitted fibers, halves, 3MF).
+    #[arg(long)]
+    pub print: bool,
+    /// Memory the run may use (e.g. 8G); larger meshes or seed counts are refused up front.
+    /// Default: three quarters of the physical memory.
+    #[arg(long, value_name = "SIZE")]
+    pub max_memory: Option<String>,
+}
+
+impl RunArgs {
+    /// The library's configuration.
+    pub fn config(&self) -> Result<RunConfig> {
+        let (repair, cuts) = self.repair.options()?;
+        let (origin, insertion) = self.attach.specs()?;
+        let mut tubes = self.tubes.options()?;
+        if self.tubes.max_fibers.is_none() {
+            tubes.max_fibers = default_tubes().max_fibers;
+        }
+        let mut config = RunConfig {
+            repair: (!self.no_repair).then_some(repair),
+            cuts,
+            origin,
+            insertion,
+            mesh: self.size.options()?,
+            solve: self.solve.options()?,
+            trace: self.trace.options()?,
+            ..RunConfig::default()
+        };
+        config.outputs.binary_msh = self.binary;
+        config.outputs.potential_pos_volume = self.pos_volume;
+        config.outputs.tubes = (!self.no_tubes).then_some(tubes);
+        config.outputs.render = if self.no_render {
+            None
+        } else {
+            Some(self.render.options()?)
+        };
+        config.outputs.glb = !self.no_glb;
+        config.outputs.print = self.print.then(default_print_tubes);
+        if let Some(m) = &self.max_memory {
+            config.max_memory_bytes = parse_memory(m).ok_or_else(|| {
+                anyhow::anyhow!("--max-memory {m:?}: expected a size such as 8G, 512M or 1000000")
+            })?;
+        }
+        Ok(config)
+    }
+
+    /// The input surface and what it is.
+    fn input(&self) -> Result<(TriMesh, InputInfo)> {
+        let (mut mesh, source, format) = match (&self.phantom, &self.input) {
+            (Some(name), _) => {
+                let kind: PhantomKind = name.parse()?;
+                let options = PhantomOptions {
+                    resolution: self.phantom_resolution,
+                    ..PhantomOptions::default()
+                };
+                (
+                    phantom(kind, &options)?,
+                    format!("phantom:{}", kind.name()),
+                    "phantom".to_string(),
+                )
+            }
+            (None, Some(path)) => {
+                let bytes = fascicle::io::read_file(path)?;
+                let format = detect_format(&bytes, path)?;
+                let mesh = fascicle::surface::io::read_surface_bytes(&bytes, path)?;
+                (mesh, path.display().to_string(), format!("{format:?}"))
+            }
+            (None, None) => bail!("give a SURFACE file or --phantom NAME"),
+        };
+        let scale = self.scale.unwrap_or(1.0);
+        if !(scale.is_finite() && scale > 0.0) {
+            bail!("--scale must be a positive number, not {scale}");
+        }
+        if scale != 1.0 {
+            mesh.scale(scale);
+        }
+        let info = InputInfo {
+            source,
+            format,
+            vertices: mesh.vertices.len(),
+            triangles: mesh.len(),
+            scale,
+        };
+        Ok((mesh, info))
+    }
+}
+
+/// Runs `fascicle run`.
+pub fn run_command(args: RunArgs, ctx: &Context) -> Result<()> {
+    let config = args.config()?;
+    if args.output.exists() && !ctx.force {
+        bail!(
+            "{} already exists; use --force to replace it (it is kept until the new results are complete)",
+            args.output.display()
+        );
+    }
+    let (surface, info) = args.input()?;
+    let (report, target) = run(
+        &surface,
+        info,
+        &config,
+        &args.output,
+        ctx.force,
+        &ctx.progress,
+    )?;
+    ctx.finish_progress();
+    ctx.warn(&report.warnings);
+    ctx.print_summary(&report, || summary_text(&report, &target, ctx.verbose > 0))
+}
+
+fn summary_text(r: &RunReport, target: &std::path::Path, verbose: bool) -> String {
+    let s = &r.surface;
+    let m = &r.mesh;
+    let mut out = format!(
+        "{} -> {}\n\
+         surface   {} triangles, {} holes filled, {}watertight, volume {:.1}\n\
+         attach    origin {} faces ({:.1} mm²), insertion {} faces ({:.1} mm²)\n\
+         mesh      {} nodes, {} tets, dihedral {:.1}-{:.1} deg, volume {:+.2}% vs surface\n\
+         solve     {} in {} iterations, residual {:.1e}\n\
+         fascicles\n{}",
+        r.input.source,
+        target.display(),
+        s.triangles,
+        s.holes_filled,
+        if s.watertight { "" } else { "NOT " },
+        s.volume,
+        r.attach.origin_faces,
+        r.attach.origin_area,
+        r.attach.insertion_faces,
+        r.attach.insertion_area,
+        m.nodes,
+        m.tets,
+        m.min_dihedral_deg,
+        m.max_dihedral_deg,
+        100.0 * (m.volume - m.surface_volume) / m.surface_volume.abs().max(f64::MIN_POSITIVE),
+        r.solve.solver,
+        r.solve.iterations,
+        r.solve.residual,
+        metrics_table(&r.fascicles),
+    );
+    if let Some(t) = &r.tubes {
+        out.push_str(&format!(
+            "tubes     {} tubes of radius {:.2} in fibers.stl\n",
+            t.tubes, t.radius.max
+        ));
+    }
+    let total: f64 = r
+        .timings_s
+        .iter()
+        .filter(|(k, _)| !k.starts_with("write:"))
+        .map(|(_, v)| v)
+        .sum();
+    out.push_str(&format!(
+        "time      {total:.2} s ({})\n",
+        r.timings_s
+            .iter()
+            .filter(|(k, _)| verbose || !k.starts_with("write:"))
+            .map(|(k, v)| format!("{k} {v:.2}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
+    out.push_str(&format!("outputs   {}\n", r.outputs.join(" ")));
+    out
+}

@@ -1,0 +1,303 @@
+//! `fascicle run`: the whole chain, determinism across thread counts, and hostile inputs.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::fs;
+use std::path::Path;
+
+use common::{fascicle, ok};
+
+/// Small and quick: a coarse lattice and few fascicles.
+const SMALL: [&str; 8] = [
+    "--resolution",
+    "12",
+    "--seeds",
+    "40",
+    "--size",
+    "200x150",
+    "--max-fibers",
+    "10",
+];
+
+fn run_args<'a>(extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec!["run"];
+    args.extend_from_slice(&SMALL);
+    args.extend_from_slice(extra);
+    args
+}
+
+/// Every file under `dir` (relative path -> bytes).
+fn folder(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in fs::read_dir(&d).unwrap() {
+            let p = entry.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else {
+                let name = p.strip_prefix(dir).unwrap().display().to_string();
+                out.insert(name, fs::read(&p).unwrap());
+            }
+        }
+    }
+    out
+}
+
+/// report.json without its timings (keys `timings_s` and `*seconds`).
+fn report_without_timings(bytes: &[u8]) -> serde_json::Value {
+    fn strip(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Object(m) => {
+                m.retain(|k, _| k != "timings_s" && !k.ends_with("seconds"));
+                m.values_mut().for_each(strip);
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(strip),
+            _ => {}
+        }
+    }
+    let mut v: serde_json::Value = serde_json::from_slice(bytes).unwrap();
+    strip(&mut v);
+    v
+}
+
+#[test]
+fn run_on_a_phantom_writes_every_output_and_a_consistent_report() {
+    let tmp = tempfile::tempdir().unwrap();
+    let r = ok(
+        tmp.path(),
+        // The heads are thin: 30 cells along the muscle (the default is about 80).
+        &run_args(&[
+            "--phantom",
+            "biceps",
+            "--resolution",
+            "30",
+            "--json",
+            "-o",
+            "out",
+        ]),
+    );
+    let json = r.json();
+    let files = folder(&tmp.path().join("out"));
+    let listed: Vec<String> = json["outputs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(
+        files.keys().cloned().collect::<Vec<_>>().len(),
+        listed.len()
+    );
+    for name in [
+        "surface.stl",
+        "mesh.msh",
+        "field.vtu",
+        "potential.pos",
+        "streamlines.geo",
+        "streamlines.pos",
+        "fascicles.vtp",
+        "fascicles.csv",
+        "fibers.stl",
+        "render.png",
+        "fibers.glb",
+        "report.json",
+    ] {
+        assert!(files.contains_key(name), "{name} missing");
+        assert!(listed.iter().any(|l| l == name), "{name} not listed");
+    }
+    // The summary on stdout is report.json.
+    let report: serde_json::Value = serde_json::from_slice(&files["report.json"]).unwrap();
+    assert_eq!(report["mesh"]["tets"], json["mesh"]["tets"]);
+    // Both heads of the biceps are origin; (nearly) every fascicle reaches the insertion.
+    let seeded = report["fascicles"]["seeded"].as_u64().unwrap();
+    let reached = report["fascicles"]["reached_insertion"].as_u64().unwrap();
+    assert_eq!(seeded, 40);
+    assert!(reached * 100 >= 99 * seeded, "{reached} of {seeded}");
+    let mean = report["fascicles"]["length_mm"]["mean"].as_f64().unwrap();
+    assert!((200.0..300.0).contains(&mean), "mean length {mean}");
+    // The CSV has one row per point of the VTP's lines, 40 fascicles.
+    let csv = String::from_utf8(files["fascicles.csv"].clone()).unwrap();
+    let ids: std::collections::BTreeSet<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap())
+        .collect();
+    assert_eq!(ids.len(), 40);
+    assert_eq!(
+        csv.lines().next().unwrap(),
+        "fascicle,point,x,y,z,potential,arc_length"
+    );
+    // The geo file has a curve per fascicle.
+    let geo = String::from_utf8(files["streamlines.geo"].clone()).unwrap();
+    assert_eq!(geo.matches("Spline(").count(), 40);
+    // The picture has the requested size.
+    let png = image::load_from_memory(&files["render.png"]).unwrap();
+    assert_eq!((png.width(), png.height()), (200, 150));
+}
+
+#[test]
+fn run_is_byte_identical_for_one_and_two_threads_on_two_phantoms() {
+    let tmp = tempfile::tempdir().unwrap();
+    for name in ["spindle", "fan"] {
+        let mut outputs = Vec::new();
+        for threads in ["1", "2"] {
+            let out = format!("{name}-{threads}");
+            ok(
+                tmp.path(),
+                &run_args(&["--phantom", name, "--threads", threads, "-q", "-o", &out]),
+            );
+            outputs.push(folder(&tmp.path().join(out)));
+        }
+        assert_eq!(
+            outputs[0].keys().collect::<Vec<_>>(),
+            outputs[1].keys().collect::<Vec<_>>()
+        );
+        for (file, bytes) in &outputs[0] {
+            if file == "report.json" {
+                assert_eq!(
+                    report_without_timings(bytes),
+                    report_without_timings(&outputs[1][file]),
+                    "{name}: report.json differs"
+                );
+            } else {
+                assert!(
+                    bytes == &outputs[1][file],
+                    "{name}: {file} differs between 1 and 2 threads"
+                );
+            }
+        }
+    }
+}
+
+/// Writes the hostile input files of the table into `dir`.
+fn hostile_files(dir: &Path) -> Vec<(&'static str, Vec<u8>)> {
+    let mut truncated_stl = vec![0u8; 80];
+    truncated_stl.extend_from_slice(&1000u32.to_le_bytes());
+    truncated_stl.extend_from_slice(&[0u8; 100]);
+    let mut nan_stl = vec![0u8; 80];
+    nan_stl.extend_from_slice(&1u32.to_le_bytes());
+    for _ in 0..12 {
+        nan_stl.extend_from_slice(&f32::NAN.to_le_bytes());
+    }
+    nan_stl.extend_from_slice(&[0, 0]);
+    let garbage: Vec<u8> = (0..4096u32)
+        .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8)
+        .collect();
+    let files = vec![
+        ("empty.stl", Vec::new()),
+        ("truncated.stl", truncated_stl),
+        ("nan.stl", nan_stl),
+        ("garbage.ply", garbage.clone()),
+        ("garbage.obj", garbage),
+        (
+            "bad_index.obj",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n".to_vec(),
+        ),
+        (
+            "truncated.ply",
+            b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n\x00\x00".to_vec(),
+        ),
+        (
+            "bad.vtk",
+            b"# vtk DataFile Version 3.0\nx\nASCII\nDATASET POLYDATA\nPOINTS 3 float\n0 0 0 1 0\n".to_vec(),
+        ),
+        (
+            "bad.vtp",
+            b"<?xml version=\"1.0\"?><VTKFile type=\"PolyData\"><PolyData><Piece NumberOfPoints=\"3\" NumberOfPolys=\"1\"><Points><DataArray type=\"Float32\" NumberOfComponents=\"3\" format=\"ascii\">0 0 0</DataArray>".to_vec(),
+        ),
+        (
+            "one_triangle.stl",
+            b"solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n".to_vec(),
+        ),
+    ];
+    for (name, bytes) in &files {
+        fs::write(dir.join(name), bytes).unwrap();
+    }
+    files
+}
+
+#[test]
+fn hostile_inputs_exit_1_with_a_message_and_leave_a_good_outdir_untouched() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    ok(
+        dir,
+        &run_args(&["--phantom", "cylinder", "-q", "-o", "good"]),
+    );
+    let good = folder(&dir.join("good"));
+    ok(dir, &["phantom", "cylinder", "-o", "cyl.stl"]);
+    hostile_files(dir);
+    fs::write(dir.join("a_file"), b"not a folder").unwrap();
+
+    let mut cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["empty.stl"], "empty.stl"),
+        (vec!["truncated.stl"], "truncated.stl"),
+        (vec!["nan.stl"], "nan.stl"),
+        (vec!["garbage.ply"], "garbage.ply"),
+        (vec!["garbage.obj"], "garbage.obj"),
+        (vec!["bad_index.obj"], "bad_index.obj"),
+        (vec!["truncated.ply"], "truncated.ply"),
+        (vec!["bad.vtk"], "bad.vtk"),
+        (vec!["bad.vtp"], "bad.vtp"),
+        (vec!["one_triangle.stl"], ""),
+        (vec!["missing.stl"], "missing.stl"),
+        // No attachment where asked.
+        (vec!["cyl.stl", "--origin", "group:tendon"], "tendon"),
+        (vec!["cyl.stl", "--origin", "plane:z>=1000"], "plane"),
+        // Origin and insertion the same faces.
+        (
+            vec!["cyl.stl", "--origin", "top", "--insertion", "top"],
+            "overlap",
+        ),
+        // An absurd resolution: refused up front with the estimate.
+        (vec!["cyl.stl", "--resolution", "100000"], "tets"),
+        (vec!["cyl.stl", "--max-memory", "1M"], "tets"),
+        (vec!["cyl.stl", "--seeds", "1000000000"], "seeds"),
+    ];
+    for (args, needle) in cases.drain(..) {
+        let mut full = vec!["run"];
+        full.extend_from_slice(&args);
+        full.extend_from_slice(&["--force", "-o", "good"]);
+        let r = fascicle(dir, &full);
+        assert_eq!(r.code, 1, "{args:?} exited {}: {}", r.code, r.stderr);
+        assert!(r.stderr.starts_with("error: "), "{args:?}: {}", r.stderr);
+        assert!(
+            r.stderr.to_lowercase().contains(&needle.to_lowercase()),
+            "{args:?}: message lacks {needle:?}: {}",
+            r.stderr
+        );
+        assert!(!r.stderr.contains("panicked"), "{args:?}: {}", r.stderr);
+        assert_eq!(folder(&dir.join("good")), good, "{args:?} touched good/");
+    }
+
+    // An output path that is a file, and an existing folder without --force.
+    let r = fascicle(dir, &run_args(&["cyl.stl", "-o", "a_file"]));
+    assert_eq!(r.code, 1, "{}", r.stderr);
+    assert!(r.stderr.contains("a_file"), "{}", r.stderr);
+    let r = fascicle(dir, &run_args(&["cyl.stl", "-o", "good"]));
+    assert_eq!(r.code, 1);
+    assert!(r.stderr.contains("--force"), "{}", r.stderr);
+    assert_eq!(folder(&dir.join("good")), good);
+
+    // A read-only parent folder (skipped when running as root, which ignores permissions).
+    let locked = dir.join("locked");
+    fs::create_dir(&locked).unwrap();
+    let mut perms = fs::metadata(&locked).unwrap().permissions();
+    std::os::unix::fs::PermissionsExt::set_mode(&mut perms, 0o555);
+    fs::set_permissions(&locked, perms).unwrap();
+    if fs::write(locked.join("probe"), b"x").is_err() {
+        let r = fascicle(dir, &run_args(&["cyl.stl", "-o", "locked/out"]));
+        assert_eq!(r.code, 1, "{}", r.stderr);
+        assert!(r.stderr.contains("locked"), "{}", r.stderr);
+    } else {
+        eprintln!("skipping the read-only folder case: permissions are not enforced (root)");
+    }
+    // Usage errors exit 2.
+    assert_eq!(fascicle(dir, &["run", "-o", "x"]).code, 2);
+    assert_eq!(
+        fascicle(dir, &["run", "--phantom", "blob", "-o", "x"]).code,
+        1
+    );
+}
