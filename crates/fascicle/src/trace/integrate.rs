@@ -1,7 +1,7 @@
 //! Integration of one streamline of the fiber field, from a start point to the target
 //! attachment.
 //!
-//! The fiber direction is the continuous recovered nodal gradient `g` (by default made
+//! The fiber direction is the continuous recovered nodal gradient `g` (optionally made
 //! tangent to the free surface at its nodes, [`super::boundary_gradient`]) interpolated
 //! barycentrically in the containing tet, normalised: `dx/ds = ∓g/|g|` (minus downstream,
 //! towards the insertion; plus upstream, towards the origin), so the parameter `s` is arc

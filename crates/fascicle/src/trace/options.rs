@@ -94,6 +94,7 @@ pub struct TraceOptions {
     /// along it rather than leaving the volume.
     pub max_slide_angle_deg: f64,
     /// Remove the normal part of the recovered gradient at the free surface before tracing
+    /// (off by default: the landing of lines that stop next to the target handles the walls)
     /// (the zero-flux condition the exact field satisfies; see
     /// [`super::boundary_gradient`]).
     pub tangential_boundary: bool,
