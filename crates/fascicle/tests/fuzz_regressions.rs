@@ -62,3 +62,25 @@ fn vtk_xml_corpus_replays_without_panics() {
         }
     }
 }
+
+#[test]
+fn msh_corpus_replays_without_panics() {
+    let files = inputs("msh");
+    assert!(!files.is_empty(), "the msh corpus is missing");
+    let mut accepted = 0;
+    for f in &files {
+        let data = fs::read(f).unwrap();
+        if let Ok((mesh, _)) = fascicle::volume::msh::read_msh(&data) {
+            assert!(
+                mesh.validate().is_ok(),
+                "{} gave an invalid mesh",
+                f.display()
+            );
+            accepted += 1;
+        }
+    }
+    assert!(
+        accepted > 0,
+        "no msh corpus file parses: the seeds are lost"
+    );
+}

@@ -94,9 +94,9 @@ pub struct TraceOptions {
     /// along it rather than leaving the volume.
     pub max_slide_angle_deg: f64,
     /// Remove the normal part of the recovered gradient at the free surface before tracing
-    /// (off by default: the landing of lines that stop next to the target handles the walls)
     /// (the zero-flux condition the exact field satisfies; see
-    /// [`super::boundary_gradient`]).
+    /// [`super::boundary_gradient`]). Off by default: lines that stop at a wall next to the
+    /// target are landed on it instead (see [`super::integrate::Integrator::trace`]).
     pub tangential_boundary: bool,
     /// Seed of the deterministic jitter of the seeding.
     pub random_seed: u64,
