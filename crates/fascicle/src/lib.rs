@@ -15,6 +15,7 @@ pub mod geom;
 pub mod io;
 pub mod pipeline;
 pub mod progress;
+pub mod random;
 pub mod render;
 pub mod surface;
 #[cfg(test)]

@@ -433,7 +433,7 @@ mod tests {
     }
 
     fn points(n: usize) -> Vec<DVec3> {
-        let mut g = super::super::random::SplitMix64::new(5);
+        let mut g = crate::random::SplitMix64::new(5);
         (0..n)
             .map(|_| DVec3::new(g.next_open01(), g.next_open01(), g.next_open01()))
             .collect()

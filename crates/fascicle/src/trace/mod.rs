@@ -3,7 +3,7 @@
 //! [`trace`] is the stage: a [`Field`](crate::Field) in, [`Fascicles`] and a [`TraceReport`]
 //! out; [`fascicle_metrics`] measures the result. One concept per file: `seeding` (where lines
 //! start), `locate` (which tet holds a point), `integrate` (one streamline), `tracer` (the
-//! stage), `metrics`; `random`, `hilbert` and `stratified` are the sampling helpers and
+//! stage), `metrics`; `hilbert` and `stratified` (with `crate::random`) are the sampling helpers and
 //! `analytic` holds reference fields with known fascicles.
 
 pub mod analytic;
@@ -13,7 +13,7 @@ pub mod integrate;
 pub mod locate;
 pub mod metrics;
 pub mod options;
-pub mod random;
+
 pub mod seeding;
 pub mod stratified;
 pub mod tracer;

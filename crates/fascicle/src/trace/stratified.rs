@@ -13,7 +13,7 @@
 
 use glam::DVec3;
 
-use super::random::{hashed_open01, kronecker};
+use crate::random::{hashed_open01, kronecker};
 
 /// One sample of a stratified allocation.
 #[derive(Debug, Clone, Copy, PartialEq)]

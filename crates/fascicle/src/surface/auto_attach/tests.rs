@@ -4,8 +4,8 @@
 use glam::{DQuat, DVec3};
 
 use super::*;
+use crate::random::SplitMix64;
 use crate::surface::attach::{label_surface, label_surface_with, AttachOptions, AttachmentSpec};
-use crate::surface::phantom::rng::SplitMix64;
 use crate::surface::phantom::{
     phantom, PhantomKind, PhantomOptions, INSERTION_GROUP, ORIGIN_GROUP,
 };

@@ -7,8 +7,8 @@
 use glam::DVec3;
 
 use super::group_of;
-use super::rng::SplitMix64;
 use crate::geom::triangle;
+use crate::random::SplitMix64;
 use crate::surface::{Label, TriMesh};
 
 /// Holes must keep at least this many edges between them and from the caps.

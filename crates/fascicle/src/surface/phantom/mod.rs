@@ -20,7 +20,7 @@
 //!
 //! Caps are filled by a constrained Delaunay triangulation ([`cap`]). The defects of real scans
 //! are then added on request ([`defects`]): holes, noise, an unwelded soup. All randomness comes
-//! from [`rng::SplitMix64`] seeded by [`PhantomOptions::seed`].
+//! from [`crate::random::SplitMix64`] seeded by [`PhantomOptions::seed`].
 
 pub mod biceps;
 pub mod bipennate;
@@ -32,7 +32,7 @@ pub mod fe_export;
 pub mod implicit;
 pub mod lbend;
 pub mod marching_tetrahedra;
-pub mod rng;
+
 pub mod spindle;
 pub mod tube;
 
@@ -253,7 +253,7 @@ pub fn phantom(kind: PhantomKind, options: &PhantomOptions) -> Result<TriMesh> {
         PhantomKind::Bipennate => bipennate::build(h)?,
         PhantomKind::Fan => fan::build(h)?,
     };
-    let mut rng = rng::SplitMix64::new(options.seed);
+    let mut rng = crate::random::SplitMix64::new(options.seed);
     if options.holes > 0 {
         defects::punch_holes(&mut mesh, options.holes, &mut rng).map_err(|e| {
             Error::input(format!(

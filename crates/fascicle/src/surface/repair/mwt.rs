@@ -255,7 +255,7 @@ mod tests {
     /// heptagons it finds the best of all 42 triangulations most of the time and is never far.
     #[test]
     fn dynamic_programme_is_mostly_optimal_and_always_near_the_best() {
-        let mut rng = crate::surface::phantom::rng::SplitMix64::new(7);
+        let mut rng = crate::random::SplitMix64::new(7);
         let mut optimal = 0;
         for _ in 0..20 {
             // A wavy heptagon with surface triangles leaning outward and down.

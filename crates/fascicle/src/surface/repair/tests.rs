@@ -4,11 +4,11 @@ use glam::DVec3;
 
 use super::*;
 use crate::progress::Silent;
+use crate::random::SplitMix64;
 use crate::surface::inspect::{inspect, InspectReport};
 use crate::surface::phantom::fe_export::{
     element_faces, fan_tetrahedra, voxel_tetrahedra, FaceExport,
 };
-use crate::surface::phantom::rng::SplitMix64;
 use crate::surface::phantom::{defects, phantom, PhantomKind, PhantomOptions};
 
 const RESOLUTION: usize = 8;
