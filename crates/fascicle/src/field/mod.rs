@@ -21,7 +21,7 @@ pub mod solver;
 pub mod vtu;
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
 
 pub use conductivity::RegionKey;
 pub use gradient::Recovery;

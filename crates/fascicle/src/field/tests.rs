@@ -84,7 +84,7 @@ pub(crate) fn jitter(m: &mut TetMesh, h: f64, amount: f64, seed: u64) {
     m.validate().unwrap();
 }
 
-const L: f64 = 2.0;
+pub(crate) const L: f64 = 2.0;
 
 fn caps(c: DVec3) -> Label {
     if c.z > L - 1e-9 {
@@ -102,7 +102,7 @@ fn z_box(n: usize) -> TetMesh {
 
 /// A cylinder of radius 1 and length L: a box mesh of [-1,1]^2 x [0,L] with its cross-section
 /// mapped radially from the square onto the disc.
-fn cylinder(n: usize) -> TetMesh {
+pub(crate) fn cylinder(n: usize) -> TetMesh {
     let m = box_mesh(
         DVec3::new(-1.0, -1.0, 0.0),
         DVec3::new(1.0, 1.0, L),

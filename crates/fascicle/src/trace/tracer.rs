@@ -373,6 +373,25 @@ mod tests {
     }
 
     #[test]
+    fn solved_cylinder_fascicles_are_straight_and_as_long_as_the_cylinder() {
+        // A mapped (surface-conforming) cylinder of radius 1 and length L with flat caps: the
+        // solved potential is linear in z, so every fascicle is a straight axial line.
+        use crate::field::solve::{solve, SolveOptions};
+        use crate::field::tests::{cylinder, L};
+        let options_solve = SolveOptions {
+            tolerance: 1e-13,
+            ..SolveOptions::default()
+        };
+        let (field, _) = solve(cylinder(6), &options_solve, &Silent).unwrap();
+        let (f, report) = trace(&field, &options(SeedingMethod::Area, 200), &Silent).unwrap();
+        assert_eq!(report.terminations.reached_insertion, 200, "{report:?}");
+        for l in &f.lines {
+            assert!(lateral_deviation(l) < 1e-6, "{}", lateral_deviation(l));
+            assert!((l.length() - L).abs() < 1e-6 * L, "{}", l.length());
+        }
+    }
+
+    #[test]
     fn box_fascicles_are_straight_and_as_long_as_the_box() {
         let field = linear_box(DVec3::new(20.0, 20.0, 100.0), [4, 4, 20]);
         let (f, report) = trace(&field, &options(SeedingMethod::Area, 300), &Silent).unwrap();
