@@ -228,3 +228,29 @@ fn cuts_become_attachments_and_the_printing_set_is_closed() {
     assert!((v.muscle_volume + v.fibers_volume - v.surface_volume).abs() < 0.01 * v.surface_volume);
     assert!(out.join("print/muscle_fibers.3mf").is_file());
 }
+
+#[test]
+fn phantom_fascicles_reach_the_insertion() {
+    // Issue 5's acceptance: spindle, lbend and fan 100%, the biceps (both heads origin) >= 99%.
+    for (kind, percent) in [
+        (PhantomKind::Spindle, 100),
+        (PhantomKind::Lbend, 100),
+        (PhantomKind::Fan, 100),
+        (PhantomKind::Biceps, 99),
+    ] {
+        let (surface, _) = input_of(kind, 16);
+        let mut config = RunConfig::default();
+        config.mesh.resolution = Some(40);
+        config.trace.seeds = 300;
+        let (labelled, _) = label_surface_with(&surface, &[], &[], &config.attach).unwrap();
+        let (tets, _) = mesh(&labelled, &config.mesh_options(), &Silent).unwrap();
+        let (field, _) = solve(tets, &config.solve, &Silent).unwrap();
+        let (_, report) = trace(&field, &config.trace_options(), &Silent).unwrap();
+        let reached = report.terminations.reached_insertion;
+        assert!(
+            reached * 100 >= percent * 300,
+            "{kind:?}: {reached} of 300 reached the insertion: {:?}",
+            report.terminations
+        );
+    }
+}
