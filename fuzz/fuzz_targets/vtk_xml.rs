@@ -12,5 +12,16 @@ fuzz_target!(|data: &[u8]| {
             let _ = d.polys.cell(i);
         }
         let _ = fascicle::io::vtk_xml::surface_from_polydata(&d);
+        // The readers of our own outputs on top of it: fascicles.vtp and field.vtu.
+        if let Ok(f) = fascicle::export::fascicles_vtp::fascicles_from_dataset(&d) {
+            for l in &f.lines {
+                assert_eq!(l.points.len(), l.potential.len());
+                assert_eq!(l.points.len(), l.arc_length.len());
+            }
+        }
+        if let Ok(field) = fascicle::field::vtu::field_from_dataset(&d) {
+            assert!(field.mesh.validate().is_ok(), "field.vtu reader returned an invalid mesh");
+            assert_eq!(field.potential.len(), field.mesh.nodes.len());
+        }
     }
 });

@@ -59,6 +59,16 @@ fn vtk_xml_corpus_replays_without_panics() {
                 let _ = d.cells.cell(i);
             }
             let _ = fascicle::io::vtk_xml::surface_from_polydata(&d);
+            if let Ok(fascicles) = fascicle::export::fascicles_vtp::fascicles_from_dataset(&d) {
+                for l in &fascicles.lines {
+                    assert_eq!(l.points.len(), l.potential.len(), "{}", f.display());
+                    assert_eq!(l.points.len(), l.arc_length.len(), "{}", f.display());
+                }
+            }
+            if let Ok(field) = fascicle::field::vtu::field_from_dataset(&d) {
+                assert!(field.mesh.validate().is_ok(), "{}", f.display());
+                assert_eq!(field.potential.len(), field.mesh.nodes.len());
+            }
         }
     }
 }
