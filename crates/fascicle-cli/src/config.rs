@@ -21,6 +21,16 @@ pub fn apply_config(cmd: &Command, args: Vec<OsString>) -> Result<Vec<OsString>>
     };
     let text = std::fs::read_to_string(&path)
         .with_context(|| format!("{}: cannot read the config file", path.display()))?;
+    apply_config_text(cmd, args, &path, &text)
+}
+
+/// [`apply_config`] with the config file's `text` (read from `path`, named in errors) given.
+pub fn apply_config_text(
+    cmd: &Command,
+    args: Vec<OsString>,
+    path: &Path,
+    text: &str,
+) -> Result<Vec<OsString>> {
     let table: toml::Table = text
         .parse()
         .map_err(|e| anyhow!("{}: invalid TOML: {e}", path.display()))?;
@@ -43,13 +53,13 @@ pub fn apply_config(cmd: &Command, args: Vec<OsString>) -> Result<Vec<OsString>>
         if let toml::Value::Table(section) = value {
             if key == sub.get_name() {
                 for (k, v) in section {
-                    push_option(sub, k, v, &given, &mut inserted, true, &path)?;
+                    push_option(sub, k, v, &given, &mut inserted, true, path)?;
                 }
             } else if cmd.find_subcommand(key).is_none() {
                 bail!("{}: [{key}] is not a fascicle subcommand", path.display());
             }
         } else {
-            push_option(sub, key, value, &given, &mut inserted, false, &path)?;
+            push_option(sub, key, value, &given, &mut inserted, false, path)?;
         }
     }
     let mut out = args[..=sub_index].to_vec();

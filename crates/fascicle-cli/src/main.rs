@@ -1,10 +1,7 @@
 //! The `fascicle` command-line tool: a thin layer over the library that owns flags, progress
 //! bars and printing. Exit codes: 0 ok, 1 the input could not be processed, 2 usage error.
 
-mod cli;
-mod commands;
-mod config;
-mod progress;
+use fascicle_cli::{cli, commands, config, progress};
 
 use std::process::ExitCode;
 
