@@ -23,7 +23,8 @@ fn config_corpus_replays_without_panics() {
     cmd.build();
     let mut applied = 0;
     for f in &files {
-        let Ok(text) = String::from_utf8(fs::read(f).unwrap()) else {
+        let bytes = fs::read(f).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
+        let Ok(text) = String::from_utf8(bytes) else {
             continue;
         };
         for sub in ["run", "mesh", "trace", "phantom"] {
