@@ -80,34 +80,53 @@ pub(crate) fn write_all(
     }
     if let Some(tube_options) = &options.tubes {
         check_cancelled(progress)?;
-        let (mesh, report) = timer.time("tubes", || {
-            tubes(
+        let made = timer.time("tubes", || {
+            optional(tubes(
                 results.fascicles,
                 Some(results.surface),
                 tube_options,
                 progress,
-            )
+            ))
         })?;
-        if mesh.is_empty() {
-            written.warnings.push((
-                "tubes".into(),
-                vec!["no fascicle could be made into a tube: fibers.stl not written".into()],
-            ));
-        } else {
-            write_surface(&dir.file("fibers.stl"), &mesh)?;
-            written.files.push("fibers.stl".into());
+        match made {
+            Ok((mesh, report)) => {
+                if mesh.is_empty() {
+                    written.warnings.push((
+                        "tubes".into(),
+                        vec![
+                            "no fascicle could be made into a tube: fibers.stl not written".into(),
+                        ],
+                    ));
+                } else {
+                    write_surface(&dir.file("fibers.stl"), &mesh)?;
+                    written.files.push("fibers.stl".into());
+                }
+                written
+                    .warnings
+                    .push(("tubes".into(), report.warnings.clone()));
+                written.tubes = Some(report);
+            }
+            Err(e) => written
+                .warnings
+                .push(("tubes".into(), vec![format!("fibers.stl not written: {e}")])),
         }
-        written
-            .warnings
-            .push(("tubes".into(), report.warnings.clone()));
-        written.tubes = Some(report);
     }
     if let Some(render_options) = &options.render {
         check_cancelled(progress)?;
-        timer.time("render", || {
-            render_picture(&dir.file("render.png"), results, render_options)
+        let drawn = timer.time("render", || {
+            optional(render_picture(
+                &dir.file("render.png"),
+                results,
+                render_options,
+            ))
         })?;
-        written.files.push("render.png".into());
+        match drawn {
+            Ok(()) => written.files.push("render.png".into()),
+            Err(e) => written.warnings.push((
+                "render".into(),
+                vec![format!("render.png not written: {e}")],
+            )),
+        }
     }
     if options.glb {
         check_cancelled(progress)?;
@@ -131,6 +150,15 @@ pub(crate) fn write_all(
         written.print = Some(summary);
     }
     Ok(written)
+}
+
+/// An optional output's result: cancellation and I/O errors stop the run; any other error
+/// (the input cannot be drawn or thickened) is returned to become a warning.
+fn optional<T>(result: Result<T>) -> Result<Result<T>> {
+    match result {
+        Err(e @ (Error::Cancelled | Error::Io { .. })) => Err(e),
+        other => Ok(other),
+    }
 }
 
 fn write_core_file(
