@@ -9,6 +9,7 @@ use fascicle::export::read_fascicles_vtp;
 use fascicle::geom::DVec3;
 use fascicle::render::{render, write_png, ColorBy, RenderOptions, Scene, View, MAX_SIDE};
 use fascicle::surface::io::read_surface;
+use fascicle::trace::metrics::line_pennation_deg;
 use fascicle::{Fascicles, Termination};
 use serde::Serialize;
 
@@ -127,10 +128,7 @@ pub fn chord_pennation(fascicles: &Fascicles) -> Vec<f64> {
         .lines
         .iter()
         .map(|l| match (l.points.first(), l.points.last()) {
-            (Some(&a), Some(&b)) if axis != DVec3::ZERO && a != b => {
-                let c = (b - a).normalize().dot(axis).clamp(-1.0, 1.0);
-                c.acos().to_degrees()
-            }
+            (Some(&a), Some(&b)) if axis != DVec3::ZERO && a != b => line_pennation_deg(l, axis),
             _ => f64::NAN,
         })
         .collect()
