@@ -46,6 +46,30 @@ impl Aabb {
         }
     }
 
+    /// The parameter interval `[t0, t1]` (clipped to `[0, max_t]`) over which the ray
+    /// `origin + t dir` lies in the box, or `None` when it misses (slab test).
+    pub fn ray_interval(&self, origin: DVec3, inv_dir: DVec3, max_t: f64) -> Option<(f64, f64)> {
+        let (mut t0, mut t1) = (0.0f64, max_t);
+        for a in 0..3 {
+            let (lo, hi) = (
+                (self.min[a] - origin[a]) * inv_dir[a],
+                (self.max[a] - origin[a]) * inv_dir[a],
+            );
+            let (lo, hi) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+            // NaN (a zero direction component on the slab's plane) keeps the interval.
+            if lo > t0 {
+                t0 = lo;
+            }
+            if hi < t1 {
+                t1 = hi;
+            }
+            if t0 > t1 {
+                return None;
+            }
+        }
+        Some((t0, t1))
+    }
+
     /// Edge lengths (zero vector for an empty box).
     pub fn extent(&self) -> DVec3 {
         if self.is_empty() {

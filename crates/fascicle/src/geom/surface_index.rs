@@ -59,6 +59,63 @@ impl<'a> SurfaceIndex<'a> {
     }
 }
 
+impl SurfaceIndex<'_> {
+    /// The first triangle hit by the ray `origin + t dir` with `min_t < t <= max_t`, as
+    /// `(triangle, t)`, nearest first, ties by the lower triangle. `dir` need not be unit.
+    /// O(log n) typical.
+    pub fn first_hit(
+        &self,
+        origin: DVec3,
+        dir: DVec3,
+        min_t: f64,
+        max_t: f64,
+    ) -> Option<(u32, f64)> {
+        let nodes = &self.bvh.nodes;
+        if nodes.is_empty() || max_t.partial_cmp(&min_t) != Some(std::cmp::Ordering::Greater) {
+            return None;
+        }
+        let inv = DVec3::ONE / dir;
+        let end = origin + max_t * dir;
+        let mut best: Option<(u32, f64)> = None;
+        let mut limit = max_t;
+        let mut stack = vec![0u32];
+        while let Some(n) = stack.pop() {
+            let node = &nodes[n as usize];
+            let Some((t0, _)) = node.bbox.ray_interval(origin, inv, limit) else {
+                continue;
+            };
+            if t0 > limit {
+                continue;
+            }
+            if node.is_leaf() {
+                for &t in self.bvh.leaf_primitives(node) {
+                    let [a, b, c] = self.mesh.corners(t as usize);
+                    let Some(s) = super::segment_triangle::segment_triangle(origin, end, a, b, c)
+                    else {
+                        continue;
+                    };
+                    let hit = s * max_t;
+                    if hit <= min_t {
+                        continue;
+                    }
+                    let better = match best {
+                        None => hit <= limit,
+                        Some((bt, bh)) => hit < bh || (hit == bh && t < bt),
+                    };
+                    if better {
+                        best = Some((t, hit));
+                        limit = hit;
+                    }
+                }
+            } else {
+                stack.push(node.index);
+                stack.push(n + 1);
+            }
+        }
+        best
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -92,5 +149,28 @@ mod tests {
         assert!(idx
             .closest_point_within(DVec3::new(5.0, 5.0, 5.0), 1.0)
             .is_none());
+        // A ray from inside hits the top face first; one pointing away hits nothing.
+        let (t, d) = idx
+            .first_hit(
+                DVec3::new(0.3, 0.6, 0.25),
+                DVec3::new(0.0, 0.0, 2.0),
+                0.0,
+                10.0,
+            )
+            .unwrap();
+        assert!((d - 0.375).abs() < 1e-12, "{d}");
+        assert!(m.corners(t as usize).iter().all(|p| p.z == 1.0));
+        let (_, d) = idx
+            .first_hit(DVec3::new(0.3, 0.6, -1.0), DVec3::Z, 0.0, 10.0)
+            .unwrap();
+        assert!((d - 1.0).abs() < 1e-12);
+        assert!(idx
+            .first_hit(DVec3::new(0.3, 0.6, 2.0), DVec3::Z, 0.0, 10.0)
+            .is_none());
+        // Hits at or before min_t are skipped: the next face along the ray is found.
+        let (_, d) = idx
+            .first_hit(DVec3::new(0.3, 0.6, -1.0), DVec3::Z, 1.0 + 1e-9, 10.0)
+            .unwrap();
+        assert!((d - 2.0).abs() < 1e-12);
     }
 }
