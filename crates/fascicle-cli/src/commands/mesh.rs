@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
 use fascicle::surface::attach::label_surface;
-use fascicle::volume::{mesh, msh, vtu, MeshOptions, MesherKind};
+use fascicle::volume::{mesh, msh, vtu, Grading, MeshOptions, MesherKind};
 
 use super::{AttachArgs, Context, SurfaceInput};
 
@@ -22,9 +22,20 @@ pub enum MesherChoice {
 /// Mesh size and refinement options, shared by `mesh` and `run`.
 #[derive(Debug, Args, Clone)]
 pub struct MeshSizeArgs {
-    /// Lattice cell size in the surface's units (wins over --resolution).
+    /// Lattice cell size in the surface's units (wins over --resolution); with grading, the
+    /// coarsest cells (in the thick belly).
     #[arg(long, value_name = "MM")]
     pub cell_size: Option<f64>,
+    /// Grade the lattice by the muscle's local thickness (on: fine cells in thin tendons,
+    /// coarse in the belly) or keep it uniform (off).
+    #[arg(long, value_name = "on|off", default_value = "on")]
+    pub grading: Grading,
+    /// With grading: the finest cell size (default: an eighth of the cell size).
+    #[arg(long, value_name = "MM")]
+    pub min_cell_size: Option<f64>,
+    /// With grading: cells across the thinnest part of the muscle (down to --min-cell-size).
+    #[arg(long, value_name = "N", default_value_t = 3.0)]
+    pub cells_across: f64,
     /// Lattice cells along the longest extent (default: about 200,000 tets).
     #[arg(long, value_name = "N", conflicts_with = "cell_size")]
     pub resolution: Option<usize>,
@@ -49,6 +60,9 @@ impl MeshSizeArgs {
         }
         Ok(MeshOptions {
             cell_size: self.cell_size,
+            grading: self.grading,
+            min_cell_size: self.min_cell_size,
+            cells_across: self.cells_across,
             resolution: self.resolution,
             refine: self.refine,
             mesher: match self.mesher {

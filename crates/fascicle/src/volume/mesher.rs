@@ -9,17 +9,28 @@
 use std::collections::BTreeMap;
 use std::time::Instant;
 
+use rayon::prelude::*;
+
 use serde::Serialize;
 
-use super::boundary_labels::{ensure_labels_present, label_boundary_faces, max_boundary_distance};
+use super::boundary_labels::{ensure_labels_present, max_boundary_distance};
+use super::conform::{conform_boundary, ConformReport};
+use super::graded_lattice::GradedLattice;
+use super::grading::GradingReport;
+use super::grading::{grading_report, local_thickness, refine_by_thickness, touching_leaves};
+use super::octree::Octree;
 use super::quality::{summarize, QualitySummary};
 use super::refine::{refine, RefineReport};
-use super::stuffing::{stuff, StuffingStats};
+use super::stuffing::{make_lattice, open_loop_boxes, stuff, stuff_lattice, StuffingStats};
 use super::TetMesh;
 use crate::error::{Error, Result};
 use crate::geom::{winding_number::DEFAULT_BETA, FastWindingNumber, SurfaceIndex};
 use crate::progress::Progress;
 use crate::surface::{Label, LabelledSurface};
+
+/// Warn when more than this fraction of the surface is thinner than two finest cells (the
+/// last fraction of a millimetre of every tapering tip always is).
+pub const UNDER_RESOLVED_WARNING: f64 = 0.005;
 
 /// Which volume mesher to run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -32,11 +43,41 @@ pub enum MesherKind {
     Gmsh,
 }
 
+/// Whether the lattice is graded by the muscle's thickness.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Grading {
+    /// An octree lattice: cells as fine as thin parts need, coarse where the muscle is thick.
+    #[default]
+    On,
+    /// The uniform BCC lattice of the cell size.
+    Off,
+}
+
+impl std::str::FromStr for Grading {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "on" => Ok(Grading::On),
+            "off" => Ok(Grading::Off),
+            _ => Err(format!("expected on or off, not {s:?}")),
+        }
+    }
+}
+
 /// Options of the meshing stage. Sizes are in the surface's units.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MeshOptions {
-    /// Lattice cell size (edge of the BCC cube). Wins over `resolution`.
+    /// Lattice cell size (edge of the BCC cube), the coarsest when graded. Wins over
+    /// `resolution`.
     pub cell_size: Option<f64>,
+    /// Graded (octree) or uniform lattice.
+    pub grading: Grading,
+    /// The finest cell size of a graded lattice (default: an eighth of the cell size).
+    pub min_cell_size: Option<f64>,
+    /// A graded lattice puts at least this many cells across the thinnest part of the
+    /// muscle (down to `min_cell_size`).
+    pub cells_across: f64,
     /// Lattice cells along the longest bounding-box extent.
     pub resolution: Option<usize>,
     /// Without `cell_size` or `resolution`: the cell size that gives about this many tets
@@ -55,6 +96,9 @@ impl Default for MeshOptions {
     fn default() -> Self {
         MeshOptions {
             cell_size: None,
+            grading: Grading::On,
+            min_cell_size: None,
+            cells_across: 3.0,
             resolution: None,
             target_tets: 200_000,
             refine: 0,
@@ -110,6 +154,10 @@ pub struct MeshReport {
     pub faces: LabelCounts,
     pub quality: QualitySummary,
     pub stuffing: Option<StuffingStats>,
+    /// The size field of a graded lattice.
+    pub grading: Option<GradingReport>,
+    /// How the boundary was made to follow the attachment borders and creases.
+    pub conform: ConformReport,
     pub refine: Option<RefineReport>,
     /// Seconds per phase.
     pub timings_s: BTreeMap<String, f64>,
@@ -155,12 +203,47 @@ pub fn mesh(
     timings.insert("index".to_string(), clock.elapsed().as_secs_f64());
 
     let clock = Instant::now();
-    let (nodes, tets, faces, stuffing) = match options.mesher {
-        MesherKind::Stuffing => {
+    let mut grading = None;
+    let (nodes, tets, faces, stuffing) = match (options.mesher, options.grading) {
+        (MesherKind::Stuffing, Grading::Off) => {
             let s = stuff(&fwn, h, progress)?;
             (s.nodes, s.tets, s.faces, Some(s.stats))
         }
-        MesherKind::Gmsh => {
+        (MesherKind::Stuffing, Grading::On) => {
+            let h_min = options.min_cell_size.unwrap_or(h / 8.0);
+            if !(h_min.is_finite() && h_min > 0.0) {
+                return Err(Error::input(format!(
+                    "--min-cell-size must be a positive length, not {h_min}"
+                )));
+            }
+            if !(options.cells_across.is_finite() && options.cells_across > 0.0) {
+                return Err(Error::input(format!(
+                    "--cells-across must be a positive number, not {}",
+                    options.cells_across
+                )));
+            }
+            let (lattice, g) = graded_lattice(&fwn, h, h_min, options, &mut timings)?;
+            let clock = Instant::now();
+            let s = stuff_lattice(&fwn, &lattice, progress)?;
+            timings.insert("stuffing".to_string(), clock.elapsed().as_secs_f64());
+            if g.under_resolved_fraction > UNDER_RESOLVED_WARNING {
+                warnings.push(format!(
+                    "{:.1}% of the surface ({:.4} square units) is thinner than two cells of the \
+                     finest size {:.4} (the thinnest 0.5% is {:.4} across, at ({:.2}, {:.2}, \
+                     {:.2})); use a smaller --min-cell-size to resolve it",
+                    100.0 * g.under_resolved_fraction,
+                    g.under_resolved_area,
+                    g.finest_cell,
+                    g.thinnest,
+                    g.thinnest_at[0],
+                    g.thinnest_at[1],
+                    g.thinnest_at[2]
+                ));
+            }
+            grading = Some(g);
+            (s.nodes, s.tets, s.faces, Some(s.stats))
+        }
+        (MesherKind::Gmsh, _) => {
             let m = super::gmsh_external::mesh_with_gmsh(input, h, progress)?;
             (m.nodes, m.tets, m.faces, None)
         }
@@ -195,8 +278,17 @@ pub fn mesh(
     }
 
     let clock = Instant::now();
-    let (mut labels, stuffed_distance) =
-        label_boundary_faces(&nodes, &faces, &index, &surface.labels);
+    let (mut nodes, mut tets, mut faces) = (nodes, tets, faces);
+    let (mut labels, conform) =
+        conform_boundary(&mut nodes, &mut tets, &mut faces, surface, &index);
+    let stuffed_distance = max_boundary_distance(&nodes, &faces, &index);
+    if conform.unresolved_edges > 0 {
+        warnings.push(format!(
+            "{} boundary edges still cross an attachment border or crease (their ends could not \
+             move onto it without flattening a tet); use a smaller --cell-size",
+            conform.unresolved_edges
+        ));
+    }
     warnings.extend(ensure_labels_present(&nodes, &faces, &mut labels, surface));
     timings.insert("labels".to_string(), clock.elapsed().as_secs_f64());
     check_labels(surface, &labels, h)?;
@@ -271,6 +363,8 @@ pub fn mesh(
         faces: LabelCounts::of(&tet_mesh.face_label),
         quality,
         stuffing,
+        grading,
+        conform,
         refine: refine_report,
         timings_s: timings,
         warnings,
@@ -278,9 +372,56 @@ pub fn mesh(
     Ok((tet_mesh, report))
 }
 
+/// The graded lattice over `index`'s surface: top cells of size `h`, refined by the local
+/// thickness down to about `h_min` (a power-of-two fraction of `h`). Refuses lattices whose
+/// tets would exceed `options.max_tets` several times over before building them.
+fn graded_lattice(
+    fwn: &FastWindingNumber,
+    h: f64,
+    h_min: f64,
+    options: &MeshOptions,
+    timings: &mut BTreeMap<String, f64>,
+) -> Result<(GradedLattice, GradingReport)> {
+    let index = fwn.index;
+    let clock = Instant::now();
+    let top = make_lattice(index.mesh.bounding_box(), h)?;
+    let levels = if h_min < h {
+        (h / h_min).log2().ceil().min(12.0) as u32
+    } else {
+        0
+    };
+    let mut octree = Octree::new(top.origin, h, top.n.map(|x| x as u32), levels)?;
+    let thickness = local_thickness(index);
+    timings.insert("thickness".to_string(), clock.elapsed().as_secs_f64());
+    let clock = Instant::now();
+    refine_by_thickness(&mut octree, index, &thickness, options.cells_across);
+    let leaves = octree.leaves();
+    let limit = 2 * options.max_tets.max(1_000_000);
+    if leaves.len().saturating_mul(12) > limit {
+        return Err(Error::Limit(format!(
+            "the graded lattice has {} cells (about {} lattice tets), above the limit of {limit};              use a larger --min-cell-size, --cell-size or fewer --cells-across",
+            leaves.len(),
+            leaves.len() * 12
+        )));
+    }
+    timings.insert("octree".to_string(), clock.elapsed().as_secs_f64());
+    let clock = Instant::now();
+    let touching = touching_leaves(&octree, &leaves, index, &open_loop_boxes(index.mesh));
+    let report = grading_report(&octree, &leaves, index, &thickness, options.cells_across);
+    timings.insert("band".to_string(), clock.elapsed().as_secs_f64());
+    let clock = Instant::now();
+    let keep: Vec<bool> = leaves
+        .par_iter()
+        .zip(&touching)
+        .map(|(&leaf, &touches)| touches || fwn.is_inside(octree.centre(leaf)))
+        .collect();
+    let lattice = GradedLattice::new(&octree, &leaves, &touching, &keep);
+    timings.insert("lattice".to_string(), clock.elapsed().as_secs_f64());
+    Ok((lattice, report))
+}
+
 /// Undirected boundary edges not in exactly two faces: O(f log f).
 fn non_manifold_edges(faces: &[[u32; 3]]) -> usize {
-    use rayon::prelude::*;
     let mut edges: Vec<(u32, u32)> = faces
         .par_iter()
         .flat_map_iter(|f| {
@@ -422,9 +563,11 @@ mod tests {
         assert_valid(&m.nodes, &m.tets, &m.faces);
         assert!(
             r.min_dihedral_deg > 10.0 && r.max_dihedral_deg < 165.0,
-            "dihedrals {} – {}",
+            "dihedrals {} – {} (smoothing {:?}, conform {:?})",
             r.min_dihedral_deg,
-            r.max_dihedral_deg
+            r.max_dihedral_deg,
+            r.stuffing.as_ref().map(|s| &s.smoothing),
+            r.conform
         );
         let rel = (r.volume - reference).abs() / reference;
         assert!(rel < tol, "volume {} vs {reference}: {rel}", r.volume);

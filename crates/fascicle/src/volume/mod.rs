@@ -2,10 +2,15 @@
 
 pub mod bcc;
 pub mod boundary_labels;
+pub mod conform;
 pub mod gmsh_external;
+pub mod graded_lattice;
+pub mod grading;
+pub mod improve;
 pub mod lattice;
 pub mod mesher;
 pub mod msh;
+pub mod octree;
 #[cfg(test)]
 mod phantom_tests;
 pub mod quality;
@@ -16,5 +21,5 @@ pub mod tetmesh;
 pub mod topology;
 pub mod vtu;
 
-pub use mesher::{mesh, MeshOptions, MeshReport, MesherKind};
+pub use mesher::{mesh, Grading, MeshOptions, MeshReport, MesherKind};
 pub use tetmesh::{tet_signed_volume, PhysicalGroup, TetMesh};

@@ -33,6 +33,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::bcc::BccLattice;
+use super::improve::{
+    quality_at, smooth_poor_tets, tet_quality, Freedom, Projection, SmoothReport,
+};
 use super::lattice::Lattice;
 use super::tet_signed_volume;
 use crate::error::{Error, Result};
@@ -76,6 +79,11 @@ pub struct StuffingStats {
     /// Cut points found by bisection on the winding number (no triangle crossed the edge).
     pub bisected_cut_points: usize,
     pub warped_vertices: usize,
+    /// Vertices left unwarped because their warp inverted a tet that smoothing could not
+    /// repair (graded lattices only).
+    pub unwarped_vertices: usize,
+    /// The smoothing of poor tets (of the last round).
+    pub smoothing: SmoothReport,
     /// Inside lattice components dropped because they are not the largest.
     pub dropped_components: usize,
     pub dropped_tets: usize,
@@ -149,7 +157,7 @@ pub fn stuff_lattice<L: Lattice>(
         clock = std::time::Instant::now();
     };
     progress.begin("inside test", nv as u64);
-    let (mut state, evaluated) = vertex_signs(fwn, lattice, progress, &mut stats)?;
+    let (state, evaluated) = vertex_signs(fwn, lattice, progress, &mut stats)?;
     stats.evaluated_vertices = evaluated.iter().filter(|&&e| e).count();
     progress.end();
     check_cancelled(progress)?;
@@ -163,41 +171,85 @@ pub fn stuff_lattice<L: Lattice>(
     check_cancelled(progress)?;
     phase("cuts", &mut stats);
 
-    let warped = warp(&cuts, &mut state);
-    stats.warped_vertices = warped.len();
-    phase("warp", &mut stats);
-
-    let main = largest_inside_component(lattice, &state, &mut stats);
-    check_cancelled(progress)?;
-    phase("components", &mut stats);
-
-    progress.begin("stencils", lattice.tet_groups() as u64);
-    let ctx = Stencils {
-        lattice,
-        state: &state,
-        cuts: &cuts,
-        main: &main,
-        nv: nv as u32,
+    // Warping, components and stencils; where a warp inverts a tet (which the BCC lattice's
+    // warp thresholds rule out, but the bisected tets of a graded lattice do not), the warped
+    // vertices of the inverted tets stay in place and the three steps run again.
+    let signs = state;
+    let mut still = vec![false; nv];
+    let mut round = 0;
+    let (nodes, tets, faces) = loop {
+        let mut state = signs.clone();
+        let warped = warp(&cuts, &mut state, &still);
+        let main = largest_inside_component(lattice, &state, &mut stats);
+        check_cancelled(progress)?;
+        progress.begin("stencils", lattice.tet_groups() as u64);
+        let ctx = Stencils {
+            lattice,
+            state: &state,
+            cuts: &cuts,
+            main: &main,
+            nv: nv as u32,
+        };
+        let (mut tets, dropped, failures) = ctx.all_tets(progress);
+        progress.end();
+        check_cancelled(progress)?;
+        if failures > 0 {
+            return Err(Error::input(format!(
+                "isosurface stuffing found {failures} inconsistent lattice tetrahedra (a cut \
+                 point missing on a sign change); this is a bug: please report it with the \
+                 input file"
+            )));
+        }
+        stats.dropped_tets = dropped;
+        drop(main);
+        phase("stencils", &mut stats);
+        let mut faces = boundary_faces(&tets, &state, nv as u32);
+        stats.removed_for_manifold = make_boundary_manifold(&mut tets, &mut faces);
+        phase("boundary", &mut stats);
+        let (mut nodes, tets, faces, source) =
+            compact(lattice, &state, &warped, &cuts, tets, faces);
+        let freedom: Vec<Freedom> = source
+            .iter()
+            .map(|&s| {
+                if (s as usize) < nv && state[s as usize] == PLUS {
+                    Freedom::Free
+                } else {
+                    Freedom::OnSurface
+                }
+            })
+            .collect();
+        stats.smoothing = smooth_poor_tets(
+            &mut nodes,
+            &tets,
+            &freedom,
+            Some(fwn.index as &dyn Projection),
+            SMOOTH_BELOW_DEG,
+        );
+        phase("smoothing", &mut stats);
+        stats.warped_vertices = warped.len();
+        // Warped vertices of tets still inverted or nearly flat.
+        let floor = quality_at(UNWARP_BELOW_DEG);
+        let mut culprits: Vec<u32> = tets
+            .par_iter()
+            .with_min_len(4096)
+            .filter(|t| {
+                let [a, b, c, d] = t.map(|n| nodes[n as usize]);
+                tet_quality(a, b, c, d) < floor
+            })
+            .flat_map_iter(|t| t.map(|n| source[n as usize]))
+            .filter(|&s| (s as usize) < nv && state[s as usize] == ZERO)
+            .collect();
+        culprits.par_sort_unstable();
+        culprits.dedup();
+        if culprits.is_empty() || round == MAX_UNWARP_ROUNDS {
+            break (nodes, tets, faces);
+        }
+        for v in culprits {
+            still[v as usize] = true;
+        }
+        round += 1;
     };
-    let (tets, dropped, failures) = ctx.all_tets(progress);
-    progress.end();
-    check_cancelled(progress)?;
-    if failures > 0 {
-        return Err(Error::input(format!(
-            "isosurface stuffing found {failures} inconsistent lattice tetrahedra (a cut point \
-             missing on a sign change); this is a bug: please report it with the input file"
-        )));
-    }
-    stats.dropped_tets = dropped;
-    drop(main);
-    phase("stencils", &mut stats);
-
-    let mut tets = tets;
-    let mut faces = boundary_faces(&tets, &state, nv as u32);
-    stats.removed_for_manifold = make_boundary_manifold(&mut tets, &mut faces);
-    phase("boundary", &mut stats);
-    let (nodes, tets, faces) = compact(lattice, &state, &warped, &cuts, tets, faces);
-    phase("compact", &mut stats);
+    stats.unwarped_vertices = still.iter().filter(|&&s| s).count();
     stats.inverted_tets = tets
         .par_iter()
         .filter(|t| {
@@ -220,7 +272,7 @@ pub fn stuff_lattice<L: Lattice>(
 
 /// The lattice over the box with two cells of margin, its origin shifted by an irrational-ish
 /// fraction of a cell so that axis-aligned flat caps rarely pass exactly through vertices.
-fn make_lattice(bbox: Aabb, h: f64) -> Result<BccLattice> {
+pub(super) fn make_lattice(bbox: Aabb, h: f64) -> Result<BccLattice> {
     let margin = 2.0 * h;
     let shift = DVec3::new(0.1234567, 0.2345678, 0.3456789) * h;
     let origin = bbox.min - DVec3::splat(margin) - shift;
@@ -643,9 +695,20 @@ fn bisect(fwn: &FastWindingNumber, p: DVec3, q: DVec3, p_inside: bool) -> f64 {
     0.5 * (lo + hi)
 }
 
-/// Warps violated vertices onto their nearest violating cut point (vertex order), setting them
-/// to zero. Returns the warped vertices with their new positions, sorted by vertex.
-fn warp(cuts: &[Cut], state: &mut [i8]) -> Vec<(u32, DVec3)> {
+/// Tets whose smallest dihedral angle is below this (or largest above 180 minus this) have
+/// their inside vertices smoothed ([`super::improve`]).
+pub const SMOOTH_BELOW_DEG: f64 = 15.0;
+
+/// Tets still below this after smoothing have their warped vertices left in place in the
+/// next round (see [`stuff_lattice`]).
+pub const UNWARP_BELOW_DEG: f64 = 0.0;
+
+/// Rounds of un-warping vertices whose warp inverted a tet (see [`stuff_lattice`]).
+const MAX_UNWARP_ROUNDS: usize = 8;
+
+/// Warps violated vertices (but not those flagged `still`) onto their nearest violating cut
+/// point (vertex order), setting them to zero. Returns the warped vertices with their new positions, sorted by vertex.
+fn warp(cuts: &[Cut], state: &mut [i8], still: &[bool]) -> Vec<(u32, DVec3)> {
     let mut incident: Vec<(u32, u32)> = cuts
         .iter()
         .enumerate()
@@ -658,6 +721,13 @@ fn warp(cuts: &[Cut], state: &mut [i8]) -> Vec<(u32, DVec3)> {
         let v = incident[i].0;
         let mut j = i;
         let mut nearest: Option<(f64, u32)> = None;
+        if still[v as usize] {
+            while j < incident.len() && incident[j].0 == v {
+                j += 1;
+            }
+            i = j;
+            continue;
+        }
         while j < incident.len() && incident[j].0 == v {
             let c = &cuts[incident[j].1 as usize];
             j += 1;
@@ -1068,8 +1138,11 @@ fn smaller_fans(tets: &[[u32; 4]], around: &[u32]) -> Vec<u32> {
         .collect()
 }
 
+/// Nodes, tets, faces and the number of each node before compaction.
+type Compacted = (Vec<DVec3>, Vec<[u32; 4]>, Vec<[u32; 3]>, Vec<u32>);
+
 /// Renumbers the used nodes consecutively (in lattice-then-cut order) with their final
-/// positions.
+/// positions; also returns each node's number before (a lattice vertex, or `nv` plus a cut).
 fn compact<L: Lattice>(
     lattice: &L,
     state: &[i8],
@@ -1077,7 +1150,7 @@ fn compact<L: Lattice>(
     cuts: &[Cut],
     mut tets: Vec<[u32; 4]>,
     mut faces: Vec<[u32; 3]>,
-) -> (Vec<DVec3>, Vec<[u32; 4]>, Vec<[u32; 3]>) {
+) -> Compacted {
     let nv = lattice.vertex_count();
     let total = nv + cuts.len();
     let used: Vec<AtomicBool> = (0..total).map(|_| AtomicBool::new(false)).collect();
@@ -1088,11 +1161,13 @@ fn compact<L: Lattice>(
     });
     let mut remap = vec![u32::MAX; total];
     let mut nodes = Vec::new();
+    let mut source = Vec::new();
     for (n, u) in used.iter().enumerate() {
         if !u.load(Ordering::Relaxed) {
             continue;
         }
         remap[n] = nodes.len() as u32;
+        source.push(n as u32);
         let p = if n >= nv {
             cuts[n - nv].position
         } else if state[n] == ZERO {
@@ -1115,7 +1190,7 @@ fn compact<L: Lattice>(
             *n = remap[*n as usize];
         }
     }
-    (nodes, tets, faces)
+    (nodes, tets, faces, source)
 }
 
 #[cfg(test)]
