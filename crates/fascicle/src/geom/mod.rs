@@ -1,4 +1,5 @@
-//! Geometry core: vectors, bounding boxes, the triangle BVH and the queries built on it.
+//! Geometry core, the ground layer every stage builds on: vectors, bounding boxes, the triangle
+//! mesh type, the triangle BVH and the queries built on it.
 
 pub mod aabb;
 pub mod bvh;
@@ -6,6 +7,7 @@ pub mod pseudo_normal;
 pub mod segment_triangle;
 pub mod surface_index;
 pub mod symmetric_eigen;
+pub mod tri_mesh;
 pub mod triangle;
 pub mod triangle_intersection;
 pub mod winding_number;
@@ -14,4 +16,5 @@ pub use aabb::Aabb;
 pub use bvh::Bvh;
 pub use glam::DVec3;
 pub use surface_index::{Closest, SurfaceIndex};
+pub use tri_mesh::{TriMesh, UNNAMED_GROUP};
 pub use winding_number::FastWindingNumber;

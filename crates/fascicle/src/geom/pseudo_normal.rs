@@ -12,8 +12,7 @@ use std::collections::HashMap;
 
 use glam::DVec3;
 
-use super::{triangle, SurfaceIndex};
-use crate::surface::TriMesh;
+use super::{triangle, SurfaceIndex, TriMesh};
 
 /// A surface with its closest-point index and pseudo-normals.
 #[derive(Debug, Clone)]

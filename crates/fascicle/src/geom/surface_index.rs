@@ -3,8 +3,7 @@
 use glam::DVec3;
 
 use super::bvh::Bvh;
-use super::{triangle, Aabb};
-use crate::surface::TriMesh;
+use super::{triangle, Aabb, TriMesh};
 
 /// The nearest point of a surface to a query point.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -20,8 +20,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::bvh::Bvh;
-use super::SurfaceIndex;
-use crate::surface::TriMesh;
+use super::{SurfaceIndex, TriMesh};
 
 /// The default accuracy parameter: a node is treated as a dipole when the query lies farther
 /// than `beta` times the node's (exact) radius from its centre, as Barill et al. With tight
@@ -371,7 +370,6 @@ fn add_outer(m: &mut [[f64; 3]; 3], n: [f64; 3], d: [f64; 3]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::surface::TriMesh;
     use crate::test_shapes::icosphere;
 
     fn pseudo_random(n: usize, seed: u64) -> Vec<DVec3> {

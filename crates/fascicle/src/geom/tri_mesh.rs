@@ -1,8 +1,10 @@
-//! `TriMesh`: an indexed triangle surface with named face groups.
+//! `TriMesh`: an indexed triangle surface with named face groups, the surface type every stage
+//! shares. It lives in the ground layer, with the geometry it is built on, so the queries of
+//! `geom` need no stage; the surface stage re-exports it.
 
 use glam::DVec3;
 
-use crate::geom::{triangle, Aabb};
+use super::{triangle, Aabb};
 
 /// An indexed triangle surface, in the units of the file it came from.
 ///
