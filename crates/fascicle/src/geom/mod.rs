@@ -3,10 +3,12 @@
 
 pub mod aabb;
 pub mod bvh;
+pub mod kuhn;
 pub mod pseudo_normal;
 pub mod segment_triangle;
 pub mod surface_index;
 pub mod symmetric_eigen;
+pub mod tetrahedron;
 pub mod tri_mesh;
 pub mod triangle;
 pub mod triangle_intersection;

@@ -5,49 +5,13 @@ use glam::DVec3;
 
 use super::tetmesh::TetMesh;
 use super::topology::boundary_faces;
+use crate::geom::kuhn::kuhn_lattice;
 use crate::surface::Label;
 
-/// The six tets of the Kuhn (Freudenthal) subdivision of the unit cube, as corner indices
-/// `x + 2y + 4z`; all share the diagonal 0-7 and are conforming across neighbouring cubes.
-pub const KUHN: [[usize; 4]; 6] = [
-    [0, 1, 3, 7],
-    [0, 1, 5, 7],
-    [0, 2, 3, 7],
-    [0, 2, 6, 7],
-    [0, 4, 5, 7],
-    [0, 4, 6, 7],
-];
-
-/// A box `[min, max]` split into `n[0] x n[1] x n[2]` cubes of six tets each, boundary faces
-/// labelled by `label(face centroid)`.
+/// A box `[min, max]` split into `n[0] x n[1] x n[2]` cubes of six tets each (the ground
+/// layer's [`kuhn_lattice`]), boundary faces labelled by `label(face centroid)`.
 pub fn box_mesh(min: DVec3, max: DVec3, n: [usize; 3], label: impl Fn(DVec3) -> Label) -> TetMesh {
-    let [nx, ny, nz] = n.map(|k| k.max(1));
-    let h = (max - min) / DVec3::new(nx as f64, ny as f64, nz as f64);
-    let id = |i: usize, j: usize, k: usize| (i + (nx + 1) * (j + (ny + 1) * k)) as u32;
-    let mut nodes = Vec::with_capacity((nx + 1) * (ny + 1) * (nz + 1));
-    for k in 0..=nz {
-        for j in 0..=ny {
-            for i in 0..=nx {
-                nodes.push(min + h * DVec3::new(i as f64, j as f64, k as f64));
-            }
-        }
-    }
-    let mut tets = Vec::with_capacity(6 * nx * ny * nz);
-    for k in 0..nz {
-        for j in 0..ny {
-            for i in 0..nx {
-                let corner = |c: usize| id(i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1));
-                for t in KUHN {
-                    let mut tet = t.map(corner);
-                    let [a, b, c, d] = tet.map(|v| nodes[v as usize]);
-                    if (b - a).dot((c - a).cross(d - a)) < 0.0 {
-                        tet.swap(2, 3);
-                    }
-                    tets.push(tet);
-                }
-            }
-        }
-    }
+    let (nodes, tets) = kuhn_lattice(min, max, n);
     let (faces, labels): (Vec<[u32; 3]>, Vec<Label>) = boundary_faces(&tets)
         .into_iter()
         .map(|(f, _)| {

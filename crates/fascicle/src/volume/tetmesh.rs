@@ -158,8 +158,6 @@ impl TetMesh {
     }
 }
 
-/// Signed volume of the tetrahedron `abcd`.
-#[inline]
-pub fn tet_signed_volume(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
-    (b - a).dot((c - a).cross(d - a)) / 6.0
-}
+/// Signed volume of the tetrahedron `abcd` (the ground layer's
+/// [`crate::geom::tetrahedron::signed_volume`], under the name the volume stage uses).
+pub use crate::geom::tetrahedron::signed_volume as tet_signed_volume;

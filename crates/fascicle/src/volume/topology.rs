@@ -5,17 +5,7 @@ use rayon::prelude::*;
 /// Marker for "no neighbour" (a boundary face) in [`face_neighbors`].
 pub const NO_NEIGHBOR: u32 = u32::MAX;
 
-/// The face of a tet opposite its corner `i`, oriented outward for a positively oriented tet.
-#[inline]
-pub fn opposite_face(t: [u32; 4], i: usize) -> [u32; 3] {
-    let [a, b, c, d] = t;
-    match i {
-        0 => [b, c, d],
-        1 => [a, d, c],
-        2 => [a, b, d],
-        _ => [a, c, b],
-    }
-}
+pub use crate::geom::tetrahedron::opposite_face;
 
 #[inline]
 fn sorted(f: [u32; 3]) -> [u32; 3] {

@@ -6,14 +6,14 @@
 //! is star-shaped about a centre to that centre ([`fan_tetrahedra`]; convex phantoms such as
 //! the cylinder), whose skin is then exactly the phantom, and the Kuhn tetrahedra of the cubes
 //! of a structured grid whose centres are inside a solid ([`voxel_tetrahedra`], from
-//! [`crate::volume::structured::box_mesh`]), a staircase that may touch itself along edges and
+//! [`crate::geom::kuhn::kuhn_lattice`]), a staircase that may touch itself along edges and
 //! at corners. [`element_faces`] writes the faces. O(n) each.
 
 use glam::DVec3;
 
-use crate::surface::{Label, TriMesh};
-use crate::volume::structured::box_mesh;
-use crate::volume::topology::opposite_face;
+use crate::geom::kuhn::kuhn_lattice;
+use crate::geom::tetrahedron::opposite_face;
+use crate::surface::TriMesh;
 
 /// How [`element_faces`] writes the faces.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -50,20 +50,18 @@ pub fn voxel_tetrahedra(
     n: [usize; 3],
     inside: impl Fn(DVec3) -> bool,
 ) -> (Vec<DVec3>, Vec<[u32; 4]>, f64) {
-    let grid = box_mesh(min, max, n, |_| Label::Free);
+    let (nodes, grid_tets) = kuhn_lattice(min, max, n);
     let cell = (max - min) / DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64);
     let cube_centre = |tet: &[u32; 4]| {
-        let c = tet.iter().map(|&v| grid.nodes[v as usize]).sum::<DVec3>() / 4.0;
+        let c = tet.iter().map(|&v| nodes[v as usize]).sum::<DVec3>() / 4.0;
         min + ((c - min) / cell).floor() * cell + 0.5 * cell
     };
-    let tets: Vec<[u32; 4]> = grid
-        .tets
-        .iter()
+    let tets: Vec<[u32; 4]> = grid_tets
+        .into_iter()
         .filter(|t| inside(cube_centre(t)))
-        .copied()
         .collect();
     let volume = tets.len() as f64 / 6.0 * cell.x * cell.y * cell.z;
-    (grid.nodes, tets, volume)
+    (nodes, tets, volume)
 }
 
 /// Every face of every tet (see [`FaceExport`]), in one face group. The tets must be positively
@@ -90,9 +88,9 @@ pub fn element_faces(nodes: &[DVec3], tets: &[[u32; 4]], export: FaceExport) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geom::tetrahedron::signed_volume as tet_signed_volume;
     use crate::surface::phantom::{phantom, PhantomKind, PhantomOptions};
     use crate::surface::topology::EdgeMap;
-    use crate::volume::tet_signed_volume;
 
     #[test]
     fn fan_of_the_cylinder_fills_its_volume_with_positive_tets() {

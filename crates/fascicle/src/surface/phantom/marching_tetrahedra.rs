@@ -36,10 +36,10 @@ use super::cap::fill_planar_loops;
 use super::implicit::{gradient, Field};
 use super::{empty_phantom_mesh, push, AttachmentPlane};
 use crate::error::{Error, Result};
+use crate::geom::kuhn::KUHN;
 use crate::surface::inspect::self_intersecting_pairs;
 use crate::surface::topology::{boundary_loops, EdgeMap};
 use crate::surface::{Label, TriMesh};
-use crate::volume::structured::KUHN;
 
 /// Grid cell size per target edge length: marching tetrahedra cut a cell into several
 /// triangles, so cells this much larger than the target edge give edges of about that length.
