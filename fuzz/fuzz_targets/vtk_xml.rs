@@ -11,7 +11,7 @@ fuzz_target!(|data: &[u8]| {
         for i in 0..d.polys.len() {
             let _ = d.polys.cell(i);
         }
-        let _ = fascicle::io::vtk_xml::surface_from_polydata(&d);
+        let _ = fascicle::surface::io::vtp::surface_from_polydata(&d);
         // The readers of our own outputs on top of it: fascicles.vtp and field.vtu.
         if let Ok(f) = fascicle::export::fascicles_vtp::fascicles_from_dataset(&d) {
             for l in &f.lines {

@@ -58,7 +58,7 @@ fn vtk_xml_corpus_replays_without_panics() {
             for i in 0..d.cells.len() {
                 let _ = d.cells.cell(i);
             }
-            let _ = fascicle::io::vtk_xml::surface_from_polydata(&d);
+            let _ = fascicle::surface::io::vtp::surface_from_polydata(&d);
             if let Ok(fascicles) = fascicle::export::fascicles_vtp::fascicles_from_dataset(&d) {
                 for l in &fascicles.lines {
                     assert_eq!(l.points.len(), l.potential.len(), "{}", f.display());

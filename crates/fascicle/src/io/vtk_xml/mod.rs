@@ -12,7 +12,7 @@ mod xml_tree;
 
 use glam::DVec3;
 
-pub use read::{read_dataset, read_dataset_file, surface_from_polydata};
+pub use read::{read_dataset, read_dataset_file};
 pub use write::{write_dataset, write_dataset_file};
 
 /// VTK cell type of a linear tetrahedron.
@@ -267,4 +267,4 @@ impl Dataset {
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

@@ -10,7 +10,6 @@ use super::xml_tree::{self, Element};
 use super::{Cells, DataArray, Dataset, DatasetKind, Values};
 use crate::error::{Error, Result};
 use crate::io::read_file;
-use crate::surface::TriMesh;
 
 /// How the binary blocks of a file are laid out.
 #[derive(Clone, Copy)]
@@ -655,62 +654,4 @@ fn merge_arrays(into: &mut [DataArray], from: Vec<DataArray>) -> std::result::Re
         a.values = Values::F64(va);
     }
     Ok(())
-}
-
-/// The triangles of a PolyData dataset as a surface: polygons fan-triangulated, strips
-/// unrolled with alternating orientation. Cell data named `label`, `group`, `region` or
-/// `face_group` with integer values becomes face groups (named by the number). Errors when the
-/// dataset has no polygons.
-pub fn surface_from_polydata(d: &Dataset) -> Result<TriMesh> {
-    if d.kind != DatasetKind::PolyData {
-        return Err(err(
-            "expected PolyData (a .vtp surface), found an UnstructuredGrid",
-        ));
-    }
-    if d.polys.is_empty() && d.strips.is_empty() {
-        return Err(err(
-            "the file has no polygons (Polys or Strips): it is not a surface",
-        ));
-    }
-    let labels = ["label", "group", "region", "face_group"]
-        .iter()
-        .find_map(|n| d.cell_array(n))
-        .filter(|a| a.components == 1)
-        .and_then(|a| a.values.to_i64());
-    let poly_base = d.verts.len() + d.lines.len();
-    let strip_base = poly_base + d.polys.len();
-    let mut triangles = Vec::new();
-    let mut cell_of = Vec::new();
-    for i in 0..d.polys.len() {
-        let c = d.polys.cell(i);
-        for k in 1..c.len().saturating_sub(1) {
-            triangles.push([c[0] as u32, c[k] as u32, c[k + 1] as u32]);
-            cell_of.push(poly_base + i);
-        }
-    }
-    for i in 0..d.strips.len() {
-        let c = d.strips.cell(i);
-        for k in 0..c.len().saturating_sub(2) {
-            let t = if k % 2 == 0 {
-                [c[k], c[k + 1], c[k + 2]]
-            } else {
-                [c[k + 1], c[k], c[k + 2]]
-            };
-            triangles.push(t.map(|v| v as u32));
-            cell_of.push(strip_base + i);
-        }
-    }
-    let mut mesh = TriMesh::new(d.points.clone(), triangles);
-    if let Some(labels) = labels {
-        let mut names: Vec<i64> = labels.clone();
-        names.sort_unstable();
-        names.dedup();
-        mesh.groups = names.iter().map(|n| n.to_string()).collect();
-        mesh.face_groups = cell_of
-            .iter()
-            .map(|&c| names.binary_search(&labels[c]).unwrap_or(0) as u32)
-            .collect();
-    }
-    mesh.validate().map_err(err)?;
-    Ok(mesh)
 }

@@ -48,25 +48,8 @@ fn unstructured_grid_round_trips_exactly() {
     assert_eq!(to_bytes(&back), bytes, "writing is deterministic");
 }
 
-#[test]
-fn polydata_round_trips_and_gives_a_surface() {
-    let mut d = Dataset::new(DatasetKind::PolyData);
-    d.points = vec![DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y];
-    d.lines = Cells::from_lists([&[0u32, 1, 2][..]]);
-    d.polys = Cells::from_lists([&[0u32, 1, 2, 3][..]]);
-    d.cell_data = vec![DataArray {
-        name: "label".into(),
-        components: 1,
-        values: Values::I32(vec![0, 4]),
-    }];
-    let back = read_dataset(&to_bytes(&d)).unwrap();
-    assert_eq!(back, d);
-    let m = surface_from_polydata(&back).unwrap();
-    assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
-    assert_eq!(m.groups[m.face_groups[0] as usize], "4");
-}
-
-const ASCII_VTP: &str = r#"<?xml version="1.0"?>
+/// A PolyData surface of two triangles as one strip, in ASCII, as OpenSim writes geometry.
+pub(crate) const ASCII_VTP: &str = r#"<?xml version="1.0"?>
 <VTKFile type="PolyData" version="0.1" byte_order="LittleEndian">
   <PolyData>
     <Piece NumberOfPoints="4" NumberOfVerts="0" NumberOfLines="0" NumberOfStrips="1" NumberOfPolys="0">
@@ -88,18 +71,6 @@ const ASCII_VTP: &str = r#"<?xml version="1.0"?>
   </PolyData>
 </VTKFile>
 "#;
-
-#[test]
-fn ascii_polydata_with_strips_like_opensim_geometry() {
-    let d = read_dataset(ASCII_VTP.as_bytes()).unwrap();
-    let m = surface_from_polydata(&d).unwrap();
-    assert_eq!(m.triangles, vec![[0, 1, 2], [2, 1, 3]]);
-    // Both triangles face +z.
-    for t in 0..2 {
-        let [a, b, c] = m.corners(t);
-        assert!((b - a).cross(c - a).z > 0.0);
-    }
-}
 
 /// Builds a one-tet UnstructuredGrid whose arrays are written by `encode(bytes) -> text`.
 fn encoded_grid(header: &str, encode: impl Fn(&[u8]) -> String, big_endian: bool) -> Vec<u8> {

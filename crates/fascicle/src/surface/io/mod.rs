@@ -14,6 +14,7 @@ mod polygon;
 pub mod stl;
 mod tokens;
 pub mod vtk_legacy;
+pub mod vtp;
 
 use std::path::Path;
 
@@ -158,9 +159,7 @@ fn read_any(bytes: &[u8], path: &Path) -> Result<TriMesh> {
         SurfaceFormat::Obj => obj::read_obj(bytes)?,
         SurfaceFormat::Ply => ply::read_ply(bytes)?,
         SurfaceFormat::VtkLegacy => vtk_legacy::read_vtk_legacy(bytes)?,
-        SurfaceFormat::Vtp => {
-            crate::io::vtk_xml::surface_from_polydata(&crate::io::vtk_xml::read_dataset(bytes)?)?
-        }
+        SurfaceFormat::Vtp => vtp::read_vtp(bytes)?,
     };
     if mesh.is_empty() {
         return Err(Error::format(
