@@ -158,10 +158,10 @@ pub fn run(args: SolveCmdArgs, ctx: &Context) -> Result<()> {
     ctx.warn(&report.warnings);
     fascicle::field::vtu::write_field_vtu(&args.output, &field)?;
     if let Some(p) = &args.msh {
-        fascicle::field::msh_views::write_field_msh_file(p, &field)?;
+        fascicle::export::msh_views::write_field_msh_file(p, &field)?;
     }
     if let Some(p) = &args.pos {
-        fascicle::field::potential_pos::write_potential_pos_file(p, &field, true)?;
+        fascicle::export::potential_pos::write_potential_pos_file(p, &field, true)?;
     }
     ctx.print_summary(&report, || {
         format!(

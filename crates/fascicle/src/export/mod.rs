@@ -1,5 +1,5 @@
-//! Outputs for other tools: Gmsh geo/pos, ParaView vtp, csv, FE fiber files, tubes, printing
-//! sets and glTF.
+//! Outputs for other tools: Gmsh geo/pos and field views, ParaView vtp, csv, FE fiber files,
+//! tubes, printing sets and glTF.
 
 pub mod abaqus;
 pub mod fascicles_csv;
@@ -8,8 +8,10 @@ pub mod febio;
 pub mod fiber_csv;
 pub mod fiber_frame;
 pub mod gltf;
+pub mod msh_views;
 pub mod overlap;
 pub mod pos;
+pub mod potential_pos;
 pub mod print;
 pub mod streamlines_geo;
 pub mod streamlines_pos;

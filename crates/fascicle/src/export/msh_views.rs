@@ -14,7 +14,7 @@ use std::io::{self, Write};
 
 use glam::DVec3;
 
-use super::Field;
+use crate::field::Field;
 
 /// Writes one data section (`NodeData` or `ElementData`) with `components` values per entity.
 fn write_section(

@@ -6,9 +6,9 @@
 use std::io::{self, Write};
 use std::path::Path;
 
-use super::Field;
+use super::pos::{write_view, PosElement};
 use crate::error::Result;
-use crate::export::pos::{write_view, PosElement};
+use crate::field::Field;
 use crate::io::write_atomic;
 
 /// Writes the view `potential` of `field` (O(tets), deterministic text).

@@ -1,4 +1,5 @@
-//! The Laplace field: FEM assembly, solvers, gradient recovery, field files.
+//! The Laplace field: FEM assembly, solvers, gradient recovery and the field file (the Gmsh
+//! views of a field are writers in [`crate::export`]).
 //!
 //! The stage entry point is [`solve()`]: `TetMesh -> (Field, SolveReport)`.
 
@@ -12,9 +13,7 @@ pub mod csr;
 pub mod gradient;
 pub mod incidence;
 pub mod jacobi_cg;
-pub mod msh_views;
 pub mod ordering;
-pub mod potential_pos;
 pub mod quality;
 pub mod solve;
 pub mod solver;

@@ -9,6 +9,7 @@ use super::report::PrintSummary;
 use super::Timer;
 use crate::error::{Error, Result};
 use crate::export::gltf::{write_glb, GltfScene};
+use crate::export::potential_pos::write_potential_pos_file;
 use crate::export::print::print_set;
 use crate::export::threemf::write_two_material_3mf;
 use crate::export::tubes::{tubes, TubeOptions, TubeReport};
@@ -16,7 +17,6 @@ use crate::export::{
     write_fascicles_csv_file, write_fascicles_vtp, write_streamlines_geo_file,
     write_streamlines_pos_file,
 };
-use crate::field::potential_pos::write_potential_pos_file;
 use crate::field::vtu::write_field_vtu;
 use crate::field::Field;
 use crate::io::StagedDir;
