@@ -21,6 +21,7 @@ pub mod surface;
 #[cfg(test)]
 pub(crate) mod test_shapes;
 pub mod trace;
+pub mod union_find;
 pub mod volume;
 
 pub use error::{Error, Location, Result};

@@ -63,30 +63,7 @@ pub(crate) fn assert_closed_outward(mesh: &TriMesh, what: &str) {
 
 /// Number of connected components (by shared vertices).
 pub(crate) fn components(mesh: &TriMesh) -> usize {
-    let mut parent: Vec<usize> = (0..mesh.vertices.len()).collect();
-    fn find(p: &mut [usize], mut x: usize) -> usize {
-        while p[x] != x {
-            p[x] = p[p[x]];
-            x = p[x];
-        }
-        x
-    }
-    for t in &mesh.triangles {
-        for k in 1..3 {
-            let a = find(&mut parent, t[0] as usize);
-            let b = find(&mut parent, t[k] as usize);
-            parent[a.max(b)] = a.min(b);
-        }
-    }
-    let mut used = vec![false; mesh.vertices.len()];
-    for t in &mesh.triangles {
-        for &v in t {
-            used[v as usize] = true;
-        }
-    }
-    (0..mesh.vertices.len())
-        .filter(|&v| used[v] && find(&mut parent, v) == v)
-        .count()
+    crate::surface::topology::connected_components(&mesh.triangles, mesh.vertices.len()).count
 }
 
 /// A closed surface of revolution about the z axis: `profile` gives (radius, z) from the bottom

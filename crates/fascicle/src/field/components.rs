@@ -7,6 +7,7 @@
 use glam::DVec3;
 
 use crate::geom::aabb::Aabb;
+use crate::union_find::UnionFind;
 
 /// Marker for a node that belongs to no tet.
 pub const NO_COMPONENT: u32 = u32::MAX;
@@ -28,32 +29,17 @@ pub struct Components {
     pub components: Vec<Component>,
 }
 
-fn find(parent: &mut [u32], mut v: u32) -> u32 {
-    while parent[v as usize] != v {
-        let p = parent[v as usize];
-        parent[v as usize] = parent[p as usize];
-        v = p;
-    }
-    v
-}
-
 /// The connected components of `tets` over `nodes`.
 pub fn mesh_components(nodes: &[DVec3], tets: &[[u32; 4]]) -> Components {
     let n = nodes.len();
-    let mut parent: Vec<u32> = (0..n as u32).collect();
+    let mut sets = UnionFind::new(n);
     let mut used = vec![false; n];
     for t in tets {
         for &v in t {
             used[v as usize] = true;
         }
-        let r0 = find(&mut parent, t[0]);
         for &v in &t[1..] {
-            let r = find(&mut parent, v);
-            if r != r0 {
-                // Union by smaller index keeps the numbering independent of tet order.
-                let (lo, hi) = if r < r0 { (r, r0) } else { (r0, r) };
-                parent[hi as usize] = lo;
-            }
+            sets.union(t[0], v);
         }
     }
     let mut node_component = vec![NO_COMPONENT; n];
@@ -63,7 +49,7 @@ pub fn mesh_components(nodes: &[DVec3], tets: &[[u32; 4]]) -> Components {
         if !used[v] {
             continue;
         }
-        let r = find(&mut parent, v as u32) as usize;
+        let r = sets.find(v as u32) as usize;
         if root_id[r] == NO_COMPONENT {
             root_id[r] = components.len() as u32;
             components.push(Component {
@@ -108,5 +94,17 @@ mod tests {
         assert_eq!(c.components[1].tets, 1);
         assert_eq!(c.components[1].nodes, 4);
         assert!((c.components[1].bounds.center() - DVec3::splat(5.5)).length() < 1e-12);
+    }
+
+    #[test]
+    fn one_tet_is_one_component_whatever_its_corner_order() {
+        // The copy this replaced kept joining to the first corner's stale root, which split a
+        // tet listed from its largest node into three parts.
+        let nodes = [DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z];
+        for tet in [[0, 1, 2, 3], [3, 2, 1, 0], [2, 0, 3, 1]] {
+            let c = mesh_components(&nodes, &[tet]);
+            assert_eq!(c.components.len(), 1, "{tet:?}");
+            assert_eq!((c.components[0].tets, c.components[0].nodes), (1, 4));
+        }
     }
 }

@@ -3,14 +3,15 @@
 //!
 //! Everything is derived from one sorted array of half-edges (each triangle contributes its
 //! three directed edges), so the whole analysis is O(n log n) in the number of triangles, with
-//! the sort in parallel; union-find (path halving, smaller root wins) does the rest in near
-//! linear time. Results are deterministic for any thread count.
+//! the sort in parallel; union-find ([`crate::union_find`]) does the rest in near linear time. Results are deterministic for any thread count.
 //!
 //! Indices are taken as given: vertices are not merged by position (see the `weld` stage for
 //! that), so a triangle soup has every edge on the boundary.
 
 use glam::DVec3;
 use rayon::prelude::*;
+
+use crate::union_find::UnionFind;
 
 /// One directed edge of a triangle, filed under its undirected vertex pair `(lo, hi)`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
@@ -175,37 +176,6 @@ pub struct EdgeCounts {
     pub non_manifold: usize,
 }
 
-/// Disjoint sets over `0..n` with path halving; the smaller index becomes the root, so the
-/// result does not depend on the order of unions.
-pub(crate) struct UnionFind {
-    parent: Vec<u32>,
-}
-
-impl UnionFind {
-    pub(crate) fn new(n: usize) -> Self {
-        UnionFind {
-            parent: (0..n as u32).collect(),
-        }
-    }
-
-    pub(crate) fn find(&mut self, mut x: u32) -> u32 {
-        while self.parent[x as usize] != x {
-            let grand = self.parent[self.parent[x as usize] as usize];
-            self.parent[x as usize] = grand;
-            x = grand;
-        }
-        x
-    }
-
-    pub(crate) fn union(&mut self, a: u32, b: u32) {
-        let (ra, rb) = (self.find(a), self.find(b));
-        if ra != rb {
-            let (lo, hi) = (ra.min(rb), ra.max(rb));
-            self.parent[hi as usize] = lo;
-        }
-    }
-}
-
 /// The number of vertex slots the triangles refer to (at least `vertex_count`), so that
 /// per-vertex arrays never overflow even for unvalidated input.
 fn vertex_slots(triangles: &[[u32; 3]], vertex_count: usize) -> usize {
@@ -233,7 +203,7 @@ pub fn connected_components(triangles: &[[u32; 3]], vertex_count: usize) -> Comp
         uf.union(t[0], t[1]);
         uf.union(t[0], t[2]);
     }
-    let mut label_of_root = vec![u32::MAX; uf.parent.len()];
+    let mut label_of_root = vec![u32::MAX; uf.len()];
     let mut count = 0u32;
     let of_triangle = triangles
         .iter()

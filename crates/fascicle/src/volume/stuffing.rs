@@ -38,6 +38,7 @@ use crate::error::{Error, Result};
 use crate::geom::segment_triangle::segment_triangle;
 use crate::geom::{triangle, Aabb, FastWindingNumber};
 use crate::progress::{check_cancelled, Progress};
+use crate::union_find::UnionFind;
 
 /// `α_long` of the paper's first parameter set (dihedral angles 10.7°–164.8°).
 pub const ALPHA_LONG: f64 = 0.24999;
@@ -407,29 +408,13 @@ fn open_loop_boxes(mesh: &crate::surface::TriMesh) -> Vec<Aabb> {
         return Vec::new();
     }
     // Union-find over the open edges' vertices.
-    let mut parent: std::collections::BTreeMap<u32, u32> = std::collections::BTreeMap::new();
-    fn find(parent: &mut std::collections::BTreeMap<u32, u32>, v: u32) -> u32 {
-        let mut r = v;
-        while let Some(&p) = parent.get(&r) {
-            if p == r {
-                break;
-            }
-            r = p;
-        }
-        parent.insert(v, r);
-        r
-    }
+    let mut loops = UnionFind::new(mesh.vertices.len());
     for &(a, b) in &open {
-        parent.entry(a).or_insert(a);
-        parent.entry(b).or_insert(b);
-        let (ra, rb) = (find(&mut parent, a), find(&mut parent, b));
-        if ra != rb {
-            parent.insert(ra.max(rb), ra.min(rb));
-        }
+        loops.union(a, b);
     }
     let mut boxes: std::collections::BTreeMap<u32, Aabb> = std::collections::BTreeMap::new();
     for &(a, b) in &open {
-        let r = find(&mut parent, a);
+        let r = loops.find(a);
         let e = boxes.entry(r).or_insert_with(Aabb::empty);
         *e = e
             .include_point(mesh.vertices[a as usize])
@@ -1067,25 +1052,17 @@ fn make_boundary_manifold(tets: &mut Vec<[u32; 4]>, faces: &mut Vec<[u32; 3]>) -
 /// The tets of `around` (all holding one edge) outside its largest face-connected fan.
 fn smaller_fans(tets: &[[u32; 4]], around: &[u32]) -> Vec<u32> {
     let n = around.len();
-    let mut fan: Vec<usize> = (0..n).collect();
-    fn root(fan: &mut [usize], mut i: usize) -> usize {
-        while fan[i] != i {
-            fan[i] = fan[fan[i]];
-            i = fan[i];
-        }
-        i
-    }
+    let mut fans = UnionFind::new(n);
     for a in 0..n {
         for b in a + 1..n {
             let (ta, tb) = (tets[around[a] as usize], tets[around[b] as usize]);
             let shared = ta.iter().filter(|v| tb.contains(v)).count();
             if shared == 3 {
-                let (ra, rb) = (root(&mut fan, a), root(&mut fan, b));
-                fan[ra.max(rb)] = ra.min(rb);
+                fans.union(a as u32, b as u32);
             }
         }
     }
-    let roots: Vec<usize> = (0..n).map(|i| root(&mut fan, i)).collect();
+    let roots: Vec<usize> = (0..n).map(|i| fans.find(i as u32) as usize).collect();
     let size = |r: usize| roots.iter().filter(|&&x| x == r).count();
     let best = (0..n)
         .filter(|&i| roots[i] == i)

@@ -25,8 +25,9 @@
 use glam::DVec3;
 
 use crate::geom::triangle;
-use crate::surface::topology::{EdgeMap, HalfEdge, UnionFind};
+use crate::surface::topology::{EdgeMap, HalfEdge};
 use crate::surface::TriMesh;
+use crate::union_find::UnionFind;
 
 /// Per triangle, whether its front (`[0]`) and back (`[1]`) side face the inside of the solid.
 pub type SolidSides = Vec<[bool; 2]>;

@@ -13,8 +13,9 @@
 //! Triangles left unpaired at an edge get a rim there. O(n log n).
 
 use super::interior::{radial_order, SolidSides};
-use crate::surface::topology::{pinched_vertices, EdgeMap, HalfEdge, UnionFind};
+use crate::surface::topology::{pinched_vertices, EdgeMap, HalfEdge};
 use crate::surface::TriMesh;
+use crate::union_find::UnionFind;
 
 /// What [`make_manifold`] did.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
