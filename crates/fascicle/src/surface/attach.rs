@@ -26,6 +26,7 @@ use glam::DVec3;
 use serde::Serialize;
 
 use super::auto_attach::{auto_attachments, face_components, AutoOptions, AutoSelection};
+use super::weld::canonical_vertices;
 use super::{Label, LabelledSurface, TriMesh};
 use crate::error::{Error, Result};
 use crate::geom::{triangle, SurfaceIndex};
@@ -661,23 +662,7 @@ impl<'a> Context<'a> {
 /// Edge neighbours of every face, matching edges by vertex *positions* so that soups work:
 /// O(n log n).
 pub(crate) fn edge_adjacency(mesh: &TriMesh) -> (Vec<u32>, Vec<usize>) {
-    // Canonical vertex ids by position.
-    let mut order: Vec<u32> = (0..mesh.vertices.len() as u32).collect();
-    let key = |v: u32| {
-        let p = mesh.vertices[v as usize];
-        [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]
-    };
-    order.sort_unstable_by_key(|&v| (key(v), v));
-    let mut canon = vec![0u32; mesh.vertices.len()];
-    let mut i = 0;
-    while i < order.len() {
-        let mut j = i;
-        while j < order.len() && key(order[j]) == key(order[i]) {
-            canon[order[j] as usize] = order[i];
-            j += 1;
-        }
-        i = j;
-    }
+    let canon = canonical_vertices(&mesh.vertices);
     let mut edges: Vec<((u32, u32), u32)> = Vec::with_capacity(3 * mesh.len());
     for (t, tri) in mesh.triangles.iter().enumerate() {
         for e in 0..3 {
@@ -723,6 +708,22 @@ mod tests {
 
     fn parse(s: &str) -> AttachmentSpec {
         s.parse().unwrap()
+    }
+
+    #[test]
+    fn edge_adjacency_matches_corners_that_differ_only_in_the_sign_of_zero() {
+        // A soup whose odd triangles store their zero coordinates as -0.0: still one closed
+        // surface, every triangle with three edge neighbours.
+        let mut s = soup(&icosphere(DVec3::ZERO, 1.0, 1), |_| false);
+        for v in s.vertices.chunks_mut(3).skip(1).step_by(2).flatten() {
+            *v = DVec3::from_array(v.to_array().map(|c| if c == 0.0 { -0.0 } else { c }));
+        }
+        assert!(s
+            .vertices
+            .iter()
+            .any(|v| v.x.is_sign_negative() && v.x == 0.0));
+        let (_, offsets) = edge_adjacency(&s);
+        assert!(offsets.windows(2).all(|w| w[1] - w[0] == 3));
     }
 
     #[test]

@@ -17,6 +17,7 @@ use serde::Serialize;
 use super::topology::{
     boundary_loops, connected_components, pinched_vertices, unreferenced_vertices, EdgeMap,
 };
+use super::weld::canonical_vertices;
 use super::TriMesh;
 use crate::error::{Error, Result};
 use crate::geom::symmetric_eigen::symmetric_eigen;
@@ -229,26 +230,6 @@ fn check_index_range(mesh: &TriMesh) -> Result<()> {
         )));
     }
     Ok(())
-}
-
-/// Per vertex, the smallest index of a vertex at bitwise the same position (`-0.0` equals
-/// `0.0`). O(n log n), parallel sort.
-pub fn canonical_vertices(vertices: &[DVec3]) -> Vec<u32> {
-    let key = |p: DVec3| p.to_array().map(|c| (c + 0.0).to_bits());
-    let mut order: Vec<u32> = (0..vertices.len() as u32).collect();
-    order.par_sort_unstable_by_key(|&i| (key(vertices[i as usize]), i));
-    let mut canonical: Vec<u32> = (0..vertices.len() as u32).collect();
-    let mut i = 0;
-    while i < order.len() {
-        let k = key(vertices[order[i] as usize]);
-        let mut j = i + 1;
-        while j < order.len() && key(vertices[order[j] as usize]) == k {
-            canonical[order[j] as usize] = order[i];
-            j += 1;
-        }
-        i = j;
-    }
-    canonical
 }
 
 /// The pairs of triangles that intersect, as counted by [`InspectReport::self_intersections`],

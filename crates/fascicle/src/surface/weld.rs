@@ -141,6 +141,28 @@ fn is_collapsed([a, b, c]: [u32; 3]) -> bool {
     a == b || b == c || a == c
 }
 
+/// Per vertex, the smallest index of a vertex at bitwise the same position (`-0.0` equals
+/// `0.0`, as in exact welding): the vertices an exact weld would merge, without renumbering.
+/// Inspection, the attachments' edge matching and the mesher's hole finder compare corners by
+/// position through it. O(n log n), parallel sort.
+pub fn canonical_vertices(vertices: &[DVec3]) -> Vec<u32> {
+    let key = |p: DVec3| p.to_array().map(|c| (c + 0.0).to_bits());
+    let mut order: Vec<u32> = (0..vertices.len() as u32).collect();
+    order.par_sort_unstable_by_key(|&i| (key(vertices[i as usize]), i));
+    let mut canonical: Vec<u32> = (0..vertices.len() as u32).collect();
+    let mut i = 0;
+    while i < order.len() {
+        let k = key(vertices[order[i] as usize]);
+        let mut j = i + 1;
+        while j < order.len() && key(vertices[order[j] as usize]) == k {
+            canonical[order[j] as usize] = order[i];
+            j += 1;
+        }
+        i = j;
+    }
+    canonical
+}
+
 /// Exact clustering: the distinct positions in first-occurrence order, and for every input
 /// vertex the index of its position.
 fn cluster_exact(points: &[DVec3]) -> (Vec<DVec3>, Vec<u32>) {
@@ -446,6 +468,8 @@ mod tests {
         let (w, report) = weld(&m, 0.0);
         assert_eq!(w.vertices, vec![p, r]);
         assert_eq!(report.vertices_after, 2);
+        // The canonical indices are the same classes, by smallest index.
+        assert_eq!(canonical_vertices(&[r, q, p, r]), vec![0, 1, 1, 0]);
     }
 
     #[test]

@@ -38,6 +38,7 @@ use crate::error::{Error, Result};
 use crate::geom::segment_triangle::segment_triangle;
 use crate::geom::{triangle, Aabb, FastWindingNumber};
 use crate::progress::{check_cancelled, Progress};
+use crate::surface::weld::canonical_vertices;
 use crate::union_find::UnionFind;
 
 /// `α_long` of the paper's first parameter set (dihedral angles 10.7°–164.8°).
@@ -364,22 +365,7 @@ fn band_vertices(fwn: &FastWindingNumber, lattice: &BccLattice) -> Vec<bool> {
 /// Bounding boxes of the loops of open edges (edges of one triangle, matched by vertex
 /// position so soups count as closed where they are): the holes of the input. O(n log n).
 fn open_loop_boxes(mesh: &crate::surface::TriMesh) -> Vec<Aabb> {
-    let key = |v: u32| {
-        let p = mesh.vertices[v as usize];
-        [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]
-    };
-    let mut order: Vec<u32> = (0..mesh.vertices.len() as u32).collect();
-    order.par_sort_unstable_by_key(|&v| (key(v), v));
-    let mut canon = vec![0u32; mesh.vertices.len()];
-    let mut i = 0;
-    while i < order.len() {
-        let mut j = i;
-        while j < order.len() && key(order[j]) == key(order[i]) {
-            canon[order[j] as usize] = order[i];
-            j += 1;
-        }
-        i = j;
-    }
+    let canon = canonical_vertices(&mesh.vertices);
     let mut edges: Vec<(u32, u32)> = mesh
         .triangles
         .iter()
