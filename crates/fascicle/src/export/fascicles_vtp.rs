@@ -16,6 +16,7 @@ use std::path::Path;
 use glam::DVec3;
 
 use crate::error::{Error, Result};
+use crate::geom::polyline::arc_lengths;
 use crate::io::vtk_xml::{
     read_dataset_file, write_dataset_file, Cells, DataArray, Dataset, DatasetKind, Values,
 };
@@ -167,7 +168,7 @@ pub fn fascicles_from_dataset(d: &Dataset) -> Result<Fascicles> {
         };
         let arc_length = match &arc {
             Some(s) => ids.iter().map(|&v| s[v]).collect(),
-            None => cumulative_length(&points),
+            None => arc_lengths(&points),
         };
         let termination = terminations
             .as_ref()
@@ -209,18 +210,6 @@ fn check_lines(lines: &Cells, n_points: usize) -> Result<()> {
         ));
     }
     Ok(())
-}
-
-fn cumulative_length(points: &[DVec3]) -> Vec<f64> {
-    let mut s = 0.0;
-    let mut out = Vec::with_capacity(points.len());
-    for (i, p) in points.iter().enumerate() {
-        if i > 0 {
-            s += points[i - 1].distance(*p);
-        }
-        out.push(s);
-    }
-    out
 }
 
 /// Reads the fascicles of a `.vtp` file; errors name the file and what is wrong.

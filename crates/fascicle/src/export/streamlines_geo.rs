@@ -155,10 +155,7 @@ pub(crate) mod tests {
 
     fn line(points: Vec<DVec3>, termination: Termination) -> Fascicle {
         let n = points.len();
-        let mut arc = vec![0.0];
-        for w in points.windows(2) {
-            arc.push(arc.last().unwrap() + w[0].distance(w[1]));
-        }
+        let arc = crate::geom::polyline::arc_lengths(&points);
         Fascicle {
             points,
             potential: vec![0.5; n],

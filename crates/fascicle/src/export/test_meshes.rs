@@ -160,10 +160,7 @@ pub(crate) fn torus(big_r: f64, small_r: f64, around: usize, tube: usize) -> Tri
 
 /// A fascicle through `points`, with potential falling linearly from 1 to 0 along arc length.
 pub(crate) fn fascicle(points: Vec<DVec3>, termination: Termination) -> Fascicle {
-    let mut arc = vec![0.0];
-    for w in points.windows(2) {
-        arc.push(arc.last().copied().unwrap_or(0.0) + (w[1] - w[0]).length());
-    }
+    let arc = crate::geom::polyline::arc_lengths(&points);
     let total = arc.last().copied().unwrap_or(0.0).max(f64::MIN_POSITIVE);
     let potential = arc.iter().map(|s| 1.0 - s / total).collect();
     Fascicle {

@@ -4,6 +4,7 @@
 pub mod aabb;
 pub mod bvh;
 pub mod kuhn;
+pub mod polyline;
 pub mod pseudo_normal;
 pub mod segment_triangle;
 pub mod surface_index;

@@ -17,6 +17,7 @@ use super::seeding::{area_seeds, flux_seeds, grid_seeds, volume_seeds, Seed};
 use super::{Fascicle, Fascicles, Termination, TerminationCounts};
 use crate::error::{Error, Result};
 use crate::field::Field;
+use crate::geom::polyline::arc_lengths;
 use crate::geom::Aabb;
 use crate::progress::Progress;
 use crate::surface::Label;
@@ -169,19 +170,6 @@ fn requested_seeds(options: &TraceOptions, control: &StepControl, diagonal: f64)
         )));
     }
     Ok(n)
-}
-
-/// Cumulative chord length along `points`.
-fn arc_lengths(points: &[DVec3]) -> Vec<f64> {
-    let mut s = 0.0;
-    let mut out = Vec::with_capacity(points.len());
-    for (i, p) in points.iter().enumerate() {
-        if i > 0 {
-            s += points[i - 1].distance(*p);
-        }
-        out.push(s);
-    }
-    out
 }
 
 /// Where the streamline through a surface seed's start meets the plane of its origin face,

@@ -16,6 +16,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
+use crate::geom::polyline::arc_lengths;
 use crate::geom::{Aabb, Bvh};
 
 /// The safety factor `m` on every clearance.
@@ -119,19 +120,6 @@ pub fn surface_fit(
         return None;
     }
     Some((cut_polyline(points, samples[first].0, samples[last].0), r))
-}
-
-/// Arc length at every vertex.
-fn arc_lengths(points: &[DVec3]) -> Vec<f64> {
-    let mut acc = 0.0;
-    let mut out = Vec::with_capacity(points.len());
-    for (i, &p) in points.iter().enumerate() {
-        if i > 0 {
-            acc += points[i - 1].distance(p);
-        }
-        out.push(acc);
-    }
-    out
 }
 
 /// The point at arc length `s` (clamped), by binary search on the vertex arc lengths.
