@@ -18,7 +18,7 @@ use super::implicit::{smooth_min, RoundCone};
 use super::marching_tetrahedra::{polygonise, ClippedSolid};
 use super::{AttachmentPlane, PhantomInfo, PhantomKind};
 use crate::error::Result;
-use crate::surface::{Label, TriMesh};
+use crate::surface::TriMesh;
 
 /// Length along z, mm.
 pub const LENGTH: f64 = 250.0;
@@ -80,30 +80,13 @@ pub fn info() -> PhantomInfo {
         max_edge_length: 4.0,
         long_axis: DVec3::Z,
         reference_volume: None,
-        attachments: attachments().to_vec(),
+        attachments: AttachmentPlane::z_caps(LENGTH).to_vec(),
     }
-}
-
-fn attachments() -> [AttachmentPlane; 2] {
-    [
-        AttachmentPlane {
-            label: Label::Origin,
-            axis: 2,
-            coordinate: LENGTH,
-            outward: 1.0,
-        },
-        AttachmentPlane {
-            label: Label::Insertion,
-            axis: 2,
-            coordinate: 0.0,
-            outward: -1.0,
-        },
-    ]
 }
 
 /// The biceps with target edge length `h` (mm).
 pub fn build(h: f64) -> Result<TriMesh> {
-    let caps = attachments();
+    let caps = AttachmentPlane::z_caps(LENGTH);
     polygonise(
         &ClippedSolid {
             field: &field,

@@ -181,6 +181,25 @@ pub struct AttachmentPlane {
 }
 
 impl AttachmentPlane {
+    /// The caps of a muscle along z from `z = 0` to `z = length`: the origin is the top cap
+    /// (facing +z), the insertion the bottom cap (facing -z).
+    pub fn z_caps(length: f64) -> [AttachmentPlane; 2] {
+        [
+            AttachmentPlane {
+                label: Label::Origin,
+                axis: 2,
+                coordinate: length,
+                outward: 1.0,
+            },
+            AttachmentPlane {
+                label: Label::Insertion,
+                axis: 2,
+                coordinate: 0.0,
+                outward: -1.0,
+            },
+        ]
+    }
+
     /// The outward unit normal.
     pub fn normal(&self) -> DVec3 {
         let mut n = DVec3::ZERO;

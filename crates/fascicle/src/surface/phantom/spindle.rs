@@ -6,10 +6,10 @@
 
 use glam::DVec3;
 
-use super::tube::{stations, swept_tube, Section};
+use super::tube::z_tube;
 use super::{AttachmentPlane, PhantomInfo, PhantomKind, ReferenceVolume};
 use crate::error::Result;
-use crate::surface::{Label, TriMesh};
+use crate::surface::TriMesh;
 
 /// Length along z, mm.
 pub const LENGTH: f64 = 120.0;
@@ -38,40 +38,11 @@ pub fn info() -> PhantomInfo {
             value: std::f64::consts::PI * LENGTH * (a * a + a * b + 3.0 * b * b / 8.0),
             analytic: true,
         }),
-        attachments: attachments().to_vec(),
+        attachments: AttachmentPlane::z_caps(LENGTH).to_vec(),
     }
-}
-
-fn attachments() -> [AttachmentPlane; 2] {
-    [
-        AttachmentPlane {
-            label: Label::Origin,
-            axis: 2,
-            coordinate: LENGTH,
-            outward: 1.0,
-        },
-        AttachmentPlane {
-            label: Label::Insertion,
-            axis: 2,
-            coordinate: 0.0,
-            outward: -1.0,
-        },
-    ]
 }
 
 /// The spindle with target edge length `h` (mm).
 pub fn build(h: f64) -> Result<TriMesh> {
-    let section = |s: f64| {
-        let z = s * LENGTH;
-        Section {
-            center: DVec3::new(0.0, 0.0, z),
-            e1: DVec3::X,
-            e2: DVec3::Y,
-            a: radius(z),
-            b: radius(z),
-        }
-    };
-    let [origin, insertion] = attachments();
-    let st = stations(&section, h * 0.87);
-    swept_tube(section, &st, &insertion, &origin, h)
+    z_tube(LENGTH, |s| (radius(s * LENGTH), radius(s * LENGTH)), h)
 }

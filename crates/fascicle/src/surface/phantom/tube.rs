@@ -86,6 +86,25 @@ impl Section {
     }
 }
 
+/// A straight tube along z from `z = 0` to `z = length`: at `z = s length` the ellipse of
+/// half-axes `half_axes(s) = (a, b)` along x and y, stations about `0.87 h` apart, closed by the
+/// caps of [`AttachmentPlane::z_caps`] (origin on top). The cylinder, spindle and fan phantoms.
+pub fn z_tube(length: f64, half_axes: impl Fn(f64) -> (f64, f64), h: f64) -> Result<TriMesh> {
+    let section = |s: f64| {
+        let (a, b) = half_axes(s);
+        Section {
+            center: DVec3::new(0.0, 0.0, s * length),
+            e1: DVec3::X,
+            e2: DVec3::Y,
+            a,
+            b,
+        }
+    };
+    let [origin, insertion] = AttachmentPlane::z_caps(length);
+    let st = stations(&section, h * 0.87);
+    swept_tube(section, &st, &insertion, &origin, h)
+}
+
 /// Station parameters in `[0, 1]` (first exactly 0, last exactly 1) spaced so that the
 /// surface's generators advance by about `spacing` between stations.
 pub fn stations(section: &impl Fn(f64) -> Section, spacing: f64) -> Vec<f64> {
