@@ -4,61 +4,18 @@
 //! muscle with the tubes as cavities, and the tubes) for a dual-extrusion 3MF.
 //!
 //! The plane passes through the area centroid of the surface and contains its long axis and
-//! its middle axis (the principal axes of the area-weighted covariance), so the cut is the
+//! its middle axis (its [`PrincipalAxes`]), so the cut is the
 //! widest section and the halves are as flat as the muscle allows. The muscle halves are cut
 //! from the body with cavities: each shows grooves where the fiber halves lie.
 
-use glam::{DMat3, DVec3};
+use glam::DVec3;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::export::threemf::{two_material_model, TwoMaterialModel, TwoMaterialReport};
-use crate::geom::symmetric_eigen::symmetric_eigen;
 use crate::surface::cut::{cut_and_cap, CutReport, HalfSpace, DEFAULT_CAP_GROUP};
+use crate::surface::principal_axes::{principal_axes, PrincipalAxes};
 use crate::surface::TriMesh;
-
-/// Area centroid and principal axes of a surface.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct PrincipalAxes {
-    pub centroid: [f64; 3],
-    /// Unit axes by decreasing spread: `axes[0]` is the long axis.
-    pub axes: [[f64; 3]; 3],
-    /// Variances along the axes (units²), decreasing.
-    pub variances: [f64; 3],
-}
-
-/// The area-weighted centroid and covariance of the surface `mesh` (exact second moments of
-/// the triangles: `∫ x xᵀ dA = A/12 (Σ vᵢvᵢᵀ + s sᵀ)`, `s = Σ vᵢ`), and its eigenvectors
-/// ([`crate::geom::symmetric_eigen`]). O(n). `None` for a surface without area.
-pub fn principal_axes(mesh: &TriMesh) -> Option<PrincipalAxes> {
-    let origin = mesh.bounding_box().center();
-    let mut area = 0.0;
-    let mut first = DVec3::ZERO;
-    let mut second = DMat3::ZERO;
-    for t in 0..mesh.len() {
-        let [a, b, c] = mesh.corners(t).map(|p| p - origin);
-        let w = crate::geom::triangle::area(a, b, c);
-        if !w.is_finite() || w == 0.0 {
-            continue;
-        }
-        area += w;
-        let s = a + b + c;
-        first += w * s / 3.0;
-        let outer = |v: DVec3| DMat3::from_cols(v * v.x, v * v.y, v * v.z);
-        second += (outer(a) + outer(b) + outer(c) + outer(s)) * (w / 12.0);
-    }
-    if area <= 0.0 {
-        return None;
-    }
-    let mean = first / area;
-    let cov = second * (1.0 / area) - DMat3::from_cols(mean * mean.x, mean * mean.y, mean * mean.z);
-    let eigen = symmetric_eigen(cov.transpose().to_cols_array_2d());
-    Some(PrincipalAxes {
-        centroid: (mean + origin).to_array(),
-        axes: eigen.vectors.map(|v| v.to_array()),
-        variances: eigen.values,
-    })
-}
 
 /// The plane of the print cut: through the centroid, containing the long and middle axes
 /// (normal along the short axis). The half-space keeps the side opposite the normal.
@@ -152,27 +109,6 @@ mod tests {
     use crate::export::tubes::{tubes, FitMode, TubeGroups, TubeOptions};
     use crate::trace::Fascicles;
     use crate::Silent;
-
-    #[test]
-    fn principal_axes_of_a_box_like_cylinder() {
-        // A cylinder squashed in y: long axis z, middle x, short y.
-        let mut c = capped_cylinder(3.0, 20.0, 40, 8);
-        for v in &mut c.vertices {
-            v.y *= 0.5;
-            *v += DVec3::new(1.0, 2.0, 3.0);
-        }
-        let a = principal_axes(&c).unwrap();
-        assert!(
-            (DVec3::from_array(a.axes[0]) - DVec3::Z).length() < 1e-9,
-            "{:?}",
-            a.axes
-        );
-        assert!((DVec3::from_array(a.axes[1]) - DVec3::X).length() < 1e-9);
-        assert!((DVec3::from_array(a.axes[2]) - DVec3::Y).length() < 1e-9);
-        assert!((DVec3::from_array(a.centroid) - DVec3::new(1.0, 2.0, 13.0)).length() < 1e-9);
-        assert!(a.variances[0] > a.variances[1] && a.variances[1] > a.variances[2]);
-        assert!(principal_axes(&TriMesh::default()).is_none());
-    }
 
     #[test]
     fn every_phantom_prints_as_two_closed_halves() {

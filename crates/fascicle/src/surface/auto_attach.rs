@@ -33,7 +33,7 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
 use super::attach::edge_adjacency;
-use super::inspect::principal_axes_of;
+use super::principal_axes::principal_axes_of;
 use super::TriMesh;
 use crate::error::{Error, Result};
 use crate::geom::{triangle, Aabb};
@@ -390,8 +390,9 @@ fn signed_principal_axes(mesh: &TriMesh, list: &[u32]) -> [DVec3; 3] {
         .map(|&t| mesh.vertices[mesh.triangles[t as usize][0] as usize])
         .fold(Aabb::empty(), Aabb::include_point)
         .center();
-    let axes = principal_axes_of(mesh, origin, list.len(), |i| list[i] as usize);
-    axes.directions.map(|a| {
+    let axes = principal_axes_of(mesh, origin, list.len(), |i| list[i] as usize)
+        .map_or([DVec3::X, DVec3::Y, DVec3::Z], |a| a.directions());
+    axes.map(|a| {
         let big = a.abs().max_element();
         let k = (0..3).find(|&i| a[i].abs() >= big - 1e-12).unwrap_or(0);
         if a[k] < 0.0 {

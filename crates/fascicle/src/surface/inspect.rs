@@ -14,13 +14,13 @@ use glam::DVec3;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::principal_axes::principal_axes;
 use super::topology::{
     boundary_loops, connected_components, pinched_vertices, unreferenced_vertices, EdgeMap,
 };
 use super::weld::canonical_vertices;
 use super::TriMesh;
 use crate::error::{Error, Result};
-use crate::geom::symmetric_eigen::symmetric_eigen;
 use crate::geom::triangle_intersection::{
     is_degenerate, overlap_beyond_shared_edge, overlap_beyond_shared_vertex, triangles_intersect,
 };
@@ -181,7 +181,8 @@ pub fn inspect(mesh: &TriMesh, progress: &dyn Progress) -> Result<InspectReport>
     let volume = signed_volume(mesh, bbox.center());
     let closed = counts.boundary == 0 && counts.non_manifold == 0 && !mesh.is_empty();
     let volume_meaningful = closed && counts.inconsistent == 0;
-    let axes = principal_axes(mesh, bbox.center());
+    let axes = principal_axes(mesh);
+    let directions = axes.map_or([DVec3::X, DVec3::Y, DVec3::Z], |a| a.directions());
     Ok(InspectReport {
         vertices: mesh.vertices.len(),
         triangles: mesh.len(),
@@ -210,10 +211,10 @@ pub fn inspect(mesh: &TriMesh, progress: &dyn Progress) -> Result<InspectReport>
         volume_meaningful,
         outward: volume_meaningful && volume > 0.0,
         watertight: volume_meaningful && pinched == 0 && hits.is_empty(),
-        principal_axis: axes.directions[0].to_array(),
-        principal_axes: axes.directions.map(|d| d.to_array()),
-        principal_spread: axes.spread,
-        extent_along_axis: extent_along(mesh, axes.directions[0]),
+        principal_axis: directions[0].to_array(),
+        principal_axes: directions.map(|d| d.to_array()),
+        principal_spread: axes.map_or([0.0; 3], |a| a.spread()),
+        extent_along_axis: extent_along(mesh, directions[0]),
         groups: group_reports(mesh),
         auto_attachment: super::auto_attach::auto_summary(mesh),
     })
@@ -373,83 +374,6 @@ fn signed_volume(mesh: &TriMesh, origin: DVec3) -> f64 {
         let [a, b, c] = mesh.corners(t);
         triangle::signed_volume_from_origin(a - origin, b - origin, c - origin)
     })
-}
-
-/// Principal directions of a surface and the spread along each.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct PrincipalAxes {
-    /// Unit directions, largest spread first (a right-handed basis).
-    pub(crate) directions: [DVec3; 3],
-    /// Standard deviation of the surface along each direction.
-    pub(crate) spread: [f64; 3],
-}
-
-/// Principal axes of the surface as a uniform sheet: eigenvectors of its area-weighted
-/// covariance. Uses the exact second moment of a triangle,
-/// `∫ x xᵀ dA = A/12 (Σ vᵢvᵢᵀ + s sᵀ)` with `s = Σ vᵢ`, about `origin`.
-fn principal_axes(mesh: &TriMesh, origin: DVec3) -> PrincipalAxes {
-    principal_axes_of(mesh, origin, mesh.len(), |i| i)
-}
-
-/// As [`principal_axes`], over the `count` triangles `face(0..count)` only (one component, a
-/// selection). Deterministic: fixed chunks summed in order.
-pub(crate) fn principal_axes_of(
-    mesh: &TriMesh,
-    origin: DVec3,
-    count: usize,
-    face: impl Fn(usize) -> usize + Sync,
-) -> PrincipalAxes {
-    // [area, first moment (3), second moment (6: xx yy zz xy xz yz)]
-    let chunks: Vec<[f64; 10]> = (0..count.div_ceil(SUM_CHUNK))
-        .into_par_iter()
-        .map(|c| {
-            let mut m = [0.0; 10];
-            for i in c * SUM_CHUNK..((c + 1) * SUM_CHUNK).min(count) {
-                let [a, b, d] = mesh.corners(face(i)).map(|p| p - origin);
-                let area = triangle::area(a, b, d);
-                let s = a + b + d;
-                m[0] += area;
-                for k in 0..3 {
-                    m[1 + k] += area * s[k] / 3.0;
-                }
-                let w = area / 12.0;
-                let outer =
-                    |i: usize, j: usize| a[i] * a[j] + b[i] * b[j] + d[i] * d[j] + s[i] * s[j];
-                for (slot, (i, j)) in [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)]
-                    .into_iter()
-                    .enumerate()
-                {
-                    m[4 + slot] += w * outer(i, j);
-                }
-            }
-            m
-        })
-        .collect();
-    let mut m = [0.0; 10];
-    for c in &chunks {
-        for k in 0..10 {
-            m[k] += c[k];
-        }
-    }
-    let total = m[0];
-    if total <= 0.0 || !total.is_finite() {
-        return PrincipalAxes {
-            directions: [DVec3::X, DVec3::Y, DVec3::Z],
-            spread: [0.0; 3],
-        };
-    }
-    let mean = DVec3::new(m[1], m[2], m[3]) / total;
-    let cov = |slot: usize, i: usize, j: usize| m[4 + slot] / total - mean[i] * mean[j];
-    let (xy, xz, yz) = (cov(3, 0, 1), cov(4, 0, 2), cov(5, 1, 2));
-    let e = symmetric_eigen([
-        [cov(0, 0, 0), xy, xz],
-        [xy, cov(1, 1, 1), yz],
-        [xz, yz, cov(2, 2, 2)],
-    ]);
-    PrincipalAxes {
-        directions: e.vectors,
-        spread: e.values.map(|v| v.max(0.0).sqrt()),
-    }
 }
 
 /// Length of the referenced vertices' projection on `axis`.

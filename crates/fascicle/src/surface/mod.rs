@@ -8,6 +8,7 @@ pub mod inspect;
 pub mod io;
 pub mod label;
 pub mod phantom;
+pub mod principal_axes;
 pub mod repair;
 pub mod smooth;
 pub mod topology;
