@@ -36,6 +36,7 @@ use std::borrow::Cow;
 
 use glam::DVec3;
 
+use super::attachment::AttachmentFaces;
 use super::boundary_gradient::tangential_boundary_gradient;
 use super::locate::{Locator, SegmentEnd};
 use super::Termination;
@@ -262,7 +263,7 @@ pub struct Integrator<'a> {
     /// attachment has one (Dirichlet conditions): `[origin, insertion]`.
     attachment_levels: [Option<f64>; 2],
     /// The origin and insertion faces with a BVH each, to land lines that stop next to them.
-    landings: [Landing; 2],
+    landings: [AttachmentFaces; 2],
     /// Largest minus smallest finite potential.
     potential_span: f64,
     locator: &'a Locator<'a>,
@@ -337,7 +338,7 @@ impl<'a> Integrator<'a> {
         let attachment_levels = [Label::Origin, Label::Insertion]
             .map(|label| attachment_level(&field.mesh, &field.potential, label));
         let landings =
-            [Label::Origin, Label::Insertion].map(|label| Landing::new(&field.mesh, label));
+            [Label::Origin, Label::Insertion].map(|label| AttachmentFaces::new(&field.mesh, label));
         let (lo, hi) = field
             .potential
             .iter()
@@ -836,43 +837,3 @@ pub const LANDING_POTENTIAL: f64 = 0.02;
 pub const LANDING_EDGES: f64 = 1.5;
 /// Step attempts between checks that a line still makes progress in potential.
 pub const PROGRESS_WINDOW: usize = 64;
-
-/// The boundary faces of one attachment with a BVH, for closest points.
-#[derive(Debug, Clone, Default)]
-struct Landing {
-    corners: Vec<[DVec3; 3]>,
-    bvh: crate::geom::Bvh,
-}
-
-impl Landing {
-    fn new(mesh: &TetMesh, label: Label) -> Self {
-        let n = mesh.nodes.len();
-        let corners: Vec<[DVec3; 3]> = mesh
-            .faces
-            .iter()
-            .zip(&mesh.face_label)
-            .filter(|(f, &l)| l == label && f.iter().all(|&v| (v as usize) < n))
-            .map(|(f, _)| f.map(|v| mesh.nodes[v as usize]))
-            .collect();
-        let boxes: Vec<crate::geom::Aabb> = corners
-            .iter()
-            .map(|c| crate::geom::Aabb::from_points(c.as_slice()))
-            .collect();
-        Landing {
-            bvh: crate::geom::Bvh::build(&boxes),
-            corners,
-        }
-    }
-
-    /// The closest point of the faces to `p` within `reach`.
-    fn closest_within(&self, p: DVec3, reach: f64) -> Option<DVec3> {
-        let closest = |t: u32| {
-            let [a, b, c] = self.corners[t as usize];
-            crate::geom::triangle::closest_point(p, a, b, c).0
-        };
-        let (t, _) = self
-            .bvh
-            .nearest(p, reach * reach, |t| closest(t).distance_squared(p))?;
-        Some(closest(t))
-    }
-}

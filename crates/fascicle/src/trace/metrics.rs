@@ -35,14 +35,14 @@ use glam::DVec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::attachment::AttachmentFaces;
 use super::locate::mean_edge_length;
 use super::seeding::volume_samples;
 use super::{Fascicle, Fascicles, Termination, TerminationCounts};
 use crate::error::{Error, Result};
 use crate::field::Field;
-use crate::geom::{triangle, Aabb, Bvh};
+use crate::geom::{Aabb, Bvh};
 use crate::surface::Label;
-use crate::volume::TetMesh;
 
 /// Options of [`fascicle_metrics`]; `None` lengths default to multiples of the mesh's mean
 /// edge `h`.
@@ -141,74 +141,6 @@ pub struct FascicleMetrics {
     pub volume_mm3: f64,
     pub pcsa_mm2: Option<f64>,
     pub coverage_mm: Option<Coverage>,
-}
-
-/// The boundary faces of one attachment with a BVH, for normals near a point.
-struct Attachment {
-    corners: Vec<[DVec3; 3]>,
-    /// Area vectors (outward normal times area).
-    area_vectors: Vec<DVec3>,
-    bvh: Bvh,
-    centroid: DVec3,
-}
-
-impl Attachment {
-    fn new(mesh: &TetMesh, label: Label) -> Option<Self> {
-        let corners: Vec<[DVec3; 3]> = mesh
-            .faces
-            .iter()
-            .zip(&mesh.face_label)
-            .filter(|(_, &l)| l == label)
-            .map(|(f, _)| f.map(|v| mesh.nodes[v as usize]))
-            .collect();
-        let area_vectors: Vec<DVec3> = corners
-            .iter()
-            .map(|&[a, b, c]| 0.5 * triangle::area_vector(a, b, c))
-            .collect();
-        let area: f64 = area_vectors.iter().map(|v| v.length()).sum();
-        if corners.is_empty() || area.is_nan() || area <= 0.0 {
-            return None;
-        }
-        let centroid = corners
-            .iter()
-            .zip(&area_vectors)
-            .map(|(c, v)| (c[0] + c[1] + c[2]) / 3.0 * v.length())
-            .sum::<DVec3>()
-            / area;
-        let boxes: Vec<Aabb> = corners.iter().map(Aabb::from_points).collect();
-        Some(Attachment {
-            bvh: Bvh::build(&boxes),
-            corners,
-            area_vectors,
-            centroid,
-        })
-    }
-
-    fn distance_squared(&self, f: u32, p: DVec3) -> f64 {
-        let [a, b, c] = self.corners[f as usize];
-        triangle::closest_point(p, a, b, c).0.distance_squared(p)
-    }
-
-    /// The mean outward unit normal of the faces within `radius` of `p`, or of the nearest
-    /// face when none is that close.
-    fn normal_near(&self, p: DVec3, radius: f64) -> DVec3 {
-        let mut faces = Vec::new();
-        let query = Aabb { min: p, max: p }.expanded(radius);
-        self.bvh.for_each_overlapping(&query, |f| {
-            if self.distance_squared(f, p) <= radius * radius {
-                faces.push(f);
-            }
-        });
-        faces.sort_unstable();
-        let sum: DVec3 = faces.iter().map(|&f| self.area_vectors[f as usize]).sum();
-        if sum.length() > 0.0 {
-            return sum.normalize();
-        }
-        self.bvh
-            .nearest(p, f64::INFINITY, |f| self.distance_squared(f, p))
-            .map(|(f, _)| self.area_vectors[f as usize].normalize_or_zero())
-            .unwrap_or(DVec3::ZERO)
-    }
 }
 
 /// The index of the vertex whose arc length is nearest `s`, among `range`.
@@ -475,11 +407,15 @@ pub fn fascicle_metrics(
             )));
         }
     }
-    let origin = Attachment::new(mesh, Label::Origin)
+    let origin = AttachmentFaces::new(mesh, Label::Origin);
+    let insertion = AttachmentFaces::new(mesh, Label::Insertion);
+    let origin_centroid = origin
+        .centroid()
         .ok_or_else(|| Error::input("the mesh has no origin faces: no line of action"))?;
-    let insertion = Attachment::new(mesh, Label::Insertion)
+    let insertion_centroid = insertion
+        .centroid()
         .ok_or_else(|| Error::input("the mesh has no insertion faces: no line of action"))?;
-    let action = (insertion.centroid - origin.centroid).normalize_or_zero();
+    let action = (insertion_centroid - origin_centroid).normalize_or_zero();
     let h = mean_edge_length(mesh);
     let positive = |v: Option<f64>, default: f64, name: &str| -> Result<f64> {
         match v {
@@ -553,8 +489,8 @@ pub fn fascicle_metrics(
             origin: Summary::of(&ends.iter().map(|e| e.1).collect::<Vec<_>>()),
         },
         line_of_action: action.to_array(),
-        origin_centroid: origin.centroid.to_array(),
-        insertion_centroid: insertion.centroid.to_array(),
+        origin_centroid: origin_centroid.to_array(),
+        insertion_centroid: insertion_centroid.to_array(),
         volume_mm3: volume,
         pcsa_mm2,
         coverage_mm: coverage(&complete, &samples),

@@ -7,6 +7,7 @@
 //! `analytic` holds reference fields with known fascicles.
 
 pub mod analytic;
+pub mod attachment;
 pub mod boundary_gradient;
 pub mod hilbert;
 pub mod integrate;
