@@ -14,7 +14,6 @@ pub mod gradient;
 pub mod incidence;
 pub mod jacobi_cg;
 pub mod ordering;
-pub mod quality;
 pub mod solve;
 pub mod solver;
 pub mod vtu;

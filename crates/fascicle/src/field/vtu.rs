@@ -9,7 +9,7 @@
 //!   carry the same point data, so they render identically; threshold `boundary_label` to see
 //!   the attachments.
 //! - cell data: `fiber` (unit `-grad u`; a triangle takes that of its tet), `quality` (mean
-//!   ratio, see [`super::quality`]), `region` (physical tag of the tet's or face's group),
+//!   ratio, [`crate::volume::quality::mean_ratio`]), `region` (physical tag of the tet's or face's group),
 //!   `element_tag` (element numbers of the mesh file; 0 for the triangles), `boundary_label`
 //!   (-1 for tets, 0 free, 1 origin, 2 insertion).
 //! - field data: `fascicle_version` and `physical_groups` (UTF-8 text, one `dim tag name` line
@@ -26,7 +26,6 @@ use std::path::Path;
 use glam::DVec3;
 
 use super::gradient::cell_gradients;
-use super::quality::mean_ratio;
 use super::Field;
 use crate::error::{Error, Result};
 use crate::io::vtk_xml::{
@@ -34,6 +33,7 @@ use crate::io::vtk_xml::{
     VTK_TETRA, VTK_TRIANGLE,
 };
 use crate::surface::Label;
+use crate::volume::quality::mean_ratio;
 use crate::volume::topology::boundary_faces;
 use crate::volume::{PhysicalGroup, TetMesh};
 

@@ -1,9 +1,12 @@
-//! Tetrahedron quality: dihedral angles, the normalized radius ratio, and mesh-wide summaries.
+//! Tetrahedron quality: dihedral angles, the normalized radius ratio, the mean ratio, and
+//! mesh-wide summaries.
 //!
 //! The dihedral angle at an edge is the angle between the two faces meeting there (180° minus
 //! the angle between their outward normals). The normalized radius ratio `3 r_in / r_circ` is 1
 //! for the regular tetrahedron and 0 for a degenerate one (Shewchuk, "What is a good linear
-//! finite element?", 2002). Both are O(1) per tet; the summary is O(n), in parallel.
+//! finite element?", 2002); the mesh file's `quality` array holds it. The mean ratio (Liu & Joe
+//! 1994) is 1 for the regular tetrahedron too; the field file's `quality` array holds it. All
+//! are O(1) per tet; the summary is O(n), in parallel.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -60,6 +63,27 @@ pub fn radius_ratio(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
         + w.length_squared() * u.cross(v);
     let r_circ = num.length() / (2.0 * det.abs());
     3.0 * r_in / r_circ
+}
+
+/// Mean-ratio quality `12 (3 |V|)^(2/3) / Σ lᵢ²` of the tet with corners `p` (Liu & Joe
+/// 1994): 1 for the regular tet, towards 0 for slivers and needles, 0 for a flat or inverted
+/// tet. The `quality` cell data of the field file.
+pub fn mean_ratio(p: [DVec3; 4]) -> f64 {
+    let v = super::tet_signed_volume(p[0], p[1], p[2], p[3]);
+    if v.is_nan() || v <= 0.0 {
+        return 0.0;
+    }
+    let mut s = 0.0;
+    for i in 0..4 {
+        for j in i + 1..4 {
+            s += (p[i] - p[j]).length_squared();
+        }
+    }
+    if s > 0.0 {
+        (12.0 * (3.0 * v).powf(2.0 / 3.0) / s).min(1.0)
+    } else {
+        0.0
+    }
 }
 
 /// Mesh-wide quality: the dihedral range, the radius-ratio range, and a dihedral histogram.
@@ -185,6 +209,27 @@ pub fn summarize(mesh: &TetMesh) -> QualitySummary {
 mod tests {
     use super::*;
     use crate::volume::structured::box_mesh;
+
+    #[test]
+    fn mean_ratio_is_one_for_the_regular_tet_and_zero_for_a_flat_one() {
+        let s = 1.0 / 2f64.sqrt();
+        let regular = [
+            DVec3::new(1.0, 0.0, -s),
+            DVec3::new(-1.0, 0.0, -s),
+            DVec3::new(0.0, 1.0, s),
+            DVec3::new(0.0, -1.0, s),
+        ];
+        let q =
+            mean_ratio(regular).max(mean_ratio([regular[1], regular[0], regular[2], regular[3]]));
+        assert!((q - 1.0).abs() < 1e-12, "{q}");
+        let flat = [DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(1.0, 1.0, 0.0)];
+        assert_eq!(mean_ratio(flat), 0.0);
+        // A Kuhn tet of the unit cube: edges 1,1,1,sqrt2,sqrt2,sqrt3 -> 12 (1/2)^(2/3) / 10.
+        let kuhn = [DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::ONE];
+        let expect = 12.0 * 0.5f64.powf(2.0 / 3.0) / 10.0;
+        let q = mean_ratio(kuhn).max(mean_ratio([kuhn[0], kuhn[2], kuhn[1], kuhn[3]]));
+        assert!((q - expect).abs() < 1e-12);
+    }
 
     fn regular() -> [DVec3; 4] {
         [
