@@ -19,7 +19,11 @@ pub mod random;
 pub mod render;
 pub mod surface;
 #[cfg(test)]
-pub(crate) mod test_shapes;
+pub(crate) mod test_support;
+/// The former name of [`test_support`], which the mesher's tests (`volume/mesher.rs`,
+/// `volume/stuffing.rs`) still use while that work is on another branch.
+#[cfg(test)]
+pub(crate) use test_support as test_shapes;
 pub mod trace;
 pub mod union_find;
 pub mod volume;

@@ -308,7 +308,7 @@ fn vertex_normals(m: &TriMesh) -> Vec<DVec3> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::export::test_meshes::{capped_cylinder, parallel_fascicles};
+    use crate::test_support::{capped_cylinder, parallel_fascicles};
 
     fn u32_at(b: &[u8], at: usize) -> u32 {
         u32::from_le_bytes(b[at..at + 4].try_into().unwrap())

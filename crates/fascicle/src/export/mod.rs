@@ -25,6 +25,3 @@ pub use streamlines_geo::{
 };
 pub use streamlines_pos::{write_streamlines_pos, write_streamlines_pos_file};
 pub use tubes::{tubes, FitMode, TubeGroups, TubeOptions, TubeReport};
-
-#[cfg(test)]
-pub(crate) mod test_meshes;

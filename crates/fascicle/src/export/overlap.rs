@@ -141,7 +141,7 @@ pub fn check_shells(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::export::test_meshes::{capped_cylinder, sphere};
+    use crate::test_support::{capped_cylinder, sphere};
     use glam::DVec3;
 
     fn tri(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> [DVec3; 3] {

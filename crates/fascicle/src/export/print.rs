@@ -103,10 +103,10 @@ pub fn print_set(surface: &TriMesh, tubes: &TriMesh, tube_of: &[u32]) -> Result<
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::export::test_meshes::{
+    use crate::export::tubes::{tubes, FitMode, TubeGroups, TubeOptions};
+    use crate::test_support::{
         assert_closed_outward, capped_cylinder, components, parallel_fascicles,
     };
-    use crate::export::tubes::{tubes, FitMode, TubeGroups, TubeOptions};
     use crate::trace::Fascicles;
     use crate::Silent;
 
@@ -117,14 +117,7 @@ mod tests {
             resolution: 8,
             ..PhantomOptions::default()
         };
-        for kind in [
-            PhantomKind::Cylinder,
-            PhantomKind::Spindle,
-            PhantomKind::Lbend,
-            PhantomKind::Biceps,
-            PhantomKind::Bipennate,
-            PhantomKind::Fan,
-        ] {
+        for kind in PhantomKind::ALL {
             let surface = phantom(kind, &opts).unwrap();
             let set = print_set(&surface, &TriMesh::default(), &[]).unwrap();
             for (k, h) in set.muscle_halves.iter().enumerate() {

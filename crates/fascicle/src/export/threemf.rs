@@ -273,8 +273,8 @@ fn write_model(
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::export::test_meshes::{assert_closed_outward, capped_cylinder, parallel_fascicles};
     use crate::export::tubes::{tubes, FitMode, TubeGroups, TubeOptions};
+    use crate::test_support::{assert_closed_outward, capped_cylinder, parallel_fascicles};
     use crate::trace::Fascicles;
     use crate::Silent;
     use glam::DVec3;

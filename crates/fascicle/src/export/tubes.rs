@@ -474,7 +474,7 @@ fn stats(radii: &[f64]) -> RadiusStats {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::export::test_meshes::{
+    use crate::test_support::{
         assert_closed_outward, capped_cylinder, components, fascicle, parallel_fascicles, straight,
     };
     use crate::Silent;

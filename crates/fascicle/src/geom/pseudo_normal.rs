@@ -95,7 +95,7 @@ impl<'a> SignedDistance<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::export::test_meshes::{capped_cylinder, torus};
+    use crate::test_support::{capped_cylinder, torus};
 
     #[test]
     fn cylinder_signed_distance_matches_geometry() {

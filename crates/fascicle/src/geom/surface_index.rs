@@ -61,27 +61,11 @@ impl<'a> SurfaceIndex<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_support::unit_cube;
 
     #[test]
     fn closest_point_on_a_cube() {
-        let v: Vec<DVec3> = (0..8)
-            .map(|i| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64))
-            .collect();
-        let t = vec![
-            [0, 2, 1],
-            [1, 2, 3],
-            [4, 5, 6],
-            [5, 7, 6],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ];
-        let m = TriMesh::new(v, t);
+        let m = unit_cube();
         let idx = SurfaceIndex::new(&m);
         let c = idx.closest_point(DVec3::new(0.5, 0.4, 3.0)).unwrap();
         assert!((c.point - DVec3::new(0.5, 0.4, 1.0)).length() < 1e-12);

@@ -370,7 +370,7 @@ fn add_outer(m: &mut [[f64; 3]; 3], n: [f64; 3], d: [f64; 3]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_shapes::icosphere;
+    use crate::test_support::icosphere;
 
     fn pseudo_random(n: usize, seed: u64) -> Vec<DVec3> {
         let mut s = seed;

@@ -398,7 +398,7 @@ fn bin_by_band(boxes: impl Iterator<Item = [f64; 4]>, bands: usize) -> Vec<Vec<u
 mod tests {
     use super::colormap::distance_to_colormap;
     use super::*;
-    use crate::export::test_meshes::{capped_cylinder, fascicle};
+    use crate::test_support::{capped_cylinder, fascicle};
     use crate::trace::Termination;
 
     /// A cylinder with helical fascicles around its axis.

@@ -704,7 +704,7 @@ pub(crate) fn edge_adjacency(mesh: &TriMesh) -> (Vec<u32>, Vec<usize>) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_shapes::{capped_cylinder, icosphere, soup};
+    use crate::test_support::{capped_cylinder, icosphere, soup};
 
     fn parse(s: &str) -> AttachmentSpec {
         s.parse().unwrap()

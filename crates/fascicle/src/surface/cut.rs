@@ -571,9 +571,7 @@ fn compact(mut mesh: TriMesh) -> TriMesh {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::export::test_meshes::{
-        assert_closed_outward, capped_cylinder, revolve, sphere, torus,
-    };
+    use crate::test_support::{assert_closed_outward, capped_cylinder, revolve, sphere, torus};
     use std::f64::consts::PI;
 
     fn cap_faces(m: &TriMesh, group: &str) -> usize {

@@ -112,7 +112,7 @@ pub fn principal_axes_of(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::export::test_meshes::capped_cylinder;
+    use crate::test_support::capped_cylinder;
 
     #[test]
     fn principal_axes_of_a_box_like_cylinder() {

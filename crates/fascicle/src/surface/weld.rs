@@ -396,6 +396,7 @@ impl Hasher for MixHasher {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_support::soup;
 
     /// An octahedron (6 vertices, 8 outward triangles).
     fn octahedron() -> TriMesh {
@@ -424,26 +425,10 @@ mod tests {
     }
 
     /// Every triangle with its own three corners.
-    fn soup(m: &TriMesh) -> TriMesh {
-        let mut vertices = Vec::new();
-        let mut triangles = Vec::new();
-        for t in 0..m.len() {
-            let base = vertices.len() as u32;
-            vertices.extend(m.corners(t));
-            triangles.push([base, base + 1, base + 2]);
-        }
-        TriMesh {
-            vertices,
-            triangles,
-            face_groups: m.face_groups.clone(),
-            groups: m.groups.clone(),
-        }
-    }
-
     #[test]
     fn exact_weld_of_a_soup_restores_the_closed_mesh() {
         let m = octahedron();
-        let s = soup(&m);
+        let s = soup(&m, |_| false);
         assert_eq!(s.vertices.len(), 24);
         let (w, report) = weld(&s, 0.0);
         assert_eq!(w.vertices.len(), 6);
@@ -475,7 +460,7 @@ mod tests {
     #[test]
     fn tolerance_weld_merges_near_duplicates_and_keeps_distinct_vertices() {
         let m = octahedron();
-        let mut s = soup(&m);
+        let mut s = soup(&m, |_| false);
         // Jitter every corner by at most 1e-7 in a deterministic pattern.
         for (i, v) in s.vertices.iter_mut().enumerate() {
             let k = (i % 7) as f64 - 3.0;

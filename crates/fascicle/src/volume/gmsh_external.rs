@@ -171,7 +171,7 @@ mod tests {
     use super::*;
     use crate::progress::Silent;
     use crate::surface::{label_surface, Label};
-    use crate::test_shapes::capped_cylinder;
+    use crate::test_support::capped_cylinder;
     use crate::volume::{mesh, MeshOptions, MesherKind};
 
     #[test]

@@ -273,7 +273,7 @@ pub fn tube_shell(p: &[DVec3], radius: f64, sides: usize) -> TriMesh {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::export::test_meshes::assert_closed_outward;
+    use crate::test_support::assert_closed_outward;
 
     fn helix(n: usize, turns: f64, radius: f64, pitch: f64) -> Vec<DVec3> {
         (0..n)

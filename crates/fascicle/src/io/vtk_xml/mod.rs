@@ -267,4 +267,4 @@ impl Dataset {
 }
 
 #[cfg(test)]
-pub(crate) mod tests;
+mod tests;

@@ -4,6 +4,7 @@ use base64::Engine;
 use glam::DVec3;
 
 use super::*;
+use crate::test_support::ASCII_VTP;
 
 fn tet_grid() -> Dataset {
     let mut d = Dataset::new(DatasetKind::UnstructuredGrid);
@@ -47,30 +48,6 @@ fn unstructured_grid_round_trips_exactly() {
     assert_eq!(back, d);
     assert_eq!(to_bytes(&back), bytes, "writing is deterministic");
 }
-
-/// A PolyData surface of two triangles as one strip, in ASCII, as OpenSim writes geometry.
-pub(crate) const ASCII_VTP: &str = r#"<?xml version="1.0"?>
-<VTKFile type="PolyData" version="0.1" byte_order="LittleEndian">
-  <PolyData>
-    <Piece NumberOfPoints="4" NumberOfVerts="0" NumberOfLines="0" NumberOfStrips="1" NumberOfPolys="0">
-      <PointData Normals="Normals">
-        <DataArray type="Float32" Name="Normals" NumberOfComponents="3" format="ascii">
-          0 0 1 0 0 1 0 0 1 0 0 1
-        </DataArray>
-      </PointData>
-      <Points>
-        <DataArray type="Float32" NumberOfComponents="3" format="ascii">
-          0 0 0  1 0 0  0 1 0  1 1 0
-        </DataArray>
-      </Points>
-      <Strips>
-        <DataArray type="Int32" Name="connectivity" format="ascii">0 1 2 3</DataArray>
-        <DataArray type="Int32" Name="offsets" format="ascii">4</DataArray>
-      </Strips>
-    </Piece>
-  </PolyData>
-</VTKFile>
-"#;
 
 /// Builds a one-tet UnstructuredGrid whose arrays are written by `encode(bytes) -> text`.
 fn encoded_grid(header: &str, encode: impl Fn(&[u8]) -> String, big_endian: bool) -> Vec<u8> {

@@ -106,7 +106,7 @@ fn auto_finds_the_caps_of_every_phantom_after_random_rigid_motions() {
 
 #[test]
 fn without_flat_caps_the_ends_are_the_faces_near_the_extremes() {
-    let sphere = crate::test_shapes::icosphere(DVec3::ZERO, 1.0, 3);
+    let sphere = crate::test_support::icosphere(DVec3::ZERO, 1.0, 3);
     // Stretch it into an ellipsoid along (1, 1, 0).
     let axis = DVec3::new(1.0, 1.0, 0.0).normalize();
     let mut m = sphere.clone();

@@ -317,7 +317,4 @@ pub(crate) fn contains(haystack: &[u8], needle: &[u8]) -> bool {
 }
 
 #[cfg(test)]
-pub(crate) mod test_meshes;
-
-#[cfg(test)]
 mod tests;

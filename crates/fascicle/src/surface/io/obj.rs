@@ -365,8 +365,8 @@ pub fn write_obj_to(w: &mut dyn Write, mesh: &TriMesh) -> std::io::Result<()> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_meshes::{capped_box, capped_box_f64};
     use super::*;
+    use crate::test_support::{capped_box, capped_box_f64};
 
     fn write_to_vec(mesh: &TriMesh) -> Vec<u8> {
         let mut out = Vec::new();

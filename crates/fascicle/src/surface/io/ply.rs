@@ -836,8 +836,8 @@ fn write_binary_body(
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_meshes::{capped_box, capped_box_f64};
     use super::*;
+    use crate::test_support::{capped_box, capped_box_f64};
 
     fn write_to_vec(mesh: &TriMesh, encoding: PlyEncoding) -> Vec<u8> {
         let mut out = Vec::new();

@@ -374,8 +374,8 @@ pub fn write_stl_to(w: &mut dyn Write, mesh: &TriMesh) -> std::io::Result<()> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_meshes::{capped_box, soup};
     use super::*;
+    use crate::test_support::{capped_box, soup};
 
     fn write_to_vec(mesh: &TriMesh) -> Vec<u8> {
         let mut out = Vec::new();
@@ -416,7 +416,7 @@ mod tests {
     #[test]
     fn soup_welds_back_to_the_closed_mesh() {
         let m = capped_box();
-        let r = read_stl(&write_to_vec(&soup(&m))).unwrap();
+        let r = read_stl(&write_to_vec(&soup(&m, |_| false))).unwrap();
         assert_eq!(r.vertices.len(), m.vertices.len());
         assert_eq!(r.triangles, m.triangles);
         assert!((r.signed_volume() - m.signed_volume()).abs() < 1e-12);

@@ -4,8 +4,8 @@
 use std::path::Path;
 
 use super::ply::{write_ply_to, PlyEncoding};
-use super::test_meshes::{capped_box, capped_box_f64, soup, vtk_binary_5_1, vtk_classic_ascii};
 use super::*;
+use crate::test_support::{capped_box, capped_box_f64, soup, vtk_binary_5_1, vtk_classic_ascii};
 
 fn stl_bytes(m: &TriMesh) -> Vec<u8> {
     let mut out = Vec::new();
@@ -158,7 +158,7 @@ fn vtp_surfaces_read_through_vtk_xml() {
 #[test]
 fn soup_input_welds_back_to_the_same_vertex_count() {
     let m = capped_box();
-    let s = soup(&m);
+    let s = soup(&m, |_| false);
     for (bytes, name) in [(stl_bytes(&s), "s.stl"), (ascii_stl_bytes(&s), "s.stl")] {
         let r = read_surface_bytes(&bytes, Path::new(name)).unwrap();
         assert_eq!(r.vertices.len(), m.vertices.len());

@@ -652,8 +652,8 @@ fn strip_triangles(strip: &[u32], out: &mut Vec<[u32; 3]>) {
 
 #[cfg(test)]
 mod tests {
-    use super::super::test_meshes::{capped_box, vtk_binary_5_1, vtk_classic_ascii};
     use super::*;
+    use crate::test_support::{capped_box, vtk_binary_5_1, vtk_classic_ascii};
 
     #[test]
     fn classic_ascii_with_cell_labels() {

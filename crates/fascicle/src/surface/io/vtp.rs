@@ -75,8 +75,8 @@ mod tests {
     use glam::DVec3;
 
     use super::*;
-    use crate::io::vtk_xml::tests::ASCII_VTP;
     use crate::io::vtk_xml::{write_dataset, Cells, DataArray, Values};
+    use crate::test_support::ASCII_VTP;
 
     #[test]
     fn polydata_round_trips_and_gives_a_surface() {

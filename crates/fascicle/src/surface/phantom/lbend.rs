@@ -51,12 +51,7 @@ fn attachments() -> [AttachmentPlane; 2] {
             coordinate: BEND_RADIUS + RUN,
             outward: 1.0,
         },
-        AttachmentPlane {
-            label: Label::Insertion,
-            axis: 2,
-            coordinate: 0.0,
-            outward: -1.0,
-        },
+        AttachmentPlane::BOTTOM_INSERTION,
     ]
 }
 

@@ -181,8 +181,16 @@ pub struct AttachmentPlane {
 }
 
 impl AttachmentPlane {
+    /// The insertion cap of a phantom that stands on the xy plane: `z = 0`, facing -z.
+    pub const BOTTOM_INSERTION: AttachmentPlane = AttachmentPlane {
+        label: Label::Insertion,
+        axis: 2,
+        coordinate: 0.0,
+        outward: -1.0,
+    };
+
     /// The caps of a muscle along z from `z = 0` to `z = length`: the origin is the top cap
-    /// (facing +z), the insertion the bottom cap (facing -z).
+    /// (facing +z), the insertion the bottom cap ([`AttachmentPlane::BOTTOM_INSERTION`]).
     pub fn z_caps(length: f64) -> [AttachmentPlane; 2] {
         [
             AttachmentPlane {
@@ -191,12 +199,7 @@ impl AttachmentPlane {
                 coordinate: length,
                 outward: 1.0,
             },
-            AttachmentPlane {
-                label: Label::Insertion,
-                axis: 2,
-                coordinate: 0.0,
-                outward: -1.0,
-            },
+            AttachmentPlane::BOTTOM_INSERTION,
         ]
     }
 

@@ -120,26 +120,7 @@ mod tests {
     use super::*;
     use glam::DVec3;
 
-    fn cube() -> TriMesh {
-        let v: Vec<DVec3> = (0..8)
-            .map(|i| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64))
-            .collect();
-        let t = vec![
-            [0, 2, 1],
-            [1, 2, 3],
-            [4, 5, 6],
-            [5, 7, 6],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ];
-        TriMesh::new(v, t)
-    }
+    use crate::test_support::unit_cube as cube;
 
     #[test]
     fn scrambled_cube_becomes_consistent_with_the_fewest_flips_then_outward() {

@@ -3,7 +3,7 @@
 use super::*;
 use crate::progress::Silent;
 use crate::surface::{label_surface, LabelledSurface};
-use crate::test_shapes::capped_cylinder;
+use crate::test_support::capped_cylinder;
 use crate::volume::{mesh, MeshOptions};
 
 /// A small stuffed cylinder with origin (top) and insertion (bottom).
