@@ -3,8 +3,11 @@
 use super::*;
 use crate::progress::Silent;
 use crate::surface::{label_surface, LabelledSurface};
+use crate::surface::{AttachmentSpec, Label};
 use crate::test_support::capped_cylinder;
+use crate::volume::TetMesh;
 use crate::volume::{mesh, MeshOptions};
+use std::path::Path;
 
 /// A small stuffed cylinder with origin (top) and insertion (bottom).
 fn stuffed() -> TetMesh {
