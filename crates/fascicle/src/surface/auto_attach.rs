@@ -32,7 +32,7 @@
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-use super::attach::edge_adjacency;
+use super::adjacency::edge_adjacency;
 use super::principal_axes::principal_axes_of;
 use super::TriMesh;
 use crate::error::{Error, Result};
@@ -605,73 +605,6 @@ fn choose_component(
         insertion: region_report(faces, insertion, caps_in(insertion)),
         rule,
     })
-}
-
-/// One side of what `auto` would choose, as `inspect` shows it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SideSummary {
-    /// Faces selected.
-    pub faces: usize,
-    /// Their area.
-    pub area: f64,
-    /// Their area-weighted centroid.
-    pub centroid: [f64; 3],
-}
-
-/// What the default attachment specs (`auto` on both sides) would choose on a surface: the
-/// `auto_attachment` of `inspect`'s report.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct AutoAttachmentSummary {
-    /// What each side's `auto` resolved to (`group:origin`, or the ends along the axis).
-    pub resolved: Vec<String>,
-    /// The origin, when `auto` succeeded.
-    pub origin: Option<SideSummary>,
-    /// The insertion, when `auto` succeeded.
-    pub insertion: Option<SideSummary>,
-    /// The choice per component when the ends along the principal axis were used.
-    pub components: Vec<AutoChoice>,
-    /// Why `auto` failed (then `mesh` and `run` need explicit specs).
-    pub error: Option<String>,
-}
-
-/// Runs the default specs (`auto`, `auto`) through [`super::attach::label_surface`] and
-/// summarises the result or the failure. O(n log n).
-pub fn auto_summary(mesh: &TriMesh) -> AutoAttachmentSummary {
-    match super::attach::label_surface(mesh, &[], &[]) {
-        Ok((labelled, report)) => {
-            let side = |which: super::Label| {
-                let (mut faces, mut area, mut moment) = (0usize, 0.0, DVec3::ZERO);
-                for (t, &l) in labelled.labels.iter().enumerate() {
-                    if l == which {
-                        let [a, b, c] = mesh.corners(t);
-                        let w = triangle::area(a, b, c);
-                        faces += 1;
-                        area += w;
-                        moment += w * (a + b + c) / 3.0;
-                    }
-                }
-                SideSummary {
-                    faces,
-                    area,
-                    centroid: (moment / area.max(f64::MIN_POSITIVE)).to_array(),
-                }
-            };
-            AutoAttachmentSummary {
-                resolved: report.specs.iter().map(|s| s.resolved.clone()).collect(),
-                origin: Some(side(super::Label::Origin)),
-                insertion: Some(side(super::Label::Insertion)),
-                components: report.auto,
-                error: None,
-            }
-        }
-        Err(e) => AutoAttachmentSummary {
-            resolved: Vec::new(),
-            origin: None,
-            insertion: None,
-            components: Vec::new(),
-            error: Some(e.to_string()),
-        },
-    }
 }
 
 #[cfg(test)]

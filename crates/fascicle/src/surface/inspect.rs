@@ -8,12 +8,11 @@
 //! parallel. The report is deterministic for any thread count: parallel sums are taken over
 //! fixed chunks and added in order.
 
-use std::fmt;
-
 use glam::DVec3;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::auto_summary::{auto_summary, AutoAttachmentSummary};
 use super::principal_axes::principal_axes;
 use super::topology::{
     boundary_loops, connected_components, pinched_vertices, unreferenced_vertices, EdgeMap,
@@ -110,7 +109,7 @@ pub struct InspectReport {
     /// Triangles per face group, in group order.
     pub groups: Vec<GroupReport>,
     /// What the default attachment specs (`auto`) would choose, or why they fail.
-    pub auto_attachment: super::auto_attach::AutoAttachmentSummary,
+    pub auto_attachment: AutoAttachmentSummary,
 }
 
 /// One boundary loop.
@@ -216,7 +215,7 @@ pub fn inspect(mesh: &TriMesh, progress: &dyn Progress) -> Result<InspectReport>
         principal_spread: axes.map_or([0.0; 3], |a| a.spread()),
         extent_along_axis: extent_along(mesh, directions[0]),
         groups: group_reports(mesh),
-        auto_attachment: super::auto_attach::auto_summary(mesh),
+        auto_attachment: auto_summary(mesh),
     })
 }
 
@@ -438,142 +437,6 @@ fn group_reports(mesh: &TriMesh) -> Vec<GroupReport> {
         .collect()
 }
 
-impl InspectReport {
-    /// The report as a readable multi-line table (what `fascicle inspect` prints).
-    pub fn to_table(&self) -> String {
-        self.to_string()
-    }
-}
-
-/// One line: the origin and insertion `auto` would choose, or why it fails.
-fn auto_line(a: &super::auto_attach::AutoAttachmentSummary) -> String {
-    match (&a.origin, &a.insertion, &a.error) {
-        (Some(o), Some(i), None) => format!(
-            "origin {} faces, area {:.3} at {}; insertion {} faces, area {:.3} at {} ({})",
-            o.faces,
-            o.area,
-            fmt_point(o.centroid),
-            i.faces,
-            i.area,
-            fmt_point(i.centroid),
-            a.resolved.first().map(String::as_str).unwrap_or("auto")
-        ),
-        (_, _, Some(e)) => format!("fails: {e}"),
-        _ => "fails".to_string(),
-    }
-}
-
-fn yes_no(b: bool) -> &'static str {
-    if b {
-        "yes"
-    } else {
-        "no"
-    }
-}
-
-fn fmt_vec(v: [f64; 3]) -> String {
-    format!("({:.4}, {:.4}, {:.4})", v[0], v[1], v[2])
-}
-
-fn fmt_point(v: [f64; 3]) -> String {
-    format!("({:.3}, {:.3}, {:.3})", v[0], v[1], v[2])
-}
-
-impl fmt::Display for InspectReport {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let rows: Vec<(&str, String)> = vec![
-            ("vertices", self.vertices.to_string()),
-            ("triangles", self.triangles.to_string()),
-            (
-                "unreferenced vertices",
-                self.unreferenced_vertices.to_string(),
-            ),
-            ("coincident vertices", self.coincident_vertices.to_string()),
-            ("components", self.components.to_string()),
-            ("edges", self.edges.to_string()),
-            ("boundary edges", self.boundary_edges.to_string()),
-            ("boundary loops (holes)", self.boundary_loops.to_string()),
-            ("non-manifold edges", self.non_manifold_edges.to_string()),
-            (
-                "non-manifold vertices",
-                self.non_manifold_vertices.to_string(),
-            ),
-            ("inconsistent edges", self.inconsistent_edges.to_string()),
-            (
-                "degenerate triangles",
-                self.degenerate_triangles.to_string(),
-            ),
-            ("duplicate triangles", self.duplicate_triangles.to_string()),
-            ("self-intersections", self.self_intersections.to_string()),
-            ("bbox min", fmt_point(self.bbox.min)),
-            ("bbox max", fmt_point(self.bbox.max)),
-            ("bbox size", fmt_point(self.bbox.size)),
-            ("area", format!("{:.6}", self.area)),
-            (
-                "volume",
-                if self.volume_meaningful {
-                    format!("{:.6}", self.volume)
-                } else {
-                    format!(
-                        "{:.6} (not meaningful: surface not closed and oriented)",
-                        self.volume
-                    )
-                },
-            ),
-            ("closed", yes_no(self.closed).to_string()),
-            ("outward", yes_no(self.outward).to_string()),
-            ("watertight", yes_no(self.watertight).to_string()),
-            ("principal axis", fmt_vec(self.principal_axis)),
-            ("second axis", fmt_vec(self.principal_axes[1])),
-            ("third axis", fmt_vec(self.principal_axes[2])),
-            (
-                "extent along axis",
-                format!("{:.3}", self.extent_along_axis),
-            ),
-            ("auto attachment", auto_line(&self.auto_attachment)),
-        ];
-        let width = rows.iter().map(|(k, _)| k.len()).max().unwrap_or(0);
-        for (k, v) in &rows {
-            writeln!(f, "{k:<width$}  {v}")?;
-        }
-        for g in &self.groups {
-            let name = if g.name.is_empty() {
-                "(unnamed)"
-            } else {
-                &g.name
-            };
-            writeln!(
-                f,
-                "{:<width$}  {} triangles",
-                format!("group {name}"),
-                g.triangles
-            )?;
-        }
-        for (i, l) in self.loops.iter().take(10).enumerate() {
-            writeln!(
-                f,
-                "{:<width$}  {} vertices, perimeter {:.3}, at {}{}",
-                format!("loop {}", i + 1),
-                l.vertices,
-                l.perimeter,
-                fmt_point(l.centroid),
-                if l.closed { "" } else { " (open chain)" }
-            )?;
-        }
-        if self.boundary_loops > 10 {
-            writeln!(f, "{:<width$}  ... {} more", "", self.boundary_loops - 10)?;
-        }
-        for p in &self.self_intersection_examples {
-            writeln!(
-                f,
-                "{:<width$}  triangles {} and {}",
-                "intersecting pair", p[0], p[1]
-            )?;
-        }
-        Ok(())
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -765,11 +628,10 @@ mod tests {
         let r = run(&TriMesh::default());
         assert_eq!((r.triangles, r.components), (0, 0));
         assert!(!r.watertight);
-        assert!(r.to_table().contains("watertight"));
     }
 
     #[test]
-    fn table_and_json_name_the_design_keys() {
+    fn json_names_the_design_keys() {
         let r = run(&cube());
         let json = serde_json::to_value(&r).unwrap();
         for key in [
@@ -790,11 +652,6 @@ mod tests {
         ] {
             assert!(json.get(key).is_some(), "missing {key}");
         }
-        let table = r.to_table();
-        assert!(table
-            .lines()
-            .any(|l| l.starts_with("watertight") && l.ends_with("yes")));
-        assert!(table.contains("volume"));
     }
 
     #[test]

@@ -1,8 +1,10 @@
 //! Surfaces: file formats of the triangle mesh type, welding, inspection, phantoms, repair and
 //! attachment regions.
 
+pub mod adjacency;
 pub mod attach;
 pub mod auto_attach;
+pub mod auto_summary;
 pub mod cut;
 pub mod inspect;
 pub mod io;

@@ -239,14 +239,12 @@ fn inspect_shows_what_auto_would_choose_or_why_it_fails() {
     assert!((d.length() - 100.0).abs() < 1e-6, "{d}");
     assert_eq!(a.components.len(), 1);
     assert!(DVec3::from_array(a.components[0].axis).dot(d) > 0.0);
-    let table = r.to_table();
-    let line = table
-        .lines()
-        .find(|l| l.starts_with("auto attachment"))
-        .unwrap();
     assert!(
-        line.contains(&format!("origin {} faces", o.faces)) && line.contains("principal axis"),
-        "{line}"
+        a.resolved
+            .first()
+            .is_some_and(|r| r.contains("principal axis")),
+        "{:?}",
+        a.resolved
     );
     // With groups, auto takes them.
     let g = clean(PhantomKind::Cylinder);
@@ -261,8 +259,5 @@ fn inspect_shows_what_auto_would_choose_or_why_it_fails() {
     one.face_groups.truncate(1);
     let r = crate::surface::inspect::inspect(&one, &crate::progress::Silent).unwrap();
     let e = r.auto_attachment.error.as_deref().unwrap_or("");
-    assert!(
-        !e.is_empty() && r.to_table().contains("auto attachment"),
-        "{e}"
-    );
+    assert!(!e.is_empty() && r.auto_attachment.origin.is_none(), "{e}");
 }

@@ -590,7 +590,7 @@ mod tests {
         };
         let m = polygonise(&solid, 1.5).unwrap();
         let r = inspect(&m, &Silent).unwrap();
-        assert!(r.watertight, "{r}");
+        assert!(r.watertight, "{r:#?}");
         assert_eq!(r.components, 1);
         // Volume of a sphere minus the cap above z = 4: pi (R+c)² (2R-c) / 3 with c = 4.
         let exact = std::f64::consts::PI * 14.0f64.powi(2) * (20.0 - 4.0) / 3.0;

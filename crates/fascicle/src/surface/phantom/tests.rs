@@ -78,7 +78,7 @@ fn pieces(m: &TriMesh, tris: &[&[u32; 3]]) -> usize {
 }
 
 fn assert_sound(kind: PhantomKind, r: &InspectReport) {
-    assert!(r.watertight, "{kind} not watertight:\n{r}");
+    assert!(r.watertight, "{kind} not watertight:\n{r:#?}");
     assert_eq!(r.components, 1, "{kind}");
     assert_eq!(r.boundary_loops, 0, "{kind}");
     assert_eq!(r.inconsistent_edges, 0, "{kind}");
