@@ -301,3 +301,40 @@ fn hostile_inputs_exit_1_with_a_message_and_leave_a_good_outdir_untouched() {
         1
     );
 }
+
+#[test]
+fn repair_with_cuts_writes_the_surface_that_run_prepares() {
+    // A holed, noisy soup: repair has to weld, fill and smooth before the cuts can be made.
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ok(
+        d,
+        &[
+            "phantom", "spindle", "--holes", "2", "--noise", "0.2", "--soup", "--seed", "3", "-o",
+            "scan.stl",
+        ],
+    );
+    let prepare = ["--cut", "z<=100", "--cut", "z>=15", "--smooth", "3"];
+    let mut repair = vec!["repair", "scan.stl", "-o", "a.stl"];
+    repair.extend_from_slice(&prepare);
+    let summary = ok(d, &[&repair[..], &["--json"]].concat()).json();
+    assert_eq!(summary["cuts"][1]["group"], "cut:2");
+    assert_eq!(summary["result"]["watertight"], true, "{summary}");
+    let mut run = run_args(&[
+        "scan.stl",
+        "--origin",
+        "cut:1",
+        "--insertion",
+        "cut:2",
+        "--no-render",
+        "--no-tubes",
+        "--no-glb",
+        "-o",
+        "out",
+    ]);
+    run.extend_from_slice(&prepare);
+    ok(d, &run);
+    let a = fs::read(d.join("a.stl")).unwrap();
+    let b = fs::read(d.join("out/surface.stl")).unwrap();
+    assert!(a == b, "repair and run prepared different surfaces");
+}

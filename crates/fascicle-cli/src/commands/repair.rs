@@ -5,11 +5,12 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use clap::{Args, ValueEnum};
-use fascicle::surface::cut::{cut_and_cap, CutReport, HalfSpace};
+use fascicle::surface::cut::{cut_group, CutReport, HalfSpace};
+use fascicle::surface::inspect::inspect;
 use fascicle::surface::io::write_surface;
-use fascicle::surface::repair::{repair, ComponentPolicy, RepairOptions, RepairReport};
+use fascicle::surface::prepare_surface;
+use fascicle::surface::repair::{ComponentPolicy, RepairOptions, RepairReport};
 use fascicle::surface::smooth::MAX_ITERATIONS;
-use fascicle::{Progress, TriMesh};
 use serde::Serialize;
 
 use super::{in_file, Context, SurfaceInput};
@@ -73,16 +74,16 @@ impl RepairArgs {
     }
 }
 
-/// What `prepare` did: the cuts, and the repair (a first repair without smoothing when the
-/// input had to be closed before it could be cut).
+/// The summary of `fascicle repair`: the repair, the cuts (with the `--cut` text and the cap's
+/// face group) and the written surface.
 #[derive(Debug, Clone, Serialize)]
-pub struct PrepareReport {
-    /// The repair that closed an open input so it could be cut (cuts need a closed surface).
-    pub pre_repair: Option<RepairReport>,
+pub struct RepairSummary {
+    /// The repair (before the cuts).
+    pub repair: RepairReport,
     /// One report per `--cut`, in order; its cap is the face group `cut:N`.
     pub cuts: Vec<CutSummary>,
-    /// The final repair.
-    pub repair: RepairReport,
+    /// The written surface.
+    pub result: SurfaceTotals,
 }
 
 /// One cut and its cap group.
@@ -94,58 +95,15 @@ pub struct CutSummary {
     pub report: CutReport,
 }
 
-/// Cuts `mesh` with every half-space of `cuts` (caps `cut:1`, `cut:2`, ...), then repairs it.
-/// A surface that is not closed is repaired (without smoothing) before it is cut. `specs`
-/// name the cuts in the report.
-pub fn prepare(
-    mesh: &TriMesh,
-    options: &RepairOptions,
-    cuts: &[HalfSpace],
-    specs: &[String],
-    progress: &dyn Progress,
-) -> fascicle::Result<(TriMesh, PrepareReport)> {
-    let mut pre_repair = None;
-    let mut current = mesh.clone();
-    let mut summaries = Vec::with_capacity(cuts.len());
-    for (i, cut) in cuts.iter().enumerate() {
-        let group = format!("cut:{}", i + 1);
-        let result = match cut_and_cap(&current, cut, &group) {
-            Err(_) if pre_repair.is_none() && i == 0 => {
-                let mut closing = options.clone();
-                closing.smooth.iterations = 0;
-                closing.require_closed = true;
-                closing.fill_holes = true;
-                let (closed, r) = repair(&current, &closing, progress)?;
-                pre_repair = Some(r);
-                current = closed;
-                cut_and_cap(&current, cut, &group)
-            }
-            other => other,
-        };
-        let spec = specs.get(i).cloned().unwrap_or_else(|| group.clone());
-        let (kept, report) =
-            result.map_err(|e| fascicle::Error::input(format!("--cut {spec}: {e}")))?;
-        if kept.is_empty() {
-            return Err(fascicle::Error::input(format!(
-                "--cut {spec} removes the whole surface: nothing lies on the kept side"
-            )));
-        }
-        current = kept;
-        summaries.push(CutSummary {
-            spec,
-            group,
-            report,
-        });
-    }
-    let (repaired, report) = repair(&current, options, progress)?;
-    Ok((
-        repaired,
-        PrepareReport {
-            pre_repair,
-            cuts: summaries,
-            repair: report,
-        },
-    ))
+/// Counts and closedness of the written surface.
+#[derive(Debug, Clone, Serialize)]
+pub struct SurfaceTotals {
+    pub vertices: usize,
+    pub triangles: usize,
+    pub area: f64,
+    pub volume: f64,
+    pub watertight: bool,
+    pub boundary_edges: usize,
 }
 
 /// Arguments of `fascicle repair`.
@@ -159,8 +117,9 @@ the face group `filled`), optionally smooth (Taubin), and check that the result 
 
 --cut keeps one side of a plane and closes the section with a flat cap, as the paper cut its
 biceps below the fork: the caps become the face groups cut:1, cut:2, ... of an OBJ or PLY
-output, usable as attachments (`fascicle mesh out.obj --origin cut:1`). Cuts need a closed
-surface: an open input is repaired first, then cut, then checked again.
+output, usable as attachments (`fascicle mesh out.obj --origin cut:1`). The surface is
+repaired first and then cut (cuts need a closed surface), exactly as `fascicle run` prepares
+it, and the cut surface is checked again.
 
 Examples:
   fascicle repair scan.stl -o clean.stl
@@ -182,31 +141,58 @@ pub fn run(args: RepairCmdArgs, ctx: &Context) -> Result<()> {
     ctx.check_output(&args.output)?;
     let (options, cuts) = args.repair.options()?;
     let surface = args.input.read()?;
-    let (repaired, report) = prepare(&surface, &options, &cuts, &args.repair.cut, &ctx.progress)
+    let (repaired, prepared) = prepare_surface(&surface, Some(&options), &cuts, &ctx.progress)
         .map_err(in_file(&args.input.path))?;
-    ctx.finish_progress();
-    if let Some(pre) = &report.pre_repair {
-        ctx.warn(&pre.warnings);
-    }
-    ctx.warn(&report.repair.warnings);
-    write_surface(&args.output, &repaired)?;
-    ctx.print_summary(&report, || {
-        let mut text = String::new();
-        if let Some(pre) = &report.pre_repair {
-            text.push_str("closed before cutting:\n");
-            text.push_str(&changes(pre));
+    let repair = prepared.repair.unwrap_or_default();
+    // The repair checked the surface before the cuts; a cut surface is checked again.
+    let result = if cuts.is_empty() {
+        SurfaceTotals {
+            vertices: repair.vertices,
+            triangles: repair.triangles,
+            area: repair.area,
+            volume: repair.volume,
+            watertight: repair.watertight,
+            boundary_edges: repair.boundary_edges,
         }
+    } else {
+        let r = inspect(&repaired, &ctx.progress).map_err(in_file(&args.input.path))?;
+        SurfaceTotals {
+            vertices: r.vertices,
+            triangles: r.triangles,
+            area: r.area,
+            volume: r.volume,
+            watertight: r.watertight,
+            boundary_edges: r.boundary_edges,
+        }
+    };
+    ctx.finish_progress();
+    ctx.warn(&repair.warnings);
+    write_surface(&args.output, &repaired)?;
+    let report = RepairSummary {
+        cuts: args
+            .repair
+            .cut
+            .iter()
+            .zip(prepared.cuts)
+            .enumerate()
+            .map(|(i, (spec, report))| CutSummary {
+                spec: spec.clone(),
+                group: cut_group(i + 1),
+                report,
+            })
+            .collect(),
+        repair,
+        result,
+    };
+    ctx.print_summary(&report, || {
+        let mut text = changes(&report.repair);
         for c in &report.cuts {
             text.push_str(&format!(
                 "cut {}: {} section loop(s) ({} hole(s)) capped by {} triangles, area {:.1}, group {}\n",
                 c.spec, c.report.loops, c.report.holes, c.report.cap_triangles, c.report.cap_area, c.group
             ));
         }
-        if !report.cuts.is_empty() {
-            text.push_str("repair after cutting:\n");
-        }
-        text.push_str(&changes(&report.repair));
-        let r = &report.repair;
+        let r = &report.result;
         text.push_str(&format!(
             "{}: {} vertices, {} triangles, area {:.1}, volume {:.1}; {}\n",
             args.output.display(),

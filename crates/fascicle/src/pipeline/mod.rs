@@ -1,7 +1,7 @@
 //! The whole chain of `fascicle run`: prepare the surface, attach, mesh, solve, trace,
 //! measure, and write every output into a folder that appears complete or not at all.
 //!
-//! Data flows one way: [`prepare_surface`] → [`crate::surface::label_surface_with`] →
+//! Data flows one way: [`crate::surface::prepare_surface`] → [`crate::surface::label_surface_with`] →
 //! [`crate::volume::mesh`] → [`crate::field::solve::solve`] → [`crate::trace::trace`] →
 //! [`crate::trace::metrics::fascicle_metrics`] → [`outputs`]. Every output goes into a
 //! [`crate::io::StagedDir`]: an existing folder is replaced (with `force`) only once the new
@@ -21,13 +21,11 @@ pub use config::{
 };
 pub use report::{InputInfo, PrintSummary, RunReport, SurfaceSummary};
 
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::field::solve::solve;
 use crate::io::StagedDir;
 use crate::progress::{check_cancelled, Progress};
-use crate::surface::cut::{cut_and_cap, CutReport, HalfSpace};
-use crate::surface::repair::{repair, RepairOptions, RepairReport};
-use crate::surface::{inspect, label_surface_with, TriMesh};
+use crate::surface::{inspect, label_surface_with, prepare_surface, PrepareReport, TriMesh};
 use crate::trace::metrics::fascicle_metrics;
 use crate::trace::trace;
 use crate::volume::mesh;
@@ -48,50 +46,13 @@ impl Timer {
     }
 }
 
-/// Repairs `mesh` (when `repair` is given) and then applies `cuts` in order, the cap of cut
-/// `k` (1-based) going into the face group `cut:k`. Returns the prepared surface, the repair
-/// report and one report per cut.
-///
-/// Errors: what repair cannot fix (a surface it cannot close), a cut of a surface that is not
-/// closed, or a cut that leaves nothing.
-pub fn prepare_surface(
-    mesh: &TriMesh,
-    repair_options: Option<&RepairOptions>,
-    cuts: &[HalfSpace],
-    progress: &dyn Progress,
-) -> Result<(TriMesh, Option<RepairReport>, Vec<CutReport>)> {
-    let (mut surface, repair_report) = match repair_options {
-        Some(options) => {
-            let (s, r) = repair(mesh, options, progress)?;
-            (s, Some(r))
-        }
-        None => (mesh.clone(), None),
-    };
-    let mut cut_reports = Vec::with_capacity(cuts.len());
-    for (k, cut) in cuts.iter().enumerate() {
-        check_cancelled(progress)?;
-        let (s, r) = cut_and_cap(&surface, cut, &format!("cut:{}", k + 1))?;
-        if s.is_empty() {
-            return Err(Error::input(format!(
-                "cut {} (plane through {:?} with normal {:?}) leaves nothing of the surface; keep the other side",
-                k + 1,
-                cut.point,
-                cut.normal
-            )));
-        }
-        surface = s;
-        cut_reports.push(r);
-    }
-    Ok((surface, repair_report, cut_reports))
-}
-
 /// Runs the whole chain on `surface` (described by `input`) with `config` and writes every
 /// output into the folder `outdir` (replacing an existing one only with `force`, and only once
 /// the new results are complete). Returns the report also written as `report.json`.
 ///
 /// Errors: an existing `outdir` without `force` (checked before any work), an `outdir` that is
 /// a file or cannot be created, and every stage's errors (they name the stage's input);
-/// [`Error::Cancelled`] when `progress` asks to stop. On error nothing is left behind.
+/// [`crate::Error::Cancelled`] when `progress` asks to stop. On error nothing is left behind.
 pub fn run(
     surface: &TriMesh,
     input: InputInfo,
@@ -104,9 +65,13 @@ pub fn run(
     let mut timer = Timer::default();
     let mut warnings = Vec::new();
 
-    let (prepared, repair_report, cuts) = timer.time("prepare", || {
+    let (prepared, prep) = timer.time("prepare", || {
         prepare_surface(surface, config.repair.as_ref(), &config.cuts, progress)
     })?;
+    let PrepareReport {
+        repair: repair_report,
+        cuts,
+    } = prep;
     if let Some(r) = &repair_report {
         stage_warnings(&mut warnings, "repair", &r.warnings);
     }

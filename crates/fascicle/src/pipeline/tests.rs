@@ -5,6 +5,7 @@ use std::path::Path;
 use super::*;
 use crate::export::read_fascicles_vtp;
 use crate::field::vtu::read_field_vtu;
+use crate::surface::cut::HalfSpace;
 use crate::surface::phantom::{phantom, PhantomKind, PhantomOptions};
 use crate::surface::{read_surface, AttachmentSpec, Label};
 use crate::volume::msh::read_msh_file;

@@ -474,7 +474,7 @@ impl<'a> Context<'a> {
                 Ok((faces, format!("{spec} within {tolerance:.4}")))
             }
             AttachmentSpec::Cut(n) => {
-                let name = format!("cut:{n}");
+                let name = super::cut::cut_group(*n);
                 let faces = self.group_faces(&name);
                 if faces.is_empty() {
                     let cuts: Vec<&str> = self

@@ -27,6 +27,8 @@
 use std::collections::{BTreeMap, HashMap, HashSet};
 
 use glam::{DVec2, DVec3};
+use std::fmt;
+
 use serde::Serialize;
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
@@ -38,6 +40,12 @@ pub const SNAP: f64 = 1e-6;
 
 /// The face group given to caps by default.
 pub const DEFAULT_CAP_GROUP: &str = "cut:1";
+
+/// The face group of the cap of the `number`-th cut (1-based): `cut:N`, which the attachment
+/// spec `cut:N` selects.
+pub fn cut_group(number: usize) -> String {
+    format!("cut:{number}")
+}
 
 /// A half-space `{x : (x - point) · normal <= 0}`: what a cut keeps. `normal` is unit length
 /// and points to the removed side.
@@ -115,6 +123,27 @@ impl HalfSpace {
     #[inline]
     pub fn signed_distance(&self, p: DVec3) -> f64 {
         (p - self.origin()).dot(self.normal())
+    }
+}
+
+impl fmt::Display for HalfSpace {
+    /// `z<=40` for a half-space bounded by an axis plane (the `--cut` syntax), else the plane's
+    /// point and normal.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let n = self.normal;
+        let axis =
+            (0..3).find(|&a| n[a].abs() == 1.0 && n.iter().filter(|c| **c != 0.0).count() == 1);
+        match axis {
+            Some(a) => {
+                let op = if n[a] > 0.0 { "<=" } else { ">=" };
+                write!(f, "{}{op}{}", ["x", "y", "z"][a], self.point[a])
+            }
+            None => write!(
+                f,
+                "the side of the plane through ({}, {}, {}) away from its normal ({}, {}, {})",
+                self.point[0], self.point[1], self.point[2], n[0], n[1], n[2]
+            ),
+        }
     }
 }
 
@@ -700,6 +729,13 @@ mod tests {
             assert!(HalfSpace::parse(bad).is_err(), "{bad}");
         }
         assert!(HalfSpace::new(DVec3::ZERO, DVec3::ZERO).is_err());
+        for spec in ["z<=40", "x>=-2.5", "y<=0"] {
+            assert_eq!(HalfSpace::parse(spec).unwrap().to_string(), spec);
+        }
+        assert_eq!(
+            HalfSpace::parse("z<=40").unwrap().flipped().to_string(),
+            "z>=40"
+        );
     }
 
     #[test]
