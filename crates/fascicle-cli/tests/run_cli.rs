@@ -338,3 +338,41 @@ fn repair_with_cuts_writes_the_surface_that_run_prepares() {
     let b = fs::read(d.join("out/surface.stl")).unwrap();
     assert!(a == b, "repair and run prepared different surfaces");
 }
+
+#[test]
+fn render_of_a_run_folder_colours_pennation_as_the_run_did() {
+    // The L-bend's fascicles turn: the line of action of the field and the mean seed-to-end
+    // direction of the lines differ, so only the metrics' line of action redraws render.png.
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ok(
+        d,
+        &run_args(&[
+            "--phantom",
+            "lbend",
+            "--color-by",
+            "pennation",
+            "--no-tubes",
+            "--no-glb",
+            "-o",
+            "out",
+            "-q",
+        ]),
+    );
+    ok(
+        d,
+        &[
+            "render",
+            "out",
+            "--color-by",
+            "pennation",
+            "--size",
+            "200x150",
+            "-o",
+            "p.png",
+            "-q",
+        ],
+    );
+    let again = fs::read(d.join("p.png")).unwrap();
+    assert!(again == fs::read(d.join("out/render.png")).unwrap());
+}

@@ -6,11 +6,12 @@ use std::path::PathBuf;
 use anyhow::{bail, Result};
 use clap::{Args, ValueEnum};
 use fascicle::export::read_fascicles_vtp;
+use fascicle::field::vtu::read_field_vtu;
 use fascicle::geom::DVec3;
 use fascicle::render::{render, write_png, ColorBy, RenderOptions, Scene, View, MAX_SIDE};
 use fascicle::surface::io::read_surface;
-use fascicle::trace::metrics::line_pennation_deg;
-use fascicle::{Fascicles, Termination};
+use fascicle::trace::metrics::{estimated_line_of_action, line_of_action, line_pennations_deg};
+use fascicle::Fascicles;
 use serde::Serialize;
 
 use super::{in_file, Context, RunFolderInput};
@@ -35,7 +36,7 @@ pub enum ColorByChoice {
     Potential,
     /// Each line's length.
     Length,
-    /// Each line's pennation: the angle of its chord to the mean seed-to-end direction.
+    /// Each line's pennation: the angle of its chord to the line of action.
     Pennation,
 }
 
@@ -102,36 +103,17 @@ pub fn parse_size(spec: &str) -> Result<[u32; 2]> {
     Ok([w, h])
 }
 
-/// Per line, the angle in degrees between its chord (first to last point) and the mean
-/// direction from the seeds to the ends of the complete lines (the line of action, estimated
-/// without the field's attachments). NaN for a line without length. O(points).
-pub fn chord_pennation(fascicles: &Fascicles) -> Vec<f64> {
-    let complete: Vec<_> = fascicles
-        .lines
-        .iter()
-        .filter(|l| l.termination == Termination::ReachedInsertion && l.points.len() > 1)
-        .collect();
-    let pool: Vec<_> = if complete.is_empty() {
-        fascicles
-            .lines
-            .iter()
-            .filter(|l| l.points.len() > 1)
-            .collect()
-    } else {
-        complete
-    };
-    let n = pool.len().max(1) as f64;
-    let start: DVec3 = pool.iter().filter_map(|l| l.points.first()).sum::<DVec3>() / n;
-    let end: DVec3 = pool.iter().filter_map(|l| l.points.last()).sum::<DVec3>() / n;
-    let axis = (end - start).normalize_or_zero();
-    fascicles
-        .lines
-        .iter()
-        .map(|l| match (l.points.first(), l.points.last()) {
-            (Some(&a), Some(&b)) if axis != DVec3::ZERO && a != b => line_pennation_deg(l, axis),
-            _ => f64::NAN,
-        })
-        .collect()
+/// The line of action the pennation colours use: the metrics' line of action of the run
+/// folder's field (`OUTDIR/field.vtu`, as `fascicle run` colours render.png), else, for
+/// fascicles given without their field, the metrics' estimate from the lines themselves.
+pub fn pennation_axis(input: &RunFolderInput, fascicles: &Fascicles) -> Result<DVec3> {
+    if let Some(field) = input.outdir.as_ref().map(|d| d.join("field.vtu")) {
+        if field.exists() {
+            let f = read_field_vtu(&field)?;
+            return line_of_action(&f.mesh).map_err(in_file(&field));
+        }
+    }
+    Ok(estimated_line_of_action(fascicles).unwrap_or(DVec3::ZERO))
 }
 
 /// Arguments of `fascicle render`.
@@ -140,7 +122,9 @@ pub fn chord_pennation(fascicles: &Fascicles) -> Vec<f64> {
 Draws the muscle surface shaded and semi-transparent over the fascicles, coloured with the
 viridis colormap, with a legend; headless (no GPU, no display). The inputs are a run folder's
 surface.stl and fascicles.vtp, or the files given with --surface and --fascicles.
---color-by pennation uses each line's chord against the mean seed-to-end direction.
+--color-by pennation measures each line's chord against the line of action of the run's field
+(OUTDIR/field.vtu), as run's render.png and the metrics do; fascicles given without their run
+folder are measured against the mean direction from their seeds to their ends.
 
 Examples:
   fascicle render out -o render.png
@@ -177,7 +161,13 @@ pub fn run(args: RenderCmdArgs, ctx: &Context) -> Result<()> {
     if fascicles.lines.is_empty() && surface.is_empty() {
         bail!("{}: no fascicles to draw", fascicles_path.display());
     }
-    let pennation = (options.color_by == ColorBy::Pennation).then(|| chord_pennation(&fascicles));
+    let pennation = match options.color_by {
+        ColorBy::Pennation => Some(line_pennations_deg(
+            &fascicles,
+            pennation_axis(&args.input, &fascicles)?,
+        )),
+        _ => None,
+    };
     let scene = Scene {
         surface: Some(&surface),
         fascicles: &fascicles,

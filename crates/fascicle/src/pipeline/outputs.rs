@@ -23,7 +23,7 @@ use crate::io::StagedDir;
 use crate::progress::{check_cancelled, Progress};
 use crate::render::{render, write_png, ColorBy, RenderOptions, Scene};
 use crate::surface::{write_surface, TriMesh};
-use crate::trace::metrics::{line_pennation_deg, FascicleMetrics};
+use crate::trace::metrics::{line_pennations_deg, FascicleMetrics};
 use crate::trace::Fascicles;
 use crate::volume::msh::write_msh_file;
 
@@ -191,16 +191,10 @@ pub fn line_values(
     match color_by {
         ColorBy::Potential => None,
         ColorBy::Length => Some(fascicles.lines.iter().map(|l| l.length()).collect()),
-        ColorBy::Pennation => {
-            let action = DVec3::from_array(metrics.line_of_action);
-            Some(
-                fascicles
-                    .lines
-                    .iter()
-                    .map(|l| line_pennation_deg(l, action))
-                    .collect(),
-            )
-        }
+        ColorBy::Pennation => Some(line_pennations_deg(
+            fascicles,
+            DVec3::from_array(metrics.line_of_action),
+        )),
     }
 }
 

@@ -43,6 +43,7 @@ use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::geom::{Aabb, Bvh};
 use crate::surface::Label;
+use crate::volume::TetMesh;
 
 /// Options of [`fascicle_metrics`]; `None` lengths default to multiples of the mesh's mean
 /// edge `h`.
@@ -387,6 +388,66 @@ pub fn line_pennation_deg(line: &Fascicle, line_of_action: DVec3) -> f64 {
     }
 }
 
+/// Pennation of every line of `fascicles` against the unit `line_of_action`, degrees, in line
+/// order (the per-line values that pictures are coloured by); NaN for a line without a chord
+/// (fewer than two points, or its ends equal) and for every line when `line_of_action` is zero.
+pub fn line_pennations_deg(fascicles: &Fascicles, line_of_action: DVec3) -> Vec<f64> {
+    fascicles
+        .lines
+        .iter()
+        .map(|l| match (l.points.first(), l.points.last()) {
+            (Some(a), Some(b)) if a != b && line_of_action != DVec3::ZERO => {
+                line_pennation_deg(l, line_of_action)
+            }
+            _ => f64::NAN,
+        })
+        .collect()
+}
+
+/// The line of action of `mesh`: the unit vector from the area centroid of its origin faces to
+/// that of its insertion faces. Errors when either attachment has no faces (or no area).
+pub fn line_of_action(mesh: &TetMesh) -> Result<DVec3> {
+    let origin = AttachmentFaces::new(mesh, Label::Origin);
+    let insertion = AttachmentFaces::new(mesh, Label::Insertion);
+    let (o, i) = centroids(&origin, &insertion)?;
+    Ok((i - o).normalize_or_zero())
+}
+
+/// The area centroids of the origin and insertion faces.
+fn centroids(origin: &AttachmentFaces, insertion: &AttachmentFaces) -> Result<(DVec3, DVec3)> {
+    let o = origin
+        .centroid()
+        .ok_or_else(|| Error::input("the mesh has no origin faces: no line of action"))?;
+    let i = insertion
+        .centroid()
+        .ok_or_else(|| Error::input("the mesh has no insertion faces: no line of action"))?;
+    Ok((o, i))
+}
+
+/// An estimate of the line of action from the fascicles alone, for pictures of lines without
+/// their field: the unit vector from the mean first point to the mean last point of the lines
+/// that reached the insertion (of every line with two or more points when none did); `None`
+/// when there is no such line or the two means coincide.
+pub fn estimated_line_of_action(fascicles: &Fascicles) -> Option<DVec3> {
+    let with_chord = |l: &&Fascicle| l.points.len() > 1;
+    let complete: Vec<&Fascicle> = fascicles
+        .lines
+        .iter()
+        .filter(|l| l.termination == Termination::ReachedInsertion)
+        .filter(with_chord)
+        .collect();
+    let pool: Vec<&Fascicle> = if complete.is_empty() {
+        fascicles.lines.iter().filter(with_chord).collect()
+    } else {
+        complete
+    };
+    let n = pool.len().max(1) as f64;
+    let start: DVec3 = pool.iter().filter_map(|l| l.points.first()).sum::<DVec3>() / n;
+    let end: DVec3 = pool.iter().filter_map(|l| l.points.last()).sum::<DVec3>() / n;
+    let axis = (end - start).normalize_or_zero();
+    (axis != DVec3::ZERO).then_some(axis)
+}
+
 /// Measures `fascicles` traced in `field` (see the module documentation). Errors when the
 /// mesh is invalid or lacks origin or insertion faces, or a line's arrays disagree in length.
 pub fn fascicle_metrics(
@@ -409,12 +470,7 @@ pub fn fascicle_metrics(
     }
     let origin = AttachmentFaces::new(mesh, Label::Origin);
     let insertion = AttachmentFaces::new(mesh, Label::Insertion);
-    let origin_centroid = origin
-        .centroid()
-        .ok_or_else(|| Error::input("the mesh has no origin faces: no line of action"))?;
-    let insertion_centroid = insertion
-        .centroid()
-        .ok_or_else(|| Error::input("the mesh has no insertion faces: no line of action"))?;
+    let (origin_centroid, insertion_centroid) = centroids(&origin, &insertion)?;
     let action = (insertion_centroid - origin_centroid).normalize_or_zero();
     let h = mean_edge_length(mesh);
     let positive = |v: Option<f64>, default: f64, name: &str| -> Result<f64> {
@@ -682,6 +738,36 @@ mod tests {
         assert!((l.mean - 20.0 / alpha.cos()).abs() < 1e-9, "{l:?}");
         let cos = expected.to_radians().cos();
         assert!((m.pcsa_mm2.unwrap() - 8000.0 * cos / l.mean).abs() < 1e-6);
+    }
+
+    #[test]
+    fn line_of_action_and_per_line_pennation_agree_with_the_metrics() {
+        let field = linear_box(DVec3::new(20.0, 10.0, 100.0), [4, 2, 20]);
+        let f = traced(&field, 20);
+        let m = fascicle_metrics(&f, &field, &MetricsOptions::default()).unwrap();
+        let action = line_of_action(&field.mesh).unwrap();
+        assert_eq!(action.to_array(), m.line_of_action);
+        let per_line = line_pennations_deg(&f, action);
+        let s = Summary::of(&per_line).unwrap();
+        assert_eq!((s.mean, s.max), {
+            let p = m.pennation_deg.unwrap();
+            (p.mean, p.max)
+        });
+        // Straight lines from top to bottom: the estimate from the lines alone is the same axis.
+        let estimate = estimated_line_of_action(&f).unwrap();
+        assert!(
+            (estimate - action).length() < 1e-9,
+            "{estimate} vs {action}"
+        );
+        assert_eq!(estimated_line_of_action(&Fascicles::default()), None);
+        // A line without a chord, or no line of action, has no pennation.
+        let dot = Fascicles {
+            lines: vec![crate::test_support::straight(DVec3::ONE, DVec3::ONE, 3)],
+        };
+        assert!(line_pennations_deg(&dot, action)[0].is_nan());
+        assert!(line_pennations_deg(&f, DVec3::ZERO)
+            .iter()
+            .all(|p| p.is_nan()));
     }
 
     #[test]
