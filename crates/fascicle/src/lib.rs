@@ -13,6 +13,7 @@ pub mod export;
 pub mod field;
 pub mod geom;
 pub mod io;
+pub mod options;
 pub mod pipeline;
 pub mod progress;
 pub mod random;

@@ -4,20 +4,11 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
-use clap::{Args, ValueEnum};
+use clap::Args;
 use fascicle::surface::attach::label_surface;
 use fascicle::volume::{mesh, msh, vtu, MeshOptions, MesherKind};
 
-use super::{AttachArgs, Context, SurfaceInput};
-
-/// Which volume mesher to run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum MesherChoice {
-    /// Built-in isosurface stuffing: bounded dihedral angles, robust to holes and soups.
-    Stuffing,
-    /// The external `gmsh` program (pip install gmsh): surface-conforming Delaunay.
-    Gmsh,
-}
+use super::{choice, AttachArgs, Context, SurfaceInput};
 
 /// Mesh size and refinement options, shared by `mesh` and `run`.
 #[derive(Debug, Args, Clone)]
@@ -32,8 +23,8 @@ pub struct MeshSizeArgs {
     #[arg(long, value_name = "K", default_value_t = 0)]
     pub refine: usize,
     /// The volume mesher.
-    #[arg(long, value_enum, default_value = "stuffing")]
-    pub mesher: MesherChoice,
+    #[arg(long, value_parser = choice::<MesherKind>(), default_value = "stuffing")]
+    pub mesher: MesherKind,
 }
 
 impl MeshSizeArgs {
@@ -51,10 +42,7 @@ impl MeshSizeArgs {
             cell_size: self.cell_size,
             resolution: self.resolution,
             refine: self.refine,
-            mesher: match self.mesher {
-                MesherChoice::Stuffing => MesherKind::Stuffing,
-                MesherChoice::Gmsh => MesherKind::Gmsh,
-            },
+            mesher: self.mesher,
             ..MeshOptions::default()
         })
     }

@@ -17,11 +17,30 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
 use anyhow::{anyhow, bail, Result};
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::Args;
+use fascicle::options::Choice;
 use serde::Serialize;
 
 use crate::cli::{Command, GlobalArgs};
 use crate::progress::Bars;
+
+/// The clap value parser of a library [`Choice`]: the possible values, and their descriptions
+/// for `--help`, are the library's one list of names.
+pub fn choice<T: Choice + Send + Sync>() -> impl TypedValueParser<Value = T> {
+    PossibleValuesParser::new(
+        T::ALL
+            .iter()
+            .map(|v| PossibleValue::new(v.name()).help(v.description())),
+    )
+    .map(|name| {
+        T::ALL
+            .iter()
+            .copied()
+            .find(|v| v.name() == name)
+            .expect("clap accepts only the listed names")
+    })
+}
 
 /// What every subcommand needs besides its own arguments.
 pub struct Context {
@@ -336,6 +355,42 @@ mod tests {
         assert_eq!(
             render::RenderArgs::default().options().unwrap(),
             fascicle::render::RenderOptions::default()
+        );
+    }
+
+    #[test]
+    fn choice_flags_take_exactly_the_library_names() {
+        fn names<T: Choice>() -> Vec<String> {
+            T::ALL.iter().map(|v| v.name().to_string()).collect()
+        }
+        let cmd = AllStages::command();
+        let values = |long: &str| -> Vec<String> {
+            let arg = cmd
+                .get_arguments()
+                .find(|a| a.get_long() == Some(long))
+                .unwrap_or_else(|| panic!("no --{long}"));
+            arg.get_possible_values()
+                .iter()
+                .map(|v| v.get_name().to_string())
+                .collect()
+        };
+        use fascicle::{export, field, render, surface, trace, volume};
+        assert_eq!(
+            values("components"),
+            names::<surface::repair::ComponentPolicy>()
+        );
+        assert_eq!(values("mesher"), names::<volume::MesherKind>());
+        assert_eq!(values("solver"), names::<field::Solver>());
+        assert_eq!(values("bc"), names::<field::BoundaryCondition>());
+        assert_eq!(values("seeding"), names::<trace::SeedingMethod>());
+        assert_eq!(values("fit-mode"), names::<export::FitMode>());
+        assert_eq!(values("view"), names::<render::View>());
+        assert_eq!(values("color-by"), names::<render::ColorBy>());
+        let a = AllStages::try_parse_from(["run", "--solver", "jacobi", "--bc", "flux"]).unwrap();
+        let s = a.solve.options().unwrap();
+        assert_eq!(
+            (s.solver, s.bc),
+            (field::Solver::Jacobi, field::BoundaryCondition::Flux)
         );
     }
 

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Result};
-use clap::{Args, ValueEnum};
+use clap::Args;
 use fascicle::export::read_fascicles_vtp;
 use fascicle::field::vtu::read_field_vtu;
 use fascicle::geom::DVec3;
@@ -14,52 +14,28 @@ use fascicle::trace::metrics::{estimated_line_of_action, line_of_action, line_pe
 use fascicle::Fascicles;
 use serde::Serialize;
 
-use super::{in_file, Context, RunFolderInput};
-
-/// The camera.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ViewChoice {
-    /// Looking along +y, z up.
-    Front,
-    /// Looking along -x, z up.
-    Side,
-    /// Looking down -z, y up.
-    Top,
-    /// Looking along (-1, 1, -1), z up.
-    Iso,
-}
-
-/// What the fascicles are coloured by.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ColorByChoice {
-    /// The potential along each line (1 at the origin, 0 at the insertion).
-    Potential,
-    /// Each line's length.
-    Length,
-    /// Each line's pennation: the angle of its chord to the line of action.
-    Pennation,
-}
+use super::{choice, in_file, Context, RunFolderInput};
 
 /// Picture options, shared by `render` and `run`.
 #[derive(Debug, Args, Clone)]
 pub struct RenderArgs {
     /// The camera direction.
-    #[arg(long, value_enum, default_value = "front")]
-    pub view: ViewChoice,
+    #[arg(long, value_parser = choice::<View>(), default_value = "front")]
+    pub view: View,
     /// Picture size in pixels, WIDTHxHEIGHT.
     #[arg(long, value_name = "WxH", default_value = "1600x1200")]
     pub size: String,
     /// The colour of the fascicles.
-    #[arg(long, value_enum, default_value = "potential")]
-    pub color_by: ColorByChoice,
+    #[arg(long, value_parser = choice::<ColorBy>(), default_value = "potential")]
+    pub color_by: ColorBy,
 }
 
 impl Default for RenderArgs {
     fn default() -> Self {
         RenderArgs {
-            view: ViewChoice::Front,
+            view: View::Front,
             size: "1600x1200".into(),
-            color_by: ColorByChoice::Potential,
+            color_by: ColorBy::Potential,
         }
     }
 }
@@ -69,19 +45,10 @@ impl RenderArgs {
     pub fn options(&self) -> Result<RenderOptions> {
         let [width, height] = parse_size(&self.size)?;
         Ok(RenderOptions {
-            view: match self.view {
-                ViewChoice::Front => View::Front,
-                ViewChoice::Side => View::Side,
-                ViewChoice::Top => View::Top,
-                ViewChoice::Iso => View::Iso,
-            },
+            view: self.view,
             width,
             height,
-            color_by: match self.color_by {
-                ColorByChoice::Potential => ColorBy::Potential,
-                ColorByChoice::Length => ColorBy::Length,
-                ColorByChoice::Pennation => ColorBy::Pennation,
-            },
+            color_by: self.color_by,
             ..RenderOptions::default()
         })
     }

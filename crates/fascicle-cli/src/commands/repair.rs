@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use clap::{Args, ValueEnum};
+use clap::Args;
 use fascicle::surface::cut::{cut_group, CutReport, HalfSpace};
 use fascicle::surface::inspect::inspect;
 use fascicle::surface::io::write_surface;
@@ -13,17 +13,7 @@ use fascicle::surface::repair::{ComponentPolicy, RepairOptions, RepairReport};
 use fascicle::surface::smooth::MAX_ITERATIONS;
 use serde::Serialize;
 
-use super::{in_file, Context, SurfaceInput};
-
-/// Which connected components `repair` keeps.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ValueEnum)]
-pub enum ComponentsChoice {
-    /// The component of largest area; the others are dropped with a warning naming them.
-    #[default]
-    Largest,
-    /// Every component (several muscles in one file).
-    All,
-}
+use super::{choice, in_file, Context, SurfaceInput};
 
 /// Surface preparation options, shared by `repair` and `run`.
 #[derive(Debug, Args, Clone, Default)]
@@ -38,8 +28,8 @@ pub struct RepairArgs {
     #[arg(long, value_name = "N", default_value_t = 0)]
     pub smooth: usize,
     /// Which connected components to keep.
-    #[arg(long, value_enum, default_value = "largest")]
-    pub components: ComponentsChoice,
+    #[arg(long, value_parser = choice::<ComponentPolicy>(), default_value = "largest")]
+    pub components: ComponentPolicy,
     /// Do not fill holes: a surface left open is reported, not closed (and cannot be meshed
     /// reliably).
     #[arg(long)]
@@ -61,10 +51,7 @@ impl RepairArgs {
             .map(|c| HalfSpace::parse(c).map_err(|e| anyhow::anyhow!("--cut {c:?}: {e}")))
             .collect::<Result<Vec<_>>>()?;
         let mut options = RepairOptions {
-            components: match self.components {
-                ComponentsChoice::Largest => ComponentPolicy::Largest,
-                ComponentsChoice::All => ComponentPolicy::All,
-            },
+            components: self.components,
             fill_holes: !self.no_fill,
             require_closed: !self.no_fill,
             ..RepairOptions::default()

@@ -3,46 +3,26 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context as _, Result};
-use clap::{Args, ValueEnum};
+use clap::Args;
 use fascicle::field::conductivity::RegionKey;
 use fascicle::field::solve::{solve, BoundaryCondition, SolveOptions};
 use fascicle::field::solver::Solver;
 use fascicle::volume::msh::{read_msh_file, relabel};
 
-use super::{AttachArgs, Context};
-
-/// Linear solvers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum SolverChoice {
-    /// Conjugate gradients with smoothed-aggregation algebraic multigrid (fast; default).
-    Amg,
-    /// Sparse Cholesky with a METIS ordering (exact; memory grows quickly past ~300k nodes).
-    Cholesky,
-    /// Jacobi-preconditioned conjugate gradients (no dependency; slow on fine meshes).
-    Jacobi,
-}
-
-/// Boundary conditions.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum BcChoice {
-    /// Potential fixed on origin and insertion (the paper's electrostatics).
-    Dirichlet,
-    /// Uniform inflow over the origin and outflow over the insertion (Choi & Blemker).
-    Flux,
-}
+use super::{choice, AttachArgs, Context};
 
 /// Solver options shared by `solve` and `run`.
 #[derive(Debug, Args, Clone)]
 pub struct SolveArgs {
     /// Linear solver.
-    #[arg(long, value_enum, default_value = "amg")]
-    pub solver: SolverChoice,
+    #[arg(long, value_parser = choice::<Solver>(), default_value = "amg")]
+    pub solver: Solver,
     /// Relative residual the iterative solvers stop at.
     #[arg(long, value_name = "TOL", default_value_t = 1e-10)]
     pub tolerance: f64,
     /// Boundary condition on the attachments.
-    #[arg(long, value_enum, default_value = "dirichlet")]
-    pub bc: BcChoice,
+    #[arg(long, value_parser = choice::<BoundaryCondition>(), default_value = "dirichlet")]
+    pub bc: BoundaryCondition,
     /// Potential of the origin.
     #[arg(long, value_name = "V", default_value_t = 1.0)]
     pub origin_potential: f64,
@@ -86,16 +66,9 @@ impl SolveArgs {
             conductivity.push((key, value));
         }
         Ok(SolveOptions {
-            solver: match self.solver {
-                SolverChoice::Amg => Solver::Amg,
-                SolverChoice::Cholesky => Solver::Cholesky,
-                SolverChoice::Jacobi => Solver::Jacobi,
-            },
+            solver: self.solver,
             tolerance: self.tolerance,
-            bc: match self.bc {
-                BcChoice::Dirichlet => BoundaryCondition::Dirichlet,
-                BcChoice::Flux => BoundaryCondition::Flux,
-            },
+            bc: self.bc,
             origin_potential: self.origin_potential,
             insertion_potential: self.insertion_potential,
             conductivity,

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Context as _, Result};
-use clap::{Args, ValueEnum};
+use clap::Args;
 use fascicle::export::{
     write_fascicles_csv_file, write_fascicles_vtp, write_streamlines_geo_file,
     write_streamlines_pos_file, GeoOptions,
@@ -15,20 +15,7 @@ use fascicle::trace::options::{parse_grid, SeedingMethod, TraceOptions};
 use fascicle::trace::{trace, TraceReport};
 use serde::Serialize;
 
-use super::{in_file, Context};
-
-/// Where seeds are placed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum SeedingChoice {
-    /// --seeds N spread evenly by area over the origin faces.
-    Area,
-    /// --seeds N with density proportional to the flux: equal cross-section per fascicle.
-    Flux,
-    /// The paper's regular --grid NXxNY over the origin, points off the origin dropped.
-    Grid,
-    /// --seeds N through the volume, each traced both ways (even coverage).
-    Volume,
-}
+use super::{choice, in_file, Context};
 
 /// Tracing options, shared by `trace` and `run`. (The step tolerance is `--tolerance` of
 /// `fascicle trace`; it is `--trace-tolerance` here so that `run` can also have the solver's
@@ -42,8 +29,8 @@ pub struct TraceArgs {
     #[arg(long, value_name = "NXxNY")]
     pub grid: Option<String>,
     /// How seeds are placed (default area, or grid with --grid).
-    #[arg(long, value_enum)]
-    pub seeding: Option<SeedingChoice>,
+    #[arg(long, value_parser = choice::<SeedingMethod>())]
+    pub seeding: Option<SeedingMethod>,
     /// Local error tolerance of an integration step, mm (default 1e-3 mean edge lengths).
     #[arg(long = "trace-tolerance", value_name = "MM")]
     pub trace_tolerance: Option<f64>,
@@ -67,17 +54,12 @@ impl TraceArgs {
             o.seeding = SeedingMethod::Grid;
         }
         if let Some(s) = self.seeding {
-            o.seeding = match s {
-                SeedingChoice::Area => SeedingMethod::Area,
-                SeedingChoice::Flux => SeedingMethod::Flux,
-                SeedingChoice::Grid => SeedingMethod::Grid,
-                SeedingChoice::Volume => SeedingMethod::Volume,
-            };
+            o.seeding = s;
         }
         if self.grid.is_some() && o.seeding != SeedingMethod::Grid {
             bail!(
                 "--grid places seeds on a grid: it cannot be combined with --seeding {}",
-                o.seeding.name()
+                o.seeding
             );
         }
         if let Some(n) = self.seeds {

@@ -4,22 +4,13 @@
 use std::path::PathBuf;
 
 use anyhow::{bail, Result};
-use clap::{Args, ValueEnum};
+use clap::Args;
 use fascicle::export::read_fascicles_vtp;
 use fascicle::export::tubes::{tubes, FitMode, TubeGroups, TubeOptions, TubeReport};
 use fascicle::surface::io::write_surface;
 use serde::Serialize;
 
-use super::{in_file, Context, SurfaceInput};
-
-/// How `--fit` chooses radii.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum FitChoice {
-    /// Each tube as thick as its own clearance allows (at most --tube-radius).
-    PerFascicle,
-    /// One radius for every tube: the smallest any tube allows.
-    Common,
-}
+use super::{choice, in_file, Context, SurfaceInput};
 
 /// Tube options, shared by `tubes`, `print` and `run`.
 #[derive(Debug, Args, Clone)]
@@ -38,8 +29,8 @@ pub struct TubeArgs {
     #[arg(long)]
     pub fit: bool,
     /// How --fit chooses radii.
-    #[arg(long, value_enum, default_value = "per-fascicle")]
-    pub fit_mode: FitChoice,
+    #[arg(long, value_parser = choice::<FitMode>(), default_value = "per-fascicle")]
+    pub fit_mode: FitMode,
 }
 
 impl Default for TubeArgs {
@@ -49,7 +40,7 @@ impl Default for TubeArgs {
             tube_sides: 6,
             max_fibers: None,
             fit: false,
-            fit_mode: FitChoice::PerFascicle,
+            fit_mode: FitMode::PerFascicle,
         }
     }
 }
@@ -76,10 +67,7 @@ impl TubeArgs {
             radius: self.tube_radius,
             sides: self.tube_sides,
             max_fibers: self.max_fibers,
-            fit: self.fit.then_some(match self.fit_mode {
-                FitChoice::PerFascicle => FitMode::PerFascicle,
-                FitChoice::Common => FitMode::Common,
-            }),
+            fit: self.fit.then_some(self.fit_mode),
             groups: TubeGroups::Single,
             ..TubeOptions::default()
         })

@@ -40,6 +40,11 @@ pub enum FitMode {
     PerFascicle,
 }
 
+crate::named_choices!(FitMode, "fit mode", [
+    PerFascicle => "per-fascicle": "Each tube as thick as its own clearance allows (at most the tube radius)",
+    Common => "common": "One radius for every tube: the smallest any tube allows",
+]);
+
 /// Face groups of the tube mesh.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]

@@ -23,6 +23,7 @@ use super::ordering::Ordering;
 use super::solver::{solve_system, LinearOptions, LinearReport, Solver};
 use super::Field;
 use crate::error::{Error, Result};
+use crate::options::Choice;
 use crate::progress::{check_cancelled, Progress};
 use crate::surface::Label;
 use crate::volume::TetMesh;
@@ -37,6 +38,11 @@ pub enum BoundaryCondition {
     /// Uniform inflow over the origin, balancing outflow over the insertion.
     Flux,
 }
+
+crate::named_choices!(BoundaryCondition, "boundary condition", [
+    Dirichlet => "dirichlet": "Potential fixed on origin and insertion (the paper's electrostatics)",
+    Flux => "flux": "Uniform inflow over the origin and outflow over the insertion (Choi & Blemker)",
+]);
 
 /// Options of the `solve` stage.
 #[derive(Debug, Clone, PartialEq, Serialize)]

@@ -8,6 +8,7 @@ use super::csr::CsrMatrix;
 use super::jacobi_cg::jacobi_cg;
 use super::ordering::Ordering;
 use crate::error::{Error, Result};
+use crate::options::Choice;
 use crate::progress::Progress;
 
 /// Which linear solver.
@@ -23,30 +24,11 @@ pub enum Solver {
     Jacobi,
 }
 
-impl Solver {
-    /// The name used on the command line and in reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            Solver::Amg => "amg",
-            Solver::Cholesky => "cholesky",
-            Solver::Jacobi => "jacobi",
-        }
-    }
-}
-
-impl std::str::FromStr for Solver {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        match s {
-            "amg" => Ok(Solver::Amg),
-            "cholesky" => Ok(Solver::Cholesky),
-            "jacobi" => Ok(Solver::Jacobi),
-            _ => Err(Error::input(format!(
-                "unknown solver {s:?}: expected amg, cholesky or jacobi"
-            ))),
-        }
-    }
-}
+crate::named_choices!(Solver, "solver", [
+    Amg => "amg": "Conjugate gradients with smoothed-aggregation algebraic multigrid (fast; default)",
+    Cholesky => "cholesky": "Sparse Cholesky with a METIS ordering (exact; memory grows quickly past ~300k nodes)",
+    Jacobi => "jacobi": "Jacobi-preconditioned conjugate gradients (no dependency; slow on fine meshes)",
+]);
 
 /// Options of the linear solve.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

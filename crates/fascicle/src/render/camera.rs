@@ -24,18 +24,14 @@ pub enum View {
     Iso,
 }
 
-impl View {
-    /// Parses `front`, `side`, `top` or `iso`.
-    pub fn parse(s: &str) -> Option<View> {
-        Some(match s {
-            "front" => View::Front,
-            "side" => View::Side,
-            "top" => View::Top,
-            "iso" => View::Iso,
-            _ => return None,
-        })
-    }
+crate::named_choices!(View, "view", [
+    Front => "front": "Looking along +y, z up",
+    Side => "side": "Looking along -x, z up",
+    Top => "top": "Looking down -z, y up",
+    Iso => "iso": "Looking along (-1, 1, -1), z up",
+]);
 
+impl View {
     /// Viewing direction and up vector (unit, orthogonal).
     pub fn direction_and_up(self) -> (DVec3, DVec3) {
         match self {
@@ -212,7 +208,7 @@ mod tests {
             c.project(DVec3::Y),
         );
         assert!(z.y < a.y && x.x > a.x && y.depth > a.depth);
-        assert_eq!(View::parse("iso"), Some(View::Iso));
-        assert_eq!(View::parse("back"), None);
+        assert_eq!("iso".parse::<View>().ok(), Some(View::Iso));
+        assert!("back".parse::<View>().is_err());
     }
 }

@@ -50,17 +50,13 @@ pub enum ColorBy {
     Pennation,
 }
 
-impl ColorBy {
-    /// Parses `potential`, `length` or `pennation`.
-    pub fn parse(s: &str) -> Option<ColorBy> {
-        Some(match s {
-            "potential" => ColorBy::Potential,
-            "length" => ColorBy::Length,
-            "pennation" => ColorBy::Pennation,
-            _ => return None,
-        })
-    }
+crate::named_choices!(ColorBy, "colouring", [
+    Potential => "potential": "The potential along each line (1 at the origin, 0 at the insertion)",
+    Length => "length": "Each line's length",
+    Pennation => "pennation": "Each line's pennation: the angle of its chord to the line of action",
+]);
 
+impl ColorBy {
     /// The legend's name of the quantity.
     pub fn label(self) -> &'static str {
         match self {
@@ -642,7 +638,7 @@ mod tests {
             };
             assert!(render(&scene, &o).is_err());
         }
-        assert_eq!(ColorBy::parse("length"), Some(ColorBy::Length));
+        assert_eq!("length".parse::<ColorBy>().ok(), Some(ColorBy::Length));
     }
 
     #[test]

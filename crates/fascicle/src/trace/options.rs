@@ -1,7 +1,5 @@
 //! Options of the tracing stage (`fascicle trace`, the `[trace]` table of a config file).
 
-use std::str::FromStr;
-
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -21,34 +19,12 @@ pub enum SeedingMethod {
     Volume,
 }
 
-impl SeedingMethod {
-    /// The name used on the command line and in reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            SeedingMethod::Area => "area",
-            SeedingMethod::Flux => "flux",
-            SeedingMethod::Grid => "grid",
-            SeedingMethod::Volume => "volume",
-        }
-    }
-}
-
-impl FromStr for SeedingMethod {
-    type Err = Error;
-
-    /// Parses `area`, `flux`, `grid` or `volume`.
-    fn from_str(s: &str) -> Result<Self> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "area" => Ok(SeedingMethod::Area),
-            "flux" => Ok(SeedingMethod::Flux),
-            "grid" => Ok(SeedingMethod::Grid),
-            "volume" => Ok(SeedingMethod::Volume),
-            other => Err(Error::input(format!(
-                "unknown seeding '{other}': expected area, flux, grid or volume"
-            ))),
-        }
-    }
-}
+crate::named_choices!(SeedingMethod, "seeding method", [
+    Area => "area": "Seeds spread evenly by area over the origin faces",
+    Flux => "flux": "Seed density proportional to the flux: equal cross-section per fascicle",
+    Grid => "grid": "The paper's regular grid over the origin, points off the origin dropped",
+    Volume => "volume": "Seeds through the volume, each traced both ways (even coverage)",
+]);
 
 /// Parses a grid size `NXxNY` (e.g. `20x30`; `X` and `*` also separate). Both counts must
 /// be at least 1.
@@ -135,19 +111,6 @@ mod tests {
             let msg = parse_grid(bad).unwrap_err().to_string();
             assert!(msg.contains("NXxNY"), "{bad}: {msg}");
         }
-    }
-
-    #[test]
-    fn seeding_names_round_trip() {
-        for m in [
-            SeedingMethod::Area,
-            SeedingMethod::Flux,
-            SeedingMethod::Grid,
-            SeedingMethod::Volume,
-        ] {
-            assert_eq!(m.name().parse::<SeedingMethod>().unwrap(), m);
-        }
-        assert!("poisson".parse::<SeedingMethod>().is_err());
     }
 
     #[test]

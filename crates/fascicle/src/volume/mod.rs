@@ -16,4 +16,9 @@ pub mod topology;
 pub mod vtu;
 
 pub use mesher::{mesh, MeshOptions, MeshReport, MesherKind};
+
+crate::named_choices!(MesherKind, "mesher", [
+    Stuffing => "stuffing": "Built-in isosurface stuffing: bounded dihedral angles, robust to holes and soups",
+    Gmsh => "gmsh": "The external `gmsh` program (pip install gmsh): surface-conforming Delaunay",
+]);
 pub use tetmesh::{tet_signed_volume, PhysicalGroup, TetMesh};

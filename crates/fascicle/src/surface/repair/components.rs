@@ -6,7 +6,6 @@
 use serde::{Deserialize, Serialize};
 
 use super::edit::retain_triangles;
-use crate::error::{Error, Result};
 use crate::geom::{triangle, Aabb};
 use crate::surface::topology::connected_components;
 use crate::surface::TriMesh;
@@ -22,19 +21,10 @@ pub enum ComponentPolicy {
     All,
 }
 
-impl std::str::FromStr for ComponentPolicy {
-    type Err = Error;
-
-    fn from_str(s: &str) -> Result<Self> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "largest" => Ok(ComponentPolicy::Largest),
-            "all" => Ok(ComponentPolicy::All),
-            _ => Err(Error::input(format!(
-                "unknown components policy '{s}': expected 'largest' or 'all'"
-            ))),
-        }
-    }
-}
+crate::named_choices!(ComponentPolicy, "components policy", [
+    Largest => "largest": "The component of largest area; the others are dropped with a warning naming them",
+    All => "all": "Every component (several muscles in one file)",
+]);
 
 /// One connected component (triangles sharing a vertex are connected).
 #[derive(Debug, Clone, PartialEq, Serialize)]
