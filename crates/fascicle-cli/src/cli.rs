@@ -95,3 +95,22 @@ pub enum Command {
     /// Write fiber directions for FE models: FEBio, Abaqus or CSV, numbered like the mesh.
     Export(commands::export::ExportArgs),
 }
+
+impl Command {
+    /// The subcommand's name, as typed (`run`, `mesh`, ...).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Command::Run(_) => "run",
+            Command::Phantom(_) => "phantom",
+            Command::Inspect(_) => "inspect",
+            Command::Repair(_) => "repair",
+            Command::Mesh(_) => "mesh",
+            Command::Solve(_) => "solve",
+            Command::Trace(_) => "trace",
+            Command::Tubes(_) => "tubes",
+            Command::Render(_) => "render",
+            Command::Print(_) => "print",
+            Command::Export(_) => "export",
+        }
+    }
+}

@@ -44,20 +44,17 @@ fn main() -> ExitCode {
         }
     }
     let cancelled = progress::install_ctrlc();
-    let ctx = commands::Context::new(&cli.global, cancelled);
+    let command = cli.command.name();
+    let ctx = commands::Context::new(&cli.global, command, cancelled);
     match commands::run(cli.command, &ctx) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             ctx.finish_progress();
-            match e.downcast_ref::<fascicle::Error>() {
-                // The library's messages are complete (path, record, cause): no chain.
-                Some(fascicle::Error::Cancelled) => {
-                    eprintln!("error: interrupted; no output was changed");
-                    return ExitCode::from(130);
-                }
-                Some(lib) => eprintln!("error: {lib}"),
-                None => eprintln!("error: {e:#}"),
+            if let Some(fascicle::Error::Cancelled) = e.downcast_ref::<fascicle::Error>() {
+                eprintln!("error: interrupted; no output was changed");
+                return ExitCode::from(130);
             }
+            eprintln!("error: {}", commands::error_message(command, &e));
             ExitCode::from(1)
         }
     }

@@ -1,10 +1,14 @@
 //! The one error type of the library.
 //!
 //! Every message names what went wrong in terms a user can act on: the file, the record or
-//! line inside it, what was found and what was expected. The CLI prints `Display` as is.
+//! line inside it, what was found and what was expected. Options are named by their
+//! [`OptionName`], never by a command-line flag; the CLI prints `Display` with its flags in
+//! place of the option keys.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
+
+use crate::options::OptionName;
 
 /// Result alias used throughout the library.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
@@ -51,6 +55,12 @@ pub enum Error {
         location: Option<Location>,
         message: String,
     },
+
+    /// An option has a value the stage cannot use. `problem` says what is wrong and what is
+    /// expected, and follows the option's name: "`mesh.cell_size` must be a positive length,
+    /// not -1" (the command line shows its flag instead of the key).
+    #[error("{option} {problem}")]
+    Option { option: OptionName, problem: String },
 
     /// The input is well-formed but cannot be processed (an open surface, an empty
     /// attachment, a singular system, ...). The message says what to do.
@@ -108,6 +118,14 @@ impl Error {
     /// A format error on a named record.
     pub fn at_record(record: impl Into<String>, message: impl Into<String>) -> Self {
         Self::format(Some(Location::Record(record.into())), message)
+    }
+
+    /// An error about the value of `option`; `problem` follows its name ("must be at least 1").
+    pub fn option(option: OptionName, problem: impl Into<String>) -> Self {
+        Error::Option {
+            option,
+            problem: problem.into(),
+        }
     }
 
     /// An input error.

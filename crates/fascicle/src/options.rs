@@ -1,6 +1,274 @@
-//! What the stages' options share: values chosen by name from a short list ([`Choice`]).
+//! What the stages' options share: the names messages give them ([`OptionName`]) and values
+//! chosen by name from a short list ([`Choice`]).
+
+use std::fmt;
 
 use crate::error::{Error, Result};
+
+/// An option of a stage, as messages name it: errors about an option's value carry it
+/// ([`Error::Option`]), and messages that advise changing an option write it with `Display`,
+/// which gives its key in backticks (`` `mesh.cell_size` ``). The key names the field of the
+/// stage's options (`MeshOptions::cell_size`), as report.json's `parameters` do. Front ends
+/// show the names their own way: the command line replaces each key with its flag (one table,
+/// `fascicle_cli::flags`), so the library never names a flag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum OptionName {
+    /// The half-space cuts of the prepared surface (`RunConfig::cuts`).
+    Cuts,
+    /// The distance within which the repair merges vertices.
+    WeldTolerance,
+    /// The longest hole boundary filled by a minimum-weight triangulation.
+    MaxMwtVertices,
+    /// The largest fraction of the surface area a filled hole may have.
+    MaxHoleArea,
+    /// Taubin smoothing iterations of the repair.
+    Smooth,
+    /// The largest relative volume change smoothing may make.
+    SmoothVolumeTolerance,
+    /// Taubin's shrinking step.
+    SmoothLambda,
+    /// Taubin's inflating step.
+    SmoothMu,
+    /// Which connected components the repair keeps.
+    Components,
+    /// Where the origin attaches (`RunConfig::origin`, the origin specs of `label_surface`).
+    Origin,
+    /// Where the insertion attaches.
+    Insertion,
+    /// The mesher's lattice cell size.
+    CellSize,
+    /// Lattice cells along the longest extent.
+    Resolution,
+    /// Levels of 1-to-8 refinement after meshing.
+    Refine,
+    /// Which volume mesher runs.
+    Mesher,
+    /// The linear solver.
+    Solver,
+    /// The relative residual the iterative solvers stop at.
+    Tolerance,
+    /// The iterative solvers' iteration limit.
+    MaxIterations,
+    /// The boundary condition on the attachments.
+    Bc,
+    /// The potential of the origin.
+    OriginPotential,
+    /// The potential of the insertion.
+    InsertionPotential,
+    /// Conductivity per 3D physical group.
+    Conductivity,
+    /// How seeds are placed.
+    Seeding,
+    /// Seeds of area, flux and volume seeding.
+    Seeds,
+    /// The seed grid of grid seeding.
+    Grid,
+    /// The local error tolerance of an integration step.
+    TraceTolerance,
+    /// The largest distance between consecutive fascicle points.
+    MaxSegment,
+    /// The largest integration step.
+    MaxStep,
+    /// The length at which a line stops as too long.
+    MaxLength,
+    /// The step attempts after which a line stops as too long.
+    MaxSteps,
+    /// The steepest angle at which a line slides along the free surface.
+    MaxSlideAngle,
+    /// The memory the fascicles may take.
+    TraceMemory,
+    /// The arc length over which a fascicle's end direction is taken.
+    EndWindow,
+    /// The radius within which attachment normals are averaged.
+    AttachmentRadius,
+    /// The tube radius.
+    TubeRadius,
+    /// Sides of a tube's cross-section.
+    TubeSides,
+    /// The most fascicles made into tubes.
+    MaxFibers,
+    /// Shrinking the tubes so that none crosses another or the surface.
+    Fit,
+    /// With fitting, the radius below which tubes are dropped.
+    MinTubeRadius,
+    /// The picture's width in pixels.
+    Width,
+    /// The picture's height in pixels.
+    Height,
+    /// The tessellation density of a phantom.
+    PhantomResolution,
+    /// Holes punched in a phantom's free surface.
+    Holes,
+    /// The jitter of a phantom's free surface.
+    Noise,
+    /// The memory a run may use (`RunConfig::max_memory_bytes`).
+    MaxMemory,
+    /// Replacing an existing output folder (the `force` of `pipeline::run`).
+    Force,
+}
+
+impl OptionName {
+    /// Every option.
+    pub const ALL: &'static [OptionName] = &[
+        OptionName::Cuts,
+        OptionName::WeldTolerance,
+        OptionName::MaxMwtVertices,
+        OptionName::MaxHoleArea,
+        OptionName::Smooth,
+        OptionName::SmoothVolumeTolerance,
+        OptionName::SmoothLambda,
+        OptionName::SmoothMu,
+        OptionName::Components,
+        OptionName::Origin,
+        OptionName::Insertion,
+        OptionName::CellSize,
+        OptionName::Resolution,
+        OptionName::Refine,
+        OptionName::Mesher,
+        OptionName::Solver,
+        OptionName::Tolerance,
+        OptionName::MaxIterations,
+        OptionName::Bc,
+        OptionName::OriginPotential,
+        OptionName::InsertionPotential,
+        OptionName::Conductivity,
+        OptionName::Seeding,
+        OptionName::Seeds,
+        OptionName::Grid,
+        OptionName::TraceTolerance,
+        OptionName::MaxSegment,
+        OptionName::MaxStep,
+        OptionName::MaxLength,
+        OptionName::MaxSteps,
+        OptionName::MaxSlideAngle,
+        OptionName::TraceMemory,
+        OptionName::EndWindow,
+        OptionName::AttachmentRadius,
+        OptionName::TubeRadius,
+        OptionName::TubeSides,
+        OptionName::MaxFibers,
+        OptionName::Fit,
+        OptionName::MinTubeRadius,
+        OptionName::Width,
+        OptionName::Height,
+        OptionName::PhantomResolution,
+        OptionName::Holes,
+        OptionName::Noise,
+        OptionName::MaxMemory,
+        OptionName::Force,
+    ];
+
+    /// The key: the options struct and field (`mesh.cell_size`).
+    pub fn key(self) -> &'static str {
+        match self {
+            OptionName::Cuts => "cuts",
+            OptionName::WeldTolerance => "repair.weld_tolerance",
+            OptionName::MaxMwtVertices => "repair.holes.max_mwt_vertices",
+            OptionName::MaxHoleArea => "repair.holes.max_area_fraction",
+            OptionName::Smooth => "repair.smooth.iterations",
+            OptionName::SmoothVolumeTolerance => "repair.smooth.volume_tolerance",
+            OptionName::SmoothLambda => "repair.smooth.lambda",
+            OptionName::SmoothMu => "repair.smooth.mu",
+            OptionName::Components => "repair.components",
+            OptionName::Origin => "origin",
+            OptionName::Insertion => "insertion",
+            OptionName::CellSize => "mesh.cell_size",
+            OptionName::Resolution => "mesh.resolution",
+            OptionName::Refine => "mesh.refine",
+            OptionName::Mesher => "mesh.mesher",
+            OptionName::Solver => "solve.solver",
+            OptionName::Tolerance => "solve.tolerance",
+            OptionName::MaxIterations => "solve.max_iterations",
+            OptionName::Bc => "solve.bc",
+            OptionName::OriginPotential => "solve.origin_potential",
+            OptionName::InsertionPotential => "solve.insertion_potential",
+            OptionName::Conductivity => "solve.conductivity",
+            OptionName::Seeding => "trace.seeding",
+            OptionName::Seeds => "trace.seeds",
+            OptionName::Grid => "trace.grid",
+            OptionName::TraceTolerance => "trace.tolerance_mm",
+            OptionName::MaxSegment => "trace.max_segment_mm",
+            OptionName::MaxStep => "trace.max_step_mm",
+            OptionName::MaxLength => "trace.max_length_mm",
+            OptionName::MaxSteps => "trace.max_steps",
+            OptionName::MaxSlideAngle => "trace.max_slide_angle_deg",
+            OptionName::TraceMemory => "trace.memory_limit_bytes",
+            OptionName::EndWindow => "metrics.end_window_mm",
+            OptionName::AttachmentRadius => "metrics.attachment_radius_mm",
+            OptionName::TubeRadius => "tubes.radius",
+            OptionName::TubeSides => "tubes.sides",
+            OptionName::MaxFibers => "tubes.max_fibers",
+            OptionName::Fit => "tubes.fit",
+            OptionName::MinTubeRadius => "tubes.min_radius",
+            OptionName::Width => "render.width",
+            OptionName::Height => "render.height",
+            OptionName::PhantomResolution => "phantom.resolution",
+            OptionName::Holes => "phantom.holes",
+            OptionName::Noise => "phantom.noise",
+            OptionName::MaxMemory => "max_memory_bytes",
+            OptionName::Force => "force",
+        }
+    }
+
+    /// What the option is, for a front end that has no name of its own for it ("the cell size").
+    pub fn description(self) -> &'static str {
+        match self {
+            OptionName::Cuts => "the cuts",
+            OptionName::WeldTolerance => "the weld tolerance",
+            OptionName::MaxMwtVertices => "the largest hole triangulated by weight",
+            OptionName::MaxHoleArea => "the largest hole area",
+            OptionName::Smooth => "the number of smoothing iterations",
+            OptionName::SmoothVolumeTolerance => "the smoothing volume tolerance",
+            OptionName::SmoothLambda => "the smoothing step lambda",
+            OptionName::SmoothMu => "the smoothing step mu",
+            OptionName::Components => "the components policy",
+            OptionName::Origin => "the origin spec",
+            OptionName::Insertion => "the insertion spec",
+            OptionName::CellSize => "the cell size",
+            OptionName::Resolution => "the lattice resolution",
+            OptionName::Refine => "the refinement levels",
+            OptionName::Mesher => "the mesher",
+            OptionName::Solver => "the solver",
+            OptionName::Tolerance => "the solver tolerance",
+            OptionName::MaxIterations => "the iteration limit",
+            OptionName::Bc => "the boundary condition",
+            OptionName::OriginPotential => "the origin potential",
+            OptionName::InsertionPotential => "the insertion potential",
+            OptionName::Conductivity => "the conductivities",
+            OptionName::Seeding => "the seeding method",
+            OptionName::Seeds => "the number of seeds",
+            OptionName::Grid => "the seed grid",
+            OptionName::TraceTolerance => "the step tolerance",
+            OptionName::MaxSegment => "the largest segment length",
+            OptionName::MaxStep => "the largest step",
+            OptionName::MaxLength => "the length limit",
+            OptionName::MaxSteps => "the step limit",
+            OptionName::MaxSlideAngle => "the steepest slide angle",
+            OptionName::TraceMemory => "the memory limit",
+            OptionName::EndWindow => "the end window",
+            OptionName::AttachmentRadius => "the attachment radius",
+            OptionName::TubeRadius => "the tube radius",
+            OptionName::TubeSides => "the number of tube sides",
+            OptionName::MaxFibers => "the fiber limit",
+            OptionName::Fit => "fitting",
+            OptionName::MinTubeRadius => "the smallest tube radius",
+            OptionName::Width => "the picture width",
+            OptionName::Height => "the picture height",
+            OptionName::PhantomResolution => "the phantom resolution",
+            OptionName::Holes => "the number of holes",
+            OptionName::Noise => "the noise amplitude",
+            OptionName::MaxMemory => "the memory limit",
+            OptionName::Force => "replacing the existing output",
+        }
+    }
+}
+
+impl fmt::Display for OptionName {
+    /// The key in backticks.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "`{}`", self.key())
+    }
+}
 
 /// An option whose value is one of a few named choices (`solver = amg`): the one list of names
 /// that parsing, printing, the command line's help and the reports use. Implemented with
@@ -91,6 +359,23 @@ mod tests {
         }
         let e = parse_choice::<T>("nonsense").err().unwrap().to_string();
         assert!(e.contains(T::WHAT) && e.contains(T::ALL[0].name()), "{e}");
+    }
+
+    #[test]
+    fn option_names_have_one_key_each_and_errors_lead_with_it() {
+        let mut keys: Vec<&str> = OptionName::ALL.iter().map(|o| o.key()).collect();
+        keys.sort_unstable();
+        keys.dedup();
+        assert_eq!(keys.len(), OptionName::ALL.len(), "duplicate keys");
+        for o in OptionName::ALL {
+            assert!(!o.description().is_empty() && !o.key().contains('`'));
+            assert_eq!(o.to_string(), format!("`{}`", o.key()));
+        }
+        let e = Error::option(OptionName::CellSize, "must be a positive length, not -1");
+        assert_eq!(
+            e.to_string(),
+            "`mesh.cell_size` must be a positive length, not -1"
+        );
     }
 
     #[test]

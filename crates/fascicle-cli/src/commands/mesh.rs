@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Result};
+use anyhow::Result;
 use clap::Args;
 use fascicle::surface::attach::label_surface;
 use fascicle::volume::{mesh, msh, vtu, MeshOptions, MesherKind};
@@ -28,23 +28,17 @@ pub struct MeshSizeArgs {
 }
 
 impl MeshSizeArgs {
-    /// The library's options.
+    /// The library's options, checked ([`MeshOptions::validate`]).
     pub fn options(&self) -> Result<MeshOptions> {
-        if let Some(h) = self.cell_size {
-            if !(h.is_finite() && h > 0.0) {
-                bail!("--cell-size must be a positive length, not {h}");
-            }
-        }
-        if self.resolution == Some(0) {
-            bail!("--resolution must be at least 1");
-        }
-        Ok(MeshOptions {
+        let options = MeshOptions {
             cell_size: self.cell_size,
             resolution: self.resolution,
             refine: self.refine,
             mesher: self.mesher,
             ..MeshOptions::default()
-        })
+        };
+        options.validate()?;
+        Ok(options)
     }
 }
 

@@ -23,6 +23,7 @@ use fascicle::options::Choice;
 use serde::Serialize;
 
 use crate::cli::{Command, GlobalArgs};
+use crate::flags;
 use crate::progress::Bars;
 
 /// The clap value parser of a library [`Choice`]: the possible values, and their descriptions
@@ -44,6 +45,8 @@ pub fn choice<T: Choice + Send + Sync>() -> impl TypedValueParser<Value = T> {
 
 /// What every subcommand needs besides its own arguments.
 pub struct Context {
+    /// The subcommand running: messages show its flags ([`crate::flags::render`]).
+    pub command: &'static str,
     pub quiet: bool,
     pub verbose: u8,
     pub json: bool,
@@ -52,9 +55,10 @@ pub struct Context {
 }
 
 impl Context {
-    /// The context for the global options.
-    pub fn new(global: &GlobalArgs, cancelled: Arc<AtomicBool>) -> Self {
+    /// The context of `command` with the global options.
+    pub fn new(global: &GlobalArgs, command: &'static str, cancelled: Arc<AtomicBool>) -> Self {
         Context {
+            command,
             quiet: global.quiet,
             verbose: global.verbose,
             json: global.json,
@@ -79,7 +83,7 @@ impl Context {
             json.push('\n');
             write_stdout(&json);
         } else if !self.quiet {
-            write_stdout(&text());
+            write_stdout(&flags::render(self.command, &text()));
         }
         Ok(())
     }
@@ -88,7 +92,7 @@ impl Context {
     pub fn warn(&self, warnings: &[String]) {
         if !self.quiet {
             for w in warnings {
-                eprintln!("warning: {w}");
+                eprintln!("warning: {}", flags::render(self.command, w));
             }
         }
     }
@@ -110,6 +114,17 @@ fn write_stdout(text: &str) {
     use std::io::Write;
     let mut out = std::io::stdout().lock();
     let _ = out.write_all(text.as_bytes()).and_then(|()| out.flush());
+}
+
+/// The message `fascicle COMMAND` prints for `e` after `error: `: the library's own message
+/// (complete: path, record, cause) or the chain of contexts, with the command's flags in place
+/// of option keys.
+pub fn error_message(command: &str, e: &anyhow::Error) -> String {
+    let text = match e.downcast_ref::<fascicle::Error>() {
+        Some(lib) => lib.to_string(),
+        None => format!("{e:#}"),
+    };
+    flags::render(command, &text)
 }
 
 /// Runs one subcommand.
@@ -399,20 +414,32 @@ mod tests {
         let parse = |args: &[&str]| {
             AllStages::try_parse_from(std::iter::once("run").chain(args.iter().copied())).unwrap()
         };
-        let e = parse(&["--cut", "q<=1"]).repair.options().unwrap_err();
-        assert!(e.to_string().contains("--cut"), "{e}");
-        let e = parse(&["--seeds", "0"]).trace.options().unwrap_err();
-        assert!(e.to_string().contains("--seeds"), "{e}");
+        // As `run` prints them: the library names options, the command line its flags.
+        let text = |e: anyhow::Error| error_message("run", &e);
+        let e = text(parse(&["--cut", "q<=1"]).repair.options().unwrap_err());
+        assert!(e.contains("--cut"), "{e}");
+        let e = text(parse(&["--seeds", "0"]).trace.options().unwrap_err());
+        assert_eq!(e, "--seeds must ask for at least 1 fascicle");
+        let e = text(
+            parse(&["--trace-tolerance=-1"])
+                .trace
+                .options()
+                .unwrap_err(),
+        );
+        assert_eq!(
+            e,
+            "--trace-tolerance must be a positive length in mm, not -1"
+        );
         let e = parse(&["--grid", "3x3", "--seeding", "flux"])
             .trace
             .options()
             .unwrap_err();
-        assert!(e.to_string().contains("--grid"), "{e}");
-        let e = parse(&["--tube-sides", "2"]).tubes.options().unwrap_err();
-        assert!(e.to_string().contains("--tube-sides"), "{e}");
+        assert!(text(e).contains("--grid"));
+        let e = text(parse(&["--tube-sides", "2"]).tubes.options().unwrap_err());
+        assert!(e.starts_with("--tube-sides must be between 3 and"), "{e}");
         for size in ["640", "0x10", "20000x20", "axb"] {
-            let e = parse(&["--size", size]).render.options().unwrap_err();
-            assert!(e.to_string().contains("--size"), "{size}: {e}");
+            let e = text(parse(&["--size", size]).render.options().unwrap_err());
+            assert!(e.contains("--size"), "{size}: {e}");
         }
     }
 }

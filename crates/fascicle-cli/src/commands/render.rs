@@ -41,20 +41,22 @@ impl Default for RenderArgs {
 }
 
 impl RenderArgs {
-    /// The library's options.
+    /// The library's options, checked ([`RenderOptions::validate`]).
     pub fn options(&self) -> Result<RenderOptions> {
         let [width, height] = parse_size(&self.size)?;
-        Ok(RenderOptions {
+        let options = RenderOptions {
             view: self.view,
             width,
             height,
             color_by: self.color_by,
             ..RenderOptions::default()
-        })
+        };
+        options.validate()?;
+        Ok(options)
     }
 }
 
-/// Parses `WxH` (e.g. `800x600`), each side between 16 and [`MAX_SIDE`] pixels.
+/// Parses `WxH` (e.g. `800x600`); the library checks the sides ([`RenderOptions::validate`]).
 pub fn parse_size(spec: &str) -> Result<[u32; 2]> {
     let bad = || {
         anyhow::anyhow!(
@@ -64,9 +66,6 @@ pub fn parse_size(spec: &str) -> Result<[u32; 2]> {
     let (w, h) = spec.trim().split_once(['x', 'X']).ok_or_else(bad)?;
     let w: u32 = w.trim().parse().map_err(|_| bad())?;
     let h: u32 = h.trim().parse().map_err(|_| bad())?;
-    if !(16..=MAX_SIDE).contains(&w) || !(16..=MAX_SIDE).contains(&h) {
-        return Err(bad());
-    }
     Ok([w, h])
 }
 

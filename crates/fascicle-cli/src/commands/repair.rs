@@ -10,7 +10,6 @@ use fascicle::surface::inspect::inspect;
 use fascicle::surface::io::write_surface;
 use fascicle::surface::prepare_surface;
 use fascicle::surface::repair::{ComponentPolicy, RepairOptions, RepairReport};
-use fascicle::surface::smooth::MAX_ITERATIONS;
 use serde::Serialize;
 
 use super::{choice, in_file, Context, SurfaceInput};
@@ -37,14 +36,9 @@ pub struct RepairArgs {
 }
 
 impl RepairArgs {
-    /// The library's repair options and the parsed cuts, in the order given.
+    /// The library's repair options, checked ([`RepairOptions::validate`]), and the parsed
+    /// cuts, in the order given.
     pub fn options(&self) -> Result<(RepairOptions, Vec<HalfSpace>)> {
-        if self.smooth > MAX_ITERATIONS {
-            anyhow::bail!(
-                "--smooth {} is too many iterations: at most {MAX_ITERATIONS}",
-                self.smooth
-            );
-        }
         let cuts = self
             .cut
             .iter()
@@ -57,6 +51,7 @@ impl RepairArgs {
             ..RepairOptions::default()
         };
         options.smooth.iterations = self.smooth;
+        options.validate()?;
         Ok((options, cuts))
     }
 }

@@ -108,7 +108,7 @@ pub struct RunArgs {
 }
 
 impl RunArgs {
-    /// The library's configuration.
+    /// The library's configuration, checked ([`RunConfig::validate`]).
     pub fn config(&self) -> Result<RunConfig> {
         let (repair, cuts) = self.repair.options()?;
         let (origin, insertion) = self.attach.specs()?;
@@ -141,6 +141,7 @@ impl RunArgs {
                 anyhow::anyhow!("--max-memory {m:?}: expected a size such as 8G, 512M or 1000000")
             })?;
         }
+        config.validate()?;
         Ok(config)
     }
 

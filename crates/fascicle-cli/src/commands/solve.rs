@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context as _, Result};
+use anyhow::{Context as _, Result};
 use clap::Args;
 use fascicle::field::conductivity::RegionKey;
 use fascicle::field::solve::{solve, BoundaryCondition, SolveOptions};
@@ -35,19 +35,8 @@ pub struct SolveArgs {
 }
 
 impl SolveArgs {
-    /// The library's options.
+    /// The library's options, checked ([`SolveOptions::validate`]).
     pub fn options(&self) -> Result<SolveOptions> {
-        if !(self.tolerance.is_finite() && self.tolerance > 0.0 && self.tolerance < 1.0) {
-            bail!(
-                "--tolerance must be between 0 and 1, not {}",
-                self.tolerance
-            );
-        }
-        if !(self.origin_potential.is_finite() && self.insertion_potential.is_finite())
-            || self.origin_potential == self.insertion_potential
-        {
-            bail!("--origin-potential and --insertion-potential must be finite and different");
-        }
         let mut conductivity = Vec::new();
         for c in &self.conductivity {
             let (k, v) = c
@@ -57,15 +46,14 @@ impl SolveArgs {
                 .trim()
                 .parse()
                 .ok()
-                .filter(|x: &f64| x.is_finite() && *x > 0.0)
-                .with_context(|| format!("--conductivity {c:?}: the value must be positive"))?;
+                .with_context(|| format!("--conductivity {c:?}: the value must be a number"))?;
             let key = match k.trim().parse::<i32>() {
                 Ok(tag) => RegionKey::Tag(tag),
                 Err(_) => RegionKey::Name(k.trim().to_string()),
             };
             conductivity.push((key, value));
         }
-        Ok(SolveOptions {
+        let options = SolveOptions {
             solver: self.solver,
             tolerance: self.tolerance,
             bc: self.bc,
@@ -73,7 +61,9 @@ impl SolveArgs {
             insertion_potential: self.insertion_potential,
             conductivity,
             ..SolveOptions::default()
-        })
+        };
+        options.validate()?;
+        Ok(options)
     }
 }
 

@@ -43,7 +43,7 @@ pub struct TraceArgs {
 }
 
 impl TraceArgs {
-    /// The library's options.
+    /// The library's options, checked ([`TraceOptions::validate`]).
     pub fn options(&self) -> Result<TraceOptions> {
         let mut o = TraceOptions {
             random_seed: self.random_seed,
@@ -63,21 +63,11 @@ impl TraceArgs {
             );
         }
         if let Some(n) = self.seeds {
-            if n == 0 {
-                bail!("--seeds must be at least 1");
-            }
             o.seeds = n;
         }
-        let positive = |name: &str, v: Option<f64>| -> Result<Option<f64>> {
-            match v {
-                Some(x) if !(x.is_finite() && x > 0.0) => {
-                    bail!("{name} must be a positive length in mm, not {x}")
-                }
-                other => Ok(other),
-            }
-        };
-        o.tolerance_mm = positive("--tolerance", self.trace_tolerance)?;
-        o.max_length_mm = positive("--max-length", self.max_length)?;
+        o.tolerance_mm = self.trace_tolerance;
+        o.max_length_mm = self.max_length;
+        o.validate()?;
         Ok(o)
     }
 }

@@ -46,31 +46,19 @@ impl Default for TubeArgs {
 }
 
 impl TubeArgs {
-    /// The library's options (tubes in one face group `fibers`).
+    /// The library's options (tubes in one face group `fibers`), checked
+    /// ([`TubeOptions::validate`]).
     pub fn options(&self) -> Result<TubeOptions> {
-        if !(self.tube_radius.is_finite() && self.tube_radius > 0.0) {
-            bail!(
-                "--tube-radius must be a positive length, not {}",
-                self.tube_radius
-            );
-        }
-        if !(3..=256).contains(&self.tube_sides) {
-            bail!(
-                "--tube-sides must be between 3 and 256, not {}",
-                self.tube_sides
-            );
-        }
-        if self.max_fibers == Some(0) {
-            bail!("--max-fibers must be at least 1");
-        }
-        Ok(TubeOptions {
+        let options = TubeOptions {
             radius: self.tube_radius,
             sides: self.tube_sides,
             max_fibers: self.max_fibers,
             fit: self.fit.then_some(self.fit_mode),
             groups: TubeGroups::Single,
             ..TubeOptions::default()
-        })
+        };
+        options.validate()?;
+        Ok(options)
     }
 }
 

@@ -22,6 +22,7 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::export::overlap::check_shells;
 use crate::geom::pseudo_normal::SignedDistance;
+use crate::options::OptionName;
 use crate::progress::{check_cancelled, Progress};
 use crate::surface::TriMesh;
 use crate::trace::{Fascicles, Termination};
@@ -89,6 +90,29 @@ impl Default for TubeOptions {
     }
 }
 
+impl TubeOptions {
+    /// Checks the option values: a positive finite radius, 3 to 1024 sides, at least one fiber
+    /// when limited, a non-negative smallest radius.
+    pub fn validate(&self) -> Result<()> {
+        if !(self.radius.is_finite() && self.radius > 0.0) {
+            let problem = format!("must be a positive length, not {}", self.radius);
+            return Err(Error::option(OptionName::TubeRadius, problem));
+        }
+        if !(3..=1024).contains(&self.sides) {
+            let problem = format!("must be between 3 and 1024, not {}", self.sides);
+            return Err(Error::option(OptionName::TubeSides, problem));
+        }
+        if self.max_fibers == Some(0) {
+            return Err(Error::option(OptionName::MaxFibers, "must be at least 1"));
+        }
+        if !(self.min_radius.is_finite() && self.min_radius >= 0.0) {
+            let problem = format!("must be zero or positive, not {}", self.min_radius);
+            return Err(Error::option(OptionName::MinTubeRadius, problem));
+        }
+        Ok(())
+    }
+}
+
 /// Minimum, mean and maximum of the radii used.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize)]
 pub struct RadiusStats {
@@ -140,14 +164,14 @@ const SHRINK: f64 = 0.7;
 /// The tubes around `fascicles` and a report. `surface`, the closed muscle surface, is needed
 /// to drop lines outside it and to fit inside it. Groups: see [`TubeOptions::groups`].
 ///
-/// Errors: a radius that is not positive and finite, fewer than 3 sides, or cancellation.
+/// Errors: options that [`TubeOptions::validate`] refuses, or cancellation.
 pub fn tubes(
     fascicles: &Fascicles,
     surface: Option<&TriMesh>,
     options: &TubeOptions,
     progress: &dyn Progress,
 ) -> Result<(TriMesh, TubeReport)> {
-    validate(options)?;
+    options.validate()?;
     let mut report = TubeReport {
         input_lines: fascicles.lines.len(),
         sides: options.sides,
@@ -306,28 +330,6 @@ enum Candidate {
     Outside,
     Degenerate,
     Line(Vec<DVec3>),
-}
-
-fn validate(options: &TubeOptions) -> Result<()> {
-    if !(options.radius.is_finite() && options.radius > 0.0) {
-        return Err(Error::input(format!(
-            "the tube radius must be a positive number, got {}",
-            options.radius
-        )));
-    }
-    if options.sides < 3 || options.sides > 1024 {
-        return Err(Error::input(format!(
-            "a tube needs between 3 and 1024 sides, got {}",
-            options.sides
-        )));
-    }
-    if !(options.min_radius.is_finite() && options.min_radius >= 0.0) {
-        return Err(Error::input(format!(
-            "the minimum tube radius must be zero or positive, got {}",
-            options.min_radius
-        )));
-    }
-    Ok(())
 }
 
 type Lines = Vec<(usize, Vec<DVec3>)>;

@@ -26,17 +26,12 @@ impl std::fmt::Display for RegionKey {
     }
 }
 
-/// The conductivity of every tet of `mesh` from `map` (later entries win), 1 by default.
-/// Errors when a key names no 3D group of the mesh or a value is not positive and finite.
-/// O(tets + groups · map).
+/// The conductivity of every tet of `mesh` from `map` (later entries win), 1 by default; the
+/// values are those [`super::SolveOptions::validate`] accepts (positive and finite). Errors
+/// when a key names no 3D group of the mesh. O(tets + groups · map).
 pub fn tet_conductivity(mesh: &TetMesh, map: &[(RegionKey, f64)]) -> Result<Vec<f64>> {
     let mut per_group = vec![1.0; mesh.groups.len()];
     for (key, value) in map {
-        if !(value.is_finite() && *value > 0.0) {
-            return Err(Error::input(format!(
-                "conductivity of region {key} is {value}; it must be a positive number"
-            )));
-        }
         let hits: Vec<usize> = mesh
             .groups
             .iter()
@@ -123,7 +118,11 @@ mod tests {
         let m = two_region_box();
         let e = tet_conductivity(&m, &[(RegionKey::Name("Fat".into()), 2.0)]).unwrap_err();
         assert!(e.to_string().contains("\"Fat\"") && e.to_string().contains("Tendon"));
-        let e = tet_conductivity(&m, &[(RegionKey::Tag(1), f64::NAN)]).unwrap_err();
-        assert!(e.to_string().contains("positive"), "{e}");
+        let options = crate::field::SolveOptions {
+            conductivity: vec![(RegionKey::Tag(1), f64::NAN)],
+            ..Default::default()
+        };
+        let e = options.validate().unwrap_err().to_string();
+        assert_eq!(e, "`solve.conductivity` of tag 1 must be positive, not NaN");
     }
 }

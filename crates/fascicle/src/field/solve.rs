@@ -23,7 +23,7 @@ use super::ordering::Ordering;
 use super::solver::{solve_system, LinearOptions, LinearReport, Solver};
 use super::Field;
 use crate::error::{Error, Result};
-use crate::options::Choice;
+use crate::options::{Choice, OptionName};
 use crate::progress::{check_cancelled, Progress};
 use crate::surface::Label;
 use crate::volume::TetMesh;
@@ -60,6 +60,49 @@ pub struct SolveOptions {
     pub recovery: Recovery,
     pub amg: AmgSettings,
     pub ordering: Ordering,
+}
+
+impl SolveOptions {
+    /// Checks the option values: a tolerance between 0 and 1, an iteration limit of at least
+    /// 1, finite and different attachment potentials, positive finite conductivities.
+    pub fn validate(&self) -> Result<()> {
+        let t = self.tolerance;
+        if !(t.is_finite() && t > 0.0 && t < 1.0) {
+            let problem = format!("must be between 0 and 1, not {t}");
+            return Err(Error::option(OptionName::Tolerance, problem));
+        }
+        if self.max_iterations == 0 {
+            return Err(Error::option(
+                OptionName::MaxIterations,
+                "must be at least 1",
+            ));
+        }
+        for (option, v) in [
+            (OptionName::OriginPotential, self.origin_potential),
+            (OptionName::InsertionPotential, self.insertion_potential),
+        ] {
+            if !v.is_finite() {
+                return Err(Error::option(option, format!("must be finite, not {v}")));
+            }
+        }
+        if self.origin_potential == self.insertion_potential {
+            let problem = format!(
+                "must differ from {} (both are {})",
+                OptionName::InsertionPotential,
+                self.origin_potential
+            );
+            return Err(Error::option(OptionName::OriginPotential, problem));
+        }
+        if let Some((key, v)) = self
+            .conductivity
+            .iter()
+            .find(|(_, v)| !(v.is_finite() && *v > 0.0))
+        {
+            let problem = format!("of {key} must be positive, not {v}");
+            return Err(Error::option(OptionName::Conductivity, problem));
+        }
+        Ok(())
+    }
 }
 
 impl Default for SolveOptions {
@@ -270,6 +313,7 @@ pub fn solve(
     options: &SolveOptions,
     progress: &dyn Progress,
 ) -> Result<(Field, SolveReport)> {
+    options.validate()?;
     mesh.validate()
         .map_err(|m| Error::input(format!("the tet mesh is invalid: {m}")))?;
     if mesh.tets.is_empty() {

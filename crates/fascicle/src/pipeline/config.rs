@@ -2,6 +2,8 @@
 
 use serde::Serialize;
 
+use crate::error::Result;
+
 use crate::export::tubes::{FitMode, TubeGroups, TubeOptions};
 use crate::export::GeoOptions;
 use crate::field::solve::SolveOptions;
@@ -164,6 +166,28 @@ pub fn parse_memory(text: &str) -> Option<u64> {
 }
 
 impl RunConfig {
+    /// Checks every stage's options (each stage's `validate`), so that a run refuses a bad
+    /// value before any work.
+    pub fn validate(&self) -> Result<()> {
+        if let Some(r) = &self.repair {
+            r.validate()?;
+        }
+        self.mesh.validate()?;
+        self.solve.validate()?;
+        self.trace.validate()?;
+        self.metrics.validate()?;
+        for tubes in [&self.outputs.tubes, &self.outputs.print]
+            .into_iter()
+            .flatten()
+        {
+            tubes.validate()?;
+        }
+        if let Some(r) = &self.outputs.render {
+            r.validate()?;
+        }
+        Ok(())
+    }
+
     /// The mesh options with `max_tets` capped by the memory limit.
     pub fn mesh_options(&self) -> MeshOptions {
         let by_memory = (self.max_memory_bytes / BYTES_PER_TET).max(1);

@@ -50,7 +50,8 @@ impl Timer {
 /// output into the folder `outdir` (replacing an existing one only with `force`, and only once
 /// the new results are complete). Returns the report also written as `report.json`.
 ///
-/// Errors: an existing `outdir` without `force` (checked before any work), an `outdir` that is
+/// Errors: options that [`RunConfig::validate`] refuses and an existing `outdir` without
+/// `force` (both checked before any work), an `outdir` that is
 /// a file or cannot be created, and every stage's errors (they name the stage's input);
 /// [`crate::Error::Cancelled`] when `progress` asks to stop. On error nothing is left behind.
 pub fn run(
@@ -61,6 +62,7 @@ pub fn run(
     force: bool,
     progress: &dyn Progress,
 ) -> Result<(RunReport, PathBuf)> {
+    config.validate()?;
     let staged = StagedDir::create(outdir, force)?;
     let mut timer = Timer::default();
     let mut warnings = Vec::new();

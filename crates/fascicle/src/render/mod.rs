@@ -34,6 +34,7 @@ use raster::{blend_triangle, ScreenTriangle};
 use crate::error::{Error, Result};
 use crate::geom::{triangle, Aabb};
 use crate::io::write_bytes_atomic;
+use crate::options::OptionName;
 use crate::surface::TriMesh;
 use crate::trace::Fascicles;
 
@@ -134,6 +135,22 @@ impl Default for RenderOptions {
 /// Largest picture side accepted.
 pub const MAX_SIDE: u32 = 16384;
 
+impl RenderOptions {
+    /// Checks the option values: a width and a height of 16 to [`MAX_SIDE`] pixels.
+    pub fn validate(&self) -> Result<()> {
+        for (option, v) in [
+            (OptionName::Width, self.width),
+            (OptionName::Height, self.height),
+        ] {
+            if !(16..=MAX_SIDE).contains(&v) {
+                let problem = format!("must be between 16 and {MAX_SIDE} pixels, not {v}");
+                return Err(Error::option(option, problem));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The layout of a picture: where the scene, the legend and the title go.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Layout {
@@ -208,13 +225,7 @@ pub fn write_png(path: &Path, image: &image::RgbaImage) -> Result<()> {
 
 /// The picture layout for `scene` (camera, legend, title), as [`render`] uses it.
 pub fn layout(scene: &Scene, options: &RenderOptions, values: &[Vec<f64>]) -> Result<Layout> {
-    for (name, v) in [("width", options.width), ("height", options.height)] {
-        if !(16..=MAX_SIDE).contains(&v) {
-            return Err(Error::input(format!(
-                "the picture {name} must be between 16 and {MAX_SIDE} pixels, got {v}"
-            )));
-        }
-    }
+    options.validate()?;
     let scale = ColorScale::spanning(values.iter().flatten().copied());
     let text_scale = ((options.height as f64 / 400.0).round() as u32).max(1);
     let title_height = if options.title.is_some() {

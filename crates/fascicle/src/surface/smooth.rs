@@ -19,6 +19,7 @@ use super::topology::{EdgeKind, EdgeMap};
 use super::TriMesh;
 use crate::error::{Error, Result};
 use crate::geom::triangle;
+use crate::options::OptionName;
 
 /// The largest accepted number of iterations.
 pub const MAX_ITERATIONS: usize = 10_000;
@@ -57,6 +58,36 @@ impl Default for SmoothOptions {
     }
 }
 
+impl SmoothOptions {
+    /// Checks the option values: at most [`MAX_ITERATIONS`] iterations, `0 < lambda < 1` and
+    /// `-1 < mu < -lambda` (Taubin's condition for a low-pass filter), a positive volume
+    /// tolerance.
+    pub fn validate(&self) -> Result<()> {
+        if self.iterations > MAX_ITERATIONS {
+            let problem = format!("must be at most {MAX_ITERATIONS}, not {}", self.iterations);
+            return Err(Error::option(OptionName::Smooth, problem));
+        }
+        if !(self.lambda > 0.0 && self.lambda < 1.0) {
+            let problem = format!("must be between 0 and 1, not {}", self.lambda);
+            return Err(Error::option(OptionName::SmoothLambda, problem));
+        }
+        if !(self.mu < -self.lambda && self.mu > -1.0) {
+            let problem = format!(
+                "must be between -1 and -{} (minus {}), not {}",
+                self.lambda,
+                OptionName::SmoothLambda,
+                self.mu
+            );
+            return Err(Error::option(OptionName::SmoothMu, problem));
+        }
+        if self.volume_tolerance.is_nan() || self.volume_tolerance <= 0.0 {
+            let problem = format!("must be positive, not {}", self.volume_tolerance);
+            return Err(Error::option(OptionName::SmoothVolumeTolerance, problem));
+        }
+        Ok(())
+    }
+}
+
 /// What [`taubin_smooth`] did. Lengths in the mesh's units.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct SmoothReport {
@@ -88,7 +119,7 @@ pub fn group_matches(name: &str, patterns: &[String]) -> bool {
 
 /// Smooths `mesh` (see the module doc). Fails for invalid options.
 pub fn taubin_smooth(mesh: &TriMesh, options: &SmoothOptions) -> Result<(TriMesh, SmoothReport)> {
-    check_options(options)?;
+    options.validate()?;
     let mut out = mesh.clone();
     let volume_before = mesh.signed_volume();
     let mut report = SmoothReport {
@@ -132,29 +163,6 @@ pub fn taubin_smooth(mesh: &TriMesh, options: &SmoothOptions) -> Result<(TriMesh
         .map(|(a, b)| a.distance(*b))
         .fold(0.0, f64::max);
     Ok((out, report))
-}
-
-fn check_options(o: &SmoothOptions) -> Result<()> {
-    if o.iterations > MAX_ITERATIONS {
-        return Err(Error::input(format!(
-            "smoothing iterations {} is out of range: expected 0 to {MAX_ITERATIONS}",
-            o.iterations
-        )));
-    }
-    let valid = o.lambda > 0.0 && o.lambda < 1.0 && o.mu < -o.lambda && o.mu > -1.0;
-    if !valid {
-        return Err(Error::input(format!(
-            "Taubin smoothing needs 0 < lambda < 1 and -1 < mu < -lambda; got lambda {} and mu {}",
-            o.lambda, o.mu
-        )));
-    }
-    if o.volume_tolerance.is_nan() || o.volume_tolerance <= 0.0 {
-        return Err(Error::input(format!(
-            "the smoothing volume tolerance must be positive, got {}",
-            o.volume_tolerance
-        )));
-    }
-    Ok(())
 }
 
 /// Vertex adjacency as CSR arrays.
@@ -366,7 +374,7 @@ mod tests {
     }
 
     #[test]
-    fn bad_parameters_are_input_errors() {
+    fn bad_parameters_are_option_errors() {
         let m = noisy(PhantomKind::Cylinder, 0.0);
         for (lambda, mu) in [(0.0, -0.5), (0.5, -0.4), (0.5, f64::NAN)] {
             let o = SmoothOptions {
@@ -375,7 +383,7 @@ mod tests {
                 mu,
                 ..SmoothOptions::default()
             };
-            assert!(matches!(taubin_smooth(&m, &o), Err(Error::Input(_))));
+            assert!(matches!(taubin_smooth(&m, &o), Err(Error::Option { .. })));
         }
         assert!(group_matches("cut:2", &["cut:*".to_string()]));
         assert!(!group_matches("cutaway", &["cut:*".to_string()]));

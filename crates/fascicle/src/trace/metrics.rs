@@ -42,6 +42,7 @@ use super::{Fascicle, Fascicles, Termination, TerminationCounts};
 use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::geom::{Aabb, Bvh};
+use crate::options::OptionName;
 use crate::surface::Label;
 use crate::volume::TetMesh;
 
@@ -59,6 +60,25 @@ pub struct MetricsOptions {
     pub attachment_radius_mm: Option<f64>,
     /// Seed of the coverage sample points.
     pub random_seed: u64,
+}
+
+impl MetricsOptions {
+    /// Checks the option values: the end window and the attachment radius, when given, are
+    /// positive finite lengths.
+    pub fn validate(&self) -> Result<()> {
+        for (option, value) in [
+            (OptionName::EndWindow, self.end_window_mm),
+            (OptionName::AttachmentRadius, self.attachment_radius_mm),
+        ] {
+            if let Some(x) = value {
+                if !(x.is_finite() && x > 0.0) {
+                    let problem = format!("must be a positive length in mm, not {x}");
+                    return Err(Error::option(option, problem));
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Default for MetricsOptions {
@@ -455,6 +475,7 @@ pub fn fascicle_metrics(
     field: &Field,
     options: &MetricsOptions,
 ) -> Result<FascicleMetrics> {
+    options.validate()?;
     let mesh = &field.mesh;
     mesh.validate()
         .map_err(|e| Error::input(format!("the field's mesh is invalid: {e}")))?;
@@ -473,17 +494,8 @@ pub fn fascicle_metrics(
     let (origin_centroid, insertion_centroid) = centroids(&origin, &insertion)?;
     let action = (insertion_centroid - origin_centroid).normalize_or_zero();
     let h = mean_edge_length(mesh);
-    let positive = |v: Option<f64>, default: f64, name: &str| -> Result<f64> {
-        match v {
-            None => Ok(default),
-            Some(x) if x.is_finite() && x > 0.0 => Ok(x),
-            Some(x) => Err(Error::input(format!(
-                "the {name} must be a positive length in mm, got {x}"
-            ))),
-        }
-    };
-    let window = positive(options.end_window_mm, 2.0 * h, "end window")?;
-    let radius = positive(options.attachment_radius_mm, h, "attachment radius")?;
+    let window = options.end_window_mm.unwrap_or(2.0 * h);
+    let radius = options.attachment_radius_mm.unwrap_or(h);
 
     let complete: Vec<&Fascicle> = fascicles
         .lines
@@ -798,6 +810,9 @@ mod tests {
         let msg = fascicle_metrics(&Fascicles::default(), &field, &o)
             .unwrap_err()
             .to_string();
-        assert!(msg.contains("end window"), "{msg}");
+        assert_eq!(
+            msg,
+            "`metrics.end_window_mm` must be a positive length in mm, not NaN"
+        );
     }
 }

@@ -3,6 +3,10 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::options::OptionName;
+
+/// More seeds than this are refused whatever the memory estimate.
+pub const MAX_SEEDS: usize = 100_000_000;
 
 /// How seeds are placed (`--seeding`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -78,6 +82,54 @@ pub struct TraceOptions {
     pub random_seed: u64,
     /// Memory the fascicles may take, bytes; a larger request is refused up front.
     pub memory_limit_bytes: u64,
+}
+
+impl TraceOptions {
+    /// Checks the option values: at least one and at most [`MAX_SEEDS`] seeds (`seeds`, or the
+    /// `grid` of grid seeding), lengths positive and finite, a slide angle from 0 to 90
+    /// degrees and a step limit of at least 1.
+    pub fn validate(&self) -> Result<()> {
+        let (count, option) = match self.seeding {
+            SeedingMethod::Grid => {
+                let [nx, ny] = self.grid;
+                if nx == 0 || ny == 0 {
+                    let problem = format!("needs two counts of at least 1, not {nx}x{ny}");
+                    return Err(Error::option(OptionName::Grid, problem));
+                }
+                (nx.saturating_mul(ny), OptionName::Grid)
+            }
+            _ => (self.seeds, OptionName::Seeds),
+        };
+        if count == 0 {
+            return Err(Error::option(option, "must ask for at least 1 fascicle"));
+        }
+        if count > MAX_SEEDS {
+            let problem = format!("asks for {count} seeds; at most {MAX_SEEDS} are supported");
+            return Err(Error::option(option, problem));
+        }
+        for (option, value) in [
+            (OptionName::TraceTolerance, self.tolerance_mm),
+            (OptionName::MaxSegment, self.max_segment_mm),
+            (OptionName::MaxStep, self.max_step_mm),
+            (OptionName::MaxLength, self.max_length_mm),
+        ] {
+            if let Some(x) = value {
+                if !(x.is_finite() && x > 0.0) {
+                    let problem = format!("must be a positive length in mm, not {x}");
+                    return Err(Error::option(option, problem));
+                }
+            }
+        }
+        let angle = self.max_slide_angle_deg;
+        if !(0.0..=90.0).contains(&angle) {
+            let problem = format!("must be between 0 and 90 degrees, not {angle}");
+            return Err(Error::option(OptionName::MaxSlideAngle, problem));
+        }
+        if self.max_steps == 0 {
+            return Err(Error::option(OptionName::MaxSteps, "must be at least 1"));
+        }
+        Ok(())
+    }
 }
 
 impl Default for TraceOptions {

@@ -19,14 +19,14 @@ use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::geom::polyline::arc_lengths;
 use crate::geom::Aabb;
+use crate::options::OptionName;
 use crate::progress::Progress;
 use crate::surface::Label;
 
 /// Seeds traced per parallel task (and per progress update).
 const CHUNK: usize = 64;
 
-/// More seeds than this are refused whatever the memory estimate.
-pub const MAX_SEEDS: usize = 100_000_000;
+pub use super::options::MAX_SEEDS;
 
 /// Memory per fascicle point (position, potential, arc length), bytes.
 const BYTES_PER_POINT: u64 = 40;
@@ -104,31 +104,25 @@ pub fn check_field(field: &Field) -> Result<()> {
     Ok(())
 }
 
-/// The step control of `options` on a mesh of mean edge `h` and bounding-box diagonal `d`.
+/// The step control of `options` (checked by [`TraceOptions::validate`]) on a mesh of mean
+/// edge `h` and bounding-box diagonal `d`; the lengths not given default to multiples of `h`
+/// and `d`. Errors when a default is not a positive length (a degenerate mesh).
 pub fn step_control(options: &TraceOptions, h: f64, d: f64) -> Result<StepControl> {
-    let pick = |v: Option<f64>, default: f64, name: &str| -> Result<f64> {
+    let pick = |v: Option<f64>, default: f64, option: OptionName| -> Result<f64> {
         let x = v.unwrap_or(default);
         if x.is_finite() && x > 0.0 {
             Ok(x)
         } else {
             Err(Error::input(format!(
-                "{name} must be a positive length in mm, got {x}"
+                "the mesh (mean edge {h}, diagonal {d}) gives no positive default for {option} \
+                 ({x}): set it"
             )))
         }
     };
-    let tolerance = pick(options.tolerance_mm, 1e-3 * h, "the tolerance")?;
-    let max_step = pick(options.max_step_mm, 2.0 * h, "the maximum step")?;
-    let max_segment = pick(options.max_segment_mm, h, "the maximum segment")?;
-    let max_length = pick(options.max_length_mm, 5.0 * d, "the maximum length")?;
-    let angle = options.max_slide_angle_deg;
-    if !(0.0..=90.0).contains(&angle) {
-        return Err(Error::input(format!(
-            "the maximum slide angle must be between 0 and 90 degrees, got {angle}"
-        )));
-    }
-    if options.max_steps == 0 {
-        return Err(Error::input("the maximum step count must be at least 1"));
-    }
+    let tolerance = pick(options.tolerance_mm, 1e-3 * h, OptionName::TraceTolerance)?;
+    let max_step = pick(options.max_step_mm, 2.0 * h, OptionName::MaxStep)?;
+    let max_segment = pick(options.max_segment_mm, h, OptionName::MaxSegment)?;
+    let max_length = pick(options.max_length_mm, 5.0 * d, OptionName::MaxLength)?;
     Ok(StepControl {
         tolerance,
         max_step,
@@ -136,26 +130,17 @@ pub fn step_control(options: &TraceOptions, h: f64, d: f64) -> Result<StepContro
         max_segment,
         max_length,
         max_steps: options.max_steps,
-        max_slide_sine: angle.to_radians().sin(),
+        max_slide_sine: options.max_slide_angle_deg.to_radians().sin(),
     })
 }
 
-/// The number of seeds `options` asks for, refused when zero or beyond what memory allows.
+/// The number of seeds `options` asks for (checked by [`TraceOptions::validate`]), refused
+/// when the fascicles would take more than the memory limit.
 fn requested_seeds(options: &TraceOptions, control: &StepControl, diagonal: f64) -> Result<usize> {
     let n = match options.seeding {
         SeedingMethod::Grid => options.grid[0].saturating_mul(options.grid[1]),
         _ => options.seeds,
     };
-    if n == 0 {
-        return Err(Error::input(
-            "no seeds requested: ask for at least one fascicle (--seeds N or --grid NXxNY)",
-        ));
-    }
-    if n > MAX_SEEDS {
-        return Err(Error::Limit(format!(
-            "{n} seeds requested; at most {MAX_SEEDS} are supported: lower --seeds or --grid"
-        )));
-    }
     let points = (diagonal / control.max_segment).ceil().min(1e12) as u64 + 3;
     let bytes = (n as u64).saturating_mul(points * BYTES_PER_POINT + BYTES_PER_LINE);
     if bytes > options.memory_limit_bytes {
@@ -276,6 +261,7 @@ pub fn trace(
     options: &TraceOptions,
     progress: &dyn Progress,
 ) -> Result<(Fascicles, TraceReport)> {
+    options.validate()?;
     check_field(field)?;
     let locator = Locator::new(&field.mesh)?;
     let diagonal = Aabb::from_points(&field.mesh.nodes).diagonal();
@@ -510,7 +496,17 @@ mod tests {
     fn bad_requests_are_refused_with_a_reason() {
         let field = linear_box(DVec3::new(10.0, 10.0, 10.0), [2, 2, 2]);
         let msg = |o: &TraceOptions, f: &Field| trace(f, o, &Silent).unwrap_err().to_string();
-        assert!(msg(&options(SeedingMethod::Area, 0), &field).contains("no seeds"));
+        let e = trace(&field, &options(SeedingMethod::Area, 0), &Silent).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                Error::Option {
+                    option: OptionName::Seeds,
+                    ..
+                }
+            ),
+            "{e}"
+        );
         let m = msg(&options(SeedingMethod::Area, 50_000_000), &field);
         assert!(m.contains("GB") && m.contains("--seeds"), "{m}");
         let m = msg(&options(SeedingMethod::Area, MAX_SEEDS + 1), &field);
@@ -535,7 +531,10 @@ mod tests {
             tolerance_mm: Some(-1.0),
             ..TraceOptions::default()
         };
-        assert!(msg(&o, &field).contains("tolerance"));
+        assert_eq!(
+            msg(&o, &field),
+            "`trace.tolerance_mm` must be a positive length in mm, not -1"
+        );
         assert!(msg(&TraceOptions::default(), &Field::default()).contains("no tetrahedra"));
     }
 

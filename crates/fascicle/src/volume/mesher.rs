@@ -18,6 +18,7 @@ use super::stuffing::{stuff, StuffingStats};
 use super::TetMesh;
 use crate::error::{Error, Result};
 use crate::geom::{winding_number::DEFAULT_BETA, FastWindingNumber, SurfaceIndex};
+use crate::options::OptionName;
 use crate::progress::Progress;
 use crate::surface::{Label, LabelledSurface};
 
@@ -62,6 +63,22 @@ impl Default for MeshOptions {
             beta: DEFAULT_BETA,
             mesher: MesherKind::Stuffing,
         }
+    }
+}
+
+impl MeshOptions {
+    /// Checks the option values: `cell_size` positive and finite, `resolution` at least 1.
+    pub fn validate(&self) -> Result<()> {
+        if let Some(h) = self.cell_size {
+            if !(h.is_finite() && h > 0.0) {
+                let problem = format!("must be a positive length, not {h}");
+                return Err(Error::option(OptionName::CellSize, problem));
+            }
+        }
+        if self.resolution == Some(0) {
+            return Err(Error::option(OptionName::Resolution, "must be at least 1"));
+        }
+        Ok(())
     }
 }
 
@@ -328,17 +345,10 @@ pub fn cell_size(surface: &LabelledSurface, options: &MeshOptions) -> Result<f64
             "the surface is flat or degenerate (zero extent): nothing to mesh",
         ));
     }
+    options.validate()?;
     let h = if let Some(h) = options.cell_size {
-        if !(h.is_finite() && h > 0.0) {
-            return Err(Error::input(format!(
-                "--cell-size must be a positive number, got {h}"
-            )));
-        }
         h
     } else if let Some(n) = options.resolution {
-        if n == 0 {
-            return Err(Error::input("--resolution must be at least 1"));
-        }
         longest / n as f64
     } else {
         let target = options.target_tets.max(1) as f64;

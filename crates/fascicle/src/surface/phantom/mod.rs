@@ -43,6 +43,7 @@ use glam::DVec3;
 
 use super::{Label, TriMesh};
 use crate::error::{Error, Result};
+use crate::options::OptionName;
 
 /// Face group of the origin caps (potential 1).
 pub const ORIGIN_GROUP: &str = "origin";
@@ -152,6 +153,30 @@ pub struct PhantomOptions {
     pub soup: bool,
     /// Seed of all randomness (hole positions, noise).
     pub seed: u64,
+}
+
+impl PhantomOptions {
+    /// Checks the option values for the phantom `kind`: a resolution from [`MIN_RESOLUTION`]
+    /// to [`MAX_RESOLUTION`], a noise amplitude from 0 to a quarter of the phantom's width.
+    pub fn validate(&self, kind: PhantomKind) -> Result<()> {
+        if !(MIN_RESOLUTION..=MAX_RESOLUTION).contains(&self.resolution) {
+            let problem = format!(
+                "must be from {MIN_RESOLUTION} to {MAX_RESOLUTION}, not {}",
+                self.resolution
+            );
+            return Err(Error::option(OptionName::PhantomResolution, problem));
+        }
+        let width = kind.info().reference_width;
+        if !self.noise.is_finite() || self.noise < 0.0 || self.noise > width / 4.0 {
+            let problem = format!(
+                "must be from 0 to {} mm for the {kind} phantom, not {}",
+                width / 4.0,
+                self.noise
+            );
+            return Err(Error::option(OptionName::Noise, problem));
+        }
+        Ok(())
+    }
 }
 
 impl Default for PhantomOptions {
@@ -264,7 +289,7 @@ impl PhantomInfo {
 /// for any thread count. Time and memory are linear in the triangle count (about
 /// `50 * resolution²` for `biceps`).
 pub fn phantom(kind: PhantomKind, options: &PhantomOptions) -> Result<TriMesh> {
-    validate(kind, options)?;
+    options.validate(kind)?;
     let info = kind.info();
     let h = info.edge_length(options.resolution);
     let mut mesh = match kind {
@@ -291,24 +316,6 @@ pub fn phantom(kind: PhantomKind, options: &PhantomOptions) -> Result<TriMesh> {
         mesh = defects::unweld(&mesh);
     }
     Ok(mesh)
-}
-
-fn validate(kind: PhantomKind, o: &PhantomOptions) -> Result<()> {
-    if !(MIN_RESOLUTION..=MAX_RESOLUTION).contains(&o.resolution) {
-        return Err(Error::input(format!(
-            "phantom resolution {} is out of range: expected {MIN_RESOLUTION} to {MAX_RESOLUTION}",
-            o.resolution
-        )));
-    }
-    let width = kind.info().reference_width;
-    if !o.noise.is_finite() || o.noise < 0.0 || o.noise > width / 4.0 {
-        return Err(Error::input(format!(
-            "phantom noise {} mm is out of range: expected 0 to {} mm for the {kind} phantom",
-            o.noise,
-            width / 4.0
-        )));
-    }
-    Ok(())
 }
 
 /// An empty mesh with the phantom groups `surface`, `origin`, `insertion` (indices 0, 1, 2).

@@ -474,23 +474,23 @@ fn kind_names_parse_and_unknown_names_list_the_choices() {
 
 #[test]
 fn out_of_range_options_are_errors() {
-    for o in [
-        options(0),
-        options(MAX_RESOLUTION + 1),
-        PhantomOptions {
-            noise: f64::NAN,
-            ..PhantomOptions::default()
-        },
-        PhantomOptions {
-            noise: -1.0,
-            ..PhantomOptions::default()
-        },
-        PhantomOptions {
-            noise: 1e6,
-            ..PhantomOptions::default()
-        },
+    use crate::error::Error;
+    use crate::options::OptionName;
+    let noise = |noise: f64| PhantomOptions {
+        noise,
+        ..PhantomOptions::default()
+    };
+    for (o, option) in [
+        (options(0), OptionName::PhantomResolution),
+        (options(MAX_RESOLUTION + 1), OptionName::PhantomResolution),
+        (noise(f64::NAN), OptionName::Noise),
+        (noise(-1.0), OptionName::Noise),
+        (noise(1e6), OptionName::Noise),
     ] {
-        let e = phantom(PhantomKind::Cylinder, &o).unwrap_err().to_string();
-        assert!(e.contains("out of range"), "{e}");
+        let e = phantom(PhantomKind::Cylinder, &o).unwrap_err();
+        assert!(
+            matches!(&e, Error::Option { option: o, .. } if *o == option),
+            "{e}"
+        );
     }
 }

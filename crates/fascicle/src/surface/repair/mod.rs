@@ -46,6 +46,7 @@ pub use fair_patch::Fairing;
 pub use fill_holes::{FillMethod, HoleOptions, HoleReport, FILLED_GROUP};
 
 use crate::error::{Error, Result};
+use crate::options::OptionName;
 use crate::progress::{check_cancelled, Progress};
 use crate::surface::inspect::self_intersecting_pairs;
 use crate::surface::smooth::{taubin_smooth, SmoothOptions, SmoothReport};
@@ -75,6 +76,34 @@ pub struct RepairOptions {
     /// Count self-intersecting triangle pairs of the result (O(n log n), about the cost of
     /// `inspect`); they are reported, not repaired.
     pub check_self_intersections: bool,
+}
+
+impl RepairOptions {
+    /// Checks the option values: a non-negative weld tolerance, hole options within their
+    /// limits, and the smoothing options ([`SmoothOptions::validate`]).
+    pub fn validate(&self) -> Result<()> {
+        if let Some(t) = self.weld_tolerance {
+            if !(t >= 0.0 && t.is_finite()) {
+                let problem = format!("must be a non-negative distance, not {t}");
+                return Err(Error::option(OptionName::WeldTolerance, problem));
+            }
+        }
+        if self.holes.max_mwt_vertices > fill_holes::MAX_MWT_VERTICES {
+            let problem = format!(
+                "must be at most {} (the triangulation needs memory quadratic in it; longer \
+                 loops are closed by a fan), not {}",
+                fill_holes::MAX_MWT_VERTICES,
+                self.holes.max_mwt_vertices
+            );
+            return Err(Error::option(OptionName::MaxMwtVertices, problem));
+        }
+        let f = self.holes.max_area_fraction;
+        if !(f > 0.0 && f <= 1.0) {
+            let problem = format!("must be in (0, 1], not {f}");
+            return Err(Error::option(OptionName::MaxHoleArea, problem));
+        }
+        self.smooth.validate()
+    }
 }
 
 impl Default for RepairOptions {
@@ -187,7 +216,7 @@ pub fn repair(
 ) -> Result<(TriMesh, RepairReport)> {
     mesh.validate()
         .map_err(|m| Error::input(format!("cannot repair the surface: {m}")))?;
-    check_options(options)?;
+    options.validate()?;
     if mesh.is_empty() {
         return Err(Error::input(
             "cannot repair the surface: it has no triangles",
@@ -270,31 +299,6 @@ pub fn repair(
     report.unreferenced_vertices_removed = edit::remove_unreferenced_vertices(&mut m);
     finish(&m, options, &mut report)?;
     Ok((m, report))
-}
-
-fn check_options(o: &RepairOptions) -> Result<()> {
-    if let Some(t) = o.weld_tolerance {
-        if !(t >= 0.0 && t.is_finite()) {
-            return Err(Error::input(format!(
-                "the weld tolerance must be a non-negative distance, got {t}"
-            )));
-        }
-    }
-    if o.holes.max_mwt_vertices > fill_holes::MAX_MWT_VERTICES {
-        return Err(Error::input(format!(
-            "max_mwt_vertices {} is too large: the triangulation needs memory quadratic in it; \
-             at most {} (longer loops are closed by a fan)",
-            o.holes.max_mwt_vertices,
-            fill_holes::MAX_MWT_VERTICES
-        )));
-    }
-    let f = o.holes.max_area_fraction;
-    if !(f > 0.0 && f <= 1.0) {
-        return Err(Error::input(format!(
-            "max_hole_area_fraction must be in (0, 1], got {f}"
-        )));
-    }
-    Ok(())
 }
 
 /// Exact welding, then tolerance welding when it closes rims. Returns the mesh and the number
