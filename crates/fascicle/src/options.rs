@@ -378,6 +378,63 @@ mod tests {
         );
     }
 
+    /// The flags (`--name`, given as `name`) a line of source names outside comments.
+    fn flags_in(line: &str) -> Vec<String> {
+        let code = line.split("//").next().unwrap_or("");
+        let b = code.as_bytes();
+        let mut out = Vec::new();
+        for i in 0..b.len().saturating_sub(2) {
+            let before = if i == 0 { b' ' } else { b[i - 1] };
+            if &b[i..i + 2] == b"--"
+                && b[i + 2].is_ascii_lowercase()
+                && !before.is_ascii_alphanumeric()
+                && before != b'-'
+            {
+                let end = (i + 2..b.len())
+                    .find(|&j| !(b[j].is_ascii_lowercase() || b[j] == b'-'))
+                    .unwrap_or(b.len());
+                out.push(code[i + 2..end].to_string());
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn no_library_message_names_a_command_line_flag() {
+        // Messages name options through `OptionName`; only the command line knows its flags.
+        // The one exception is an argument the mesher passes to the external gmsh program.
+        let allowed = [("volume/gmsh_external.rs", "version")];
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+        let mut stack = vec![root.clone()];
+        let mut found = Vec::new();
+        while let Some(dir) = stack.pop() {
+            for entry in std::fs::read_dir(&dir).unwrap() {
+                let path = entry.unwrap().path();
+                if path.is_dir() {
+                    stack.push(path);
+                    continue;
+                }
+                let name = path.strip_prefix(&root).unwrap().display().to_string();
+                let text = std::fs::read_to_string(&path).unwrap();
+                for (n, line) in text.lines().enumerate() {
+                    for flag in flags_in(line) {
+                        if !allowed.contains(&(name.as_str(), flag.as_str())) {
+                            found.push(format!("{name}:{}: {flag}", n + 1));
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            found.is_empty(),
+            "flags in library code:\n{}",
+            found.join("\n")
+        );
+        let dashes = "-".repeat(2);
+        let line = format!("  \"use {dashes}cell-size\" // {dashes}not-this");
+        assert_eq!(flags_in(&line), ["cell-size"]);
+    }
+
     #[test]
     fn every_choice_parses_its_own_names_and_lists_them_when_asked_for_another() {
         round_trips::<ComponentPolicy>();

@@ -24,6 +24,7 @@ use zip::{CompressionMethod, DateTime, ZipWriter};
 use crate::error::{Error, Result};
 use crate::export::overlap::check_shells;
 use crate::io::write_bytes_atomic;
+use crate::options::OptionName;
 use crate::surface::TriMesh;
 
 /// One mesh object of a 3MF model with its material.
@@ -94,10 +95,11 @@ pub fn two_material_model(
     let overlap = check_shells(tubes, tube_of, Some(surface));
     if !overlap.is_clear() {
         return Err(Error::input(format!(
-            "cannot subtract the fibers from the muscle: {} pairs of tubes cross, {} tubes cross the muscle surface and {} lie outside it; thin or fit the tubes (--fit) first",
+            "cannot subtract the fibers from the muscle: {} pairs of tubes cross, {} tubes cross the muscle surface and {} lie outside it; thin the tubes or use {} first",
             overlap.crossing_shells.len(),
             overlap.crossing_container.len(),
-            overlap.outside_container.len()
+            overlap.outside_container.len(),
+            OptionName::Fit
         )));
     }
     let mut muscle = surface.clone();
@@ -446,7 +448,7 @@ pub(crate) mod tests {
         let e = two_material_model(&surface, &t, &of)
             .unwrap_err()
             .to_string();
-        assert!(e.contains("cross") && e.contains("--fit"), "{e}");
+        assert!(e.contains("cross") && e.contains("`tubes.fit`"), "{e}");
         assert!(two_material_model(&surface, &t, &of[1..]).is_err());
         let empty = TriMesh::default();
         let r = threemf_bytes(

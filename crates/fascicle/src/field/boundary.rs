@@ -14,6 +14,7 @@ use serde::Serialize;
 
 use super::components::{Components, NO_COMPONENT};
 use crate::error::{Error, Result};
+use crate::options::OptionName;
 use crate::surface::Label;
 use crate::volume::TetMesh;
 
@@ -122,8 +123,9 @@ pub fn flux_loads(mesh: &TetMesh, comps: &Components) -> Result<FluxLoads> {
         if !(a[0] > 0.0 && a[1] > 0.0) {
             let comp = &comps.components[c];
             return Err(Error::input(format!(
-                "with --bc flux every mesh part needs both origin and insertion faces, but part \
+                "with {} flux every mesh part needs both origin and insertion faces, but part \
                  {} ({} tets, {} nodes, centred at {:.4?}) has {}",
+                OptionName::Bc,
                 c + 1,
                 comp.tets,
                 comp.nodes,

@@ -18,6 +18,7 @@ use serde::Serialize;
 use super::csr::CsrMatrix;
 use super::ordering::{metis_ordering, Ordering};
 use crate::error::{Error, Result};
+use crate::options::OptionName;
 
 /// What the factorisation cost.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -32,7 +33,8 @@ pub struct CholeskyInfo {
 
 fn faer_error(what: &str, e: impl std::fmt::Debug) -> Error {
     Error::input(format!(
-        "the Cholesky solver failed to {what}: {e:?} (the system may be too large; use --solver amg)"
+        "the Cholesky solver failed to {what}: {e:?} (the system may be too large; use {} amg)",
+        OptionName::Solver
     ))
 }
 
@@ -78,8 +80,9 @@ pub fn cholesky_solve(
     values
         .try_reserve_exact(len)
         .map_err(|_| Error::Limit(format!(
-            "the Cholesky factor needs {len} entries ({} MB), more than the memory available; use --solver amg",
-            len / 131_072
+            "the Cholesky factor needs {len} entries ({} MB), more than the memory available; use {} amg",
+            len / 131_072,
+            OptionName::Solver
         )))?;
     values.resize(len, 0.0);
     let par = Par::Seq;

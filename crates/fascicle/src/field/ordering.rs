@@ -12,6 +12,7 @@ use serde::Serialize;
 
 use super::csr::CsrMatrix;
 use crate::error::{Error, Result};
+use crate::options::OptionName;
 
 /// Which fill-reducing ordering the Cholesky solver uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Default)]
@@ -39,8 +40,9 @@ pub fn metis_ordering(a: &CsrMatrix) -> Result<Permutation> {
     let too_big = || {
         Error::Limit(format!(
             "the system has {n} unknowns and {} entries, too many for METIS's 32-bit indices; \
-             use --solver amg",
-            a.nnz()
+             use {} amg",
+            a.nnz(),
+            OptionName::Solver
         ))
     };
     let mut xadj: Vec<i32> = Vec::with_capacity(n + 1);
@@ -81,7 +83,8 @@ pub fn metis_ordering(a: &CsrMatrix) -> Result<Permutation> {
     };
     if status != metis_sys::rstatus_et_METIS_OK {
         return Err(Error::input(format!(
-            "METIS could not order the system (status {status}); use --solver amg"
+            "METIS could not order the system (status {status}); use {} amg",
+            OptionName::Solver
         )));
     }
     let to_usize = |v: Vec<i32>| -> Result<Vec<usize>> {
@@ -99,9 +102,10 @@ pub fn metis_ordering(a: &CsrMatrix) -> Result<Permutation> {
         .enumerate()
         .any(|(new, &old)| p.inverse[old] != new)
     {
-        return Err(Error::input(
-            "METIS returned inconsistent permutations; use --solver amg",
-        ));
+        return Err(Error::input(format!(
+            "METIS returned inconsistent permutations; use {} amg",
+            OptionName::Solver
+        )));
     }
     Ok(p)
 }

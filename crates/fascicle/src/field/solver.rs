@@ -1,4 +1,4 @@
-//! The linear solvers behind `--solver amg|cholesky|jacobi`, one entry point and one report.
+//! The linear solvers (`amg`, `cholesky`, `jacobi`), one entry point and one report.
 
 use serde::{Deserialize, Serialize};
 
@@ -8,7 +8,7 @@ use super::csr::CsrMatrix;
 use super::jacobi_cg::jacobi_cg;
 use super::ordering::Ordering;
 use crate::error::{Error, Result};
-use crate::options::Choice;
+use crate::options::{Choice, OptionName};
 use crate::progress::Progress;
 
 /// Which linear solver.
@@ -139,11 +139,14 @@ pub fn solve_system(
         if !o.converged {
             return Err(Error::input(format!(
                 "the {} solver did not reach the tolerance {:e} in {} iterations (relative \
-                 residual {:.3e}); raise --max-iterations, loosen --tolerance or use --solver {}",
+                 residual {:.3e}); raise {}, loosen {} or use {} {}",
                 options.solver.name(),
                 options.tolerance,
                 o.iterations,
                 report.residual,
+                OptionName::MaxIterations,
+                OptionName::Tolerance,
+                OptionName::Solver,
                 if options.solver == Solver::Amg {
                     "cholesky"
                 } else {

@@ -9,6 +9,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
+use crate::options::OptionName;
 
 /// A staging folder for the outputs of one run.
 #[derive(Debug)]
@@ -45,8 +46,9 @@ impl StagedDir {
             }
             if !force {
                 return Err(Error::input(format!(
-                    "{} already exists; use --force to replace it (it is kept until the new results are complete)",
-                    target.display()
+                    "{} already exists; use {} to replace it (it is kept until the new results are complete)",
+                    target.display(),
+                    OptionName::Force
                 )));
             }
         }
@@ -128,7 +130,7 @@ mod tests {
         fs::create_dir(&out).unwrap();
         fs::write(out.join("old.txt"), b"old").unwrap();
         let msg = StagedDir::create(&out, false).unwrap_err().to_string();
-        assert!(msg.contains("--force"), "{msg}");
+        assert!(msg.contains("`force`"), "{msg}");
         {
             let s = StagedDir::create(&out, true).unwrap();
             fs::write(s.file("new.txt"), b"new").unwrap();

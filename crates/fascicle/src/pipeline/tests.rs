@@ -137,7 +137,7 @@ fn an_existing_folder_survives_without_force_and_a_failed_forced_run() {
     let before = folder_bytes(&out);
 
     let again = run(&surface, info.clone(), &config, &out, false, &Silent).unwrap_err();
-    assert!(again.to_string().contains("--force"), "{again}");
+    assert!(again.to_string().contains("`force`"), "{again}");
     // A forced run that fails at the attachment stage: the old folder is untouched.
     let mut bad = config.clone();
     bad.origin = vec![AttachmentSpec::Group("tendon".into())];

@@ -30,6 +30,7 @@ use super::auto_attach::{auto_attachments, face_components, AutoOptions, AutoSel
 use super::{Label, LabelledSurface, TriMesh};
 use crate::error::{Error, Result};
 use crate::geom::{triangle, SurfaceIndex};
+use crate::options::OptionName;
 
 /// Faces whose normal is within this many degrees of the axis count as flat caps.
 pub const FLAT_DEGREES: f64 = 5.0;
@@ -329,8 +330,11 @@ fn check_components(mesh: &TriMesh, origin: &[bool], insertion: &[bool]) -> Resu
         return Ok(());
     }
     Err(Error::input(format!(
-        "the surface has {count} separate pieces and every one needs its own origin and insertion: {}; give attachment specs that touch every piece (repeat --origin and --insertion), or keep only the largest piece (components = largest)",
-        missing.join("; ")
+        "the surface has {count} separate pieces and every one needs its own origin and insertion: {}; give attachment specs that touch every piece (repeat {} and {}), or keep only the largest piece ({} largest)",
+        missing.join("; "),
+        OptionName::Origin,
+        OptionName::Insertion,
+        OptionName::Components
     )))
 }
 
@@ -486,13 +490,14 @@ impl<'a> Context<'a> {
                         .collect();
                     return Err(Error::input(format!(
                         "{} spec '{spec}': the surface has no cap of cut {n} ({}); caps are \
-                         made by --cut, numbered from 1 in the order given",
+                         made by {}, numbered from 1 in the order given",
                         side.name(),
                         if cuts.is_empty() {
                             "it has no cut caps".to_string()
                         } else {
                             format!("its cut caps are {}", cuts.join(", "))
-                        }
+                        },
+                        OptionName::Cuts
                     )));
                 }
                 Ok((faces, format!("group:{name}")))

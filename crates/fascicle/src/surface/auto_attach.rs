@@ -37,6 +37,7 @@ use super::principal_axes::principal_axes_of;
 use super::TriMesh;
 use crate::error::{Error, Result};
 use crate::geom::{triangle, Aabb};
+use crate::options::OptionName;
 
 /// How `auto` finds the ends.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -533,19 +534,23 @@ fn choose_component(
     if low.is_empty() || high.is_empty() {
         return Err(Error::input(format!(
             "auto attachment: {} has no {} end along its principal axis ({:.3}, {:.3}, {:.3}); \
-             give --origin and --insertion specs",
+             give {} and {} specs",
             describe(),
             if low.is_empty() { "lower" } else { "upper" },
             axis.x,
             axis.y,
-            axis.z
+            axis.z,
+            OptionName::Origin,
+            OptionName::Insertion
         )));
     }
     if low.iter().any(|t| high.binary_search(t).is_ok()) {
         return Err(Error::input(format!(
             "auto attachment: the two ends of {} overlap (it is too short along its axis); \
-             give --origin and --insertion specs",
-            describe()
+             give {} and {} specs",
+            describe(),
+            OptionName::Origin,
+            OptionName::Insertion
         )));
     }
     let area = |f: &[u32]| f.iter().map(|&t| faces.areas[t as usize]).sum::<f64>();
@@ -556,7 +561,9 @@ fn choose_component(
             &low,
             format!(
                 "equal attachment areas ({a_high:.4} and {a_low:.4}): the origin is the end \
-                 toward +axis; swap with --origin/--insertion"
+                 toward +axis; swap with {}/{}",
+                OptionName::Origin,
+                OptionName::Insertion
             ),
         )
     } else if a_high > a_low {
@@ -565,7 +572,9 @@ fn choose_component(
             &low,
             format!(
                 "the origin is the end with the larger attachment area ({a_high:.4} vs \
-                 {a_low:.4}); swap with --origin/--insertion"
+                 {a_low:.4}); swap with {}/{}",
+                OptionName::Origin,
+                OptionName::Insertion
             ),
         )
     } else {
@@ -574,7 +583,9 @@ fn choose_component(
             &high,
             format!(
                 "the origin is the end with the larger attachment area ({a_low:.4} vs \
-                 {a_high:.4}); swap with --origin/--insertion"
+                 {a_high:.4}); swap with {}/{}",
+                OptionName::Origin,
+                OptionName::Insertion
             ),
         )
     };

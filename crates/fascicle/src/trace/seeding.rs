@@ -27,6 +27,7 @@ use super::stratified::{
 use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::geom::{Aabb, Bvh};
+use crate::options::OptionName;
 use crate::surface::Label;
 use crate::volume::TetMesh;
 
@@ -94,10 +95,11 @@ fn origin_faces(locator: &Locator) -> Result<Vec<OriginFace>> {
         });
     }
     if out.is_empty() {
-        return Err(Error::input(
+        return Err(Error::input(format!(
             "the mesh has no origin faces to seed fascicles on: label the origin attachment \
-             (e.g. --origin top) when meshing",
-        ));
+             when meshing ({} such as top)",
+            OptionName::Origin
+        )));
     }
     Ok(out)
 }
@@ -197,10 +199,11 @@ pub fn flux_seeds(field: &Field, locator: &Locator, n: usize, stream: u64) -> Re
         .collect();
     let total: f64 = weights.iter().sum();
     if total.is_nan() || total <= 0.0 || !total.is_finite() {
-        return Err(Error::input(
+        return Err(Error::input(format!(
             "no flux enters the volume through the origin faces (the potential does not fall \
-             away from the origin): flux seeding is impossible; use --seeding area",
-        ));
+             away from the origin): flux seeding is impossible; use {} area",
+            OptionName::Seeding
+        )));
     }
     Ok(weighted_surface_seeds(locator, &faces, &weights, n, stream))
 }

@@ -90,16 +90,18 @@ pub fn check_field(field: &Field) -> Result<()> {
         ));
     }
     if mesh.count_label(Label::Origin) == 0 {
-        return Err(Error::input(
+        return Err(Error::input(format!(
             "the mesh has no origin faces to seed fascicles on: label the origin attachment \
-             (e.g. --origin top) when meshing",
-        ));
+                 when meshing ({} such as top)",
+            OptionName::Origin
+        )));
     }
     if mesh.count_label(Label::Insertion) == 0 {
-        return Err(Error::input(
+        return Err(Error::input(format!(
             "the mesh has no insertion faces for fascicles to end on: label the insertion \
-             attachment (e.g. --insertion bottom) when meshing",
-        ));
+                 attachment when meshing ({} such as bottom)",
+            OptionName::Insertion
+        )));
     }
     Ok(())
 }
@@ -137,9 +139,12 @@ pub fn step_control(options: &TraceOptions, h: f64, d: f64) -> Result<StepContro
 /// The number of seeds `options` asks for (checked by [`TraceOptions::validate`]), refused
 /// when the fascicles would take more than the memory limit.
 fn requested_seeds(options: &TraceOptions, control: &StepControl, diagonal: f64) -> Result<usize> {
-    let n = match options.seeding {
-        SeedingMethod::Grid => options.grid[0].saturating_mul(options.grid[1]),
-        _ => options.seeds,
+    let (n, option) = match options.seeding {
+        SeedingMethod::Grid => (
+            options.grid[0].saturating_mul(options.grid[1]),
+            OptionName::Grid,
+        ),
+        _ => (options.seeds, OptionName::Seeds),
     };
     let points = (diagonal / control.max_segment).ceil().min(1e12) as u64 + 3;
     let bytes = (n as u64).saturating_mul(points * BYTES_PER_POINT + BYTES_PER_LINE);
@@ -147,11 +152,12 @@ fn requested_seeds(options: &TraceOptions, control: &StepControl, diagonal: f64)
         let gb = |b: u64| b as f64 / (1u64 << 30) as f64;
         return Err(Error::Limit(format!(
             "tracing {n} fascicles of up to ~{points} points each (max segment {:.3} mm) needs \
-             about {:.1} GB, above the limit of {:.1} GB: lower --seeds, raise --max-segment, \
-             or raise the memory limit",
+             about {:.1} GB, above the limit of {:.1} GB: lower {option}, raise {}, or raise {}",
             control.max_segment,
             gb(bytes),
-            gb(options.memory_limit_bytes)
+            gb(options.memory_limit_bytes),
+            OptionName::MaxSegment,
+            OptionName::TraceMemory
         )));
     }
     Ok(n)
@@ -232,8 +238,10 @@ fn place_seeds(
             let seeds = grid_seeds(locator, nx, ny)?;
             if seeds.is_empty() {
                 return Err(Error::input(format!(
-                    "none of the {nx}x{ny} grid points falls on the origin: use a finer --grid \
-                     or --seeding area"
+                    "none of the {nx}x{ny} grid points falls on the origin: use a finer {} or \
+                     {} area",
+                    OptionName::Grid,
+                    OptionName::Seeding
                 )));
             }
             if seeds.len() < n {
@@ -508,7 +516,7 @@ mod tests {
             "{e}"
         );
         let m = msg(&options(SeedingMethod::Area, 50_000_000), &field);
-        assert!(m.contains("GB") && m.contains("--seeds"), "{m}");
+        assert!(m.contains("GB") && m.contains("`trace.seeds`"), "{m}");
         let m = msg(&options(SeedingMethod::Area, MAX_SEEDS + 1), &field);
         assert!(m.contains("at most"), "{m}");
         let mut zero = field.clone();

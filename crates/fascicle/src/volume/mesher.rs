@@ -18,7 +18,7 @@ use super::stuffing::{stuff, StuffingStats};
 use super::TetMesh;
 use crate::error::{Error, Result};
 use crate::geom::{winding_number::DEFAULT_BETA, FastWindingNumber, SurfaceIndex};
-use crate::options::OptionName;
+use crate::options::OptionName::{self, CellSize, Refine, Resolution};
 use crate::progress::Progress;
 use crate::surface::{Label, LabelledSurface};
 
@@ -186,7 +186,7 @@ pub fn mesh(
     if tets.is_empty() {
         return Err(Error::input(format!(
             "the surface encloses no volume at cell size {h:.4}: it may be open (fill its \
-             holes first) or thinner than a cell (use a smaller --cell-size)"
+             holes first) or thinner than a cell (use a smaller {CellSize})"
         )));
     }
     if let Some(s) = &stuffing {
@@ -199,7 +199,7 @@ pub fn mesh(
         if s.removed_for_manifold > 0 {
             warnings.push(format!(
                 "removed {} tets where a feature thinner than the cells made tets touch along an \
-                 edge only; use a smaller --cell-size to keep it",
+                 edge only; use a smaller {CellSize} to keep it",
                 s.removed_for_manifold
             ));
         }
@@ -267,7 +267,7 @@ pub fn mesh(
     if non_manifold > 0 {
         warnings.push(format!(
             "{non_manifold} boundary edges are not shared by exactly two boundary faces (a \
-             feature thinner than the cells); use a smaller --cell-size"
+             feature thinner than the cells); use a smaller {CellSize}"
         ));
     }
     let report = MeshReport {
@@ -364,8 +364,8 @@ fn check_size(surface: &LabelledSurface, options: &MeshOptions, h: f64) -> Resul
     let estimate = 12.0 * v / (h * h * h) * 8f64.powi(options.refine.min(20) as i32);
     if estimate > options.max_tets as f64 {
         return Err(Error::Limit(format!(
-            "cell size {h:.4} with --refine {} would give about {estimate:.3e} tets, above the \
-             limit of {}; use a larger --cell-size, a lower --resolution or --refine",
+            "cell size {h:.4} with {Refine} {} would give about {estimate:.3e} tets, above the \
+             limit of {}; use a larger {CellSize}, a lower {Resolution} or {Refine}",
             options.refine, options.max_tets
         )));
     }
@@ -375,7 +375,7 @@ fn check_size(surface: &LabelledSurface, options: &MeshOptions, h: f64) -> Resul
     if cells > max_cells {
         return Err(Error::Limit(format!(
             "cell size {h:.4} needs a lattice of about {cells:.3e} cells, above the limit of \
-             {max_cells:.3e}; use a larger --cell-size or a lower --resolution"
+             {max_cells:.3e}; use a larger {CellSize} or a lower {Resolution}"
         )));
     }
     Ok(())
@@ -388,7 +388,7 @@ fn check_labels(surface: &LabelledSurface, labels: &[Label], h: f64) -> Result<(
         if asked > 0 && !labels.contains(&label) {
             return Err(Error::input(format!(
                 "the {name} attachment ({asked} surface triangles) received no boundary face of \
-                 the tet mesh at cell size {h:.4}; use a smaller --cell-size or a larger \
+                 the tet mesh at cell size {h:.4}; use a smaller {CellSize} or a larger \
                  attachment"
             )));
         }
@@ -550,7 +550,7 @@ mod tests {
         };
         let e = mesh(&s, &o, &Silent).unwrap_err();
         assert!(matches!(e, Error::Limit(_)), "{e}");
-        assert!(e.to_string().contains("--cell-size"), "{e}");
+        assert!(e.to_string().contains("`mesh.cell_size`"), "{e}");
         let empty = free(&TriMesh::default());
         assert!(mesh(&empty, &MeshOptions::default(), &Silent).is_err());
     }

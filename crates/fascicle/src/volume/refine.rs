@@ -14,6 +14,7 @@ use serde::Serialize;
 use super::{tet_signed_volume, TetMesh};
 use crate::error::{Error, Result};
 use crate::geom::SurfaceIndex;
+use crate::options::OptionName;
 use crate::progress::{check_cancelled, Progress};
 
 /// What refinement did.
@@ -39,8 +40,10 @@ pub fn refine(
     if estimate > max_tets as f64 {
         return Err(Error::Limit(format!(
             "refining {} tets {levels} times gives {estimate:.0} tets, above the limit of \
-             {max_tets}; use a lower --refine or a larger cell size",
-            mesh.tets.len()
+             {max_tets}; use a lower {} or a larger {}",
+            mesh.tets.len(),
+            OptionName::Refine,
+            OptionName::CellSize
         )));
     }
     let mut report = RefineReport {

@@ -37,6 +37,7 @@ use super::tet_signed_volume;
 use crate::error::{Error, Result};
 use crate::geom::segment_triangle::segment_triangle;
 use crate::geom::{triangle, Aabb, FastWindingNumber};
+use crate::options::OptionName;
 use crate::progress::{check_cancelled, Progress};
 use crate::surface::weld::canonical_vertices;
 use crate::union_find::UnionFind;
@@ -214,8 +215,12 @@ fn make_lattice(bbox: Aabb, h: f64) -> Result<BccLattice> {
     if !(cells.is_finite() && cells * 2.0 < 1.5e9) {
         return Err(Error::Limit(format!(
             "a lattice of {:.0} x {:.0} x {:.0} cells of size {h} is too large; use a larger \
-             cell size (--cell-size) or a lower --resolution",
-            n[0], n[1], n[2]
+             {} or a lower {}",
+            n[0],
+            n[1],
+            n[2],
+            OptionName::CellSize,
+            OptionName::Resolution
         )));
     }
     Ok(BccLattice {

@@ -8,6 +8,7 @@ use glam::DVec3;
 
 use super::group_of;
 use crate::geom::triangle;
+use crate::options::OptionName;
 use crate::random::SplitMix64;
 use crate::surface::{Label, TriMesh};
 
@@ -58,9 +59,10 @@ pub fn punch_holes(mesh: &mut TriMesh, count: usize, rng: &mut SplitMix64) -> Re
     }
     if centres.len() < count {
         return Err(format!(
-            "only {} holes fit on the free surface (asked for {count}); raise --resolution or \
-             ask for fewer holes",
-            centres.len()
+            "only {} holes fit on the free surface (asked for {count}); raise {} or lower {}",
+            centres.len(),
+            OptionName::PhantomResolution,
+            OptionName::Holes
         ));
     }
     remove_stars(mesh, &centres);

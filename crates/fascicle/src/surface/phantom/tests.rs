@@ -341,7 +341,10 @@ fn too_many_holes_is_an_error_naming_the_limit() {
         ..options(MIN_RESOLUTION)
     };
     let e = phantom(PhantomKind::Cylinder, &o).unwrap_err().to_string();
-    assert!(e.contains("holes fit") && e.contains("resolution"), "{e}");
+    assert!(
+        e.contains("holes fit") && e.contains("`phantom.resolution`"),
+        "{e}"
+    );
 }
 
 #[test]

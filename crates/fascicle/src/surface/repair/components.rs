@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use super::edit::retain_triangles;
 use crate::geom::{triangle, Aabb};
+use crate::options::OptionName;
 use crate::surface::topology::connected_components;
 use crate::surface::TriMesh;
 
@@ -103,11 +104,11 @@ pub fn dropped_warning(dropped: &[ComponentReport]) -> Option<String> {
         String::new()
     };
     Some(format!(
-        "kept the largest component and dropped {} other{}: {}{more}; use components = all \
-         (--components all) to keep them",
+        "kept the largest component and dropped {} other{}: {}{more}; use {} all to keep them",
         dropped.len(),
         if dropped.len() == 1 { "" } else { "s" },
-        listed.join(", ")
+        listed.join(", "),
+        OptionName::Components
     ))
 }
 
@@ -136,7 +137,10 @@ mod tests {
         assert_eq!(dropped[0].triangles, 1);
         assert!((dropped[0].area - 0.5).abs() < 1e-12);
         let w = dropped_warning(&dropped).unwrap();
-        assert!(w.contains("#0") && w.contains("components = all"), "{w}");
+        assert!(
+            w.contains("#0") && w.contains("use `repair.components` all"),
+            "{w}"
+        );
         assert_eq!(
             "ALL".parse::<ComponentPolicy>().unwrap(),
             ComponentPolicy::All

@@ -23,6 +23,7 @@ use super::mwt::{fan_triangulation, minimum_weight_triangulation};
 use super::patch::Patch;
 use super::refine_patch::refine_patch;
 use crate::error::{Error, Result};
+use crate::options::OptionName;
 use crate::progress::{check_cancelled, Progress};
 use crate::surface::topology::{boundary_loops, connected_components, BoundaryLoop, EdgeMap};
 use crate::surface::TriMesh;
@@ -329,12 +330,13 @@ fn fill_one(
         return Err(format!(
             "{} would need a patch of area {:.4}, {:.0}% of the {:.4} of the surface around it \
              (the limit is {:.0}%): this is the rim of an open surface, not a hole; close it \
-             in a modelling tool, or raise max_hole_area_fraction",
+             in a modelling tool, or raise {}",
             describe(l, positions),
             area,
             100.0 * area / around.max(f64::MIN_POSITIVE),
             around,
-            100.0 * options.max_area_fraction
+            100.0 * options.max_area_fraction,
+            OptionName::MaxHoleArea
         ));
     }
     if options.refine {
