@@ -170,6 +170,36 @@ mod tests {
     }
 
     #[test]
+    fn every_option_an_error_can_name_is_a_flag_of_the_command_or_words() {
+        // Each option of each stage's options, as each subcommand would print an error about
+        // it: the flag it names is one of the subcommand's own, and no key is left.
+        let mut cli = Cli::command();
+        cli.build();
+        for &command in ALL_COMMANDS {
+            let sub = cli.find_subcommand(command).unwrap();
+            for &option in OptionName::ALL {
+                let e = fascicle::Error::option(option, "must be at least 1");
+                let text = render(command, &e.to_string());
+                assert!(!text.contains('`'), "`fascicle {command}`: {text}");
+                match flag(command, option) {
+                    Some(f) => {
+                        assert_eq!(text, format!("{f} must be at least 1"));
+                        let long = f.strip_prefix("--").unwrap();
+                        assert!(
+                            sub.get_arguments().any(|a| a.get_long() == Some(long)),
+                            "`fascicle {command}` has no {f} for {option:?}"
+                        );
+                    }
+                    None => {
+                        assert!(!text.contains("--"), "`fascicle {command}`: {text}");
+                        assert!(text.starts_with(option.description()), "{text}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
     fn messages_name_the_flag_of_their_command_or_describe_the_option() {
         let m = format!(
             "raise {}, or lower {} ({} here)",
