@@ -13,14 +13,20 @@ pub mod export;
 pub mod field;
 pub mod geom;
 pub mod io;
+pub mod options;
 pub mod pipeline;
 pub mod progress;
 pub mod random;
 pub mod render;
 pub mod surface;
 #[cfg(test)]
-pub(crate) mod test_shapes;
+pub(crate) mod test_support;
+/// The former name of [`test_support`], which the mesher's tests (`volume/mesher.rs`,
+/// `volume/stuffing.rs`) still use while that work is on another branch.
+#[cfg(test)]
+pub(crate) use test_support as test_shapes;
 pub mod trace;
+pub mod union_find;
 pub mod volume;
 
 pub use error::{Error, Location, Result};

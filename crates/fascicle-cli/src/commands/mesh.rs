@@ -3,21 +3,12 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{bail, Result};
-use clap::{Args, ValueEnum};
+use anyhow::Result;
+use clap::Args;
 use fascicle::surface::attach::label_surface;
 use fascicle::volume::{mesh, msh, vtu, Grading, MeshOptions, MesherKind};
 
-use super::{AttachArgs, Context, SurfaceInput};
-
-/// Which volume mesher to run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum MesherChoice {
-    /// Built-in isosurface stuffing: bounded dihedral angles, robust to holes and soups.
-    Stuffing,
-    /// The external `gmsh` program (pip install gmsh): surface-conforming Delaunay.
-    Gmsh,
-}
+use super::{choice, AttachArgs, Context, SurfaceInput};
 
 /// Mesh size and refinement options, shared by `mesh` and `run`.
 #[derive(Debug, Args, Clone)]
@@ -28,7 +19,7 @@ pub struct MeshSizeArgs {
     pub cell_size: Option<f64>,
     /// Grade the lattice by the muscle's local thickness (on: fine cells in thin tendons,
     /// coarse in the belly) or keep it uniform (off).
-    #[arg(long, value_name = "on|off", default_value = "on")]
+    #[arg(long, value_parser = choice::<Grading>(), default_value = "on")]
     pub grading: Grading,
     /// With grading: the finest cell size (default: an eighth of the cell size).
     #[arg(long, value_name = "MM")]
@@ -43,34 +34,25 @@ pub struct MeshSizeArgs {
     #[arg(long, value_name = "K", default_value_t = 0)]
     pub refine: usize,
     /// The volume mesher.
-    #[arg(long, value_enum, default_value = "stuffing")]
-    pub mesher: MesherChoice,
+    #[arg(long, value_parser = choice::<MesherKind>(), default_value = "stuffing")]
+    pub mesher: MesherKind,
 }
 
 impl MeshSizeArgs {
-    /// The library's options.
+    /// The library's options, checked ([`MeshOptions::validate`]).
     pub fn options(&self) -> Result<MeshOptions> {
-        if let Some(h) = self.cell_size {
-            if !(h.is_finite() && h > 0.0) {
-                bail!("--cell-size must be a positive length, not {h}");
-            }
-        }
-        if self.resolution == Some(0) {
-            bail!("--resolution must be at least 1");
-        }
-        Ok(MeshOptions {
+        let options = MeshOptions {
             cell_size: self.cell_size,
             grading: self.grading,
             min_cell_size: self.min_cell_size,
             cells_across: self.cells_across,
             resolution: self.resolution,
             refine: self.refine,
-            mesher: match self.mesher {
-                MesherChoice::Stuffing => MesherKind::Stuffing,
-                MesherChoice::Gmsh => MesherKind::Gmsh,
-            },
+            mesher: self.mesher,
             ..MeshOptions::default()
-        })
+        };
+        options.validate()?;
+        Ok(options)
     }
 }
 

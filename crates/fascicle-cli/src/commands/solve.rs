@@ -2,47 +2,27 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Context as _, Result};
-use clap::{Args, ValueEnum};
+use anyhow::{Context as _, Result};
+use clap::Args;
 use fascicle::field::conductivity::RegionKey;
 use fascicle::field::solve::{solve, BoundaryCondition, SolveOptions};
 use fascicle::field::solver::Solver;
 use fascicle::volume::msh::{read_msh_file, relabel};
 
-use super::{AttachArgs, Context};
-
-/// Linear solvers.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum SolverChoice {
-    /// Conjugate gradients with smoothed-aggregation algebraic multigrid (fast; default).
-    Amg,
-    /// Sparse Cholesky with a METIS ordering (exact; memory grows quickly past ~300k nodes).
-    Cholesky,
-    /// Jacobi-preconditioned conjugate gradients (no dependency; slow on fine meshes).
-    Jacobi,
-}
-
-/// Boundary conditions.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum BcChoice {
-    /// Potential fixed on origin and insertion (the paper's electrostatics).
-    Dirichlet,
-    /// Uniform inflow over the origin and outflow over the insertion (Choi & Blemker).
-    Flux,
-}
+use super::{choice, AttachArgs, Context};
 
 /// Solver options shared by `solve` and `run`.
 #[derive(Debug, Args, Clone)]
 pub struct SolveArgs {
     /// Linear solver.
-    #[arg(long, value_enum, default_value = "amg")]
-    pub solver: SolverChoice,
+    #[arg(long, value_parser = choice::<Solver>(), default_value = "amg")]
+    pub solver: Solver,
     /// Relative residual the iterative solvers stop at.
     #[arg(long, value_name = "TOL", default_value_t = 1e-10)]
     pub tolerance: f64,
     /// Boundary condition on the attachments.
-    #[arg(long, value_enum, default_value = "dirichlet")]
-    pub bc: BcChoice,
+    #[arg(long, value_parser = choice::<BoundaryCondition>(), default_value = "dirichlet")]
+    pub bc: BoundaryCondition,
     /// Potential of the origin.
     #[arg(long, value_name = "V", default_value_t = 1.0)]
     pub origin_potential: f64,
@@ -55,19 +35,8 @@ pub struct SolveArgs {
 }
 
 impl SolveArgs {
-    /// The library's options.
+    /// The library's options, checked ([`SolveOptions::validate`]).
     pub fn options(&self) -> Result<SolveOptions> {
-        if !(self.tolerance.is_finite() && self.tolerance > 0.0 && self.tolerance < 1.0) {
-            bail!(
-                "--tolerance must be between 0 and 1, not {}",
-                self.tolerance
-            );
-        }
-        if !(self.origin_potential.is_finite() && self.insertion_potential.is_finite())
-            || self.origin_potential == self.insertion_potential
-        {
-            bail!("--origin-potential and --insertion-potential must be finite and different");
-        }
         let mut conductivity = Vec::new();
         for c in &self.conductivity {
             let (k, v) = c
@@ -77,30 +46,24 @@ impl SolveArgs {
                 .trim()
                 .parse()
                 .ok()
-                .filter(|x: &f64| x.is_finite() && *x > 0.0)
-                .with_context(|| format!("--conductivity {c:?}: the value must be positive"))?;
+                .with_context(|| format!("--conductivity {c:?}: the value must be a number"))?;
             let key = match k.trim().parse::<i32>() {
                 Ok(tag) => RegionKey::Tag(tag),
                 Err(_) => RegionKey::Name(k.trim().to_string()),
             };
             conductivity.push((key, value));
         }
-        Ok(SolveOptions {
-            solver: match self.solver {
-                SolverChoice::Amg => Solver::Amg,
-                SolverChoice::Cholesky => Solver::Cholesky,
-                SolverChoice::Jacobi => Solver::Jacobi,
-            },
+        let options = SolveOptions {
+            solver: self.solver,
             tolerance: self.tolerance,
-            bc: match self.bc {
-                BcChoice::Dirichlet => BoundaryCondition::Dirichlet,
-                BcChoice::Flux => BoundaryCondition::Flux,
-            },
+            bc: self.bc,
             origin_potential: self.origin_potential,
             insertion_potential: self.insertion_potential,
             conductivity,
             ..SolveOptions::default()
-        })
+        };
+        options.validate()?;
+        Ok(options)
     }
 }
 
@@ -158,10 +121,10 @@ pub fn run(args: SolveCmdArgs, ctx: &Context) -> Result<()> {
     ctx.warn(&report.warnings);
     fascicle::field::vtu::write_field_vtu(&args.output, &field)?;
     if let Some(p) = &args.msh {
-        fascicle::field::msh_views::write_field_msh_file(p, &field)?;
+        fascicle::export::msh_views::write_field_msh_file(p, &field)?;
     }
     if let Some(p) = &args.pos {
-        fascicle::field::potential_pos::write_potential_pos_file(p, &field, true)?;
+        fascicle::export::potential_pos::write_potential_pos_file(p, &field, true)?;
     }
     ctx.print_summary(&report, || {
         format!(

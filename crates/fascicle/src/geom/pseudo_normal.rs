@@ -12,8 +12,7 @@ use std::collections::HashMap;
 
 use glam::DVec3;
 
-use super::{triangle, SurfaceIndex};
-use crate::surface::TriMesh;
+use super::{triangle, SurfaceIndex, TriMesh};
 
 /// A surface with its closest-point index and pseudo-normals.
 #[derive(Debug, Clone)]
@@ -96,7 +95,7 @@ impl<'a> SignedDistance<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::export::test_meshes::{capped_cylinder, torus};
+    use crate::test_support::{capped_cylinder, torus};
 
     #[test]
     fn cylinder_signed_distance_matches_geometry() {

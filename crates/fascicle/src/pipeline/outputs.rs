@@ -9,6 +9,7 @@ use super::report::PrintSummary;
 use super::Timer;
 use crate::error::{Error, Result};
 use crate::export::gltf::{write_glb, GltfScene};
+use crate::export::potential_pos::write_potential_pos_file;
 use crate::export::print::print_set;
 use crate::export::threemf::write_two_material_3mf;
 use crate::export::tubes::{tubes, TubeOptions, TubeReport};
@@ -16,14 +17,13 @@ use crate::export::{
     write_fascicles_csv_file, write_fascicles_vtp, write_streamlines_geo_file,
     write_streamlines_pos_file,
 };
-use crate::field::potential_pos::write_potential_pos_file;
 use crate::field::vtu::write_field_vtu;
 use crate::field::Field;
 use crate::io::StagedDir;
 use crate::progress::{check_cancelled, Progress};
 use crate::render::{render, write_png, ColorBy, RenderOptions, Scene};
 use crate::surface::{write_surface, TriMesh};
-use crate::trace::metrics::{line_pennation_deg, FascicleMetrics};
+use crate::trace::metrics::{line_pennations_deg, FascicleMetrics};
 use crate::trace::Fascicles;
 use crate::volume::msh::write_msh_file;
 
@@ -191,16 +191,10 @@ pub fn line_values(
     match color_by {
         ColorBy::Potential => None,
         ColorBy::Length => Some(fascicles.lines.iter().map(|l| l.length()).collect()),
-        ColorBy::Pennation => {
-            let action = DVec3::from_array(metrics.line_of_action);
-            Some(
-                fascicles
-                    .lines
-                    .iter()
-                    .map(|l| line_pennation_deg(l, action))
-                    .collect(),
-            )
-        }
+        ColorBy::Pennation => Some(line_pennations_deg(
+            fascicles,
+            DVec3::from_array(metrics.line_of_action),
+        )),
     }
 }
 

@@ -34,6 +34,7 @@ use raster::{blend_triangle, ScreenTriangle};
 use crate::error::{Error, Result};
 use crate::geom::{triangle, Aabb};
 use crate::io::write_bytes_atomic;
+use crate::options::OptionName;
 use crate::surface::TriMesh;
 use crate::trace::Fascicles;
 
@@ -50,17 +51,13 @@ pub enum ColorBy {
     Pennation,
 }
 
-impl ColorBy {
-    /// Parses `potential`, `length` or `pennation`.
-    pub fn parse(s: &str) -> Option<ColorBy> {
-        Some(match s {
-            "potential" => ColorBy::Potential,
-            "length" => ColorBy::Length,
-            "pennation" => ColorBy::Pennation,
-            _ => return None,
-        })
-    }
+crate::named_choices!(ColorBy, "colouring", [
+    Potential => "potential": "The potential along each line (1 at the origin, 0 at the insertion)",
+    Length => "length": "Each line's length",
+    Pennation => "pennation": "Each line's pennation: the angle of its chord to the line of action",
+]);
 
+impl ColorBy {
     /// The legend's name of the quantity.
     pub fn label(self) -> &'static str {
         match self {
@@ -138,6 +135,22 @@ impl Default for RenderOptions {
 /// Largest picture side accepted.
 pub const MAX_SIDE: u32 = 16384;
 
+impl RenderOptions {
+    /// Checks the option values: a width and a height of 16 to [`MAX_SIDE`] pixels.
+    pub fn validate(&self) -> Result<()> {
+        for (option, v) in [
+            (OptionName::Width, self.width),
+            (OptionName::Height, self.height),
+        ] {
+            if !(16..=MAX_SIDE).contains(&v) {
+                let problem = format!("must be between 16 and {MAX_SIDE} pixels, not {v}");
+                return Err(Error::option(option, problem));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The layout of a picture: where the scene, the legend and the title go.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Layout {
@@ -212,13 +225,7 @@ pub fn write_png(path: &Path, image: &image::RgbaImage) -> Result<()> {
 
 /// The picture layout for `scene` (camera, legend, title), as [`render`] uses it.
 pub fn layout(scene: &Scene, options: &RenderOptions, values: &[Vec<f64>]) -> Result<Layout> {
-    for (name, v) in [("width", options.width), ("height", options.height)] {
-        if !(16..=MAX_SIDE).contains(&v) {
-            return Err(Error::input(format!(
-                "the picture {name} must be between 16 and {MAX_SIDE} pixels, got {v}"
-            )));
-        }
-    }
+    options.validate()?;
     let scale = ColorScale::spanning(values.iter().flatten().copied());
     let text_scale = ((options.height as f64 / 400.0).round() as u32).max(1);
     let title_height = if options.title.is_some() {
@@ -398,7 +405,7 @@ fn bin_by_band(boxes: impl Iterator<Item = [f64; 4]>, bands: usize) -> Vec<Vec<u
 mod tests {
     use super::colormap::distance_to_colormap;
     use super::*;
-    use crate::export::test_meshes::{capped_cylinder, fascicle};
+    use crate::test_support::{capped_cylinder, fascicle};
     use crate::trace::Termination;
 
     /// A cylinder with helical fascicles around its axis.
@@ -642,7 +649,7 @@ mod tests {
             };
             assert!(render(&scene, &o).is_err());
         }
-        assert_eq!(ColorBy::parse("length"), Some(ColorBy::Length));
+        assert_eq!("length".parse::<ColorBy>().ok(), Some(ColorBy::Length));
     }
 
     #[test]

@@ -25,10 +25,12 @@ use std::str::FromStr;
 use glam::DVec3;
 use serde::Serialize;
 
+use super::adjacency::edge_adjacency;
 use super::auto_attach::{auto_attachments, face_components, AutoOptions, AutoSelection};
 use super::{Label, LabelledSurface, TriMesh};
 use crate::error::{Error, Result};
 use crate::geom::{triangle, SurfaceIndex};
+use crate::options::OptionName;
 
 /// Faces whose normal is within this many degrees of the axis count as flat caps.
 pub const FLAT_DEGREES: f64 = 5.0;
@@ -328,8 +330,11 @@ fn check_components(mesh: &TriMesh, origin: &[bool], insertion: &[bool]) -> Resu
         return Ok(());
     }
     Err(Error::input(format!(
-        "the surface has {count} separate pieces and every one needs its own origin and insertion: {}; give attachment specs that touch every piece (repeat --origin and --insertion), or keep only the largest piece (components = largest)",
-        missing.join("; ")
+        "the surface has {count} separate pieces and every one needs its own origin and insertion: {}; give attachment specs that touch every piece (repeat {} and {}), or keep only the largest piece ({} largest)",
+        missing.join("; "),
+        OptionName::Origin,
+        OptionName::Insertion,
+        OptionName::Components
     )))
 }
 
@@ -473,7 +478,7 @@ impl<'a> Context<'a> {
                 Ok((faces, format!("{spec} within {tolerance:.4}")))
             }
             AttachmentSpec::Cut(n) => {
-                let name = format!("cut:{n}");
+                let name = super::cut::cut_group(*n);
                 let faces = self.group_faces(&name);
                 if faces.is_empty() {
                     let cuts: Vec<&str> = self
@@ -485,13 +490,14 @@ impl<'a> Context<'a> {
                         .collect();
                     return Err(Error::input(format!(
                         "{} spec '{spec}': the surface has no cap of cut {n} ({}); caps are \
-                         made by --cut, numbered from 1 in the order given",
+                         made by {}, numbered from 1 in the order given",
                         side.name(),
                         if cuts.is_empty() {
                             "it has no cut caps".to_string()
                         } else {
                             format!("its cut caps are {}", cuts.join(", "))
-                        }
+                        },
+                        OptionName::Cuts
                     )));
                 }
                 Ok((faces, format!("group:{name}")))
@@ -658,68 +664,10 @@ impl<'a> Context<'a> {
     }
 }
 
-/// Edge neighbours of every face, matching edges by vertex *positions* so that soups work:
-/// O(n log n).
-pub(crate) fn edge_adjacency(mesh: &TriMesh) -> (Vec<u32>, Vec<usize>) {
-    // Canonical vertex ids by position.
-    let mut order: Vec<u32> = (0..mesh.vertices.len() as u32).collect();
-    let key = |v: u32| {
-        let p = mesh.vertices[v as usize];
-        [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()]
-    };
-    order.sort_unstable_by_key(|&v| (key(v), v));
-    let mut canon = vec![0u32; mesh.vertices.len()];
-    let mut i = 0;
-    while i < order.len() {
-        let mut j = i;
-        while j < order.len() && key(order[j]) == key(order[i]) {
-            canon[order[j] as usize] = order[i];
-            j += 1;
-        }
-        i = j;
-    }
-    let mut edges: Vec<((u32, u32), u32)> = Vec::with_capacity(3 * mesh.len());
-    for (t, tri) in mesh.triangles.iter().enumerate() {
-        for e in 0..3 {
-            let (a, b) = (canon[tri[e] as usize], canon[tri[(e + 1) % 3] as usize]);
-            if a != b {
-                edges.push(((a.min(b), a.max(b)), t as u32));
-            }
-        }
-    }
-    edges.sort_unstable();
-    let mut pairs: Vec<(u32, u32)> = Vec::new();
-    let mut i = 0;
-    while i < edges.len() {
-        let mut j = i + 1;
-        while j < edges.len() && edges[j].0 == edges[i].0 {
-            j += 1;
-        }
-        for x in i..j {
-            for y in i..j {
-                if x != y {
-                    pairs.push((edges[x].1, edges[y].1));
-                }
-            }
-        }
-        i = j;
-    }
-    pairs.sort_unstable();
-    pairs.dedup();
-    let mut offsets = vec![0usize; mesh.len() + 1];
-    for &(a, _) in &pairs {
-        offsets[a as usize + 1] += 1;
-    }
-    for t in 0..mesh.len() {
-        offsets[t + 1] += offsets[t];
-    }
-    (pairs.into_iter().map(|(_, b)| b).collect(), offsets)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_shapes::{capped_cylinder, icosphere, soup};
+    use crate::test_support::{capped_cylinder, icosphere, soup};
 
     fn parse(s: &str) -> AttachmentSpec {
         s.parse().unwrap()

@@ -32,11 +32,12 @@
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
-use super::attach::edge_adjacency;
-use super::inspect::principal_axes_of;
+use super::adjacency::edge_adjacency;
+use super::principal_axes::principal_axes_of;
 use super::TriMesh;
 use crate::error::{Error, Result};
 use crate::geom::{triangle, Aabb};
+use crate::options::OptionName;
 
 /// How `auto` finds the ends.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -390,8 +391,9 @@ fn signed_principal_axes(mesh: &TriMesh, list: &[u32]) -> [DVec3; 3] {
         .map(|&t| mesh.vertices[mesh.triangles[t as usize][0] as usize])
         .fold(Aabb::empty(), Aabb::include_point)
         .center();
-    let axes = principal_axes_of(mesh, origin, list.len(), |i| list[i] as usize);
-    axes.directions.map(|a| {
+    let axes = principal_axes_of(mesh, origin, list.len(), |i| list[i] as usize)
+        .map_or([DVec3::X, DVec3::Y, DVec3::Z], |a| a.directions());
+    axes.map(|a| {
         let big = a.abs().max_element();
         let k = (0..3).find(|&i| a[i].abs() >= big - 1e-12).unwrap_or(0);
         if a[k] < 0.0 {
@@ -532,19 +534,23 @@ fn choose_component(
     if low.is_empty() || high.is_empty() {
         return Err(Error::input(format!(
             "auto attachment: {} has no {} end along its principal axis ({:.3}, {:.3}, {:.3}); \
-             give --origin and --insertion specs",
+             give {} and {} specs",
             describe(),
             if low.is_empty() { "lower" } else { "upper" },
             axis.x,
             axis.y,
-            axis.z
+            axis.z,
+            OptionName::Origin,
+            OptionName::Insertion
         )));
     }
     if low.iter().any(|t| high.binary_search(t).is_ok()) {
         return Err(Error::input(format!(
             "auto attachment: the two ends of {} overlap (it is too short along its axis); \
-             give --origin and --insertion specs",
-            describe()
+             give {} and {} specs",
+            describe(),
+            OptionName::Origin,
+            OptionName::Insertion
         )));
     }
     let area = |f: &[u32]| f.iter().map(|&t| faces.areas[t as usize]).sum::<f64>();
@@ -555,7 +561,9 @@ fn choose_component(
             &low,
             format!(
                 "equal attachment areas ({a_high:.4} and {a_low:.4}): the origin is the end \
-                 toward +axis; swap with --origin/--insertion"
+                 toward +axis; swap with {}/{}",
+                OptionName::Origin,
+                OptionName::Insertion
             ),
         )
     } else if a_high > a_low {
@@ -564,7 +572,9 @@ fn choose_component(
             &low,
             format!(
                 "the origin is the end with the larger attachment area ({a_high:.4} vs \
-                 {a_low:.4}); swap with --origin/--insertion"
+                 {a_low:.4}); swap with {}/{}",
+                OptionName::Origin,
+                OptionName::Insertion
             ),
         )
     } else {
@@ -573,7 +583,9 @@ fn choose_component(
             &high,
             format!(
                 "the origin is the end with the larger attachment area ({a_low:.4} vs \
-                 {a_high:.4}); swap with --origin/--insertion"
+                 {a_high:.4}); swap with {}/{}",
+                OptionName::Origin,
+                OptionName::Insertion
             ),
         )
     };
@@ -604,73 +616,6 @@ fn choose_component(
         insertion: region_report(faces, insertion, caps_in(insertion)),
         rule,
     })
-}
-
-/// One side of what `auto` would choose, as `inspect` shows it.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct SideSummary {
-    /// Faces selected.
-    pub faces: usize,
-    /// Their area.
-    pub area: f64,
-    /// Their area-weighted centroid.
-    pub centroid: [f64; 3],
-}
-
-/// What the default attachment specs (`auto` on both sides) would choose on a surface: the
-/// `auto_attachment` of `inspect`'s report.
-#[derive(Debug, Clone, PartialEq, Serialize)]
-pub struct AutoAttachmentSummary {
-    /// What each side's `auto` resolved to (`group:origin`, or the ends along the axis).
-    pub resolved: Vec<String>,
-    /// The origin, when `auto` succeeded.
-    pub origin: Option<SideSummary>,
-    /// The insertion, when `auto` succeeded.
-    pub insertion: Option<SideSummary>,
-    /// The choice per component when the ends along the principal axis were used.
-    pub components: Vec<AutoChoice>,
-    /// Why `auto` failed (then `mesh` and `run` need explicit specs).
-    pub error: Option<String>,
-}
-
-/// Runs the default specs (`auto`, `auto`) through [`super::attach::label_surface`] and
-/// summarises the result or the failure. O(n log n).
-pub fn auto_summary(mesh: &TriMesh) -> AutoAttachmentSummary {
-    match super::attach::label_surface(mesh, &[], &[]) {
-        Ok((labelled, report)) => {
-            let side = |which: super::Label| {
-                let (mut faces, mut area, mut moment) = (0usize, 0.0, DVec3::ZERO);
-                for (t, &l) in labelled.labels.iter().enumerate() {
-                    if l == which {
-                        let [a, b, c] = mesh.corners(t);
-                        let w = triangle::area(a, b, c);
-                        faces += 1;
-                        area += w;
-                        moment += w * (a + b + c) / 3.0;
-                    }
-                }
-                SideSummary {
-                    faces,
-                    area,
-                    centroid: (moment / area.max(f64::MIN_POSITIVE)).to_array(),
-                }
-            };
-            AutoAttachmentSummary {
-                resolved: report.specs.iter().map(|s| s.resolved.clone()).collect(),
-                origin: Some(side(super::Label::Origin)),
-                insertion: Some(side(super::Label::Insertion)),
-                components: report.auto,
-                error: None,
-            }
-        }
-        Err(e) => AutoAttachmentSummary {
-            resolved: Vec::new(),
-            origin: None,
-            insertion: None,
-            components: Vec::new(),
-            error: Some(e.to_string()),
-        },
-    }
 }
 
 #[cfg(test)]

@@ -8,18 +8,18 @@
 //! parallel. The report is deterministic for any thread count: parallel sums are taken over
 //! fixed chunks and added in order.
 
-use std::fmt;
-
 use glam::DVec3;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::auto_summary::{auto_summary, AutoAttachmentSummary};
+use super::principal_axes::principal_axes;
 use super::topology::{
     boundary_loops, connected_components, pinched_vertices, unreferenced_vertices, EdgeMap,
 };
+use super::weld::canonical_vertices;
 use super::TriMesh;
 use crate::error::{Error, Result};
-use crate::geom::symmetric_eigen::symmetric_eigen;
 use crate::geom::triangle_intersection::{
     is_degenerate, overlap_beyond_shared_edge, overlap_beyond_shared_vertex, triangles_intersect,
 };
@@ -109,7 +109,7 @@ pub struct InspectReport {
     /// Triangles per face group, in group order.
     pub groups: Vec<GroupReport>,
     /// What the default attachment specs (`auto`) would choose, or why they fail.
-    pub auto_attachment: super::auto_attach::AutoAttachmentSummary,
+    pub auto_attachment: AutoAttachmentSummary,
 }
 
 /// One boundary loop.
@@ -180,7 +180,8 @@ pub fn inspect(mesh: &TriMesh, progress: &dyn Progress) -> Result<InspectReport>
     let volume = signed_volume(mesh, bbox.center());
     let closed = counts.boundary == 0 && counts.non_manifold == 0 && !mesh.is_empty();
     let volume_meaningful = closed && counts.inconsistent == 0;
-    let axes = principal_axes(mesh, bbox.center());
+    let axes = principal_axes(mesh);
+    let directions = axes.map_or([DVec3::X, DVec3::Y, DVec3::Z], |a| a.directions());
     Ok(InspectReport {
         vertices: mesh.vertices.len(),
         triangles: mesh.len(),
@@ -209,12 +210,12 @@ pub fn inspect(mesh: &TriMesh, progress: &dyn Progress) -> Result<InspectReport>
         volume_meaningful,
         outward: volume_meaningful && volume > 0.0,
         watertight: volume_meaningful && pinched == 0 && hits.is_empty(),
-        principal_axis: axes.directions[0].to_array(),
-        principal_axes: axes.directions.map(|d| d.to_array()),
-        principal_spread: axes.spread,
-        extent_along_axis: extent_along(mesh, axes.directions[0]),
+        principal_axis: directions[0].to_array(),
+        principal_axes: directions.map(|d| d.to_array()),
+        principal_spread: axes.map_or([0.0; 3], |a| a.spread()),
+        extent_along_axis: extent_along(mesh, directions[0]),
         groups: group_reports(mesh),
-        auto_attachment: super::auto_attach::auto_summary(mesh),
+        auto_attachment: auto_summary(mesh),
     })
 }
 
@@ -229,26 +230,6 @@ fn check_index_range(mesh: &TriMesh) -> Result<()> {
         )));
     }
     Ok(())
-}
-
-/// Per vertex, the smallest index of a vertex at bitwise the same position (`-0.0` equals
-/// `0.0`). O(n log n), parallel sort.
-pub fn canonical_vertices(vertices: &[DVec3]) -> Vec<u32> {
-    let key = |p: DVec3| p.to_array().map(|c| (c + 0.0).to_bits());
-    let mut order: Vec<u32> = (0..vertices.len() as u32).collect();
-    order.par_sort_unstable_by_key(|&i| (key(vertices[i as usize]), i));
-    let mut canonical: Vec<u32> = (0..vertices.len() as u32).collect();
-    let mut i = 0;
-    while i < order.len() {
-        let k = key(vertices[order[i] as usize]);
-        let mut j = i + 1;
-        while j < order.len() && key(vertices[order[j] as usize]) == k {
-            canonical[order[j] as usize] = order[i];
-            j += 1;
-        }
-        i = j;
-    }
-    canonical
 }
 
 /// The pairs of triangles that intersect, as counted by [`InspectReport::self_intersections`],
@@ -394,83 +375,6 @@ fn signed_volume(mesh: &TriMesh, origin: DVec3) -> f64 {
     })
 }
 
-/// Principal directions of a surface and the spread along each.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct PrincipalAxes {
-    /// Unit directions, largest spread first (a right-handed basis).
-    pub(crate) directions: [DVec3; 3],
-    /// Standard deviation of the surface along each direction.
-    pub(crate) spread: [f64; 3],
-}
-
-/// Principal axes of the surface as a uniform sheet: eigenvectors of its area-weighted
-/// covariance. Uses the exact second moment of a triangle,
-/// `∫ x xᵀ dA = A/12 (Σ vᵢvᵢᵀ + s sᵀ)` with `s = Σ vᵢ`, about `origin`.
-fn principal_axes(mesh: &TriMesh, origin: DVec3) -> PrincipalAxes {
-    principal_axes_of(mesh, origin, mesh.len(), |i| i)
-}
-
-/// As [`principal_axes`], over the `count` triangles `face(0..count)` only (one component, a
-/// selection). Deterministic: fixed chunks summed in order.
-pub(crate) fn principal_axes_of(
-    mesh: &TriMesh,
-    origin: DVec3,
-    count: usize,
-    face: impl Fn(usize) -> usize + Sync,
-) -> PrincipalAxes {
-    // [area, first moment (3), second moment (6: xx yy zz xy xz yz)]
-    let chunks: Vec<[f64; 10]> = (0..count.div_ceil(SUM_CHUNK))
-        .into_par_iter()
-        .map(|c| {
-            let mut m = [0.0; 10];
-            for i in c * SUM_CHUNK..((c + 1) * SUM_CHUNK).min(count) {
-                let [a, b, d] = mesh.corners(face(i)).map(|p| p - origin);
-                let area = triangle::area(a, b, d);
-                let s = a + b + d;
-                m[0] += area;
-                for k in 0..3 {
-                    m[1 + k] += area * s[k] / 3.0;
-                }
-                let w = area / 12.0;
-                let outer =
-                    |i: usize, j: usize| a[i] * a[j] + b[i] * b[j] + d[i] * d[j] + s[i] * s[j];
-                for (slot, (i, j)) in [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)]
-                    .into_iter()
-                    .enumerate()
-                {
-                    m[4 + slot] += w * outer(i, j);
-                }
-            }
-            m
-        })
-        .collect();
-    let mut m = [0.0; 10];
-    for c in &chunks {
-        for k in 0..10 {
-            m[k] += c[k];
-        }
-    }
-    let total = m[0];
-    if total <= 0.0 || !total.is_finite() {
-        return PrincipalAxes {
-            directions: [DVec3::X, DVec3::Y, DVec3::Z],
-            spread: [0.0; 3],
-        };
-    }
-    let mean = DVec3::new(m[1], m[2], m[3]) / total;
-    let cov = |slot: usize, i: usize, j: usize| m[4 + slot] / total - mean[i] * mean[j];
-    let (xy, xz, yz) = (cov(3, 0, 1), cov(4, 0, 2), cov(5, 1, 2));
-    let e = symmetric_eigen([
-        [cov(0, 0, 0), xy, xz],
-        [xy, cov(1, 1, 1), yz],
-        [xz, yz, cov(2, 2, 2)],
-    ]);
-    PrincipalAxes {
-        directions: e.vectors,
-        spread: e.values.map(|v| v.max(0.0).sqrt()),
-    }
-}
-
 /// Length of the referenced vertices' projection on `axis`.
 fn extent_along(mesh: &TriMesh, axis: DVec3) -> f64 {
     let (lo, hi) = mesh
@@ -533,142 +437,6 @@ fn group_reports(mesh: &TriMesh) -> Vec<GroupReport> {
         .collect()
 }
 
-impl InspectReport {
-    /// The report as a readable multi-line table (what `fascicle inspect` prints).
-    pub fn to_table(&self) -> String {
-        self.to_string()
-    }
-}
-
-/// One line: the origin and insertion `auto` would choose, or why it fails.
-fn auto_line(a: &super::auto_attach::AutoAttachmentSummary) -> String {
-    match (&a.origin, &a.insertion, &a.error) {
-        (Some(o), Some(i), None) => format!(
-            "origin {} faces, area {:.3} at {}; insertion {} faces, area {:.3} at {} ({})",
-            o.faces,
-            o.area,
-            fmt_point(o.centroid),
-            i.faces,
-            i.area,
-            fmt_point(i.centroid),
-            a.resolved.first().map(String::as_str).unwrap_or("auto")
-        ),
-        (_, _, Some(e)) => format!("fails: {e}"),
-        _ => "fails".to_string(),
-    }
-}
-
-fn yes_no(b: bool) -> &'static str {
-    if b {
-        "yes"
-    } else {
-        "no"
-    }
-}
-
-fn fmt_vec(v: [f64; 3]) -> String {
-    format!("({:.4}, {:.4}, {:.4})", v[0], v[1], v[2])
-}
-
-fn fmt_point(v: [f64; 3]) -> String {
-    format!("({:.3}, {:.3}, {:.3})", v[0], v[1], v[2])
-}
-
-impl fmt::Display for InspectReport {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let rows: Vec<(&str, String)> = vec![
-            ("vertices", self.vertices.to_string()),
-            ("triangles", self.triangles.to_string()),
-            (
-                "unreferenced vertices",
-                self.unreferenced_vertices.to_string(),
-            ),
-            ("coincident vertices", self.coincident_vertices.to_string()),
-            ("components", self.components.to_string()),
-            ("edges", self.edges.to_string()),
-            ("boundary edges", self.boundary_edges.to_string()),
-            ("boundary loops (holes)", self.boundary_loops.to_string()),
-            ("non-manifold edges", self.non_manifold_edges.to_string()),
-            (
-                "non-manifold vertices",
-                self.non_manifold_vertices.to_string(),
-            ),
-            ("inconsistent edges", self.inconsistent_edges.to_string()),
-            (
-                "degenerate triangles",
-                self.degenerate_triangles.to_string(),
-            ),
-            ("duplicate triangles", self.duplicate_triangles.to_string()),
-            ("self-intersections", self.self_intersections.to_string()),
-            ("bbox min", fmt_point(self.bbox.min)),
-            ("bbox max", fmt_point(self.bbox.max)),
-            ("bbox size", fmt_point(self.bbox.size)),
-            ("area", format!("{:.6}", self.area)),
-            (
-                "volume",
-                if self.volume_meaningful {
-                    format!("{:.6}", self.volume)
-                } else {
-                    format!(
-                        "{:.6} (not meaningful: surface not closed and oriented)",
-                        self.volume
-                    )
-                },
-            ),
-            ("closed", yes_no(self.closed).to_string()),
-            ("outward", yes_no(self.outward).to_string()),
-            ("watertight", yes_no(self.watertight).to_string()),
-            ("principal axis", fmt_vec(self.principal_axis)),
-            ("second axis", fmt_vec(self.principal_axes[1])),
-            ("third axis", fmt_vec(self.principal_axes[2])),
-            (
-                "extent along axis",
-                format!("{:.3}", self.extent_along_axis),
-            ),
-            ("auto attachment", auto_line(&self.auto_attachment)),
-        ];
-        let width = rows.iter().map(|(k, _)| k.len()).max().unwrap_or(0);
-        for (k, v) in &rows {
-            writeln!(f, "{k:<width$}  {v}")?;
-        }
-        for g in &self.groups {
-            let name = if g.name.is_empty() {
-                "(unnamed)"
-            } else {
-                &g.name
-            };
-            writeln!(
-                f,
-                "{:<width$}  {} triangles",
-                format!("group {name}"),
-                g.triangles
-            )?;
-        }
-        for (i, l) in self.loops.iter().take(10).enumerate() {
-            writeln!(
-                f,
-                "{:<width$}  {} vertices, perimeter {:.3}, at {}{}",
-                format!("loop {}", i + 1),
-                l.vertices,
-                l.perimeter,
-                fmt_point(l.centroid),
-                if l.closed { "" } else { " (open chain)" }
-            )?;
-        }
-        if self.boundary_loops > 10 {
-            writeln!(f, "{:<width$}  ... {} more", "", self.boundary_loops - 10)?;
-        }
-        for p in &self.self_intersection_examples {
-            writeln!(
-                f,
-                "{:<width$}  triangles {} and {}",
-                "intersecting pair", p[0], p[1]
-            )?;
-        }
-        Ok(())
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -682,27 +450,7 @@ mod tests {
         inspect(m, &Silent).unwrap()
     }
 
-    /// A unit cube, 12 outward triangles.
-    fn cube() -> TriMesh {
-        let v: Vec<DVec3> = (0..8)
-            .map(|i| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64))
-            .collect();
-        let t = vec![
-            [0, 2, 1],
-            [1, 2, 3],
-            [4, 5, 6],
-            [5, 7, 6],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ];
-        TriMesh::new(v, t)
-    }
+    use crate::test_support::unit_cube as cube;
 
     #[test]
     fn closed_cube_is_watertight_with_unit_volume() {
@@ -880,11 +628,10 @@ mod tests {
         let r = run(&TriMesh::default());
         assert_eq!((r.triangles, r.components), (0, 0));
         assert!(!r.watertight);
-        assert!(r.to_table().contains("watertight"));
     }
 
     #[test]
-    fn table_and_json_name_the_design_keys() {
+    fn json_names_the_design_keys() {
         let r = run(&cube());
         let json = serde_json::to_value(&r).unwrap();
         for key in [
@@ -905,11 +652,6 @@ mod tests {
         ] {
             assert!(json.get(key).is_some(), "missing {key}");
         }
-        let table = r.to_table();
-        assert!(table
-            .lines()
-            .any(|l| l.starts_with("watertight") && l.ends_with("yes")));
-        assert!(table.contains("volume"));
     }
 
     #[test]

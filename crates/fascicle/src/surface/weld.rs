@@ -141,6 +141,28 @@ fn is_collapsed([a, b, c]: [u32; 3]) -> bool {
     a == b || b == c || a == c
 }
 
+/// Per vertex, the smallest index of a vertex at bitwise the same position (`-0.0` equals
+/// `0.0`, as in exact welding): the vertices an exact weld would merge, without renumbering.
+/// Inspection, the attachments' edge matching and the mesher's hole finder compare corners by
+/// position through it. O(n log n), parallel sort.
+pub fn canonical_vertices(vertices: &[DVec3]) -> Vec<u32> {
+    let key = |p: DVec3| p.to_array().map(|c| (c + 0.0).to_bits());
+    let mut order: Vec<u32> = (0..vertices.len() as u32).collect();
+    order.par_sort_unstable_by_key(|&i| (key(vertices[i as usize]), i));
+    let mut canonical: Vec<u32> = (0..vertices.len() as u32).collect();
+    let mut i = 0;
+    while i < order.len() {
+        let k = key(vertices[order[i] as usize]);
+        let mut j = i + 1;
+        while j < order.len() && key(vertices[order[j] as usize]) == k {
+            canonical[order[j] as usize] = order[i];
+            j += 1;
+        }
+        i = j;
+    }
+    canonical
+}
+
 /// Exact clustering: the distinct positions in first-occurrence order, and for every input
 /// vertex the index of its position.
 fn cluster_exact(points: &[DVec3]) -> (Vec<DVec3>, Vec<u32>) {
@@ -374,6 +396,7 @@ impl Hasher for MixHasher {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::test_support::soup;
 
     /// An octahedron (6 vertices, 8 outward triangles).
     fn octahedron() -> TriMesh {
@@ -402,26 +425,10 @@ mod tests {
     }
 
     /// Every triangle with its own three corners.
-    fn soup(m: &TriMesh) -> TriMesh {
-        let mut vertices = Vec::new();
-        let mut triangles = Vec::new();
-        for t in 0..m.len() {
-            let base = vertices.len() as u32;
-            vertices.extend(m.corners(t));
-            triangles.push([base, base + 1, base + 2]);
-        }
-        TriMesh {
-            vertices,
-            triangles,
-            face_groups: m.face_groups.clone(),
-            groups: m.groups.clone(),
-        }
-    }
-
     #[test]
     fn exact_weld_of_a_soup_restores_the_closed_mesh() {
         let m = octahedron();
-        let s = soup(&m);
+        let s = soup(&m, |_| false);
         assert_eq!(s.vertices.len(), 24);
         let (w, report) = weld(&s, 0.0);
         assert_eq!(w.vertices.len(), 6);
@@ -446,12 +453,14 @@ mod tests {
         let (w, report) = weld(&m, 0.0);
         assert_eq!(w.vertices, vec![p, r]);
         assert_eq!(report.vertices_after, 2);
+        // The canonical indices are the same classes, by smallest index.
+        assert_eq!(canonical_vertices(&[r, q, p, r]), vec![0, 1, 1, 0]);
     }
 
     #[test]
     fn tolerance_weld_merges_near_duplicates_and_keeps_distinct_vertices() {
         let m = octahedron();
-        let mut s = soup(&m);
+        let mut s = soup(&m, |_| false);
         // Jitter every corner by at most 1e-7 in a deterministic pattern.
         for (i, v) in s.vertices.iter_mut().enumerate() {
             let k = (i % 7) as f64 - 3.0;

@@ -35,12 +35,14 @@ use glam::DVec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use super::attachment::AttachmentFaces;
 use super::locate::mean_edge_length;
 use super::seeding::volume_samples;
 use super::{Fascicle, Fascicles, Termination, TerminationCounts};
 use crate::error::{Error, Result};
 use crate::field::Field;
-use crate::geom::{triangle, Aabb, Bvh};
+use crate::geom::{Aabb, Bvh};
+use crate::options::OptionName;
 use crate::surface::Label;
 use crate::volume::TetMesh;
 
@@ -58,6 +60,25 @@ pub struct MetricsOptions {
     pub attachment_radius_mm: Option<f64>,
     /// Seed of the coverage sample points.
     pub random_seed: u64,
+}
+
+impl MetricsOptions {
+    /// Checks the option values: the end window and the attachment radius, when given, are
+    /// positive finite lengths.
+    pub fn validate(&self) -> Result<()> {
+        for (option, value) in [
+            (OptionName::EndWindow, self.end_window_mm),
+            (OptionName::AttachmentRadius, self.attachment_radius_mm),
+        ] {
+            if let Some(x) = value {
+                if !(x.is_finite() && x > 0.0) {
+                    let problem = format!("must be a positive length in mm, not {x}");
+                    return Err(Error::option(option, problem));
+                }
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Default for MetricsOptions {
@@ -141,74 +162,6 @@ pub struct FascicleMetrics {
     pub volume_mm3: f64,
     pub pcsa_mm2: Option<f64>,
     pub coverage_mm: Option<Coverage>,
-}
-
-/// The boundary faces of one attachment with a BVH, for normals near a point.
-struct Attachment {
-    corners: Vec<[DVec3; 3]>,
-    /// Area vectors (outward normal times area).
-    area_vectors: Vec<DVec3>,
-    bvh: Bvh,
-    centroid: DVec3,
-}
-
-impl Attachment {
-    fn new(mesh: &TetMesh, label: Label) -> Option<Self> {
-        let corners: Vec<[DVec3; 3]> = mesh
-            .faces
-            .iter()
-            .zip(&mesh.face_label)
-            .filter(|(_, &l)| l == label)
-            .map(|(f, _)| f.map(|v| mesh.nodes[v as usize]))
-            .collect();
-        let area_vectors: Vec<DVec3> = corners
-            .iter()
-            .map(|&[a, b, c]| 0.5 * triangle::area_vector(a, b, c))
-            .collect();
-        let area: f64 = area_vectors.iter().map(|v| v.length()).sum();
-        if corners.is_empty() || area.is_nan() || area <= 0.0 {
-            return None;
-        }
-        let centroid = corners
-            .iter()
-            .zip(&area_vectors)
-            .map(|(c, v)| (c[0] + c[1] + c[2]) / 3.0 * v.length())
-            .sum::<DVec3>()
-            / area;
-        let boxes: Vec<Aabb> = corners.iter().map(Aabb::from_points).collect();
-        Some(Attachment {
-            bvh: Bvh::build(&boxes),
-            corners,
-            area_vectors,
-            centroid,
-        })
-    }
-
-    fn distance_squared(&self, f: u32, p: DVec3) -> f64 {
-        let [a, b, c] = self.corners[f as usize];
-        triangle::closest_point(p, a, b, c).0.distance_squared(p)
-    }
-
-    /// The mean outward unit normal of the faces within `radius` of `p`, or of the nearest
-    /// face when none is that close.
-    fn normal_near(&self, p: DVec3, radius: f64) -> DVec3 {
-        let mut faces = Vec::new();
-        let query = Aabb { min: p, max: p }.expanded(radius);
-        self.bvh.for_each_overlapping(&query, |f| {
-            if self.distance_squared(f, p) <= radius * radius {
-                faces.push(f);
-            }
-        });
-        faces.sort_unstable();
-        let sum: DVec3 = faces.iter().map(|&f| self.area_vectors[f as usize]).sum();
-        if sum.length() > 0.0 {
-            return sum.normalize();
-        }
-        self.bvh
-            .nearest(p, f64::INFINITY, |f| self.distance_squared(f, p))
-            .map(|(f, _)| self.area_vectors[f as usize].normalize_or_zero())
-            .unwrap_or(DVec3::ZERO)
-    }
 }
 
 /// The index of the vertex whose arc length is nearest `s`, among `range`.
@@ -455,6 +408,66 @@ pub fn line_pennation_deg(line: &Fascicle, line_of_action: DVec3) -> f64 {
     }
 }
 
+/// Pennation of every line of `fascicles` against the unit `line_of_action`, degrees, in line
+/// order (the per-line values that pictures are coloured by); NaN for a line without a chord
+/// (fewer than two points, or its ends equal) and for every line when `line_of_action` is zero.
+pub fn line_pennations_deg(fascicles: &Fascicles, line_of_action: DVec3) -> Vec<f64> {
+    fascicles
+        .lines
+        .iter()
+        .map(|l| match (l.points.first(), l.points.last()) {
+            (Some(a), Some(b)) if a != b && line_of_action != DVec3::ZERO => {
+                line_pennation_deg(l, line_of_action)
+            }
+            _ => f64::NAN,
+        })
+        .collect()
+}
+
+/// The line of action of `mesh`: the unit vector from the area centroid of its origin faces to
+/// that of its insertion faces. Errors when either attachment has no faces (or no area).
+pub fn line_of_action(mesh: &TetMesh) -> Result<DVec3> {
+    let origin = AttachmentFaces::new(mesh, Label::Origin);
+    let insertion = AttachmentFaces::new(mesh, Label::Insertion);
+    let (o, i) = centroids(&origin, &insertion)?;
+    Ok((i - o).normalize_or_zero())
+}
+
+/// The area centroids of the origin and insertion faces.
+fn centroids(origin: &AttachmentFaces, insertion: &AttachmentFaces) -> Result<(DVec3, DVec3)> {
+    let o = origin
+        .centroid()
+        .ok_or_else(|| Error::input("the mesh has no origin faces: no line of action"))?;
+    let i = insertion
+        .centroid()
+        .ok_or_else(|| Error::input("the mesh has no insertion faces: no line of action"))?;
+    Ok((o, i))
+}
+
+/// An estimate of the line of action from the fascicles alone, for pictures of lines without
+/// their field: the unit vector from the mean first point to the mean last point of the lines
+/// that reached the insertion (of every line with two or more points when none did); `None`
+/// when there is no such line or the two means coincide.
+pub fn estimated_line_of_action(fascicles: &Fascicles) -> Option<DVec3> {
+    let with_chord = |l: &&Fascicle| l.points.len() > 1;
+    let complete: Vec<&Fascicle> = fascicles
+        .lines
+        .iter()
+        .filter(|l| l.termination == Termination::ReachedInsertion)
+        .filter(with_chord)
+        .collect();
+    let pool: Vec<&Fascicle> = if complete.is_empty() {
+        fascicles.lines.iter().filter(with_chord).collect()
+    } else {
+        complete
+    };
+    let n = pool.len().max(1) as f64;
+    let start: DVec3 = pool.iter().filter_map(|l| l.points.first()).sum::<DVec3>() / n;
+    let end: DVec3 = pool.iter().filter_map(|l| l.points.last()).sum::<DVec3>() / n;
+    let axis = (end - start).normalize_or_zero();
+    (axis != DVec3::ZERO).then_some(axis)
+}
+
 /// Measures `fascicles` traced in `field` (see the module documentation). Errors when the
 /// mesh is invalid or lacks origin or insertion faces, or a line's arrays disagree in length.
 pub fn fascicle_metrics(
@@ -462,6 +475,7 @@ pub fn fascicle_metrics(
     field: &Field,
     options: &MetricsOptions,
 ) -> Result<FascicleMetrics> {
+    options.validate()?;
     let mesh = &field.mesh;
     mesh.validate()
         .map_err(|e| Error::input(format!("the field's mesh is invalid: {e}")))?;
@@ -475,23 +489,13 @@ pub fn fascicle_metrics(
             )));
         }
     }
-    let origin = Attachment::new(mesh, Label::Origin)
-        .ok_or_else(|| Error::input("the mesh has no origin faces: no line of action"))?;
-    let insertion = Attachment::new(mesh, Label::Insertion)
-        .ok_or_else(|| Error::input("the mesh has no insertion faces: no line of action"))?;
-    let action = (insertion.centroid - origin.centroid).normalize_or_zero();
+    let origin = AttachmentFaces::new(mesh, Label::Origin);
+    let insertion = AttachmentFaces::new(mesh, Label::Insertion);
+    let (origin_centroid, insertion_centroid) = centroids(&origin, &insertion)?;
+    let action = (insertion_centroid - origin_centroid).normalize_or_zero();
     let h = mean_edge_length(mesh);
-    let positive = |v: Option<f64>, default: f64, name: &str| -> Result<f64> {
-        match v {
-            None => Ok(default),
-            Some(x) if x.is_finite() && x > 0.0 => Ok(x),
-            Some(x) => Err(Error::input(format!(
-                "the {name} must be a positive length in mm, got {x}"
-            ))),
-        }
-    };
-    let window = positive(options.end_window_mm, 2.0 * h, "end window")?;
-    let radius = positive(options.attachment_radius_mm, h, "attachment radius")?;
+    let window = options.end_window_mm.unwrap_or(2.0 * h);
+    let radius = options.attachment_radius_mm.unwrap_or(h);
 
     let complete: Vec<&Fascicle> = fascicles
         .lines
@@ -553,8 +557,8 @@ pub fn fascicle_metrics(
             origin: Summary::of(&ends.iter().map(|e| e.1).collect::<Vec<_>>()),
         },
         line_of_action: action.to_array(),
-        origin_centroid: origin.centroid.to_array(),
-        insertion_centroid: insertion.centroid.to_array(),
+        origin_centroid: origin_centroid.to_array(),
+        insertion_centroid: insertion_centroid.to_array(),
         volume_mm3: volume,
         pcsa_mm2,
         coverage_mm: coverage(&complete, &samples),
@@ -749,6 +753,36 @@ mod tests {
     }
 
     #[test]
+    fn line_of_action_and_per_line_pennation_agree_with_the_metrics() {
+        let field = linear_box(DVec3::new(20.0, 10.0, 100.0), [4, 2, 20]);
+        let f = traced(&field, 20);
+        let m = fascicle_metrics(&f, &field, &MetricsOptions::default()).unwrap();
+        let action = line_of_action(&field.mesh).unwrap();
+        assert_eq!(action.to_array(), m.line_of_action);
+        let per_line = line_pennations_deg(&f, action);
+        let s = Summary::of(&per_line).unwrap();
+        assert_eq!((s.mean, s.max), {
+            let p = m.pennation_deg.unwrap();
+            (p.mean, p.max)
+        });
+        // Straight lines from top to bottom: the estimate from the lines alone is the same axis.
+        let estimate = estimated_line_of_action(&f).unwrap();
+        assert!(
+            (estimate - action).length() < 1e-9,
+            "{estimate} vs {action}"
+        );
+        assert_eq!(estimated_line_of_action(&Fascicles::default()), None);
+        // A line without a chord, or no line of action, has no pennation.
+        let dot = Fascicles {
+            lines: vec![crate::test_support::straight(DVec3::ONE, DVec3::ONE, 3)],
+        };
+        assert!(line_pennations_deg(&dot, action)[0].is_nan());
+        assert!(line_pennations_deg(&f, DVec3::ZERO)
+            .iter()
+            .all(|p| p.is_nan()));
+    }
+
+    #[test]
     fn empty_fascicles_give_empty_summaries() {
         let field = linear_box(DVec3::new(10.0, 10.0, 20.0), [2, 2, 4]);
         let m =
@@ -776,6 +810,9 @@ mod tests {
         let msg = fascicle_metrics(&Fascicles::default(), &field, &o)
             .unwrap_err()
             .to_string();
-        assert!(msg.contains("end window"), "{msg}");
+        assert_eq!(
+            msg,
+            "`metrics.end_window_mm` must be a positive length in mm, not NaN"
+        );
     }
 }

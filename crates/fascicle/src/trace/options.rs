@@ -1,10 +1,12 @@
 //! Options of the tracing stage (`fascicle trace`, the `[trace]` table of a config file).
 
-use std::str::FromStr;
-
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::options::OptionName;
+
+/// More seeds than this are refused whatever the memory estimate.
+pub const MAX_SEEDS: usize = 100_000_000;
 
 /// How seeds are placed (`--seeding`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -21,34 +23,12 @@ pub enum SeedingMethod {
     Volume,
 }
 
-impl SeedingMethod {
-    /// The name used on the command line and in reports.
-    pub fn name(self) -> &'static str {
-        match self {
-            SeedingMethod::Area => "area",
-            SeedingMethod::Flux => "flux",
-            SeedingMethod::Grid => "grid",
-            SeedingMethod::Volume => "volume",
-        }
-    }
-}
-
-impl FromStr for SeedingMethod {
-    type Err = Error;
-
-    /// Parses `area`, `flux`, `grid` or `volume`.
-    fn from_str(s: &str) -> Result<Self> {
-        match s.trim().to_ascii_lowercase().as_str() {
-            "area" => Ok(SeedingMethod::Area),
-            "flux" => Ok(SeedingMethod::Flux),
-            "grid" => Ok(SeedingMethod::Grid),
-            "volume" => Ok(SeedingMethod::Volume),
-            other => Err(Error::input(format!(
-                "unknown seeding '{other}': expected area, flux, grid or volume"
-            ))),
-        }
-    }
-}
+crate::named_choices!(SeedingMethod, "seeding method", [
+    Area => "area": "Seeds spread evenly by area over the origin faces",
+    Flux => "flux": "Seed density proportional to the flux: equal cross-section per fascicle",
+    Grid => "grid": "The paper's regular grid over the origin, points off the origin dropped",
+    Volume => "volume": "Seeds through the volume, each traced both ways (even coverage)",
+]);
 
 /// Parses a grid size `NXxNY` (e.g. `20x30`; `X` and `*` also separate). Both counts must
 /// be at least 1.
@@ -104,6 +84,54 @@ pub struct TraceOptions {
     pub memory_limit_bytes: u64,
 }
 
+impl TraceOptions {
+    /// Checks the option values: at least one and at most [`MAX_SEEDS`] seeds (`seeds`, or the
+    /// `grid` of grid seeding), lengths positive and finite, a slide angle from 0 to 90
+    /// degrees and a step limit of at least 1.
+    pub fn validate(&self) -> Result<()> {
+        let (count, option) = match self.seeding {
+            SeedingMethod::Grid => {
+                let [nx, ny] = self.grid;
+                if nx == 0 || ny == 0 {
+                    let problem = format!("needs two counts of at least 1, not {nx}x{ny}");
+                    return Err(Error::option(OptionName::Grid, problem));
+                }
+                (nx.saturating_mul(ny), OptionName::Grid)
+            }
+            _ => (self.seeds, OptionName::Seeds),
+        };
+        if count == 0 {
+            return Err(Error::option(option, "must ask for at least 1 fascicle"));
+        }
+        if count > MAX_SEEDS {
+            let problem = format!("asks for {count} seeds; at most {MAX_SEEDS} are supported");
+            return Err(Error::option(option, problem));
+        }
+        for (option, value) in [
+            (OptionName::TraceTolerance, self.tolerance_mm),
+            (OptionName::MaxSegment, self.max_segment_mm),
+            (OptionName::MaxStep, self.max_step_mm),
+            (OptionName::MaxLength, self.max_length_mm),
+        ] {
+            if let Some(x) = value {
+                if !(x.is_finite() && x > 0.0) {
+                    let problem = format!("must be a positive length in mm, not {x}");
+                    return Err(Error::option(option, problem));
+                }
+            }
+        }
+        let angle = self.max_slide_angle_deg;
+        if !(0.0..=90.0).contains(&angle) {
+            let problem = format!("must be between 0 and 90 degrees, not {angle}");
+            return Err(Error::option(OptionName::MaxSlideAngle, problem));
+        }
+        if self.max_steps == 0 {
+            return Err(Error::option(OptionName::MaxSteps, "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
 impl Default for TraceOptions {
     fn default() -> Self {
         TraceOptions {
@@ -135,19 +163,6 @@ mod tests {
             let msg = parse_grid(bad).unwrap_err().to_string();
             assert!(msg.contains("NXxNY"), "{bad}: {msg}");
         }
-    }
-
-    #[test]
-    fn seeding_names_round_trip() {
-        for m in [
-            SeedingMethod::Area,
-            SeedingMethod::Flux,
-            SeedingMethod::Grid,
-            SeedingMethod::Volume,
-        ] {
-            assert_eq!(m.name().parse::<SeedingMethod>().unwrap(), m);
-        }
-        assert!("poisson".parse::<SeedingMethod>().is_err());
     }
 
     #[test]

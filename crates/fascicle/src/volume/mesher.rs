@@ -25,6 +25,7 @@ use super::stuffing::{make_lattice, open_loop_boxes, stuff, stuff_lattice, Stuff
 use super::TetMesh;
 use crate::error::{Error, Result};
 use crate::geom::{winding_number::DEFAULT_BETA, FastWindingNumber, SurfaceIndex};
+use crate::options::OptionName::{self, CellSize, CellsAcross, MinCellSize, Refine, Resolution};
 use crate::progress::Progress;
 use crate::surface::{Label, LabelledSurface};
 
@@ -52,17 +53,6 @@ pub enum Grading {
     On,
     /// The uniform BCC lattice of the cell size.
     Off,
-}
-
-impl std::str::FromStr for Grading {
-    type Err = String;
-    fn from_str(s: &str) -> std::result::Result<Self, String> {
-        match s {
-            "on" => Ok(Grading::On),
-            "off" => Ok(Grading::Off),
-            _ => Err(format!("expected on or off, not {s:?}")),
-        }
-    }
 }
 
 /// Options of the meshing stage. Sizes are in the surface's units.
@@ -106,6 +96,32 @@ impl Default for MeshOptions {
             beta: DEFAULT_BETA,
             mesher: MesherKind::Stuffing,
         }
+    }
+}
+
+impl MeshOptions {
+    /// Checks the option values: `cell_size` positive and finite, `resolution` at least 1.
+    pub fn validate(&self) -> Result<()> {
+        if let Some(h) = self.cell_size {
+            if !(h.is_finite() && h > 0.0) {
+                let problem = format!("must be a positive length, not {h}");
+                return Err(Error::option(OptionName::CellSize, problem));
+            }
+        }
+        if self.resolution == Some(0) {
+            return Err(Error::option(OptionName::Resolution, "must be at least 1"));
+        }
+        if let Some(h) = self.min_cell_size {
+            if !(h.is_finite() && h > 0.0) {
+                let problem = format!("must be a positive length, not {h}");
+                return Err(Error::option(OptionName::MinCellSize, problem));
+            }
+        }
+        if !(self.cells_across.is_finite() && self.cells_across > 0.0) {
+            let problem = format!("must be a positive number, not {}", self.cells_across);
+            return Err(Error::option(OptionName::CellsAcross, problem));
+        }
+        Ok(())
     }
 }
 
@@ -211,17 +227,6 @@ pub fn mesh(
         }
         (MesherKind::Stuffing, Grading::On) => {
             let h_min = options.min_cell_size.unwrap_or(h / 8.0);
-            if !(h_min.is_finite() && h_min > 0.0) {
-                return Err(Error::input(format!(
-                    "--min-cell-size must be a positive length, not {h_min}"
-                )));
-            }
-            if !(options.cells_across.is_finite() && options.cells_across > 0.0) {
-                return Err(Error::input(format!(
-                    "--cells-across must be a positive number, not {}",
-                    options.cells_across
-                )));
-            }
             let (lattice, g) = graded_lattice(&fwn, h, h_min, options, &mut timings)?;
             let clock = Instant::now();
             let s = stuff_lattice(&fwn, &lattice, progress)?;
@@ -230,7 +235,7 @@ pub fn mesh(
                 warnings.push(format!(
                     "{:.1}% of the surface ({:.4} square units) is thinner than two cells of the \
                      finest size {:.4} (the thinnest 0.5% is {:.4} across, at ({:.2}, {:.2}, \
-                     {:.2})); use a smaller --min-cell-size to resolve it",
+                     {:.2})); use a smaller {MinCellSize} to resolve it",
                     100.0 * g.under_resolved_fraction,
                     g.under_resolved_area,
                     g.finest_cell,
@@ -252,7 +257,7 @@ pub fn mesh(
     if tets.is_empty() {
         return Err(Error::input(format!(
             "the surface encloses no volume at cell size {h:.4}: it may be open (fill its \
-             holes first) or thinner than a cell (use a smaller --cell-size)"
+             holes first) or thinner than a cell (use a smaller {CellSize})"
         )));
     }
     if let Some(s) = &stuffing {
@@ -265,7 +270,7 @@ pub fn mesh(
         if s.removed_for_manifold > 0 {
             warnings.push(format!(
                 "removed {} tets where a feature thinner than the cells made tets touch along an \
-                 edge only; use a smaller --cell-size to keep it",
+                 edge only; use a smaller {CellSize} to keep it",
                 s.removed_for_manifold
             ));
         }
@@ -285,7 +290,7 @@ pub fn mesh(
     if conform.unresolved_edges > 0 {
         warnings.push(format!(
             "{} boundary edges still cross an attachment border or crease (their ends could not \
-             move onto it without flattening a tet); use a smaller --cell-size",
+             move onto it without flattening a tet); use a smaller {CellSize}",
             conform.unresolved_edges
         ));
     }
@@ -342,7 +347,7 @@ pub fn mesh(
     if non_manifold > 0 {
         warnings.push(format!(
             "{non_manifold} boundary edges are not shared by exactly two boundary faces (a \
-             feature thinner than the cells); use a smaller --cell-size"
+             feature thinner than the cells); use a smaller {CellSize}"
         ));
     }
     let report = MeshReport {
@@ -399,7 +404,8 @@ fn graded_lattice(
     let limit = 2 * options.max_tets.max(1_000_000);
     if leaves.len().saturating_mul(12) > limit {
         return Err(Error::Limit(format!(
-            "the graded lattice has {} cells (about {} lattice tets), above the limit of {limit};              use a larger --min-cell-size, --cell-size or fewer --cells-across",
+            "the graded lattice has {} cells (about {} lattice tets), above the limit of {limit}; \
+             use a larger {MinCellSize} or {CellSize}, or fewer {CellsAcross}",
             leaves.len(),
             leaves.len() * 12
         )));
@@ -469,17 +475,10 @@ pub fn cell_size(surface: &LabelledSurface, options: &MeshOptions) -> Result<f64
             "the surface is flat or degenerate (zero extent): nothing to mesh",
         ));
     }
+    options.validate()?;
     let h = if let Some(h) = options.cell_size {
-        if !(h.is_finite() && h > 0.0) {
-            return Err(Error::input(format!(
-                "--cell-size must be a positive number, got {h}"
-            )));
-        }
         h
     } else if let Some(n) = options.resolution {
-        if n == 0 {
-            return Err(Error::input("--resolution must be at least 1"));
-        }
         longest / n as f64
     } else {
         let target = options.target_tets.max(1) as f64;
@@ -495,8 +494,8 @@ fn check_size(surface: &LabelledSurface, options: &MeshOptions, h: f64) -> Resul
     let estimate = 12.0 * v / (h * h * h) * 8f64.powi(options.refine.min(20) as i32);
     if estimate > options.max_tets as f64 {
         return Err(Error::Limit(format!(
-            "cell size {h:.4} with --refine {} would give about {estimate:.3e} tets, above the \
-             limit of {}; use a larger --cell-size, a lower --resolution or --refine",
+            "cell size {h:.4} with {Refine} {} would give about {estimate:.3e} tets, above the \
+             limit of {}; use a larger {CellSize}, a lower {Resolution} or {Refine}",
             options.refine, options.max_tets
         )));
     }
@@ -506,7 +505,7 @@ fn check_size(surface: &LabelledSurface, options: &MeshOptions, h: f64) -> Resul
     if cells > max_cells {
         return Err(Error::Limit(format!(
             "cell size {h:.4} needs a lattice of about {cells:.3e} cells, above the limit of \
-             {max_cells:.3e}; use a larger --cell-size or a lower --resolution"
+             {max_cells:.3e}; use a larger {CellSize} or a lower {Resolution}"
         )));
     }
     Ok(())
@@ -519,7 +518,7 @@ fn check_labels(surface: &LabelledSurface, labels: &[Label], h: f64) -> Result<(
         if asked > 0 && !labels.contains(&label) {
             return Err(Error::input(format!(
                 "the {name} attachment ({asked} surface triangles) received no boundary face of \
-                 the tet mesh at cell size {h:.4}; use a smaller --cell-size or a larger \
+                 the tet mesh at cell size {h:.4}; use a smaller {CellSize} or a larger \
                  attachment"
             )));
         }
@@ -683,7 +682,7 @@ mod tests {
         };
         let e = mesh(&s, &o, &Silent).unwrap_err();
         assert!(matches!(e, Error::Limit(_)), "{e}");
-        assert!(e.to_string().contains("--cell-size"), "{e}");
+        assert!(e.to_string().contains("`mesh.cell_size`"), "{e}");
         let empty = free(&TriMesh::default());
         assert!(mesh(&empty, &MeshOptions::default(), &Silent).is_err());
     }

@@ -22,4 +22,14 @@ pub mod topology;
 pub mod vtu;
 
 pub use mesher::{mesh, Grading, MeshOptions, MeshReport, MesherKind};
+
+crate::named_choices!(MesherKind, "mesher", [
+    Stuffing => "stuffing": "Built-in isosurface stuffing: bounded dihedral angles, robust to holes and soups",
+    Gmsh => "gmsh": "The external `gmsh` program (pip install gmsh): surface-conforming Delaunay",
+]);
+
+crate::named_choices!(Grading, "grading", [
+    On => "on": "An octree lattice: cells as fine as thin parts need, coarse where the muscle is thick",
+    Off => "off": "The uniform BCC lattice of the cell size",
+]);
 pub use tetmesh::{tet_signed_volume, PhysicalGroup, TetMesh};

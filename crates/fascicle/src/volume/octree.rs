@@ -19,6 +19,7 @@ use glam::DVec3;
 
 use crate::error::{Error, Result};
 use crate::geom::{triangle, Aabb};
+use crate::options::OptionName;
 
 /// Bits per axis in a packed cube position.
 const BITS: u32 = 21;
@@ -85,8 +86,12 @@ impl Octree {
         if levels > 20 || finest.is_none_or(|f| f >= MAX_CUBES_PER_AXIS) {
             return Err(Error::Limit(format!(
                 "a graded lattice of {} x {} x {} cells refined {levels} times is too large; use \
-                 a larger --min-cell-size or --cell-size",
-                n[0], n[1], n[2]
+                 a larger {} or {}",
+                n[0],
+                n[1],
+                n[2],
+                OptionName::MinCellSize,
+                OptionName::CellSize
             )));
         }
         Ok(Octree {

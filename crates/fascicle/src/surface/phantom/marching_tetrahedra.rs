@@ -36,10 +36,10 @@ use super::cap::fill_planar_loops;
 use super::implicit::{gradient, Field};
 use super::{empty_phantom_mesh, push, AttachmentPlane};
 use crate::error::{Error, Result};
+use crate::geom::kuhn::KUHN;
 use crate::surface::inspect::self_intersecting_pairs;
 use crate::surface::topology::{boundary_loops, EdgeMap};
 use crate::surface::{Label, TriMesh};
-use crate::volume::structured::KUHN;
 
 /// Grid cell size per target edge length: marching tetrahedra cut a cell into several
 /// triangles, so cells this much larger than the target edge give edges of about that length.
@@ -590,7 +590,7 @@ mod tests {
         };
         let m = polygonise(&solid, 1.5).unwrap();
         let r = inspect(&m, &Silent).unwrap();
-        assert!(r.watertight, "{r}");
+        assert!(r.watertight, "{r:#?}");
         assert_eq!(r.components, 1);
         // Volume of a sphere minus the cap above z = 4: pi (R+c)² (2R-c) / 3 with c = 4.
         let exact = std::f64::consts::PI * 14.0f64.powi(2) * (20.0 - 4.0) / 3.0;
