@@ -1,4 +1,4 @@
-//! Render and tube benchmarks (issue 7).
+//! Render and tube benchmarks: pictures and the printing tubes.
 //!
 //! `cargo bench -p fascicle --bench render` prints a markdown table: render time at 1600x1200
 //! for a ~30k-triangle spindle surface with 2,000 fascicles of 100 points, tube generation for

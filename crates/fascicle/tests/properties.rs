@@ -1,4 +1,4 @@
-//! Property tests of the geometry core (issue 8): the fast winding number on random closed
+//! Property tests of the geometry core: the fast winding number on random closed
 //! shapes, the tet walk on random points, hole filling of random holes, and round trips of the
 //! surface writers.
 

@@ -1,4 +1,4 @@
-//! Acceptance tests of the field stage (issue 4): exactness on linear fields, convergence on a
+//! Acceptance tests of the field stage: exactness on linear fields, convergence on a
 //! manufactured solution, the concentric-spheres solution, solver agreement, AMG scaling,
 //! component and flux checks.
 

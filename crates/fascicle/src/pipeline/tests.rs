@@ -232,7 +232,8 @@ fn cuts_become_attachments_and_the_printing_set_is_closed() {
 
 #[test]
 fn phantom_fascicles_reach_the_insertion() {
-    // Issue 5's acceptance: spindle, lbend and fan 100%, the biceps (both heads origin) >= 99%.
+    // Every fascicle reaches the insertion on spindle, lbend and fan, >= 99% on the biceps
+    // (both heads origin).
     for (kind, percent) in [
         (PhantomKind::Spindle, 100),
         (PhantomKind::Lbend, 100),

@@ -2,8 +2,8 @@
 //!
 //! [`cut_and_cap`] keeps the part of a closed, oriented surface on one side of a plane and
 //! closes every section loop with a flat triangulated cap welded to the cut, so the result is
-//! again closed and outward. It serves the printing halves (issue 7) and attachment cuts such
-//! as `--cut 'z<=40'` (issue 6), whose caps become attachment regions: the cap faces go into a
+//! again closed and outward. It serves the printing halves and attachment cuts such
+//! as `--cut 'z<=40'`, whose caps become attachment regions: the cap faces go into a
 //! named face group.
 //!
 //! Algorithm:

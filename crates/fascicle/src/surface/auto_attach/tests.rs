@@ -1,4 +1,4 @@
-//! `auto` on the phantoms after random rigid motions (issue 6, acceptance), and the attachment
+//! `auto` on the phantoms after random rigid motions (the automatic attachments' acceptance), and the attachment
 //! specs built on it.
 
 use glam::{DQuat, DVec3};

@@ -1,6 +1,6 @@
 //! Surfaces as finite-element programs export them: every face of every element, the faces
 //! between elements included, the skin wound inward. The test input of the interior-face
-//! removal of `repair` (issue 6).
+//! removal of `repair`.
 //!
 //! Two element sets are offered: the tetrahedra joining each triangle of a closed surface that
 //! is star-shaped about a centre to that centre ([`fan_tetrahedra`]; convex phantoms such as

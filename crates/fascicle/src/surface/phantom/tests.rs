@@ -1,4 +1,4 @@
-//! Acceptance tests of the phantoms (issue 2, item 4), checked with `inspect`.
+//! Acceptance tests of the phantoms (closed, outward, the stated volumes), checked with `inspect`.
 
 use std::collections::HashMap;
 

@@ -1,5 +1,5 @@
 //! `repair`: from whatever a scan or a finite-element export gives to a closed, manifold,
-//! outward surface — the first step of the `prepare` stage (issue 6, item 1).
+//! outward surface — the first step of the `prepare` stage.
 //!
 //! The steps, in order, each in its own file:
 //!

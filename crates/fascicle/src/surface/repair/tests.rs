@@ -1,4 +1,4 @@
-//! Acceptance tests of repair (issue 6, item 1), checked with `inspect`.
+//! Acceptance tests of repair (welding, hole filling, orientation), checked with `inspect`.
 
 use glam::DVec3;
 
