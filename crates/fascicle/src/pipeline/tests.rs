@@ -256,3 +256,52 @@ fn phantom_fascicles_reach_the_insertion() {
         );
     }
 }
+
+#[test]
+fn cylinder_potential_is_linear_and_its_fascicles_straight_at_the_default_size() {
+    // The exact solution is u = z / 100 and every fascicle an axial line 100 mm long. The
+    // attachment-conforming boundary puts every Dirichlet node on its cap plane, so what is
+    // left is the faceting of the side wall.
+    let (surface, _) = input_of(PhantomKind::Cylinder, PhantomOptions::default().resolution);
+    let config = RunConfig::default();
+    let (labelled, _) = label_surface_with(&surface, &[], &[], &config.attach).unwrap();
+    let (tets, mesh_report) = mesh(&labelled, &config.mesh_options(), &Silent).unwrap();
+    assert_eq!(mesh_report.conform.unresolved_edges, 0);
+    assert!(mesh_report.min_dihedral_deg > 10.0, "{mesh_report:?}");
+    for (f, label) in tets.faces.iter().zip(&tets.face_label) {
+        let plane = match label {
+            Label::Origin => 100.0,
+            Label::Insertion => 0.0,
+            Label::Free => continue,
+        };
+        for &n in f {
+            let z = tets.nodes[n as usize].z;
+            assert!((z - plane).abs() < 1e-9, "{label:?} node at z = {z}");
+        }
+    }
+    let (field, _) = solve(tets, &config.solve, &Silent).unwrap();
+    let worst = field
+        .mesh
+        .nodes
+        .iter()
+        .zip(&field.potential)
+        .map(|(p, u)| (u - p.z / 100.0).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-4, "max |u - z/100| = {worst}");
+    let mut options = config.trace_options();
+    options.seeds = 200;
+    let (lines, report) = trace(&field, &options, &Silent).unwrap();
+    assert_eq!(report.terminations.reached_insertion, 200);
+    for line in &lines.lines {
+        let length = *line.arc_length.last().unwrap();
+        assert!((length - 100.0).abs() < 0.01, "length {length}");
+        let start = line.points[0];
+        let drift = line
+            .points
+            .iter()
+            .map(|p| (p.truncate() - start.truncate()).length())
+            .fold(0.0, f64::max);
+        // Measured 0.038 mm at most, on lines seeded within 0.1 mm of the faceted wall.
+        assert!(drift < 0.06, "lateral drift {drift} from {start}");
+    }
+}

@@ -1,0 +1,64 @@
+//! The whole-muscle checks on the paper's CT surfaces, where `../shared/data` (beside the
+//! repository) holds them; skipped, with a note, on machines without the data.
+
+use std::path::PathBuf;
+
+use fascicle::pipeline::RunConfig;
+use fascicle::surface::{label_surface_with, prepare_surface, read_surface};
+use fascicle::volume::mesh;
+use fascicle::Silent;
+
+fn scan(name: &str) -> Option<PathBuf> {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data")
+        .join(name);
+    if path.is_file() {
+        Some(path)
+    } else {
+        eprintln!("{} not present: skipped", path.display());
+        None
+    }
+}
+
+/// Repaired and meshed with the default options: the mesh keeps the surface's volume within
+/// 1%, drops no part and labels both attachments with many faces.
+fn check_whole_muscle(name: &str) {
+    let Some(path) = scan(name) else {
+        return;
+    };
+    let config = RunConfig::default();
+    let raw = read_surface(&path).unwrap();
+    let (surface, _) = prepare_surface(&raw, config.repair.as_ref(), &[], &Silent).unwrap();
+    let (labelled, _) = label_surface_with(&surface, &[], &[], &config.attach).unwrap();
+    let (tets, report) = mesh(&labelled, &config.mesh_options(), &Silent).unwrap();
+    let relative = (report.volume - report.surface_volume).abs() / report.surface_volume;
+    assert!(relative < 0.01, "{name}: volume off by {relative}");
+    for w in &report.warnings {
+        assert!(
+            !w.contains("dropped") && !w.contains("smaller than the cells"),
+            "{name}: {w}"
+        );
+    }
+    let stuffing = report.stuffing.as_ref().unwrap();
+    assert_eq!(stuffing.dropped_components, 0, "{name}");
+    assert!(
+        report.min_dihedral_deg > 10.0,
+        "{name}: {}",
+        report.min_dihedral_deg
+    );
+    assert!(
+        report.faces.origin > 100 && report.faces.insertion > 100,
+        "{name}"
+    );
+    tets.validate().unwrap();
+}
+
+#[test]
+fn the_raw_triceps_meshes_whole() {
+    check_whole_muscle("triceps-raw.stl");
+}
+
+#[test]
+fn the_cut_biceps_meshes_whole() {
+    check_whole_muscle("biceps-cut.stl");
+}
