@@ -220,7 +220,20 @@ pub fn mesh(
 
     let clock = Instant::now();
     let mut grading = None;
-    let (nodes, tets, faces, stuffing) = match (options.mesher, options.grading) {
+    let mut grading_mode = options.grading;
+    if grading_mode == Grading::On && options.mesher == MesherKind::Stuffing {
+        // The thickness is measured by rays, which leave through holes: grade only a closed
+        // surface.
+        let holes = open_loop_boxes(index.mesh).len();
+        if holes > 0 {
+            warnings.push(format!(
+                "the surface is not closed ({holes} open edge loops): meshed with a uniform lattice, as its \
+                 thickness cannot be measured; repair it first for a graded one"
+            ));
+            grading_mode = Grading::Off;
+        }
+    }
+    let (nodes, tets, faces, stuffing) = match (options.mesher, grading_mode) {
         (MesherKind::Stuffing, Grading::Off) => {
             let s = stuff(&fwn, h, progress)?;
             (s.nodes, s.tets, s.faces, Some(s.stats))
