@@ -74,7 +74,7 @@ pub struct GlobalArgs {
 pub enum Command {
     /// The whole chain: repair, attach, mesh, solve, trace, measure; writes every output.
     Run(Box<commands::run::RunArgs>),
-    /// Write a synthetic muscle surface (cylinder, spindle, lbend, biceps, bipennate, fan).
+    /// Write a synthetic muscle surface (cylinder, spindle, lbend, biceps, biceps-whole, ...).
     Phantom(commands::phantom::PhantomArgs),
     /// Check a surface: components, holes, orientation, self-intersections, volume, axes.
     Inspect(commands::inspect::InspectArgs),

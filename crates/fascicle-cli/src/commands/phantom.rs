@@ -25,7 +25,8 @@ Examples:
   fascicle phantom biceps -o biceps.obj
   fascicle phantom cylinder --holes 3 --noise 0.3 --seed 7 -o scan.stl")]
 pub struct PhantomArgs {
-    /// The shape: cylinder, spindle, lbend, biceps, bipennate or fan.
+    /// The shape: cylinder, spindle, lbend, biceps, biceps-whole (uncut, with tendons),
+    /// bipennate or fan.
     #[arg(value_name = "NAME")]
     pub name: String,
     /// Output surface file (.stl, .obj or .ply; groups are kept in OBJ and PLY).

@@ -2,6 +2,8 @@ use std::collections::BTreeMap;
 use std::fs;
 use std::path::Path;
 
+use glam::DVec3;
+
 use super::*;
 use crate::export::read_fascicles_vtp;
 use crate::field::vtu::read_field_vtu;
@@ -304,4 +306,105 @@ fn cylinder_potential_is_linear_and_its_fascicles_straight_at_the_default_size()
         // Measured 0.038 mm at most, on lines seeded within 0.1 mm of the faceted wall.
         assert!(drift < 0.06, "lateral drift {drift} from {start}");
     }
+}
+
+/// The volume of `{inside a closed outward surface} ∩ {z >= z0 when up, z <= z0 otherwise} ∩
+/// {sign * x >= 0}` (any sign when 0), by the divergence theorem with `F = (0, 0, z - z0)`, which
+/// vanishes on the plane z = z0 and is tangent to the plane x = 0: the surface's triangles are
+/// clipped to the region and `∫ (z - z0) n_z dA` summed.
+fn volume_beyond(triangles: &[[DVec3; 3]], z0: f64, up: bool, sign: f64) -> f64 {
+    let dz = if up { 1.0 } else { -1.0 };
+    let keep = |p: DVec3| [dz * (p.z - z0), sign * p.x];
+    let mut total = 0.0;
+    for t in triangles {
+        let mut poly: Vec<DVec3> = t.to_vec();
+        for axis in 0..2 {
+            if axis == 1 && sign == 0.0 {
+                continue;
+            }
+            let mut out = Vec::new();
+            for i in 0..poly.len() {
+                let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+                let (fa, fb) = (keep(a)[axis], keep(b)[axis]);
+                if fa >= 0.0 {
+                    out.push(a);
+                }
+                if (fa >= 0.0) != (fb >= 0.0) {
+                    out.push(a + (b - a) * (fa / (fa - fb)));
+                }
+            }
+            poly = out;
+            if poly.len() < 3 {
+                break;
+            }
+        }
+        for i in 1..poly.len().saturating_sub(1) {
+            let (a, b, c) = (poly[0], poly[i], poly[i + 1]);
+            let n_area = 0.5 * (b - a).cross(c - a);
+            total += ((a.z + b.z + c.z) / 3.0 - z0) * n_area.z;
+        }
+    }
+    total
+}
+
+#[test]
+fn the_whole_biceps_keeps_its_tendons_and_its_fascicles_reach_the_insertion() {
+    use crate::surface::phantom::biceps_whole::{DISTAL_TIP_Z, PROXIMAL_TIP_Z, TENDON_LENGTH};
+    let (surface, _) = input_of(
+        PhantomKind::BicepsWhole,
+        PhantomOptions::default().resolution,
+    );
+    let mut config = RunConfig::default();
+    config.trace.seeds = 400;
+    let (labelled, _) = label_surface_with(&surface, &[], &[], &config.attach).unwrap();
+    let (tets, report) = mesh(&labelled, &config.mesh_options(), &Silent).unwrap();
+    assert!(report.warnings.is_empty(), "{:?}", report.warnings);
+    assert_eq!(report.stuffing.as_ref().unwrap().dropped_components, 0);
+    assert!(report.tets <= 400_000, "{} tets", report.tets);
+    assert!(
+        report.min_dihedral_deg >= 10.0,
+        "{}",
+        report.min_dihedral_deg
+    );
+    assert!(report.faces.origin > 0 && report.faces.insertion > 0);
+    // The tet mesh's volume in each tendon's last 30 mm against the surface's.
+    let surface_triangles: Vec<[DVec3; 3]> =
+        (0..surface.len()).map(|t| surface.corners(t)).collect();
+    let mesh_triangles: Vec<[DVec3; 3]> = tets
+        .faces
+        .iter()
+        .map(|f| f.map(|n| tets.nodes[n as usize]))
+        .collect();
+    for (z0, up, sign, name) in [
+        (
+            PROXIMAL_TIP_Z - TENDON_LENGTH,
+            true,
+            -1.0,
+            "long head tendon",
+        ),
+        (
+            PROXIMAL_TIP_Z - TENDON_LENGTH,
+            true,
+            1.0,
+            "short head tendon",
+        ),
+        (DISTAL_TIP_Z + TENDON_LENGTH, false, 0.0, "distal tendon"),
+    ] {
+        let want = volume_beyond(&surface_triangles, z0, up, sign);
+        let got = volume_beyond(&mesh_triangles, z0, up, sign);
+        eprintln!("{name}: mesh {got:.1} mm³ vs surface {want:.1} mm³");
+        assert!(want > 100.0, "{name}: {want}");
+        assert!(
+            (got - want).abs() < 0.05 * want,
+            "{name}: mesh {got} vs surface {want}"
+        );
+    }
+    let (field, _) = solve(tets, &config.solve, &Silent).unwrap();
+    let (_, trace_report) = trace(&field, &config.trace_options(), &Silent).unwrap();
+    let reached = trace_report.terminations.reached_insertion;
+    assert!(
+        reached * 100 >= 99 * 400,
+        "{reached} of 400: {:?}",
+        trace_report.terminations
+    );
 }

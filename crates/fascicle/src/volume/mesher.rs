@@ -29,6 +29,11 @@ use crate::options::OptionName::{self, CellSize, CellsAcross, MinCellSize, Refin
 use crate::progress::Progress;
 use crate::surface::{Label, LabelledSurface};
 
+/// Cells a graded lattice puts across the thinnest part by default: at least two keep every
+/// part in the mesh; three would double the tets of a 1.5 mm tendon (the finest level halves
+/// past it) for a volume already within a few percent.
+pub const DEFAULT_CELLS_ACROSS: f64 = 2.5;
+
 /// Warn when more than this fraction of the surface is thinner than two finest cells (the
 /// last fraction of a millimetre of every tapering tip always is).
 pub const UNDER_RESOLVED_WARNING: f64 = 0.005;
@@ -88,7 +93,7 @@ impl Default for MeshOptions {
             cell_size: None,
             grading: Grading::On,
             min_cell_size: None,
-            cells_across: 3.0,
+            cells_across: DEFAULT_CELLS_ACROSS,
             resolution: None,
             target_tets: 200_000,
             refine: 0,

@@ -55,6 +55,9 @@ fn faces_of(names: &[String], group: &str) -> Vec<bool> {
 #[test]
 fn auto_finds_the_caps_of_every_phantom_after_random_rigid_motions() {
     for kind in PhantomKind::ALL {
+        if kind.info().attachments.is_empty() {
+            continue; // the whole biceps has tendon tips, not caps
+        }
         let mesh = clean(kind);
         for seed in 1..=4 {
             let (m, names) = moved(&mesh, 1000 * seed + kind as u64);

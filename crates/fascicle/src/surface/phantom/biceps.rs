@@ -23,9 +23,9 @@ use crate::surface::TriMesh;
 /// Length along z, mm.
 pub const LENGTH: f64 = 250.0;
 /// Blend radius of the smooth union, mm.
-const BLEND: f64 = 10.0;
+pub(super) const BLEND: f64 = 10.0;
 
-const BELLY: [RoundCone; 3] = [
+pub(super) const BELLY: [RoundCone; 3] = [
     RoundCone {
         a: DVec3::new(0.0, 0.0, -20.0),
         b: DVec3::new(0.0, 0.0, 50.0),
@@ -46,14 +46,14 @@ const BELLY: [RoundCone; 3] = [
     },
 ];
 
-const LONG_HEAD: RoundCone = RoundCone {
+pub(super) const LONG_HEAD: RoundCone = RoundCone {
     a: DVec3::new(-8.0, 1.0, 160.0),
     b: DVec3::new(-15.0, 3.0, 262.0),
     ra: 12.0,
     rb: 6.5,
 };
 
-const SHORT_HEAD: RoundCone = RoundCone {
+pub(super) const SHORT_HEAD: RoundCone = RoundCone {
     a: DVec3::new(9.0, -1.0, 160.0),
     b: DVec3::new(15.0, -4.0, 262.0),
     ra: 12.0,

@@ -70,7 +70,21 @@ pub struct ClippedSolid<'a> {
 /// cap triangles carry their planes' labels and lie exactly in them. The grid cells measure
 /// [`CELL_PER_EDGE`]` * h`.
 pub fn polygonise(solid: &ClippedSolid, h: f64) -> Result<TriMesh> {
-    let grid = Grid::new(solid.min, solid.max, CELL_PER_EDGE * h)?;
+    polygonise_graded(solid, h, &[])
+}
+
+/// [`polygonise`] on a grid that is finer inside the `fine` boxes (their `h` a target edge
+/// length too), for thin parts such as tendons.
+pub fn polygonise_graded(solid: &ClippedSolid, h: f64, fine: &[FineBox]) -> Result<TriMesh> {
+    let cells: Vec<FineBox> = fine
+        .iter()
+        .map(|b| FineBox {
+            h: CELL_PER_EDGE * b.h,
+            ..*b
+        })
+        .collect();
+    let grid = Grid::graded(solid.min, solid.max, CELL_PER_EDGE * h, &cells)?;
+    let h = cells.iter().map(|b| b.h / CELL_PER_EDGE).fold(h, f64::min);
     for cap in solid.caps {
         let face = if cap.outward > 0.0 {
             solid.max[cap.axis]
@@ -217,49 +231,81 @@ fn normal(positions: &[DVec3], t: &[u32; 3]) -> DVec3 {
     (b - a).cross(c - a)
 }
 
-/// The lattice: `n[k] + 1` planes per axis, the outer ones exactly on the box faces.
+/// The lattice: `n[k] + 1` planes per axis, the outer ones exactly on the box faces; evenly
+/// spaced, or closer together inside [`FineBox`]es.
 struct Grid {
     min: DVec3,
     max: DVec3,
     n: [usize; 3],
-    step: DVec3,
+    /// The plane coordinates per axis, increasing, from `min` to `max` exactly.
+    planes: [Vec<f64>; 3],
+    /// The coarsest spacing.
     h: f64,
 }
 
+/// A box inside which the grid spacing is at most `h` (the planes grade back to the coarse
+/// spacing outside, growing by [`GROWTH`] of the distance).
+#[derive(Debug, Clone, Copy)]
+pub struct FineBox {
+    pub min: DVec3,
+    pub max: DVec3,
+    pub h: f64,
+}
+
+/// How fast the spacing of a graded grid grows with the distance from a fine box.
+const GROWTH: f64 = 0.3;
+
 impl Grid {
-    fn new(min: DVec3, max: DVec3, h: f64) -> Result<Self> {
+    fn graded(min: DVec3, max: DVec3, h: f64, fine: &[FineBox]) -> Result<Self> {
         let size = max - min;
         if !h.is_finite() || h <= 0.0 || !size.is_finite() || size.min_element() <= 0.0 {
             return Err(Error::input("phantom: empty box or edge length"));
         }
-        let cells = [0, 1, 2].map(|k| (size[k] / h).ceil().max(2.0));
-        if cells.iter().product::<f64>() > (1u64 << 31) as f64 {
+        if fine.iter().any(|b| !(b.h.is_finite() && b.h > 0.0)) {
+            return Err(Error::input("phantom: a fine box without a spacing"));
+        }
+        let planes = [0, 1, 2].map(|k| {
+            if fine.is_empty() {
+                uniform_planes(min[k], max[k], h)
+            } else {
+                graded_planes(min[k], max[k], h, fine, k)
+            }
+        });
+        let cells: f64 = planes.iter().map(|p| (p.len() - 1) as f64).product();
+        if cells > (1u64 << 31) as f64 {
             return Err(Error::Limit(format!(
-                "phantom grid of {cells:?} cells is too large; lower the resolution"
+                "phantom grid of {cells} cells is too large; lower the resolution"
             )));
         }
-        let n = cells.map(|c| c as usize);
-        let step = DVec3::new(
-            size.x / n[0] as f64,
-            size.y / n[1] as f64,
-            size.z / n[2] as f64,
-        );
+        let n = [0, 1, 2].map(|k| planes[k].len() - 1);
         Ok(Grid {
             min,
             max,
             n,
-            step,
+            planes,
             h,
         })
     }
 
     /// Coordinate of lattice plane `i` on `axis`, exact at both ends.
     fn coordinate(&self, axis: usize, i: usize) -> f64 {
-        if i == self.n[axis] {
-            self.max[axis]
+        self.planes[axis][i]
+    }
+
+    /// The smallest spacing next to plane `i` on `axis`.
+    fn spacing_at(&self, axis: usize, i: usize) -> f64 {
+        let p = &self.planes[axis];
+        let before = if i > 0 {
+            p[i] - p[i - 1]
         } else {
-            self.min[axis] + i as f64 * self.step[axis]
-        }
+            f64::INFINITY
+        };
+        let after = if i + 1 < p.len() {
+            p[i + 1] - p[i]
+        } else {
+            f64::INFINITY
+        };
+        before.min(after)
     }
 
     fn point(&self, i: usize, j: usize, k: usize) -> DVec3 {
@@ -274,14 +320,18 @@ impl Grid {
         (i + (self.n[0] + 1) * (j + (self.n[1] + 1) * k)) as u64
     }
 
-    /// The snapped field values on lattice plane `k`, row-major in (j, i).
+    /// The snapped field values on lattice plane `k`, row-major in (j, i); each is pushed away
+    /// from zero by [`SNAP`] of the smallest spacing at its vertex.
     fn layer(&self, field: &dyn Field, k: usize) -> Vec<f64> {
-        let snap = SNAP * self.h;
         let nx = self.n[0] + 1;
+        let hz = self.spacing_at(2, k);
         (0..(self.n[1] + 1) * nx)
             .into_par_iter()
             .map(|ji| {
-                let f = field.value(self.point(ji % nx, ji / nx, k));
+                let (i, j) = (ji % nx, ji / nx);
+                let local = hz.min(self.spacing_at(0, i)).min(self.spacing_at(1, j));
+                let snap = SNAP * local;
+                let f = field.value(self.point(i, j, k));
                 if f.abs() >= snap {
                     f
                 } else if f < 0.0 {
@@ -291,6 +341,43 @@ impl Grid {
                 }
             })
             .collect()
+    }
+}
+
+/// `ceil(size / h)` (at least 2) even planes from `lo` to `hi`, the last exactly `hi`.
+fn uniform_planes(lo: f64, hi: f64, h: f64) -> Vec<f64> {
+    let n = ((hi - lo) / h).ceil().max(2.0) as usize;
+    let step = (hi - lo) / n as f64;
+    (0..=n)
+        .map(|i| if i == n { hi } else { lo + i as f64 * step })
+        .collect()
+}
+
+/// Planes from `lo` to `hi` on `axis` whose spacing is the coarse `h`, or less near the fine
+/// boxes: at `x` it is the smallest of `h` and `b.h + GROWTH * distance(x, b)` over the boxes
+/// `b` (their extent on this axis); the last gap is merged when it would be under half a step.
+fn graded_planes(lo: f64, hi: f64, h: f64, fine: &[FineBox], axis: usize) -> Vec<f64> {
+    let spacing = |x: f64| {
+        fine.iter()
+            .map(|b| {
+                let d = (b.min[axis] - x).max(x - b.max[axis]).max(0.0);
+                b.h + GROWTH * d
+            })
+            .fold(h, f64::min)
+    };
+    let mut planes = vec![lo];
+    let mut x = lo;
+    loop {
+        let step = spacing(x).min(spacing(x + 0.5 * spacing(x)));
+        if hi - x <= 1.5 * step {
+            if hi - x > step {
+                planes.push(0.5 * (x + hi));
+            }
+            planes.push(hi);
+            return planes;
+        }
+        x += step;
+        planes.push(x);
     }
 }
 

@@ -23,6 +23,7 @@
 //! from [`crate::random::SplitMix64`] seeded by [`PhantomOptions::seed`].
 
 pub mod biceps;
+pub mod biceps_whole;
 pub mod bipennate;
 pub mod cap;
 pub mod cylinder;
@@ -71,6 +72,8 @@ pub enum PhantomKind {
     Lbend,
     /// Two heads with separate proximal caps merging into one belly and one distal cap.
     Biceps,
+    /// The biceps uncut: flat tendons on the heads, a round one distally, no caps.
+    BicepsWhole,
     /// A leaf-shaped muscle with a central origin strip and two lateral insertions.
     Bipennate,
     /// A convergent (fan) muscle: a wide flat origin, a narrow insertion.
@@ -79,11 +82,12 @@ pub enum PhantomKind {
 
 impl PhantomKind {
     /// Every phantom, in CLI order.
-    pub const ALL: [PhantomKind; 6] = [
+    pub const ALL: [PhantomKind; 7] = [
         PhantomKind::Cylinder,
         PhantomKind::Spindle,
         PhantomKind::Lbend,
         PhantomKind::Biceps,
+        PhantomKind::BicepsWhole,
         PhantomKind::Bipennate,
         PhantomKind::Fan,
     ];
@@ -95,6 +99,7 @@ impl PhantomKind {
             PhantomKind::Spindle => "spindle",
             PhantomKind::Lbend => "lbend",
             PhantomKind::Biceps => "biceps",
+            PhantomKind::BicepsWhole => "biceps-whole",
             PhantomKind::Bipennate => "bipennate",
             PhantomKind::Fan => "fan",
         }
@@ -107,6 +112,7 @@ impl PhantomKind {
             PhantomKind::Spindle => spindle::info(),
             PhantomKind::Lbend => lbend::info(),
             PhantomKind::Biceps => biceps::info(),
+            PhantomKind::BicepsWhole => biceps_whole::info(),
             PhantomKind::Bipennate => bipennate::info(),
             PhantomKind::Fan => fan::info(),
         }
@@ -297,6 +303,7 @@ pub fn phantom(kind: PhantomKind, options: &PhantomOptions) -> Result<TriMesh> {
         PhantomKind::Spindle => spindle::build(h)?,
         PhantomKind::Lbend => lbend::build(h)?,
         PhantomKind::Biceps => biceps::build(h)?,
+        PhantomKind::BicepsWhole => biceps_whole::build(h)?,
         PhantomKind::Bipennate => bipennate::build(h)?,
         PhantomKind::Fan => fan::build(h)?,
     };
