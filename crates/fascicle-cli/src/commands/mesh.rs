@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use anyhow::Result;
 use clap::Args;
 use fascicle::surface::attach::label_surface;
-use fascicle::volume::{mesh, msh, vtu, Grading, MeshOptions, MesherKind};
+use fascicle::volume::{mesh, msh, vtu, Grading, MeshOptions, MeshReport, MesherKind};
 
 use super::{choice, AttachArgs, Context, SurfaceInput};
 
@@ -25,7 +25,7 @@ pub struct MeshSizeArgs {
     #[arg(long, value_name = "MM")]
     pub min_cell_size: Option<f64>,
     /// With grading: cells across the thinnest part of the muscle (down to --min-cell-size).
-    #[arg(long, value_name = "N", default_value_t = 3.0)]
+    #[arg(long, value_name = "N", default_value_t = fascicle::volume::mesher::DEFAULT_CELLS_ACROSS)]
     pub cells_across: f64,
     /// Lattice cells along the longest extent (default: about 200,000 tets).
     #[arg(long, value_name = "N", conflicts_with = "cell_size")]
@@ -123,7 +123,8 @@ pub fn run(args: MeshArgs, ctx: &Context) -> Result<()> {
             "{}: {} nodes, {} tets (cell {:.3})\n\
              dihedral angles {:.1}-{:.1} deg\n\
              volume {:.1} (surface encloses {:.1}; {:+.2}%)\n\
-             boundary faces: {} origin, {} insertion, {} free; farthest boundary node {:.3} from the surface\n",
+             boundary faces: {} origin, {} insertion, {} free; farthest boundary node {:.3} from the surface\n\
+             {}",
             args.output.display(),
             report.nodes,
             report.tets,
@@ -137,6 +138,28 @@ pub fn run(args: MeshArgs, ctx: &Context) -> Result<()> {
             report.faces.insertion,
             report.faces.free,
             report.max_boundary_distance,
+            grading_text(&report, "graded cells"),
         )
     })
+}
+
+/// One line on the graded lattice (cells per size, the thinnest part), or nothing.
+pub fn grading_text(report: &MeshReport, lead: &str) -> String {
+    let Some(g) = &report.grading else {
+        return String::new();
+    };
+    let sizes: Vec<String> = g
+        .leaves_per_size
+        .iter()
+        .filter(|(_, n)| *n > 0)
+        .map(|(size, n)| format!("{n} of {size:.3}"))
+        .collect();
+    format!(
+        "{lead} {}; thinnest part {:.3} across at ({:.1}, {:.1}, {:.1})\n",
+        sizes.join(", "),
+        g.thinnest,
+        g.thinnest_at[0],
+        g.thinnest_at[1],
+        g.thinnest_at[2]
+    )
 }

@@ -217,6 +217,7 @@ fn summary_text(r: &RunReport, target: &std::path::Path, verbose: bool) -> Strin
          surface   {} triangles, {} holes filled, {}watertight, volume {:.1}\n\
          attach    origin {} faces ({:.1} mm²), insertion {} faces ({:.1} mm²)\n\
          mesh      {} nodes, {} tets, dihedral {:.1}-{:.1} deg, volume {:+.2}% vs surface\n\
+         {}\
          solve     {} in {} iterations, residual {:.1e}\n\
          fascicles\n{}",
         r.input.source,
@@ -234,6 +235,7 @@ fn summary_text(r: &RunReport, target: &std::path::Path, verbose: bool) -> Strin
         m.min_dihedral_deg,
         m.max_dihedral_deg,
         100.0 * (m.volume - m.surface_volume) / m.surface_volume.abs().max(f64::MIN_POSITIVE),
+        super::mesh::grading_text(m, "          cells"),
         r.solve.solver,
         r.solve.iterations,
         r.solve.residual,
