@@ -321,16 +321,28 @@ impl Grid {
     }
 
     /// The snapped field values on lattice plane `k`, row-major in (j, i); each is pushed away
-    /// from zero by [`SNAP`] of the smallest spacing at its vertex.
+    /// from zero by [`SNAP`] of the coarse cell, or where the grid is finer, of the smallest
+    /// spacing at its vertex.
     fn layer(&self, field: &dyn Field, k: usize) -> Vec<f64> {
         let nx = self.n[0] + 1;
         let hz = self.spacing_at(2, k);
+        let coarse = (0..3)
+            .map(|a| {
+                let p = &self.planes[a];
+                p.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max)
+            })
+            .fold(f64::INFINITY, f64::min);
         (0..(self.n[1] + 1) * nx)
             .into_par_iter()
             .map(|ji| {
                 let (i, j) = (ji % nx, ji / nx);
                 let local = hz.min(self.spacing_at(0, i)).min(self.spacing_at(1, j));
-                let snap = SNAP * local;
+                let snap = SNAP
+                    * if local >= 0.999 * coarse {
+                        self.h
+                    } else {
+                        local
+                    };
                 let f = field.value(self.point(i, j, k));
                 if f.abs() >= snap {
                     f
