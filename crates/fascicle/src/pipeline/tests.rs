@@ -408,3 +408,50 @@ fn the_whole_biceps_keeps_its_tendons_and_its_fascicles_reach_the_insertion() {
         trace_report.terminations
     );
 }
+
+#[test]
+fn biceps_metrics_converge_with_the_cell_size() {
+    // Twice the default cell (about 31k tets) against the default (about 211k): the mean
+    // pennations (to the line of action and to each attachment) within 1 degree and the mean
+    // length within 0.5%. (The default against half its cell, 1.65M tets, measured closer still:
+    // 0.6 degrees and 0.01%.)
+    let (surface, _) = input_of(PhantomKind::Biceps, PhantomOptions::default().resolution);
+    let config = RunConfig::default();
+    let (labelled, _) = label_surface_with(&surface, &[], &[], &config.attach).unwrap();
+    let metrics_at = |cell_size: Option<f64>| {
+        let mut options = config.mesh_options();
+        options.cell_size = cell_size;
+        let (tets, report) = mesh(&labelled, &options, &Silent).unwrap();
+        let (field, _) = solve(tets, &config.solve, &Silent).unwrap();
+        let mut trace_options = config.trace_options();
+        trace_options.seeds = 300;
+        let (lines, _) = trace(&field, &trace_options, &Silent).unwrap();
+        let m = crate::trace::metrics::fascicle_metrics(&lines, &field, &config.metrics).unwrap();
+        (report.cell_size, m)
+    };
+    let (h, fine) = metrics_at(None);
+    let (_, coarse) = metrics_at(Some(2.0 * h));
+    let mean = |s: Option<crate::trace::metrics::Summary>| s.unwrap().mean;
+    let pairs = [
+        (
+            "line of action",
+            mean(coarse.pennation_deg),
+            mean(fine.pennation_deg),
+        ),
+        (
+            "insertion",
+            mean(coarse.attachment_pennation_deg.insertion),
+            mean(fine.attachment_pennation_deg.insertion),
+        ),
+        (
+            "origin",
+            mean(coarse.attachment_pennation_deg.origin),
+            mean(fine.attachment_pennation_deg.origin),
+        ),
+    ];
+    for (name, a, b) in pairs {
+        assert!((a - b).abs() < 1.0, "pennation to the {name}: {a} vs {b}");
+    }
+    let (a, b) = (mean(coarse.length_mm), mean(fine.length_mm));
+    assert!((a - b).abs() < 0.005 * b, "length {a} vs {b}");
+}
