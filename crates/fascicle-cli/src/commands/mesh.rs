@@ -138,7 +138,7 @@ pub fn run(args: MeshArgs, ctx: &Context) -> Result<()> {
             report.faces.insertion,
             report.faces.free,
             report.max_boundary_distance,
-            grading_text(&report, "graded cells"),
+            grading_text(&report, "graded:"),
         )
     })
 }
@@ -149,10 +149,10 @@ pub fn grading_text(report: &MeshReport, lead: &str) -> String {
         return String::new();
     };
     let sizes: Vec<String> = g
-        .leaves_per_size
+        .tets_per_size
         .iter()
         .filter(|(_, n)| *n > 0)
-        .map(|(size, n)| format!("{n} of {size:.3}"))
+        .map(|(size, n)| format!("{n} tets of cell {size:.3}"))
         .collect();
     format!(
         "{lead} {}; thinnest part {:.3} across at ({:.1}, {:.1}, {:.1})\n",

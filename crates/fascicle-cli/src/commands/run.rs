@@ -235,7 +235,7 @@ fn summary_text(r: &RunReport, target: &std::path::Path, verbose: bool) -> Strin
         m.min_dihedral_deg,
         m.max_dihedral_deg,
         100.0 * (m.volume - m.surface_volume) / m.surface_volume.abs().max(f64::MIN_POSITIVE),
-        super::mesh::grading_text(m, "          cells"),
+        super::mesh::grading_text(m, "          graded:"),
         r.solve.solver,
         r.solve.iterations,
         r.solve.residual,

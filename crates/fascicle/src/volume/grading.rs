@@ -35,6 +35,10 @@ pub struct GradingReport {
     pub finest_cell_used: f64,
     /// Octree leaves per cell size, coarsest first: `[size, leaves]`.
     pub leaves_per_size: Vec<(f64, usize)>,
+    /// Tets of the final mesh per cell size, coarsest first: `[size, tets]`, each tet counted
+    /// at the size its longest edge is nearest to (on a log scale; the longest edge of a
+    /// lattice tet of a cell of size `s` is `s` or `√3/2 s`).
+    pub tets_per_size: Vec<(f64, usize)>,
     /// Cells across the thinnest part that the size field asks for.
     pub cells_across: f64,
     /// The thinnest local thickness found on the surface (a low percentile, so that one
@@ -235,6 +239,7 @@ pub fn grading_report(
             .enumerate()
             .map(|(l, &n)| (octree.size(l as u32), n))
             .collect(),
+        tets_per_size: Vec::new(),
         cells_across,
         thinnest: thinnest.map_or(f64::INFINITY, |t| thickness[t]),
         thinnest_at: thinnest.map_or([0.0; 3], |t| {
@@ -246,9 +251,55 @@ pub fn grading_report(
     }
 }
 
+/// Counts `tets` per cell size of `sizes` (coarsest first), by the size nearest (log scale) to
+/// `1.07` times each tet's longest edge (between the two lattice edge lengths `s` and `√3/2 s`).
+pub fn tets_per_size(nodes: &[DVec3], tets: &[[u32; 4]], sizes: &[f64]) -> Vec<(f64, usize)> {
+    let mut counts = vec![0usize; sizes.len()];
+    if sizes.is_empty() {
+        return Vec::new();
+    }
+    for t in tets {
+        let p = t.map(|n| nodes[n as usize]);
+        let mut longest: f64 = 0.0;
+        for i in 0..4 {
+            for j in i + 1..4 {
+                longest = longest.max(p[i].distance(p[j]));
+            }
+        }
+        let size = 1.07 * longest;
+        let nearest = (0..sizes.len())
+            .min_by(|&a, &b| {
+                let da = (size / sizes[a]).ln().abs();
+                let db = (size / sizes[b]).ln().abs();
+                da.total_cmp(&db)
+            })
+            .unwrap_or(0);
+        counts[nearest] += 1;
+    }
+    sizes.iter().copied().zip(counts).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tets_are_counted_at_the_cell_size_of_their_longest_edge() {
+        // A BCC tet of a cell of size 2: an axis edge (2) and diagonals (√3); one of size 1.
+        let nodes = [
+            DVec3::ZERO,
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::new(1.0, 1.0, 1.0),
+            DVec3::new(1.0, 1.0, -1.0),
+        ];
+        let small: Vec<DVec3> = nodes.iter().map(|p| *p * 0.5).collect();
+        let all: Vec<DVec3> = nodes.iter().chain(&small).copied().collect();
+        let tets = [[0, 1, 2, 3], [4, 5, 6, 7], [4, 5, 6, 7]];
+        assert_eq!(
+            tets_per_size(&all, &tets, &[4.0, 2.0, 1.0]),
+            vec![(4.0, 0), (2.0, 1), (1.0, 2)]
+        );
+    }
     use crate::test_shapes::{capped_cylinder, icosphere};
 
     #[test]

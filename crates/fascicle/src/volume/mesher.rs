@@ -272,6 +272,10 @@ pub fn mesh(
         }
     };
     timings.insert("tets".to_string(), clock.elapsed().as_secs_f64());
+    if let Some(g) = &mut grading {
+        let sizes: Vec<f64> = g.leaves_per_size.iter().map(|(s, _)| *s).collect();
+        g.tets_per_size = super::grading::tets_per_size(&nodes, &tets, &sizes);
+    }
     if tets.is_empty() {
         return Err(Error::input(format!(
             "the surface encloses no volume at cell size {h:.4}: it may be open (fill its \
