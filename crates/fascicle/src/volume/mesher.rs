@@ -1,9 +1,10 @@
 //! The meshing stage: a labelled surface to a labelled tet mesh, with its quality report.
 //!
 //! [`mesh`] chooses the cell size (explicit, from a resolution, or from a target tet count),
-//! refuses absurd sizes before allocating, runs isosurface stuffing (or Gmsh, when asked),
-//! labels the boundary faces from the input labels, optionally refines, and measures the
-//! result: node and tet counts, dihedral range, volume against the surface's enclosed volume,
+//! refuses absurd sizes before allocating, runs isosurface stuffing (or Gmsh, when asked) on a
+//! lattice graded by the muscle's thickness ([`super::grading`], [`super::graded_lattice`]) or
+//! on the uniform one, makes the boundary conform to the attachment borders and labels its
+//! faces ([`super::conform`]), optionally refines, and measures the result: node and tet counts, dihedral range, volume against the surface's enclosed volume,
 //! and the largest distance of a boundary node from the input surface.
 
 use std::collections::BTreeMap;
