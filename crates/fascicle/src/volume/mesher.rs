@@ -4,7 +4,8 @@
 //! refuses absurd sizes before allocating, runs isosurface stuffing (or Gmsh, when asked) on a
 //! lattice graded by the muscle's thickness ([`super::grading`], [`super::graded_lattice`]) or
 //! on the uniform one, makes the boundary conform to the attachment borders and labels its
-//! faces ([`super::conform`]), optionally refines, and measures the result: node and tet counts, dihedral range, volume against the surface's enclosed volume,
+//! faces ([`super::conform`]), optionally refines, and measures the result: node and tet
+//! counts, dihedral range, volume against the surface's enclosed volume,
 //! and the largest distance of a boundary node from the input surface.
 
 use std::collections::BTreeMap;
@@ -233,8 +234,8 @@ pub fn mesh(
         let holes = open_loop_boxes(index.mesh).len();
         if holes > 0 {
             warnings.push(format!(
-                "the surface is not closed ({holes} open edge loops): meshed with a uniform lattice, as its \
-                 thickness cannot be measured; repair it first for a graded one"
+                "the surface is not closed ({holes} open edge loops): meshed with a uniform \
+                 lattice, as its thickness cannot be measured; repair it first for a graded one"
             ));
             grading_mode = Grading::Off;
         }
