@@ -18,6 +18,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::incidence::NodeTets;
 use super::quality::dihedral_cosines;
 use super::tet_signed_volume;
 use crate::geom::SurfaceIndex;
@@ -152,7 +153,7 @@ pub fn smooth_poor_tets(
     if bad.is_empty() {
         return report;
     }
-    let star = VertexStar::new(tets, nodes.len());
+    let star = NodeTets::new(nodes.len(), tets);
     let mut moved = vec![false; nodes.len()];
     // Vertices whose search failed and whose tets have not changed since.
     let mut stuck = vec![false; nodes.len()];
@@ -175,11 +176,12 @@ pub fn smooth_poor_tets(
                 (Freedom::OnSurface, Some(surface)) => surface.project(v, p),
                 _ => Some(p),
             };
-            if let Some(p) = best_position(nodes, tets, star.of(v), v, threshold, &project) {
+            if let Some(p) = best_position(nodes, tets, star.of(v as usize), v, threshold, &project)
+            {
                 nodes[v as usize] = p;
                 moved[v as usize] = true;
                 any = true;
-                for &t in star.of(v) {
+                for &t in star.of(v as usize) {
                     if quality_of(nodes, &tets[t as usize]) < threshold {
                         bad.insert(t);
                     } else {
@@ -221,39 +223,6 @@ impl Score {
         } else {
             self.sum > other.sum + MIN_GAIN
         }
-    }
-}
-
-/// The tets around each vertex, in compressed rows.
-pub(super) struct VertexStar {
-    tets: Vec<u32>,
-    start: Vec<usize>,
-}
-
-impl VertexStar {
-    pub(super) fn new(tets: &[[u32; 4]], nv: usize) -> Self {
-        let mut start = vec![0usize; nv + 1];
-        for t in tets {
-            for &n in t {
-                start[n as usize + 1] += 1;
-            }
-        }
-        for i in 0..nv {
-            start[i + 1] += start[i];
-        }
-        let mut fill = start.clone();
-        let mut out = vec![0u32; start[nv]];
-        for (i, t) in tets.iter().enumerate() {
-            for &n in t {
-                out[fill[n as usize]] = i as u32;
-                fill[n as usize] += 1;
-            }
-        }
-        VertexStar { tets: out, start }
-    }
-
-    pub(super) fn of(&self, v: u32) -> &[u32] {
-        &self.tets[self.start[v as usize]..self.start[v as usize + 1]]
     }
 }
 

@@ -7,6 +7,7 @@ pub mod gmsh_external;
 pub mod graded_lattice;
 pub mod grading;
 pub mod improve;
+pub mod incidence;
 pub mod lattice;
 pub mod mesher;
 pub mod msh;

@@ -1,8 +1,8 @@
 //! Node-to-tet incidence: for every node, the tets that contain it, in ascending tet order.
 //!
-//! Built by a counting sort over the tet corners: O(n) time and memory, deterministic. The
-//! assembly (each matrix row sums its tets in this order) and the gradient recovery (patches)
-//! use it.
+//! Built by a counting sort over the tet corners: O(n) time and memory, deterministic. Mesh
+//! smoothing (the star of a vertex), the field's assembly (each matrix row sums its tets in
+//! this order) and its gradient recovery (patches) use it.
 
 /// For node `v`, `tets[offsets[v]..offsets[v + 1]]` are the tets containing `v`, ascending.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
