@@ -1,7 +1,8 @@
-//! File plumbing shared by every stage: atomic writes, staged output folders and the VTK XML
-//! formats.
+//! File plumbing shared by every stage: atomic writes, staged output folders, the VTK XML
+//! formats and the parsing of Gmsh MSH files.
 
 pub mod atomic;
+pub(crate) mod msh;
 pub mod outdir;
 pub mod vtk_xml;
 

@@ -1,13 +1,14 @@
-//! Surface mesh files: reading STL, OBJ, PLY, VTK legacy (and VTP) into a [`TriMesh`], and
-//! writing STL, OBJ and PLY.
+//! Surface mesh files: reading STL, OBJ, PLY, VTK legacy, VTP and Gmsh MSH triangle surfaces
+//! into a [`TriMesh`], and writing STL, OBJ and PLY.
 //!
 //! [`read_surface`] recognises the format by content first (an STL's size relation or `solid`
-//! text, the `ply` magic, `# vtk`, `<VTKFile`, OBJ statements) and by extension second, so a
+//! text, the `ply` magic, `# vtk`, `<VTKFile`, `$MeshFormat`, OBJ statements) and by extension second, so a
 //! mislabelled file still reads and a renamed picture is refused with a clear message. Every
 //! reader keeps the file's units and face groups, welds soups exactly (STL), checks every
 //! index and coordinate, caps its allocations by what the file can hold, and reports problems
 //! as [`Error::Format`] naming the file, the line or byte, and what was expected.
 
+pub mod msh;
 pub mod obj;
 pub mod ply;
 mod polygon;
@@ -37,16 +38,19 @@ pub enum SurfaceFormat {
     VtkLegacy,
     /// VTK XML PolyData `.vtp` (OpenSim geometry).
     Vtp,
+    /// Gmsh MSH 2.2 or 4.1 of triangles (physical surfaces become face groups).
+    Msh,
 }
 
 impl SurfaceFormat {
     /// Every format, in the order messages list them.
-    pub const ALL: [SurfaceFormat; 5] = [
+    pub const ALL: [SurfaceFormat; 6] = [
         SurfaceFormat::Stl,
         SurfaceFormat::Obj,
         SurfaceFormat::Ply,
         SurfaceFormat::VtkLegacy,
         SurfaceFormat::Vtp,
+        SurfaceFormat::Msh,
     ];
 
     /// A short human name ("STL", "OBJ", ...).
@@ -57,6 +61,7 @@ impl SurfaceFormat {
             SurfaceFormat::Ply => "PLY",
             SurfaceFormat::VtkLegacy => "VTK legacy",
             SurfaceFormat::Vtp => "VTP",
+            SurfaceFormat::Msh => "Gmsh MSH",
         }
     }
 
@@ -68,6 +73,7 @@ impl SurfaceFormat {
             SurfaceFormat::Ply => "ply",
             SurfaceFormat::VtkLegacy => "vtk",
             SurfaceFormat::Vtp => "vtp",
+            SurfaceFormat::Msh => "msh",
         }
     }
 
@@ -125,6 +131,9 @@ fn detect_by_content(bytes: &[u8]) -> Option<SurfaceFormat> {
     if text.starts_with(b"<") && contains(head, b"<VTKFile") {
         return Some(SurfaceFormat::Vtp);
     }
+    if text.starts_with(b"$MeshFormat") {
+        return Some(SurfaceFormat::Msh);
+    }
     if stl::looks_like_ascii_stl(bytes) || stl::has_binary_stl_size(bytes) {
         return Some(SurfaceFormat::Stl);
     }
@@ -150,7 +159,7 @@ fn read_any(bytes: &[u8], path: &Path) -> Result<TriMesh> {
     if bytes.is_empty() {
         return Err(Error::format(
             None,
-            "the file is empty (0 bytes); expected a surface mesh (STL, OBJ, PLY, VTK or VTP)",
+            "the file is empty (0 bytes); expected a surface mesh (STL, OBJ, PLY, VTK, VTP or MSH)",
         ));
     }
     let format = detect_format(bytes, path)?;
@@ -160,6 +169,7 @@ fn read_any(bytes: &[u8], path: &Path) -> Result<TriMesh> {
         SurfaceFormat::Ply => ply::read_ply(bytes)?,
         SurfaceFormat::VtkLegacy => vtk_legacy::read_vtk_legacy(bytes)?,
         SurfaceFormat::Vtp => vtp::read_vtp(bytes)?,
+        SurfaceFormat::Msh => msh::read_msh_surface(bytes)?,
     };
     if mesh.is_empty() {
         return Err(Error::format(
@@ -274,10 +284,6 @@ pub(crate) fn describe_foreign(bytes: &[u8]) -> Option<&'static str> {
         (b"\x7fELF", "an executable"),
         (b"BZh", "a bzip2-compressed file (decompress it first)"),
         (b"\xfd7zXZ\0", "an xz-compressed file (decompress it first)"),
-        (
-            b"$MeshFormat",
-            "a Gmsh MSH mesh (a volume mesh, not a surface)",
-        ),
     ];
     if let Some((_, kind)) = MAGIC.iter().find(|(m, _)| bytes.starts_with(m)) {
         return Some(kind);

@@ -16,7 +16,8 @@
 //! are capped by the file's length before anything is allocated.
 //!
 //! One file per concept: `write.rs` (MSH 4.1), `read.rs` (2.2 and 4.1 into a tet mesh) and
-//! `relabel.rs` (attachment labels from physical group names or specs).
+//! `relabel.rs` (attachment labels from physical group names or specs). The parsing itself is
+//! [`crate::io::msh`], shared with the surface reader (a file of triangles only is a surface).
 
 mod read;
 mod relabel;
@@ -26,10 +27,7 @@ pub use read::{read_msh, read_msh_file, MshReadReport};
 pub use relabel::{label_of_group, relabel};
 pub use write::{write_msh, write_msh_file};
 
-/// Gmsh element type of a 3-node triangle.
-pub const MSH_TRIANGLE: i32 = 2;
-/// Gmsh element type of a 4-node tetrahedron.
-pub const MSH_TETRA: i32 = 4;
+pub use crate::io::msh::{MSH_TETRA, MSH_TRIANGLE};
 
 #[cfg(test)]
 mod tests;
