@@ -7,7 +7,7 @@ use anyhow::Result;
 use clap::Args;
 use fascicle::surface::cut::{cut_group, CutReport, HalfSpace};
 use fascicle::surface::inspect::inspect;
-use fascicle::surface::io::write_surface;
+use fascicle::surface::io::{read_surface, write_surface};
 use fascicle::surface::prepare_surface;
 use fascicle::surface::repair::{ComponentPolicy, RepairOptions, RepairReport};
 use serde::Serialize;
@@ -150,6 +150,9 @@ pub fn run(args: RepairCmdArgs, ctx: &Context) -> Result<()> {
     ctx.finish_progress();
     ctx.warn(&repair.warnings);
     write_surface(&args.output, &repaired)?;
+    if let Some(problem) = read_back_problem(&args.output, &result, ctx)? {
+        ctx.warn(&[problem]);
+    }
     let report = RepairSummary {
         cuts: args
             .repair
@@ -190,6 +193,37 @@ pub fn run(args: RepairCmdArgs, ctx: &Context) -> Result<()> {
         ));
         text
     })
+}
+
+/// Reads the written surface back and says what it lost, if anything: a format keeps less
+/// than the mesh (STL only positions, so vertex copies that separate two sheets at one point
+/// merge again), and a repair is only as good as the file a user opens.
+fn read_back_problem(
+    path: &std::path::Path,
+    written: &SurfaceTotals,
+    ctx: &Context,
+) -> Result<Option<String>> {
+    if !written.watertight {
+        return Ok(None);
+    }
+    let back = read_surface(path)?;
+    let r = inspect(&back, &ctx.progress)?;
+    ctx.finish_progress();
+    if r.watertight && r.duplicate_triangles == 0 && r.triangles == written.triangles {
+        return Ok(None);
+    }
+    Ok(Some(format!(
+        "{} read back is not what was written: {} triangles (written {}), {} non-manifold \
+         edges, {} non-manifold vertices, {} duplicate triangles, {} boundary edges; write OBJ \
+         or PLY, which keep the vertices as they are",
+        path.display(),
+        r.triangles,
+        written.triangles,
+        r.non_manifold_edges,
+        r.non_manifold_vertices,
+        r.duplicate_triangles,
+        r.boundary_edges
+    )))
 }
 
 /// One line per change the report lists (nothing for steps that changed nothing).

@@ -11,6 +11,10 @@
 //! Taubin, Lazarus & Horn 2001, "Cutting and stitching") and every fan after the first gets
 //! its own copy of the vertex. That also splits a vertex where two sheets touch at a point.
 //! Triangles left unpaired at an edge get a rim there. O(n log n).
+//!
+//! A copy is then moved a hair (some 1e-5 of its coordinates) into its own fan ([`separate_copies`]): formats that keep only
+//! positions (STL) would otherwise weld the copies back together when the file is read, and the
+//! written surface would be pinched again.
 
 use super::interior::{radial_order, SolidSides};
 use crate::surface::topology::{pinched_vertices, EdgeMap, HalfEdge};
@@ -58,7 +62,9 @@ pub fn make_manifold(mesh: &mut TriMesh, solid: Option<&SolidSides>) -> Manifold
             uf.union(corner_at(&a, hi), corner_at(&b, hi));
         }
     }
+    let first_copy = mesh.vertices.len();
     report.vertices_added = split_fans(mesh, &mut uf);
+    separate_copies(mesh, first_copy);
     report.non_manifold_edges_left = EdgeMap::new(&mesh.triangles).counts().non_manifold;
     report
 }
@@ -150,6 +156,51 @@ fn split_fans(mesh: &mut TriMesh, uf: &mut UnionFind) -> usize {
     added
 }
 
+/// How far a vertex copy moves, in units of single precision's epsilon at the largest
+/// coordinate of the vertex: enough that STL's float coordinates tell it from its original.
+const SEPARATION_ULPS: f64 = 64.0;
+
+/// Moves every vertex from `first_copy` on toward the mean of its neighbours in its own fan, by
+/// [`SEPARATION_ULPS`] single-precision steps of its largest coordinate (never more than a
+/// tenth of the way), so that single-precision coordinates (STL) still tell it from the vertex
+/// it was copied from. The original vertex stays, so surfaces that only touched keep their
+/// shape and volume to within that hair (some 1e-5 of the coordinates).
+pub fn separate_copies(mesh: &mut TriMesh, first_copy: usize) {
+    let n = mesh.vertices.len();
+    if first_copy >= n {
+        return;
+    }
+    let mut sum = vec![glam::DVec3::ZERO; n - first_copy];
+    let mut count = vec![0u32; n - first_copy];
+    for t in &mesh.triangles {
+        for c in 0..3 {
+            let v = t[c] as usize;
+            if v >= first_copy {
+                let others =
+                    mesh.vertices[t[(c + 1) % 3] as usize] + mesh.vertices[t[(c + 2) % 3] as usize];
+                sum[v - first_copy] += others;
+                count[v - first_copy] += 2;
+            }
+        }
+    }
+    for (i, (s, &k)) in sum.iter().zip(&count).enumerate() {
+        if k == 0 {
+            continue;
+        }
+        let p = mesh.vertices[first_copy + i];
+        let toward = *s / f64::from(k) - p;
+        let distance = toward.length();
+        if distance <= 0.0 || !distance.is_finite() {
+            continue;
+        }
+        let step = (SEPARATION_ULPS
+            * f64::from(f32::EPSILON)
+            * p.abs().max_element().max(f64::MIN_POSITIVE))
+        .min(0.1 * distance);
+        mesh.vertices[first_copy + i] = p + toward * (step / distance);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -215,6 +266,10 @@ mod tests {
         let e = EdgeMap::new(&m.triangles);
         assert!(pinched_vertices(&m.triangles, &e, m.vertices.len()).is_empty());
         assert_eq!(m.vertices.len(), 8);
-        assert_eq!(m.vertices[7], m.vertices[0]);
+        // The copy moved a hair into its own fan: distinct in single precision, yet close.
+        let d = m.vertices[7] - m.vertices[0];
+        assert!(d.length() > 0.0 && d.length() < 0.05, "{d}");
+        let f32s = |p: DVec3| p.to_array().map(|x| x as f32);
+        assert_ne!(f32s(m.vertices[7]), f32s(m.vertices[0]));
     }
 }

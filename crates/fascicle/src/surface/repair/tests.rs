@@ -99,7 +99,9 @@ fn voxel_export_of_the_biceps_repairs_to_the_voxel_volume() {
     );
     let report = inspect(&m, &Silent).unwrap();
     assert!(report.watertight && report.outward, "{report:#?}");
-    assert!((m.signed_volume() - volume).abs() <= 1e-9 * volume);
+    // Exact but for the hair by which the copies of pinched corners moved apart.
+    let error = (m.signed_volume() - volume).abs() / volume;
+    assert!(error <= 1e-6, "{error:e}");
     assert!(r.interior_faces_removed > 0 && r.holes_filled == 0);
 }
 
@@ -124,12 +126,26 @@ fn voxels_touching_along_an_edge_and_at_a_corner_come_apart_as_closed_cubes() {
     let i = inspect(&m, &Silent).unwrap();
     assert_eq!(i.components, 3);
     assert!(i.watertight && i.outward, "{i:#?}");
-    assert!((m.signed_volume() - 3.0).abs() < 1e-12);
+    // The split copies moved a hair into their own cube (so that STL keeps them apart): the
+    // volume is 3 to within that.
+    assert!(
+        (m.signed_volume() - 3.0).abs() < 1e-4,
+        "{}",
+        m.signed_volume()
+    );
     assert_eq!(r.non_manifold_edges, 1);
     assert_eq!(r.non_manifold_edges_resolved, 1);
     // The edge's two vertices and the corner are each split once.
     assert_eq!(r.vertices_split, 3);
     assert_eq!(r.pinched_vertices_split, 1);
+    // STL keeps only positions: the copies stay apart when the file is read back.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("cubes.stl");
+    crate::surface::io::write_surface(&path, &m).unwrap();
+    let back = inspect(&crate::surface::io::read_surface(&path).unwrap(), &Silent).unwrap();
+    assert!(back.watertight, "{back:#?}");
+    assert_eq!(back.duplicate_triangles, 0);
+    assert_eq!(back.triangles, m.triangles.len());
     // Keeping the largest keeps one cube and names the two others.
     let (one, r1) = run(&faces, &RepairOptions::default());
     assert!((one.signed_volume() - 1.0).abs() < 1e-12);
