@@ -23,7 +23,8 @@
 //!   are in the mesh: a curved line along a concave wall) is accepted as it is;
 //! - a step that does leave through the free surface at a shallow angle (the field is tangent
 //!   to the free surface, so these are discretisation effects) *slides*: the rest of the step
-//!   is projected onto the exit face, at most the face's size, and the line continues just
+//!   is projected onto the exit face, at most the face's size (turning onto the next free
+//!   face where it crosses a convex edge of the faceted wall), and the line continues just
 //!   inside with a step no longer than the slide; a steep exit, or one through the other
 //!   attachment, ends the line as [`Termination::LeftVolume`] at the exit point.
 //!
@@ -548,8 +549,10 @@ impl<'a> Integrator<'a> {
 
     /// After a step's curve left through the free surface at `exit` (on a face of
     /// `exit_tet` with outward normal `n` and size `reach`), heading for `end`: the rest of
-    /// the step projected onto the face (at most `reach` long), or else the exit point itself,
-    /// nudged inside, whichever the mesh contains first.
+    /// the step projected onto the face (at most `reach` long), nudged inside. Where that
+    /// projection leaves the mesh across a convex edge of the free surface, it turns there
+    /// onto the next free face ([`Self::turn_at_edge`]), so a line along a faceted wall keeps
+    /// moving; only when neither stays in the mesh is it the exit point itself.
     fn slide(
         &self,
         exit: DVec3,
@@ -565,7 +568,50 @@ impl<'a> Integrator<'a> {
         if len > reach {
             tangential *= reach / len;
         }
-        [exit + tangential - nudge, exit - nudge]
+        let along = exit + tangential - nudge;
+        match self.locator.walk_segment(exit_tet, exit, along) {
+            SegmentEnd::Inside { tet } => return Some((along, tet)),
+            SegmentEnd::Crossed {
+                tet, local_face, t, ..
+            } => {
+                if let Some(turned) =
+                    self.turn_at_edge(exit, exit_tet, tangential, n, tet, local_face, t)
+                {
+                    return Some(turned);
+                }
+            }
+        }
+        let back = exit - nudge;
+        match self.locator.walk_segment(exit_tet, exit, back) {
+            SegmentEnd::Inside { tet } => Some((back, tet)),
+            SegmentEnd::Crossed { .. } => None,
+        }
+    }
+
+    /// A slide from `exit` along `tangential` (in the plane of a face with normal `n`) that
+    /// crossed free face `local_face` of `tet` at parameter `t`: the rest projected onto that
+    /// face from the crossing, nudged inside both faces, or the crossing point itself.
+    #[allow(clippy::too_many_arguments)]
+    fn turn_at_edge(
+        &self,
+        exit: DVec3,
+        exit_tet: u32,
+        tangential: DVec3,
+        n: DVec3,
+        tet: u32,
+        local_face: u8,
+        t: f64,
+    ) -> Option<(DVec3, u32)> {
+        let local_face = usize::from(local_face);
+        if self.locator.boundary_label(tet, local_face) != Some(Label::Free) {
+            return None;
+        }
+        let (n2, _) = self.locator.face_plane(tet, local_face);
+        let inward = -(n + n2).normalize_or_zero() * (1e-6 * self.locator.edge_length);
+        let corner = exit + tangential * t;
+        let rest = tangential * (1.0 - t);
+        let onward = corner + (rest - n2 * rest.dot(n2));
+        [onward + inward, corner + inward]
             .into_iter()
             .find_map(|c| match self.locator.walk_segment(exit_tet, exit, c) {
                 SegmentEnd::Inside { tet } => Some((c, tet)),
@@ -582,8 +628,9 @@ impl<'a> Integrator<'a> {
     /// closest point: the lattice mesher rounds the rim of a cap, and near a rim the discrete
     /// field can turn into the wall for the last fraction of a cell, where the exact field
     /// ends on the attachment. A line is stopped for landing when it spends a window of
-    /// [`PROGRESS_WINDOW`] steps next to the target either within [`LANDING_POTENTIAL`] of its
-    /// potential or advancing less than a mean edge (crawling along the wall).
+    /// [`PROGRESS_WINDOW`] steps next to the target within [`LANDING_POTENTIAL`] of its
+    /// potential, and any line that advances less than a mean edge in [`CRAWL_WINDOWS`] such
+    /// windows (crawling along a wall) stops as stalled, so a failing line costs at most a few windows.
     pub fn trace(&self, start: DVec3, start_tet: u32, dir: Direction) -> Streamline {
         let mut line = self.trace_unlanded(start, start_tet, dir);
         if line.termination != Termination::ReachedInsertion {
@@ -645,25 +692,33 @@ impl<'a> Integrator<'a> {
         let mut idle = 0u32;
         let mut checkpoint = f64::NAN;
         let mut was_near = false;
-        let mut s_checkpoint = 0.0;
+        // Arc length at the last CRAWL_WINDOWS checks, oldest first.
+        let mut s_windows = [0.0f64; CRAWL_WINDOWS];
         loop {
             if s >= c.max_length || attempts >= c.max_steps {
                 return self.finish(out, x, tet, Termination::TooLong, stats);
             }
             if attempts % PROGRESS_WINDOW == 0 {
                 // The potential falls monotonically along a downstream line (rises upstream):
-                // a window of steps without progress is a line caught at the wall, and a whole
-                // window spent next to the target is one crawling along its rim.
+                // a window of steps without progress is a line caught at the wall, a few
+                // windows that advance less than a mean edge are one crawling along it (anywhere: such
+                // a line would spend its whole step budget to fail, which is what made failing
+                // lines slow), and a whole window spent next to the target at its level is one
+                // that has arrived.
                 let u = self.potential_at(x, tet);
                 let near = self.landing_point(x, dir).is_some();
-                let crawling = s - s_checkpoint < self.locator.edge_length;
+                let crawling = attempts >= CRAWL_WINDOWS * PROGRESS_WINDOW
+                    && s - s_windows[0] < self.locator.edge_length;
+                s_windows.rotate_left(1);
+                s_windows[CRAWL_WINDOWS - 1] = s;
                 if attempts > 0
                     && (sign * (u - checkpoint) <= 1e-9 * self.potential_span
-                        || (near && was_near && (crawling || self.at_level(u, dir))))
+                        || crawling
+                        || (near && was_near && self.at_level(u, dir)))
                 {
                     return self.finish(out, x, tet, Termination::Stalled, stats);
                 }
-                (checkpoint, s_checkpoint, was_near) = (u, s, near);
+                (checkpoint, was_near) = (u, near);
             }
             attempts += 1;
             let Some(trial) = self.step(x, tet, k1, h, sign) else {
@@ -837,3 +892,7 @@ pub const LANDING_POTENTIAL: f64 = 0.02;
 pub const LANDING_EDGES: f64 = 1.5;
 /// Step attempts between checks that a line still makes progress in potential.
 pub const PROGRESS_WINDOW: usize = 64;
+/// A line that advances less than a mean edge over this many windows is crawling (stalled):
+/// long enough for a line through the finest cells of a graded mesh, where steps are a
+/// fraction of a small cell and many are rejected at the wall.
+pub const CRAWL_WINDOWS: usize = 4;
