@@ -28,7 +28,7 @@ pub struct TraceArgs {
     /// Regular seed grid NXxNY over the origin (implies --seeding grid).
     #[arg(long, value_name = "NXxNY")]
     pub grid: Option<String>,
-    /// How seeds are placed (default area, or grid with --grid).
+    /// How seeds are placed (default flux: equal flux per fascicle; grid with --grid).
     #[arg(long, value_parser = choice::<SeedingMethod>())]
     pub seeding: Option<SeedingMethod>,
     /// Local error tolerance of an integration step, mm (default 1e-3 mean edge lengths).

@@ -13,9 +13,11 @@ pub const MAX_SEEDS: usize = 100_000_000;
 #[serde(rename_all = "snake_case")]
 pub enum SeedingMethod {
     /// `--seeds N` spread uniformly by area over the origin faces.
-    #[default]
     Area,
-    /// `--seeds N` with density proportional to the flux through the origin faces.
+    /// `--seeds N` with density proportional to the flux through the origin faces: every
+    /// fascicle carries the same share of the flux, and no seed is wasted where no field line
+    /// leaves the origin (the sides of a tendon attached over its length).
+    #[default]
     Flux,
     /// The paper's regular `--grid NXxNY` over the origin, points off the origin dropped.
     Grid,
@@ -135,7 +137,7 @@ impl TraceOptions {
 impl Default for TraceOptions {
     fn default() -> Self {
         TraceOptions {
-            seeding: SeedingMethod::Area,
+            seeding: SeedingMethod::Flux,
             seeds: 1000,
             grid: [20, 20],
             tolerance_mm: None,
