@@ -43,6 +43,11 @@ const RENDER: &[&str] = &["render", "run"];
 /// Which flag sets each library option, on which commands. An option missing here (or from a
 /// command's entry) has no flag there and is described in words.
 pub const FLAGS: &[Binding] = &[
+    on(
+        OptionName::Scale,
+        "--scale",
+        &["run", "inspect", "repair", "mesh", "tubes"],
+    ),
     on(OptionName::Cuts, "--cut", REPAIR),
     on(OptionName::Smooth, "--smooth", REPAIR),
     on(OptionName::Components, "--components", REPAIR),

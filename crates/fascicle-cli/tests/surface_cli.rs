@@ -216,3 +216,190 @@ fn config_file_sets_options_and_flags_win() {
     assert_eq!(r.code, 2);
     assert!(r.stderr.contains("resolutoin"), "{}", r.stderr);
 }
+
+#[test]
+fn a_muscle_in_metres_is_named_and_scale_1000_gives_the_millimetre_run() {
+    let dir = tempfile::tempdir().unwrap();
+    ok(dir.path(), &["phantom", "spindle", "-o", "mm.stl"]);
+    let mut metres = fascicle::surface::read_surface(&dir.path().join("mm.stl")).unwrap();
+    metres.scale(0.001);
+    fascicle::surface::write_surface(&dir.path().join("m.stl"), &metres).unwrap();
+    let table = ok(dir.path(), &["inspect", "m.stl"]).stdout;
+    assert!(
+        table.contains("metres") && table.contains("--scale 1000"),
+        "{table}"
+    );
+    let mm = ok(dir.path(), &["inspect", "mm.stl"]).stdout;
+    assert!(!mm.contains("--scale"), "{mm}");
+    let quick = ["--seeds", "200", "--no-tubes", "--no-render", "--no-glb"];
+    let run = |input: &str, out: &str, extra: &[&str]| {
+        let mut args = vec!["run", input, "-o", out];
+        args.extend(quick);
+        args.extend(extra);
+        ok(dir.path(), &args)
+    };
+    let warned = run("m.stl", "m", &[]);
+    assert!(warned.stderr.contains("--scale 1000"), "{}", warned.stderr);
+    run("m.stl", "scaled", &["--scale", "1000"]);
+    run("mm.stl", "reference", &[]);
+    let report = |out: &str| -> serde_json::Value {
+        serde_json::from_str(&fs::read_to_string(dir.path().join(out).join("report.json")).unwrap())
+            .unwrap()
+    };
+    let (a, b) = (report("scaled"), report("reference"));
+    assert_eq!(a["mesh"]["tets"], b["mesh"]["tets"]);
+    for key in ["mean", "min", "max"] {
+        let (x, y) = (
+            a["fascicles"]["length_mm"][key].as_f64().unwrap(),
+            b["fascicles"]["length_mm"][key].as_f64().unwrap(),
+        );
+        assert!((x - y).abs() <= 1e-6 * y, "length {key}: {x} vs {y}");
+    }
+    assert!(a["warnings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|w| !w.as_str().unwrap().contains("metres")));
+}
+
+/// A Gmsh MSH 2.2 surface of a 10 x 10 x 40 box (80 triangles) with the physical surfaces
+/// Tendon (z = 40), Bone (z = 0) and Side, committed as Gmsh writes it.
+const BOX_MSH: &str = include_str!("data/box-groups.msh");
+
+#[test]
+fn a_gmsh_triangle_surface_runs_with_its_physical_surfaces_as_attachments() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    fs::write(d.join("box.msh"), BOX_MSH).unwrap();
+    let i = ok(d, &["inspect", "box.msh", "--json"]).json();
+    assert_eq!(i["triangles"], 80);
+    assert_eq!(i["watertight"], true);
+    let groups: Vec<(String, u64)> = i["groups"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| {
+            (
+                g["name"].as_str().unwrap().to_string(),
+                g["triangles"].as_u64().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(
+        groups,
+        [
+            ("Bone".to_string(), 8),
+            ("Tendon".to_string(), 8),
+            ("Side".to_string(), 64)
+        ]
+    );
+    ok(
+        d,
+        &[
+            "run",
+            "box.msh",
+            "--origin",
+            "group:Tendon",
+            "--insertion",
+            "group:Bone",
+            "-o",
+            "out",
+            "--seeds",
+            "200",
+        ],
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(d.join("out/report.json")).unwrap()).unwrap();
+    let f = &r["fascicles"];
+    assert_eq!(f["reached_insertion"], f["seeded"]);
+    // Straight lines from z = 40 to z = 0: the potential is linear on a prism. (Lines that
+    // slide along a wall are 40 to within 1e-4: 4e-5 measured.)
+    let length = &f["length_mm"];
+    for key in ["min", "max"] {
+        let l = length[key].as_f64().unwrap();
+        assert!((l - 40.0).abs() < 1e-4, "{key} length {l}");
+    }
+    assert!(
+        (length["mean"].as_f64().unwrap() - 40.0).abs() < 1e-5,
+        "{length}"
+    );
+    // A wrong group name lists the file's groups.
+    let bad = fascicle(
+        d,
+        &["run", "box.msh", "--origin", "group:Nope", "-o", "bad"],
+    );
+    assert_eq!(bad.code, 1);
+    assert!(
+        bad.stderr.contains("Tendon") && bad.stderr.contains("Nope"),
+        "{}",
+        bad.stderr
+    );
+}
+
+#[test]
+fn a_gmsh_made_triangle_surface_reads_with_its_physical_surfaces() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    // Gmsh meshes a cylinder's surface and writes MSH 2.2 with named physical surfaces.
+    let script = "import sys, gmsh\n\
+        gmsh.initialize(['', '-v', '0'])\n\
+        gmsh.model.occ.addCylinder(0, 0, 0, 0, 0, 30, 6)\n\
+        gmsh.model.occ.synchronize()\n\
+        s = {round(gmsh.model.occ.getCenterOfMass(2, t)[2]): t for _, t in gmsh.model.getEntities(2)}\n\
+        gmsh.model.addPhysicalGroup(2, [s[30]], name='Top')\n\
+        gmsh.model.addPhysicalGroup(2, [s[0]], name='Bottom')\n\
+        gmsh.model.addPhysicalGroup(2, [s[15]], name='Wall')\n\
+        gmsh.option.setNumber('Mesh.MeshSizeMax', 2.0)\n\
+        gmsh.model.mesh.generate(2)\n\
+        gmsh.option.setNumber('Mesh.MshFileVersion', 2.2)\n\
+        gmsh.write(sys.argv[1])\n\
+        gmsh.finalize()";
+    let path = d.join("cyl.msh");
+    let out = match std::process::Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .arg(&path)
+        .output()
+    {
+        Ok(o) => o,
+        Err(_) => {
+            eprintln!("skipped: python3 not found");
+            return;
+        }
+    };
+    if String::from_utf8_lossy(&out.stderr).contains("ModuleNotFoundError") {
+        eprintln!("skipped: the python module gmsh is not installed (pip install gmsh)");
+        return;
+    }
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let i = ok(d, &["inspect", "cyl.msh", "--json"]).json();
+    assert_eq!(i["watertight"], true, "{i}");
+    let volume = i["volume"].as_f64().unwrap();
+    let exact = std::f64::consts::PI * 36.0 * 30.0;
+    assert!((volume - exact).abs() < 0.05 * exact, "{volume} vs {exact}");
+    ok(
+        d,
+        &[
+            "run",
+            "cyl.msh",
+            "--origin",
+            "group:Top",
+            "--insertion",
+            "group:Bottom",
+            "-o",
+            "out",
+            "--seeds",
+            "100",
+        ],
+    );
+    let r: serde_json::Value =
+        serde_json::from_str(&fs::read_to_string(d.join("out/report.json")).unwrap()).unwrap();
+    assert_eq!(
+        r["fascicles"]["reached_insertion"],
+        r["fascicles"]["seeded"]
+    );
+}

@@ -13,6 +13,8 @@ use crate::error::{Error, Result};
 /// `fascicle_cli::flags`), so the library never names a flag.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum OptionName {
+    /// The factor the input surface's coordinates are multiplied by (units to millimetres).
+    Scale,
     /// The half-space cuts of the prepared surface (`RunConfig::cuts`).
     Cuts,
     /// The distance within which the repair merges vertices.
@@ -116,6 +118,7 @@ pub enum OptionName {
 impl OptionName {
     /// Every option.
     pub const ALL: &'static [OptionName] = &[
+        OptionName::Scale,
         OptionName::Cuts,
         OptionName::WeldTolerance,
         OptionName::MaxMwtVertices,
@@ -170,6 +173,7 @@ impl OptionName {
     /// The key: the options struct and field (`mesh.cell_size`).
     pub fn key(self) -> &'static str {
         match self {
+            OptionName::Scale => "scale",
             OptionName::Cuts => "cuts",
             OptionName::WeldTolerance => "repair.weld_tolerance",
             OptionName::MaxMwtVertices => "repair.holes.max_mwt_vertices",
@@ -225,6 +229,7 @@ impl OptionName {
     /// What the option is, for a front end that has no name of its own for it ("the cell size").
     pub fn description(self) -> &'static str {
         match self {
+            OptionName::Scale => "the scale factor of the input",
             OptionName::Cuts => "the cuts",
             OptionName::WeldTolerance => "the weld tolerance",
             OptionName::MaxMwtVertices => "the largest hole triangulated by weight",

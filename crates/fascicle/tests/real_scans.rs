@@ -62,3 +62,39 @@ fn the_raw_triceps_meshes_whole() {
 fn the_cut_biceps_meshes_whole() {
     check_whole_muscle("biceps-cut.stl");
 }
+
+/// `auto` on the raw triceps as segmented (after the repair `run` does): the origins are the
+/// narrow ends of its heads at the proximal end (high z), the insertion its single distal end,
+/// and the default run's fascicles reach the insertion.
+#[test]
+fn the_raw_triceps_gets_its_heads_as_origins_and_its_fascicles_reach() {
+    let Some(path) = scan("triceps-raw.stl") else {
+        return;
+    };
+    let config = RunConfig::default();
+    let raw = read_surface(&path).unwrap();
+    let (surface, _) = prepare_surface(&raw, config.repair.as_ref(), &[], &Silent).unwrap();
+    let (labelled, attach) = label_surface_with(&surface, &[], &[], &config.attach).unwrap();
+    let tips = &attach.auto[0].tips;
+    let z = |role: &str| -> Vec<f64> {
+        tips.iter()
+            .filter(|t| t.role == role)
+            .map(|t| t.position[2])
+            .collect()
+    };
+    // The muscle runs from z = -595 (distal) to z = -320 (proximal).
+    assert!(z("origin").len() >= 2, "{tips:#?}");
+    assert!(z("origin").iter().all(|&z| z > -400.0), "{tips:#?}");
+    assert_eq!(z("insertion").len(), 1, "{tips:#?}");
+    assert!(z("insertion")[0] < -550.0, "{tips:#?}");
+    let (tets, _) = mesh(&labelled, &config.mesh_options(), &Silent).unwrap();
+    let (field, _) = fascicle::field::solve(tets, &config.solve, &Silent).unwrap();
+    let (_, report) = fascicle::trace::trace(&field, &config.trace_options(), &Silent).unwrap();
+    let reached = report.terminations.reached_insertion;
+    assert!(
+        reached * 1000 >= 985 * report.seeds,
+        "{reached} of {}: {:?}",
+        report.seeds,
+        report.terminations
+    );
+}

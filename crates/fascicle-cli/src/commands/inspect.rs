@@ -4,6 +4,7 @@ use std::fmt::{self, Write as _};
 
 use anyhow::Result;
 use clap::Args;
+use fascicle::surface::auto_attach::EndKind;
 use fascicle::surface::auto_summary::AutoAttachmentSummary;
 use fascicle::surface::inspect::{inspect, InspectReport};
 
@@ -55,6 +56,32 @@ fn auto_line(a: &AutoAttachmentSummary) -> String {
         (_, _, Some(e)) => format!("fails: {e}"),
         _ => "fails".to_string(),
     }
+}
+
+/// One end `auto` found: `tip N  origin, tendon at (x, y, z), 3.2 across, 41 faces, …`.
+fn tip_line(t: &fascicle::surface::auto_attach::TipReport) -> String {
+    let kind = match t.kind {
+        EndKind::Cap => "flat cap",
+        EndKind::Tendon => "tendon tip",
+        EndKind::Border => "border",
+    };
+    let persistence = t
+        .persistence
+        .map(|p| format!(", persistence {p:.2}"))
+        .unwrap_or_default();
+    let length = t
+        .length
+        .map(|l| format!(", {l:.1} long"))
+        .unwrap_or_default();
+    format!(
+        "{}, {kind} at {}, {:.2} across{length}, {} faces, area {:.3}{persistence} (spec tip:{})",
+        t.role,
+        fmt_point(t.position),
+        t.cross_section,
+        t.faces,
+        t.area,
+        t.number
+    )
 }
 
 fn yes_no(b: bool) -> &'static str {
@@ -119,11 +146,38 @@ fn write_table(r: &InspectReport, out: &mut String) -> fmt::Result {
             ("second axis", fmt_vec(r.principal_axes[1])),
             ("third axis", fmt_vec(r.principal_axes[2])),
             ("extent along axis", format!("{:.3}", r.extent_along_axis)),
-            ("auto attachment", auto_line(&r.auto_attachment)),
+            (
+                if r.auto_attachment.after_repair {
+                    "auto (after repair)"
+                } else {
+                    "auto attachment"
+                },
+                crate::flags::render("run", &auto_line(&r.auto_attachment)),
+            ),
         ];
+        let mut rows = rows;
+        if let Some(w) = &r.unit_warning {
+            rows.push(("units", crate::flags::render("inspect", w)));
+        }
         let width = rows.iter().map(|(k, _)| k.len()).max().unwrap_or(0);
         for (k, v) in &rows {
             writeln!(out, "{k:<width$}  {v}")?;
+        }
+        for c in &r.auto_attachment.components {
+            for t in &c.tips {
+                writeln!(
+                    out,
+                    "{:<width$}  {}",
+                    format!("tip {}", t.number),
+                    tip_line(t)
+                )?;
+            }
+            writeln!(
+                out,
+                "{:<width$}  {}",
+                "auto rule",
+                crate::flags::render("run", &c.rule)
+            )?;
         }
         for g in &r.groups {
             let name = if g.name.is_empty() {
@@ -200,9 +254,10 @@ mod tests {
         m.triangles.truncate(1);
         m.face_groups.truncate(1);
         let table = inspect_table(&inspect(&m, &Silent).unwrap());
+        // (A single triangle is not watertight: auto runs on it as repair would make it.)
         let auto = table
             .lines()
-            .find(|l| l.starts_with("auto attachment"))
+            .find(|l| l.starts_with("auto (after repair)"))
             .unwrap();
         assert!(auto.contains("fails: "), "{auto}");
         let empty = inspect_table(&inspect(&TriMesh::default(), &Silent).unwrap());

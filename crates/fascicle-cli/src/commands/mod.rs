@@ -172,8 +172,9 @@ impl SurfaceInput {
 /// Where the tendons attach: `--origin SPEC` and `--insertion SPEC`, each repeatable.
 #[derive(Debug, Args, Clone, Default)]
 pub struct AttachArgs {
-    /// Origin attachment (potential 1): auto, top, bottom, plane:z>=V, group:NAME, ...
-    /// Repeat for several regions.
+    /// Origin attachment (potential 1): auto (groups named origin, else the flat caps or the
+    /// tendon tips `inspect` lists), top, bottom, plane:z>=V, group:NAME, file:PATH, cut:N,
+    /// tip:N (the N-th end `inspect` lists). Repeat for several regions (one per head).
     #[arg(long = "origin", value_name = "SPEC")]
     pub origin: Vec<String>,
     /// Insertion attachment (potential 0); same forms as --origin.

@@ -78,6 +78,9 @@ pub fn run(
         stage_warnings(&mut warnings, "repair", &r.warnings);
     }
     let inspected = timer.time("inspect", || inspect(&prepared, progress))?;
+    if let Some(w) = &inspected.unit_warning {
+        stage_warnings(&mut warnings, "inspect", std::slice::from_ref(w));
+    }
     check_cancelled(progress)?;
 
     let (labelled, attach) = timer.time("attach", || {

@@ -354,9 +354,27 @@ fn the_whole_biceps_keeps_its_tendons_and_its_fascicles_reach_the_insertion() {
         PhantomKind::BicepsWhole,
         PhantomOptions::default().resolution,
     );
+    // As an STL would bring it: no groups, so `auto` finds the tendon tips.
+    let mut surface = surface;
+    surface.face_groups = vec![0; surface.len()];
+    surface.groups = vec![crate::surface::UNNAMED_GROUP.to_string()];
     let mut config = RunConfig::default();
     config.trace.seeds = 400;
-    let (labelled, _) = label_surface_with(&surface, &[], &[], &config.attach).unwrap();
+    let (labelled, attach) = label_surface_with(&surface, &[], &[], &config.attach).unwrap();
+    assert!(attach.warnings.is_empty(), "{:?}", attach.warnings);
+    let tips = &attach.auto[0].tips;
+    let at = |role: &str| -> Vec<f64> {
+        tips.iter()
+            .filter(|t| t.role == role)
+            .map(|t| t.position[2])
+            .collect()
+    };
+    assert_eq!(at("origin").len(), 2, "{tips:#?}");
+    assert!(
+        at("origin").iter().all(|&z| z > PROXIMAL_TIP_Z - 1.0),
+        "{tips:#?}"
+    );
+    assert!(at("insertion") == [at("insertion")[0]] && at("insertion")[0] < DISTAL_TIP_Z + 1.0);
     let (tets, report) = mesh(&labelled, &config.mesh_options(), &Silent).unwrap();
     assert!(report.warnings.is_empty(), "{:?}", report.warnings);
     assert_eq!(report.stuffing.as_ref().unwrap().dropped_components, 0);

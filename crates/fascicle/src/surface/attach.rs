@@ -26,7 +26,9 @@ use glam::DVec3;
 use serde::Serialize;
 
 use super::adjacency::edge_adjacency;
-use super::auto_attach::{auto_attachments, face_components, AutoOptions, AutoSelection};
+use super::auto_attach::{
+    auto_attachments, face_components, AutoMethod, AutoOptions, AutoSelection,
+};
 use super::{Label, LabelledSurface, TriMesh};
 use crate::error::{Error, Result};
 use crate::geom::{triangle, SurfaceIndex};
@@ -59,6 +61,8 @@ pub enum AttachmentSpec {
     File(PathBuf),
     /// The cap made by the N-th cut (1-based): the face group `cut:N`.
     Cut(usize),
+    /// The N-th end `auto` finds (1-based, as `inspect` lists them): a cap or a tendon tip.
+    Tip(usize),
 }
 
 fn axis_of(s: &str) -> Option<usize> {
@@ -75,7 +79,7 @@ fn axis_name(axis: usize) -> char {
 }
 
 const SPEC_HELP: &str = "expected auto, top, bottom, top:AXIS, bottom:AXIS, plane:z>=VALUE, \
-                         plane:x<=VALUE, group:NAME, file:PATH or cut:N";
+                         plane:x<=VALUE, group:NAME, file:PATH, cut:N or tip:N";
 
 impl FromStr for AttachmentSpec {
     type Err = Error;
@@ -110,6 +114,12 @@ impl FromStr for AttachmentSpec {
                 .parse()
                 .map(AttachmentSpec::Cut)
                 .map_err(|_| bad("cut needs a whole number")),
+            ("tip", Some(n)) => match n.trim().parse() {
+                Ok(n) if n >= 1 => Ok(AttachmentSpec::Tip(n)),
+                _ => Err(bad(
+                    "tip needs a whole number from 1 (as inspect lists the tips)",
+                )),
+            },
             _ => Err(bad("not understood")),
         }
     }
@@ -148,6 +158,7 @@ impl fmt::Display for AttachmentSpec {
             AttachmentSpec::Group(n) => write!(f, "group:{n}"),
             AttachmentSpec::File(p) => write!(f, "file:{}", p.display()),
             AttachmentSpec::Cut(n) => write!(f, "cut:{n}"),
+            AttachmentSpec::Tip(n) => write!(f, "tip:{n}"),
         }
     }
 }
@@ -444,12 +455,21 @@ impl<'a> Context<'a> {
                     }
                 }
                 let chosen = self.auto_side(side)?;
-                report.auto = self
-                    .auto
-                    .as_ref()
-                    .map(|a| a.choices.clone())
-                    .unwrap_or_default();
+                self.record_auto(report);
                 Ok(chosen)
+            }
+            AttachmentSpec::Tip(n) => {
+                let auto = self.auto_selection()?;
+                let Some(faces) = auto.ends.get(n - 1).cloned() else {
+                    return Err(Error::input(format!(
+                        "{} spec '{spec}': auto found {} ends (caps and tendon tips; inspect \
+                         lists them)",
+                        side.name(),
+                        auto.ends.len()
+                    )));
+                };
+                self.record_auto(report);
+                Ok((faces, format!("{spec} (an end auto found)")))
             }
             AttachmentSpec::Top { axis } => Ok((self.cap(*axis, true, report), spec.to_string())),
             AttachmentSpec::Bottom { axis } => {
@@ -508,9 +528,7 @@ impl<'a> Context<'a> {
     /// The faces `auto` gives `side` along the principal axis, per component swapped where the
     /// other side's explicit faces sit on this side's end.
     fn auto_side(&mut self, side: Side) -> Result<(Vec<u32>, String)> {
-        if self.auto.is_none() {
-            self.auto = Some(auto_attachments(self.mesh, &self.options.auto)?);
-        }
+        self.auto_selection()?;
         let Some(auto) = self.auto.as_mut() else {
             return Err(Error::input("auto attachment failed"));
         };
@@ -551,10 +569,45 @@ impl<'a> Context<'a> {
                 format!("({x:.3}, {y:.3}, {z:.3})")
             })
             .collect();
+        let methods: Vec<&str> = auto
+            .choices
+            .iter()
+            .map(|c| match c.method {
+                AutoMethod::FlatCaps => "flat caps",
+                AutoMethod::Tips => "tendon tips",
+                AutoMethod::TipAndBorder => "a tendon tip and the border opposite",
+            })
+            .collect();
         Ok((
             faces,
-            format!("auto: ends along the principal axis {}", axes.join(", ")),
+            format!(
+                "auto: {} along the principal axis {}",
+                methods.join(", "),
+                axes.join(", ")
+            ),
         ))
+    }
+
+    /// What `auto` finds (computed on first use).
+    fn auto_selection(&mut self) -> Result<&AutoSelection> {
+        if self.auto.is_none() {
+            self.auto = Some(auto_attachments(self.mesh, &self.options.auto)?);
+        }
+        self.auto
+            .as_ref()
+            .ok_or_else(|| Error::input("auto attachment failed"))
+    }
+
+    /// Puts what `auto` chose, and its warnings, into the report.
+    fn record_auto(&self, report: &mut AttachReport) {
+        if let Some(a) = &self.auto {
+            report.auto = a.choices.clone();
+            for w in &a.warnings {
+                if !report.warnings.contains(w) {
+                    report.warnings.push(w.clone());
+                }
+            }
+        }
     }
 
     /// The faces whose corners and centroid all lie within the tolerance of the surface in
@@ -749,7 +802,7 @@ mod tests {
         assert!(
             r.specs[0]
                 .resolved
-                .starts_with("auto: ends along the principal axis (0.000, 0.000, 1.000)"),
+                .starts_with("auto: flat caps along the principal axis (0.000, 0.000, 1.000)"),
             "{}",
             r.specs[0].resolved
         );

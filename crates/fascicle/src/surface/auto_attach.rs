@@ -1,4 +1,4 @@
-//! `auto` attachments: the two ends of a muscle along its principal axis.
+//! `auto` attachments: the two ends of a muscle, from its flat caps or its tendon tips.
 //!
 //! Per connected component (faces sharing an edge, matched by position so soups work):
 //!
@@ -17,17 +17,22 @@
 //! 3. with two caps or more, they are split into the two ends at the largest gap of their
 //!    centroids along the first principal axis on which that gap is at least
 //!    [`AutoOptions::split_gap`] of the extent (then that axis is the one reported; a fan as
-//!    wide as long may need its second axis); the two heads of the biceps are one end. With
-//!    fewer caps, or caps all at one end, an end without a cap is the faces facing outward
-//!    along the axis whose centroids lie within [`AutoOptions::end_distance`] of the extent
-//!    from the extreme;
-//! 4. the rule for which end is the origin: **the end with the larger attachment area is the
-//!    origin** (a fan muscle's wide origin, the biceps' two heads); when the areas agree within
-//!    1% (a cylinder), the end toward `+axis`. Where the rule is wrong (the bipennate phantom,
-//!    whose two lateral insertions together are larger than its central origin) the user swaps
-//!    with `--origin`/`--insertion`.
+//!    wide as long may need its second axis); the two heads of the biceps are one end;
+//! 4. otherwise (a whole muscle as segmented, or one cut at one end only) the ends are its caps
+//!    and its tendon tips ([`tips`]: maxima of the average geodesic distance, each attached
+//!    over the tendon's end), split into two sides by single linkage on their geodesic
+//!    distances, so that the heads of one end stay together; with a single end, the other side
+//!    is the border farthest from it (a fan);
+//! 5. the rules for which side is the origin, in order: a single end between two that flank
+//!    the muscle from opposite sides is the origin (a bipennate muscle's central aponeurosis);
+//!    **the side with more ends is the origin** (the heads of the biceps, triceps, quadriceps
+//!    are proximal); with as many ends on both sides, the larger attachment area (a fan's wide
+//!    origin), and when the areas agree within 1% (a cylinder), the end toward `+axis`; with
+//!    one tendon tip and a border, the tip is the insertion. A choice between sides alike
+//!    within [`AutoOptions::uncertain_margin`] is marked uncertain, and a warning names the
+//!    `tip:N` specs that would swap it.
 //!
-//! O(n log n) for the adjacency, O(n) for the rest.
+//! O(n log n) for the adjacency and the caps, O(k n log n) for the tips (k samples).
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -64,9 +69,19 @@ pub struct AutoOptions {
     /// Caps are split into the two ends at the largest gap of their centroids along the axis
     /// when that gap is at least this fraction of the extent; otherwise they are one end.
     pub split_gap: f64,
-    /// Without a cap, an end is the outward faces within this fraction of the extent along the
-    /// axis from the extreme.
+    /// With a single end (one tendon tip and no cap), the other side is the faces whose
+    /// geodesic distance from it is within this fraction of the largest (a fan's border).
     pub end_distance: f64,
+    /// Farthest-point samples for the average geodesic distance ([`tips`]).
+    pub tip_samples: usize,
+    /// A tip's persistence is at least this fraction of the average geodesic distance's range.
+    pub tip_persistence: f64,
+    /// A tendon tip's attachment ends where the cross-section's perimeter reaches this fraction
+    /// of the belly's.
+    pub tendon_fraction: f64,
+    /// Two sides alike in number of ends and within this fraction in area make an uncertain
+    /// choice: a warning names the specs that swap it.
+    pub uncertain_margin: f64,
 }
 
 impl Default for AutoOptions {
@@ -80,7 +95,11 @@ impl Default for AutoOptions {
             rim_degrees: 30.0,
             rim_fraction: 0.9,
             split_gap: 0.2,
-            end_distance: 0.03,
+            end_distance: 0.1,
+            tip_samples: 16,
+            tip_persistence: 0.1,
+            tendon_fraction: 0.15,
+            uncertain_margin: 0.25,
         }
     }
 }
@@ -106,10 +125,10 @@ pub struct AutoRegion {
 pub enum AutoMethod {
     /// Both ends are flat caps.
     FlatCaps,
-    /// One end is a flat cap, the other the faces near the extreme.
-    CapAndEnd,
-    /// Both ends are the faces near the extremes.
-    Ends,
+    /// The ends are tendon tips (and caps where some are cut), split into two sides.
+    Tips,
+    /// One tendon tip or cap, and the border farthest from it.
+    TipAndBorder,
 }
 
 /// What `auto` chose on one component: what `inspect` shows.
@@ -129,6 +148,11 @@ pub struct AutoChoice {
     pub insertion: AutoRegion,
     /// Which rule made which end the origin.
     pub rule: String,
+    /// Every end found (caps, tendon tips, border), numbered for `tip:N`.
+    pub tips: Vec<TipReport>,
+    /// The two sides were alike within [`AutoOptions::uncertain_margin`]: a warning says how
+    /// to swap them.
+    pub uncertain: bool,
 }
 
 /// The faces `auto` selects, per side, and the choice per component.
@@ -142,6 +166,10 @@ pub struct AutoSelection {
     pub component: Vec<u32>,
     /// One choice per component.
     pub choices: Vec<AutoChoice>,
+    /// The faces of every end, in the order of their numbers (`tip:N` is `ends[N - 1]`).
+    pub ends: Vec<Vec<u32>>,
+    /// Uncertain choices, with the specs that would swap them.
+    pub warnings: Vec<String>,
 }
 
 impl AutoSelection {
@@ -154,6 +182,13 @@ impl AutoSelection {
         }
         if let Some(choice) = self.choices.get_mut(c) {
             std::mem::swap(&mut choice.origin, &mut choice.insertion);
+            for tip in &mut choice.tips {
+                tip.role = if tip.role == "origin" {
+                    "insertion".into()
+                } else {
+                    "origin".into()
+                };
+            }
             choice.rule = format!(
                 "swapped to stay clear of the other side's spec ({})",
                 choice.rule
@@ -251,6 +286,8 @@ pub fn auto_attachments(mesh: &TriMesh, options: &AutoOptions) -> Result<AutoSel
         insertion: vec![false; mesh.len()],
         component,
         choices: Vec::with_capacity(count),
+        ends: Vec::new(),
+        warnings: Vec::new(),
     };
     for (c, list) in members.iter().enumerate() {
         let choice = choose_component(mesh, &faces, c, list, &caps[c], options, &mut selection)?;
@@ -486,36 +523,34 @@ fn choose_component(
     options: &AutoOptions,
     selection: &mut AutoSelection,
 ) -> Result<AutoChoice> {
-    let Split {
-        axis,
-        low: low_caps,
-        high: high_caps,
-    } = split_caps(mesh, list, caps, options);
-    let along = |p: DVec3| p.dot(axis);
-    let (lo, hi) = range_along(mesh, list, axis);
-    let extent = (hi - lo).max(0.0);
-    let reach = options.end_distance * extent;
-    let end_faces = |cap_list: &[usize], high: bool| -> Vec<u32> {
-        if !cap_list.is_empty() {
-            let mut f: Vec<u32> = cap_list
-                .iter()
-                .flat_map(|&i| caps[i].faces.iter().copied())
-                .collect();
-            f.sort_unstable();
-            return f;
+    let split = split_caps(mesh, list, caps, options);
+    let (ends, low, high, axis, method) = if !split.low.is_empty() && !split.high.is_empty() {
+        let ends: Vec<End> = caps.iter().map(|cap| End::of_cap(faces, cap)).collect();
+        (
+            ends,
+            split.low,
+            split.high,
+            split.axis,
+            AutoMethod::FlatCaps,
+        )
+    } else {
+        let axis = split.axis;
+        let (ends, a, b) = ends_on_the_surface(mesh, faces, list, caps, options);
+        let method = if ends.iter().any(|e| e.kind == EndKind::Border) {
+            AutoMethod::TipAndBorder
+        } else {
+            AutoMethod::Tips
+        };
+        // The side toward -axis first.
+        if !a.is_empty()
+            && !b.is_empty()
+            && side_position(faces, &ends, &a, axis) > side_position(faces, &ends, &b, axis)
+        {
+            (ends, b, a, axis, method)
+        } else {
+            (ends, a, b, axis, method)
         }
-        let dir = if high { 1.0 } else { -1.0 };
-        list.iter()
-            .copied()
-            .filter(|&t| {
-                let x = along(faces.centroids[t as usize]);
-                let depth = if high { hi - x } else { x - lo };
-                depth <= reach && dir * faces.normals[t as usize].dot(axis) > 0.0
-            })
-            .collect()
     };
-    let low = end_faces(&low_caps, false);
-    let high = end_faces(&high_caps, true);
     let describe = || {
         let b = list
             .iter()
@@ -533,90 +568,126 @@ fn choose_component(
     };
     if low.is_empty() || high.is_empty() {
         return Err(Error::input(format!(
-            "auto attachment: {} has no {} end along its principal axis ({:.3}, {:.3}, {:.3}); \
-             give {} and {} specs",
-            describe(),
-            if low.is_empty() { "lower" } else { "upper" },
-            axis.x,
-            axis.y,
-            axis.z,
-            OptionName::Origin,
-            OptionName::Insertion
-        )));
-    }
-    if low.iter().any(|t| high.binary_search(t).is_ok()) {
-        return Err(Error::input(format!(
-            "auto attachment: the two ends of {} overlap (it is too short along its axis); \
-             give {} and {} specs",
+            "auto attachment: {} has no two distinct ends (no flat caps, and at most one tip \
+             where it tapers); give {} and {} specs",
             describe(),
             OptionName::Origin,
             OptionName::Insertion
         )));
     }
-    let area = |f: &[u32]| f.iter().map(|&t| faces.areas[t as usize]).sum::<f64>();
-    let (a_low, a_high) = (area(&low), area(&high));
-    let (origin, insertion, rule) = if (a_high - a_low).abs() <= 0.01 * a_high.max(a_low) {
+    let (low_is_origin, rule, uncertain) = if method == AutoMethod::TipAndBorder {
+        let tip_is_low = ends[low[0]].kind != EndKind::Border;
         (
-            &high,
-            &low,
-            format!(
-                "equal attachment areas ({a_high:.4} and {a_low:.4}): the origin is the end \
-                 toward +axis; swap with {}/{}",
-                OptionName::Origin,
-                OptionName::Insertion
-            ),
-        )
-    } else if a_high > a_low {
-        (
-            &high,
-            &low,
-            format!(
-                "the origin is the end with the larger attachment area ({a_high:.4} vs \
-                 {a_low:.4}); swap with {}/{}",
-                OptionName::Origin,
-                OptionName::Insertion
-            ),
+            !tip_is_low,
+            "one tendon tip: it is the insertion, and the origin is the border farthest from it \
+             (a fan muscle's wide origin)"
+                .to_string(),
+            false,
         )
     } else {
-        (
-            &low,
-            &high,
-            format!(
-                "the origin is the end with the larger attachment area ({a_low:.4} vs \
-                 {a_high:.4}); swap with {}/{}",
-                OptionName::Origin,
-                OptionName::Insertion
-            ),
-        )
+        origin_rule(faces, &ends, &low, &high, options)
     };
-    for &t in origin {
+    let (origin_ends, insertion_ends) = if low_is_origin {
+        (&low, &high)
+    } else {
+        (&high, &low)
+    };
+    let collect = |side: &[usize]| -> Vec<u32> {
+        let mut f: Vec<u32> = side
+            .iter()
+            .flat_map(|&e| ends[e].faces.iter().copied())
+            .collect();
+        f.sort_unstable();
+        f.dedup();
+        f
+    };
+    let (origin, insertion) = (collect(origin_ends), collect(insertion_ends));
+    if origin.iter().any(|t| insertion.binary_search(t).is_ok()) {
+        return Err(Error::input(format!(
+            "auto attachment: the two ends of {} overlap (it is too short); give {} and {} specs",
+            describe(),
+            OptionName::Origin,
+            OptionName::Insertion
+        )));
+    }
+    for &t in &origin {
         selection.origin[t as usize] = true;
     }
-    for &t in insertion {
+    for &t in &insertion {
         selection.insertion[t as usize] = true;
     }
-    let caps_in = |f: &Vec<u32>| {
-        if std::ptr::eq(f, &low) {
-            low_caps.len()
-        } else {
-            high_caps.len()
+    let count_caps = |side: &[usize]| {
+        side.iter()
+            .filter(|&&e| ends[e].kind == EndKind::Cap)
+            .count()
+    };
+    let mut tips = Vec::new();
+    for (role, side) in [("origin", origin_ends), ("insertion", insertion_ends)] {
+        for &e in side.iter() {
+            let end = &ends[e];
+            selection.ends.push(end.faces.clone());
+            tips.push(TipReport {
+                number: selection.ends.len(),
+                kind: end.kind,
+                position: end.position.to_array(),
+                cross_section: end.cross_section,
+                faces: end.faces.len(),
+                area: end.area(faces),
+                persistence: end.persistence,
+                length: end.length,
+                role: role.to_string(),
+            });
         }
-    };
-    let method = match (low_caps.is_empty(), high_caps.is_empty()) {
-        (false, false) => AutoMethod::FlatCaps,
-        (true, true) => AutoMethod::Ends,
-        _ => AutoMethod::CapAndEnd,
-    };
-    Ok(AutoChoice {
+    }
+    let choice = AutoChoice {
         component: c,
         component_faces: list.len(),
         axis: axis.to_array(),
         method,
-        origin: region_report(faces, origin, caps_in(origin)),
-        insertion: region_report(faces, insertion, caps_in(insertion)),
-        rule,
-    })
+        origin: region_report(faces, &origin, count_caps(origin_ends)),
+        insertion: region_report(faces, &insertion, count_caps(insertion_ends)),
+        rule: format!(
+            "{rule}; change with {}/{}",
+            OptionName::Origin,
+            OptionName::Insertion
+        ),
+        tips,
+        uncertain,
+    };
+    if uncertain {
+        selection
+            .warnings
+            .push(uncertain_warning(&choice, &describe()));
+    }
+    Ok(choice)
 }
+
+/// The warning for a choice within the margin: the specs that would swap it.
+fn uncertain_warning(choice: &AutoChoice, component: &str) -> String {
+    let specs = |role: &str, option: OptionName| -> String {
+        choice
+            .tips
+            .iter()
+            .filter(|t| t.role != role)
+            .map(|t| format!("{option} tip:{}", t.number))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    format!(
+        "auto attachment on {component} is uncertain: the origin ({:.4}) and the insertion \
+         ({:.4}) are alike in area and number of ends; to swap them give {} {}",
+        choice.origin.area,
+        choice.insertion.area,
+        specs("origin", OptionName::Origin),
+        specs("insertion", OptionName::Insertion)
+    )
+}
+
+mod ends;
+pub mod tips;
+
+use ends::{ends_on_the_surface, origin_rule, side_position, End};
+pub use ends::{EndKind, TipReport};
 
 #[cfg(test)]
 mod tests;

@@ -6,8 +6,10 @@ use serde::Serialize;
 
 use super::attach::label_surface;
 use super::auto_attach::AutoChoice;
+use super::repair::{repair, RepairOptions};
 use super::{Label, TriMesh};
 use crate::geom::triangle;
+use crate::progress::Silent;
 
 /// One side of what `auto` would choose, as `inspect` shows it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -34,6 +36,32 @@ pub struct AutoAttachmentSummary {
     pub components: Vec<AutoChoice>,
     /// Why `auto` failed (then `mesh` and `run` need explicit specs).
     pub error: Option<String>,
+    /// True when the surface was not watertight and `auto` ran on it as `repair` (with its
+    /// defaults) makes it, which is what `run` does: an open or non-manifold scan's own faces
+    /// would give ends that `run` never sees.
+    pub after_repair: bool,
+}
+
+/// What `auto` chooses on `mesh`, repaired first with the default repair options unless
+/// `watertight` (see [`AutoAttachmentSummary::after_repair`]). O(n log n).
+pub fn auto_summary_as_run(mesh: &TriMesh, watertight: bool) -> AutoAttachmentSummary {
+    if watertight {
+        return auto_summary(mesh);
+    }
+    match repair(mesh, &RepairOptions::default(), &Silent) {
+        Ok((repaired, _)) => AutoAttachmentSummary {
+            after_repair: true,
+            ..auto_summary(&repaired)
+        },
+        Err(e) => AutoAttachmentSummary {
+            resolved: Vec::new(),
+            origin: None,
+            insertion: None,
+            components: Vec::new(),
+            error: Some(format!("the surface cannot be repaired for it: {e}")),
+            after_repair: true,
+        },
+    }
 }
 
 /// Runs the default specs (`auto`, `auto`) through [`label_surface`] and
@@ -64,6 +92,7 @@ pub fn auto_summary(mesh: &TriMesh) -> AutoAttachmentSummary {
                 insertion: Some(side(Label::Insertion)),
                 components: report.auto,
                 error: None,
+                after_repair: false,
             }
         }
         Err(e) => AutoAttachmentSummary {
@@ -72,6 +101,7 @@ pub fn auto_summary(mesh: &TriMesh) -> AutoAttachmentSummary {
             insertion: None,
             components: Vec::new(),
             error: Some(e.to_string()),
+            after_repair: false,
         },
     }
 }

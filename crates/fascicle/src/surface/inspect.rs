@@ -12,7 +12,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::auto_summary::{auto_summary, AutoAttachmentSummary};
+use super::auto_summary::{auto_summary_as_run, AutoAttachmentSummary};
 use super::principal_axes::principal_axes;
 use super::topology::{
     boundary_loops, connected_components, pinched_vertices, unreferenced_vertices, EdgeMap,
@@ -24,6 +24,7 @@ use crate::geom::triangle_intersection::{
     is_degenerate, overlap_beyond_shared_edge, overlap_beyond_shared_vertex, triangles_intersect,
 };
 use crate::geom::{triangle, Aabb, Bvh};
+use crate::options::OptionName;
 use crate::progress::{check_cancelled, Progress};
 
 /// A triangle is degenerate when its corners are exactly collinear or its area is at most this
@@ -110,6 +111,33 @@ pub struct InspectReport {
     pub groups: Vec<GroupReport>,
     /// What the default attachment specs (`auto`) would choose, or why they fail.
     pub auto_attachment: AutoAttachmentSummary,
+    /// A warning when the size suggests another unit than millimetres ([`unit_warning`]).
+    pub unit_warning: Option<String>,
+}
+
+/// A muscle's bounding-box diagonal below this (in file units) suggests metres: the smallest
+/// muscles people model are some millimetres long, the largest well under 2 m.
+const METRES_BELOW: f64 = 2.0;
+/// A diagonal above this suggests micrometres: no muscle is 5 m long.
+const MICROMETRES_ABOVE: f64 = 5000.0;
+
+/// The warning for a surface whose bounding-box diagonal `diagonal` suggests metres or
+/// micrometres rather than millimetres, naming the scale option that converts it; `None` for
+/// a plausible size in millimetres.
+pub fn unit_warning(diagonal: f64) -> Option<String> {
+    let (unit, factor) = if diagonal > 0.0 && diagonal < METRES_BELOW {
+        ("metres", "1000")
+    } else if diagonal > MICROMETRES_ABOVE {
+        ("micrometres", "0.001")
+    } else {
+        return None;
+    };
+    Some(format!(
+        "the surface is {diagonal:.4} units across: that looks like {unit}, but fascicle's \
+         defaults that are lengths (the tube radius, cell sizes in reports, the print's size) \
+         assume millimetres; give {} {factor} to convert",
+        OptionName::Scale
+    ))
 }
 
 /// One boundary loop.
@@ -180,6 +208,7 @@ pub fn inspect(mesh: &TriMesh, progress: &dyn Progress) -> Result<InspectReport>
     let volume = signed_volume(mesh, bbox.center());
     let closed = counts.boundary == 0 && counts.non_manifold == 0 && !mesh.is_empty();
     let volume_meaningful = closed && counts.inconsistent == 0;
+    let watertight = volume_meaningful && pinched == 0 && hits.is_empty();
     let axes = principal_axes(mesh);
     let directions = axes.map_or([DVec3::X, DVec3::Y, DVec3::Z], |a| a.directions());
     Ok(InspectReport {
@@ -209,13 +238,14 @@ pub fn inspect(mesh: &TriMesh, progress: &dyn Progress) -> Result<InspectReport>
         closed,
         volume_meaningful,
         outward: volume_meaningful && volume > 0.0,
-        watertight: volume_meaningful && pinched == 0 && hits.is_empty(),
+        watertight,
         principal_axis: directions[0].to_array(),
         principal_axes: directions.map(|d| d.to_array()),
         principal_spread: axes.map_or([0.0; 3], |a| a.spread()),
         extent_along_axis: extent_along(mesh, directions[0]),
         groups: group_reports(mesh),
-        auto_attachment: auto_summary(mesh),
+        auto_attachment: auto_summary_as_run(mesh, watertight),
+        unit_warning: unit_warning(bbox.diagonal()),
     })
 }
 
@@ -671,5 +701,23 @@ mod tests {
         let a = one.install(|| run(&m));
         assert_eq!(a, run(&m));
         assert!(a.self_intersections > 0);
+    }
+
+    #[test]
+    fn sizes_that_look_like_metres_or_micrometres_name_the_scale() {
+        let metres = unit_warning(0.25).unwrap();
+        assert!(
+            metres.contains("metres") && metres.contains("1000"),
+            "{metres}"
+        );
+        let micro = unit_warning(250_000.0).unwrap();
+        assert!(
+            micro.contains("micrometres") && micro.contains("0.001"),
+            "{micro}"
+        );
+        for mm in [5.0, 40.0, 300.0, 1500.0] {
+            assert_eq!(unit_warning(mm), None, "{mm}");
+        }
+        assert_eq!(unit_warning(0.0), None);
     }
 }

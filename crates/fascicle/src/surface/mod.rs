@@ -6,6 +6,7 @@ pub mod attach;
 pub mod auto_attach;
 pub mod auto_summary;
 pub mod cut;
+pub mod geodesic;
 pub mod inspect;
 pub mod io;
 pub mod label;

@@ -68,6 +68,11 @@ fn auto_finds_the_caps_of_every_phantom_after_random_rigid_motions() {
                 faces_of(&names, INSERTION_GROUP),
             );
             let straight = s.origin == o && s.insertion == i;
+            assert!(
+                s.warnings.is_empty() || kind.info().attachments.len() == 2,
+                "{kind}: {:?}",
+                s.warnings
+            );
             let swapped = s.origin == i && s.insertion == o;
             assert!(straight || swapped, "{kind} seed {seed}: {:#?}", s.choices);
             assert_eq!(s.choices.len(), 1);
@@ -75,11 +80,11 @@ fn auto_finds_the_caps_of_every_phantom_after_random_rigid_motions() {
             assert_eq!(c.method, AutoMethod::FlatCaps, "{kind}");
             // The rule: the larger attachment is the origin, equal ones go by +axis.
             match kind {
-                // The wide origin of the fan and the two heads of the biceps are larger.
-                PhantomKind::Fan | PhantomKind::Biceps => assert!(straight, "{kind}: {c:#?}"),
-                // The bipennate's two lateral insertions outweigh its central strip: the
-                // documented case for --origin/--insertion.
-                PhantomKind::Bipennate => assert!(swapped, "{kind}: {c:#?}"),
+                // The wide origin of the fan, the two heads of the biceps, and the central
+                // strip between the bipennate's two flanking insertions.
+                PhantomKind::Fan | PhantomKind::Biceps | PhantomKind::Bipennate => {
+                    assert!(straight, "{kind}: {c:#?}")
+                }
                 _ => assert!(
                     c.rule.contains("equal attachment areas"),
                     "{kind}: {}",
@@ -108,7 +113,7 @@ fn auto_finds_the_caps_of_every_phantom_after_random_rigid_motions() {
 }
 
 #[test]
-fn without_flat_caps_the_ends_are_the_faces_near_the_extremes() {
+fn without_flat_caps_the_ends_are_the_tips() {
     let sphere = crate::test_support::icosphere(DVec3::ZERO, 1.0, 3);
     // Stretch it into an ellipsoid along (1, 1, 0).
     let axis = DVec3::new(1.0, 1.0, 0.0).normalize();
@@ -118,18 +123,19 @@ fn without_flat_caps_the_ends_are_the_faces_near_the_extremes() {
     }
     let s = auto_attachments(&m, &AutoOptions::default()).unwrap();
     let c = &s.choices[0];
-    assert_eq!(c.method, AutoMethod::Ends);
+    assert_eq!(c.method, AutoMethod::Tips);
+    assert_eq!(c.tips.len(), 2);
     assert!(DVec3::from_array(c.axis).dot(axis) > 0.999);
     for region in [&c.origin, &c.insertion] {
         let centre = DVec3::from_array(region.centroid);
         assert!(centre.dot(axis).abs() > 2.8, "{region:?}");
         assert!(region.faces > 0);
     }
-    // A larger end distance takes more faces.
+    // A larger tendon fraction takes more faces.
     let wide = auto_attachments(
         &m,
         &AutoOptions {
-            end_distance: 0.1,
+            tendon_fraction: 0.5,
             ..AutoOptions::default()
         },
     )
@@ -263,4 +269,163 @@ fn inspect_shows_what_auto_would_choose_or_why_it_fails() {
     let r = crate::surface::inspect::inspect(&one, &crate::progress::Silent).unwrap();
     let e = r.auto_attachment.error.as_deref().unwrap_or("");
     assert!(!e.is_empty() && r.auto_attachment.origin.is_none(), "{e}");
+}
+
+/// The ends `auto` found, by role, as (position, faces) pairs.
+fn ends_by_role(c: &AutoChoice, role: &str) -> Vec<DVec3> {
+    c.tips
+        .iter()
+        .filter(|t| t.role == role)
+        .map(|t| DVec3::from_array(t.position))
+        .collect()
+}
+
+#[test]
+fn the_whole_biceps_has_two_origins_at_its_heads_and_its_insertion_at_the_distal_tip() {
+    use crate::surface::phantom::biceps_whole::{DISTAL_TIP_Z, PROXIMAL_TIP_Z, TENDON_LENGTH};
+    let mesh = clean(PhantomKind::BicepsWhole);
+    let (m, names) = moved(&mesh, 3);
+    let s = auto_attachments(&m, &AutoOptions::default()).unwrap();
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let c = &s.choices[0];
+    assert_eq!(c.method, AutoMethod::Tips, "{c:#?}");
+    assert_eq!(c.tips.len(), 3, "{c:#?}");
+    assert!(c.rule.contains("more"), "{}", c.rule);
+    // Back in the phantom's frame: the faces are the same, so compare through them.
+    let z_of = |t: usize| mesh.corners(t).iter().map(|p| p.z).sum::<f64>() / 3.0;
+    let origin: Vec<usize> = (0..m.len()).filter(|&t| s.origin[t]).collect();
+    let insertion: Vec<usize> = (0..m.len()).filter(|&t| s.insertion[t]).collect();
+    // Both heads: origin faces near both proximal tips (x < 0 and x > 0).
+    let x_of = |t: usize| mesh.corners(t).iter().map(|p| p.x).sum::<f64>() / 3.0;
+    assert!(origin.iter().any(|&t| x_of(t) < -5.0) && origin.iter().any(|&t| x_of(t) > 5.0));
+    // Every attachment lies where the muscle is thin, and covers the tip group of the
+    // phantom. The heads taper to a radius of 2.5 mm where their tendons begin, so their
+    // perimeter falls below the tendon fraction (15% of the belly's) some mm before that;
+    // the belly tapers likewise into its round tendon.
+    for &t in &origin {
+        assert!(
+            z_of(t) > PROXIMAL_TIP_Z - TENDON_LENGTH - 12.0,
+            "origin face at z {}",
+            z_of(t)
+        );
+    }
+    for &t in &insertion {
+        assert!(
+            z_of(t) < DISTAL_TIP_Z + TENDON_LENGTH + 12.0,
+            "insertion face at z {}",
+            z_of(t)
+        );
+    }
+    for (group, side) in [(ORIGIN_GROUP, &s.origin), (INSERTION_GROUP, &s.insertion)] {
+        let tip = faces_of(&names, group);
+        let covered = (0..m.len()).filter(|&t| tip[t] && side[t]).count();
+        let total = tip.iter().filter(|&&x| x).count();
+        assert!(
+            covered as f64 >= 0.95 * total as f64,
+            "{group}: {covered} of {total}"
+        );
+    }
+    // The tendon ends' cross-sections are those of the tendons, not of the belly.
+    for t in &c.tips {
+        assert!(t.cross_section < 8.0 && t.kind == EndKind::Tendon, "{t:?}");
+    }
+    assert_eq!(ends_by_role(c, "origin").len(), 2);
+}
+
+/// A muscle with three heads: three capsule heads fanning out of a tapering belly, all ends
+/// rounded (no caps).
+fn three_headed() -> TriMesh {
+    use crate::surface::phantom::implicit::{smooth_min, RoundCone};
+    use crate::surface::phantom::marching_tetrahedra::{polygonise, ClippedSolid};
+    let belly = RoundCone {
+        a: DVec3::new(0.0, 0.0, 0.0),
+        b: DVec3::new(0.0, 0.0, 100.0),
+        ra: 3.0,
+        rb: 15.0,
+    };
+    let heads = [
+        DVec3::new(-25.0, 0.0, 190.0),
+        DVec3::new(22.0, -12.0, 185.0),
+        DVec3::new(4.0, 24.0, 170.0),
+    ]
+    .map(|tip| RoundCone {
+        a: DVec3::new(0.0, 0.0, 95.0),
+        b: tip,
+        ra: 10.0,
+        rb: 3.0,
+    });
+    let field = move |p: DVec3| {
+        let h = heads
+            .iter()
+            .map(|c| c.distance(p))
+            .fold(f64::INFINITY, f64::min);
+        smooth_min(belly.distance(p), h, 6.0)
+    };
+    polygonise(
+        &ClippedSolid {
+            field: &field,
+            min: DVec3::new(-40.0, -30.0, -8.0),
+            max: DVec3::new(35.0, 35.0, 200.0),
+            caps: &[],
+        },
+        2.0,
+    )
+    .unwrap()
+}
+
+#[test]
+fn three_heads_are_three_origins() {
+    let m = three_headed();
+    let s = auto_attachments(&m, &AutoOptions::default()).unwrap();
+    let c = &s.choices[0];
+    assert_eq!(c.tips.len(), 4, "{c:#?}");
+    let origins = ends_by_role(c, "origin");
+    let insertions = ends_by_role(c, "insertion");
+    assert_eq!(origins.len(), 3, "{c:#?}");
+    assert!(origins.iter().all(|p| p.z > 160.0), "{origins:?}");
+    assert!(
+        insertions.len() == 1 && insertions[0].z < 0.0,
+        "{insertions:?}"
+    );
+}
+
+#[test]
+fn an_uncertain_choice_names_the_tip_specs_that_swap_it() {
+    // A cylinder without groups: equal caps.
+    let (m, _) = moved(&clean(PhantomKind::Cylinder), 11);
+    let (_, report) = label_surface(&m, &[], &[]).unwrap();
+    let w = report.warnings.join("\n");
+    assert!(
+        w.contains("uncertain") && w.contains("tip:2") && w.contains("tip:1"),
+        "{w}"
+    );
+    // The specs the warning names do swap the sides.
+    let (before, _) = label_surface(&m, &[], &[]).unwrap();
+    let origin_tip = report.auto[0]
+        .tips
+        .iter()
+        .find(|t| t.role == "origin")
+        .unwrap()
+        .number;
+    let insertion_tip = 3 - origin_tip;
+    let (after, r) = label_surface(
+        &m,
+        &[format!("tip:{insertion_tip}").parse().unwrap()],
+        &[format!("tip:{origin_tip}").parse().unwrap()],
+    )
+    .unwrap();
+    for (a, b) in before.labels.iter().zip(&after.labels) {
+        match a {
+            Label::Origin => assert_eq!(*b, Label::Insertion),
+            Label::Insertion => assert_eq!(*b, Label::Origin),
+            Label::Free => assert_eq!(*b, Label::Free),
+        }
+    }
+    assert!(r.specs[0].resolved.starts_with("tip:"), "{:?}", r.specs);
+    // A tip that does not exist is a clear error.
+    let e = label_surface(&m, &["tip:9".parse().unwrap()], &[])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("found 2 ends"), "{e}");
+    assert!("tip:0".parse::<AttachmentSpec>().is_err());
 }

@@ -1,0 +1,329 @@
+//! The ends of a component without flat caps at both ends: its caps, its tendon tips and,
+//! with a single end, the border farthest from it; how they split into two sides, and which
+//! side is the origin (the rules of the [module documentation](super)).
+
+use glam::DVec3;
+use serde::Serialize;
+
+use super::{tips, weighted_centroid_normal, AutoOptions, Cap, Faces};
+use crate::surface::geodesic::SurfaceGraph;
+use crate::surface::TriMesh;
+
+/// What kind of end an attachment is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EndKind {
+    /// A flat cap (a cut, or a scan cropped at a tendon).
+    Cap,
+    /// The end of a tendon where the surface tapers ([`tips`]).
+    Tendon,
+    /// The border farthest from the only other end (a fan's wide origin).
+    Border,
+}
+
+/// One end of a muscle as `auto` found it: what `inspect` lists and `tip:N` selects.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct TipReport {
+    /// Its number N for the spec `tip:N` (from 1, over all components).
+    pub number: usize,
+    /// Cap, tendon tip or border.
+    pub kind: EndKind,
+    /// Its position: the tip itself, or the centroid of a cap or border.
+    pub position: [f64; 3],
+    /// The diameter of the muscle where the attachment ends (a cap's: that of a disc of its
+    /// area).
+    pub cross_section: f64,
+    /// The attachment's faces and area.
+    pub faces: usize,
+    pub area: f64,
+    /// A tendon tip's persistence: how far the average geodesic distance falls from it before
+    /// it meets a more distant tip's branch, as a fraction of its range.
+    pub persistence: Option<f64>,
+    /// A tendon tip's attachment length from the tip along the surface.
+    pub length: Option<f64>,
+    /// "origin" or "insertion".
+    pub role: String,
+}
+
+/// One end while it is being chosen.
+pub(super) struct End {
+    pub(super) kind: EndKind,
+    pub(super) faces: Vec<u32>,
+    pub(super) position: DVec3,
+    pub(super) cross_section: f64,
+    pub(super) persistence: Option<f64>,
+    pub(super) length: Option<f64>,
+    /// Graph distance from the end to every node (ends found on the graph only).
+    pub(super) distances: Option<Vec<f64>>,
+}
+
+impl End {
+    pub(super) fn of_cap(faces: &Faces, cap: &Cap) -> Self {
+        let area: f64 = cap.faces.iter().map(|&t| faces.areas[t as usize]).sum();
+        End {
+            kind: EndKind::Cap,
+            faces: cap.faces.clone(),
+            position: cap.centroid,
+            cross_section: 2.0 * (area / std::f64::consts::PI).sqrt(),
+            persistence: None,
+            length: None,
+            distances: None,
+        }
+    }
+
+    pub(super) fn area(&self, faces: &Faces) -> f64 {
+        self.faces.iter().map(|&t| faces.areas[t as usize]).sum()
+    }
+}
+
+/// Where an end is: along `axis` (by its faces' centroid).
+pub(super) fn side_position(faces: &Faces, ends: &[End], side: &[usize], axis: DVec3) -> f64 {
+    let all: Vec<u32> = side
+        .iter()
+        .flat_map(|&e| ends[e].faces.iter().copied())
+        .collect();
+    weighted_centroid_normal(faces, &all).0.dot(axis)
+}
+
+/// True when the ends' outward normals nearly cancel: they flank the muscle from opposite
+/// sides, as the lateral insertions of a bipennate muscle do.
+fn flanking(faces: &Faces, ends: &[End], side: &[usize]) -> bool {
+    if side.len() < 2 {
+        return false;
+    }
+    let (mut sum, mut total) = (DVec3::ZERO, 0.0);
+    for &e in side {
+        for &t in &ends[e].faces {
+            let a = faces.areas[t as usize];
+            sum += a * faces.normals[t as usize];
+            total += a;
+        }
+    }
+    sum.length() <= FLANKING * total
+}
+
+/// Ends whose area-weighted outward normals sum to at most this fraction of their area flank
+/// the muscle ([`flanking`]).
+const FLANKING: f64 = 0.5;
+
+/// Splits ends found on the graph into two sides: single linkage on their geodesic distances
+/// (the longest edge of their minimum spanning tree is cut), so that the heads of one end stay
+/// together. Deterministic: pairs are taken in order of distance, then index.
+fn split_ends(graph: &SurfaceGraph, mesh: &TriMesh, ends: &[End]) -> (Vec<usize>, Vec<usize>) {
+    let nodes: Vec<Vec<u32>> = ends
+        .iter()
+        .map(|e| {
+            let mut n: Vec<u32> = e
+                .faces
+                .iter()
+                .flat_map(|&t| mesh.triangles[t as usize])
+                .map(|v| graph.node_of_vertex[v as usize])
+                .collect();
+            n.sort_unstable();
+            n.dedup();
+            n
+        })
+        .collect();
+    let gap = |i: usize, j: usize| -> f64 {
+        let from = |a: usize, b: usize| {
+            ends[a].distances.as_ref().map_or(f64::INFINITY, |d| {
+                nodes[b]
+                    .iter()
+                    .map(|&n| d[n as usize])
+                    .fold(f64::INFINITY, f64::min)
+            })
+        };
+        from(i, j).min(from(j, i))
+    };
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+    for i in 0..ends.len() {
+        for j in i + 1..ends.len() {
+            pairs.push((gap(i, j), i, j));
+        }
+    }
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)).then(a.2.cmp(&b.2)));
+    let mut sets = crate::union_find::UnionFind::new(ends.len());
+    let mut count = ends.len();
+    for &(_, i, j) in &pairs {
+        if count <= 2 {
+            break;
+        }
+        if sets.find(i as u32) != sets.find(j as u32) {
+            sets.union(i as u32, j as u32);
+            count -= 1;
+        }
+    }
+    let first = sets.find(0);
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    for e in 0..ends.len() {
+        if sets.find(e as u32) == first {
+            a.push(e);
+        } else {
+            b.push(e);
+        }
+    }
+    (a, b)
+}
+
+/// The ends of a component without flat caps at both ends: its caps, its tendon tips away from
+/// the caps, and with a single end, the border farthest from it.
+pub(super) fn ends_on_the_surface(
+    mesh: &TriMesh,
+    faces: &Faces,
+    list: &[u32],
+    caps: &[Cap],
+    options: &AutoOptions,
+) -> (Vec<End>, Vec<usize>, Vec<usize>) {
+    let graph = SurfaceGraph::of_faces(mesh, list);
+    let cap_nodes = |cap: &Cap| -> Vec<u32> {
+        let mut n: Vec<u32> = cap
+            .faces
+            .iter()
+            .flat_map(|&t| mesh.triangles[t as usize])
+            .map(|v| graph.node_of_vertex[v as usize])
+            .collect();
+        n.sort_unstable();
+        n.dedup();
+        n
+    };
+    let mut ends: Vec<End> = caps
+        .iter()
+        .map(|cap| {
+            let mut end = End::of_cap(faces, cap);
+            end.distances = Some(graph.distances(&cap_nodes(cap)));
+            end
+        })
+        .collect();
+    for tip in tips::find_tips(mesh, list, &graph, options) {
+        // A tip on or beside a cap is the cap's rim: the cap is the end there.
+        let near_cap = ends.iter().any(|cap| {
+            let d = cap.distances.as_ref().expect("caps have distances");
+            d[tip.node as usize] <= 0.5 * tip.persistence * max_finite(d)
+        });
+        let overlaps = ends
+            .iter()
+            .any(|e| tip.faces.iter().any(|t| e.faces.binary_search(t).is_ok()));
+        if !near_cap && !overlaps {
+            ends.push(End {
+                kind: EndKind::Tendon,
+                faces: tip.faces,
+                position: tip.position,
+                cross_section: tip.cross_section,
+                persistence: Some(tip.persistence),
+                length: Some(tip.length),
+                distances: Some(tip.distances),
+            });
+        }
+    }
+    if ends.len() >= 2 {
+        let (a, b) = split_ends(&graph, mesh, &ends);
+        return (ends, a, b);
+    }
+    let Some(only) = ends.first() else {
+        return (ends, Vec::new(), Vec::new());
+    };
+    let d = only.distances.as_ref().expect("graph ends have distances");
+    let far = max_finite(d);
+    let node_distance = |v: u32| d[graph.node_of_vertex[v as usize] as usize];
+    let border: Vec<u32> = list
+        .iter()
+        .copied()
+        .filter(|&t| {
+            let mean = mesh.triangles[t as usize]
+                .iter()
+                .map(|&v| node_distance(v))
+                .sum::<f64>()
+                / 3.0;
+            mean >= (1.0 - options.end_distance) * far
+        })
+        .collect();
+    if border.is_empty() {
+        return (ends, vec![0], Vec::new());
+    }
+    let (centroid, _) = weighted_centroid_normal(faces, &border);
+    let area: f64 = border.iter().map(|&t| faces.areas[t as usize]).sum();
+    ends.push(End {
+        kind: EndKind::Border,
+        faces: border,
+        position: centroid,
+        cross_section: 2.0 * (area / std::f64::consts::PI).sqrt(),
+        persistence: None,
+        length: None,
+        distances: None,
+    });
+    (ends, vec![0], vec![1])
+}
+
+fn max_finite(d: &[f64]) -> f64 {
+    d.iter()
+        .copied()
+        .filter(|x| x.is_finite())
+        .fold(0.0, f64::max)
+}
+
+/// Which of two sides is the origin, why, and whether the choice is uncertain. `a` is the side
+/// at the lower end of `axis`.
+pub(super) fn origin_rule(
+    faces: &Faces,
+    ends: &[End],
+    a: &[usize],
+    b: &[usize],
+    options: &AutoOptions,
+) -> (bool, String, bool) {
+    let area = |side: &[usize]| side.iter().map(|&e| ends[e].area(faces)).sum::<f64>();
+    let (area_a, area_b) = (area(a), area(b));
+    let kinds = |side: &[usize]| {
+        if side.iter().all(|&e| ends[e].kind == EndKind::Cap) {
+            "caps"
+        } else {
+            "ends"
+        }
+    };
+    let all_caps = |side: &[usize]| side.iter().all(|&e| ends[e].kind == EndKind::Cap);
+    if all_caps(a)
+        && all_caps(b)
+        && flanking(faces, ends, a) != flanking(faces, ends, b)
+        && a.len().min(b.len()) == 1
+    {
+        let a_is_origin = flanking(faces, ends, b);
+        return (
+            a_is_origin,
+            "the single end between the two that flank the muscle from opposite sides is the \
+             origin (a pennate muscle's central aponeurosis)"
+                .to_string(),
+            false,
+        );
+    }
+    if a.len() != b.len() {
+        let (more, fewer) = (a.len().max(b.len()), a.len().min(b.len()));
+        return (
+            a.len() > b.len(),
+            format!(
+                "the side with more {} is the origin ({more} against {fewer}: the heads of a \
+                 muscle are proximal)",
+                kinds(if a.len() > b.len() { a } else { b })
+            ),
+            false,
+        );
+    }
+    let (big, small) = (area_a.max(area_b), area_a.min(area_b));
+    let uncertain = big <= (1.0 + options.uncertain_margin) * small;
+    if big - small <= 0.01 * big {
+        (
+            false,
+            format!(
+                "equal attachment areas ({area_b:.4} and {area_a:.4}): the origin is the end \
+                 toward +axis"
+            ),
+            uncertain,
+        )
+    } else {
+        (
+            area_a > area_b,
+            format!(
+                "the origin is the end with the larger attachment area ({big:.4} vs {small:.4})"
+            ),
+            uncertain,
+        )
+    }
+}
