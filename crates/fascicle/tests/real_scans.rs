@@ -98,3 +98,23 @@ fn the_raw_triceps_gets_its_heads_as_origins_and_its_fascicles_reach() {
         report.terminations
     );
 }
+
+/// The raw triceps' element faces are removed and it is closed; the STL written from the
+/// repaired surface reads back as the same watertight surface, without duplicates.
+#[test]
+fn the_raw_triceps_repaired_reads_back_watertight_from_stl() {
+    let Some(path) = scan("triceps-raw.stl") else {
+        return;
+    };
+    let raw = read_surface(&path).unwrap();
+    let options = fascicle::surface::repair::RepairOptions::default();
+    let (repaired, _) = prepare_surface(&raw, Some(&options), &[], &Silent).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("triceps.stl");
+    fascicle::surface::write_surface(&out, &repaired).unwrap();
+    let back = read_surface(&out).unwrap();
+    let report = fascicle::surface::inspect::inspect(&back, &Silent).unwrap();
+    assert!(report.watertight && report.outward, "{report:#?}");
+    assert_eq!(report.duplicate_triangles, 0);
+    assert_eq!(back.len(), repaired.len());
+}

@@ -68,16 +68,22 @@ fn auto_finds_the_caps_of_every_phantom_after_random_rigid_motions() {
                 faces_of(&names, INSERTION_GROUP),
             );
             let straight = s.origin == o && s.insertion == i;
-            assert!(
-                s.warnings.is_empty() || kind.info().attachments.len() == 2,
-                "{kind}: {:?}",
-                s.warnings
-            );
             let swapped = s.origin == i && s.insertion == o;
             assert!(straight || swapped, "{kind} seed {seed}: {:#?}", s.choices);
             assert_eq!(s.choices.len(), 1);
             let c = &s.choices[0];
             assert_eq!(c.method, AutoMethod::FlatCaps, "{kind}");
+            // Equal ends (a cylinder's caps) are an uncertain choice, and the warning says how
+            // to swap it; any other rule decides without a warning.
+            if c.rule.contains("equal attachment areas") {
+                assert!(
+                    s.warnings.len() == 1 && s.warnings[0].contains("tip:"),
+                    "{kind}: {:?}",
+                    s.warnings
+                );
+            } else {
+                assert!(s.warnings.is_empty(), "{kind}: {:?}", s.warnings);
+            }
             // The rule: the larger attachment is the origin, equal ones go by +axis.
             match kind {
                 // The wide origin of the fan, the two heads of the biceps, and the central

@@ -183,6 +183,17 @@ fn every_phantom_with_holes_soup_and_noise_repairs_watertight_and_outward() {
             patch_triangles,
             r.holes.iter().map(|h| h.patch_triangles).sum::<usize>()
         );
+        // The STL of it (positions only) reads back as the same watertight surface.
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("repaired.stl");
+        crate::surface::io::write_surface(&path, &m).unwrap();
+        let back = check(&crate::surface::io::read_surface(&path).unwrap());
+        assert!(back.watertight, "{kind}: {back:#?}");
+        assert_eq!(
+            (back.triangles, back.duplicate_triangles),
+            (m.len(), 0),
+            "{kind}"
+        );
     }
 }
 
