@@ -428,6 +428,41 @@ fn the_whole_biceps_keeps_its_tendons_and_its_fascicles_reach_the_insertion() {
 }
 
 #[test]
+fn lines_that_cannot_reach_the_insertion_fail_fast() {
+    // The whole biceps with a poor choice: the distal tip as the origin and one head's tip as
+    // the insertion, seeded by area so that lines start where the flux does not lead to it.
+    let (surface, _) = input_of(PhantomKind::BicepsWhole, 24);
+    let mut surface = surface;
+    surface.face_groups = vec![0; surface.len()];
+    surface.groups = vec![crate::surface::UNNAMED_GROUP.to_string()];
+    let mut config = RunConfig::default();
+    config.mesh.resolution = Some(40);
+    config.trace.seeds = 300;
+    config.trace.seeding = crate::trace::SeedingMethod::Area;
+    let (_, attach) = label_surface_with(&surface, &[], &[], &config.attach).unwrap();
+    let tips = &attach.auto[0].tips;
+    let distal = tips.iter().find(|t| t.role == "insertion").unwrap().number;
+    let head = tips.iter().find(|t| t.role == "origin").unwrap().number;
+    let (labelled, _) = label_surface_with(
+        &surface,
+        &[AttachmentSpec::Tip(distal)],
+        &[AttachmentSpec::Tip(head)],
+        &config.attach,
+    )
+    .unwrap();
+    let (tets, _) = mesh(&labelled, &config.mesh_options(), &Silent).unwrap();
+    let (field, _) = solve(tets, &config.solve, &Silent).unwrap();
+    let (_, report) = trace(&field, &config.trace_options(), &Silent).unwrap();
+    let t = &report.terminations;
+    let failed = t.stalled + t.left_volume + t.too_long;
+    assert!(failed >= 50, "{t:?}");
+    assert_eq!(t.too_long, 0, "{t:?}");
+    // Every line, failing or not, costs some tens of steps, not the step budget (100,000).
+    let attempts = report.steps.accepted + report.steps.rejected + report.steps.slides;
+    assert!(attempts < 200 * 300, "{:?}", report.steps);
+}
+
+#[test]
 fn biceps_metrics_converge_with_the_cell_size() {
     // Twice the default cell (about 31k tets) against the default (about 211k): the mean
     // pennations (to the line of action and to each attachment) within 1 degree and the mean
