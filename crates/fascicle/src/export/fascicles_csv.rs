@@ -5,23 +5,25 @@ use std::io::{self, Write};
 use std::path::Path;
 
 use crate::error::Result;
+use crate::io::text::write_items;
 use crate::io::write_atomic;
 use crate::trace::Fascicles;
 
 /// The header row.
 pub const CSV_HEADER: &str = "fascicle,point,x,y,z,potential,arc_length";
 
-/// Writes the rows of `fascicles` under [`CSV_HEADER`].
+/// Writes the rows of `fascicles` under [`CSV_HEADER`] (fascicles formatted in parallel,
+/// written in order: [`write_items`]).
 pub fn write_fascicles_csv(w: &mut dyn Write, fascicles: &Fascicles) -> io::Result<()> {
     writeln!(w, "{CSV_HEADER}")?;
-    for (k, l) in fascicles.lines.iter().enumerate() {
+    write_items(w, &fascicles.lines, |t, k, l| {
         for (i, p) in l.points.iter().enumerate() {
             let u = l.potential.get(i).copied().unwrap_or(f64::NAN);
             let s = l.arc_length.get(i).copied().unwrap_or(f64::NAN);
-            writeln!(w, "{k},{i},{},{},{},{u},{s}", p.x, p.y, p.z)?;
+            t.uint(k).str(",").uint(i).str(",").point(*p, ",");
+            t.str(",").f64(u).str(",").f64(s).str("\n");
         }
-    }
-    Ok(())
+    })
 }
 
 /// Writes `fascicles.csv` to `path` atomically.

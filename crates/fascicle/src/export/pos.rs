@@ -1,12 +1,14 @@
 //! Gmsh post-processing views (`.pos`, the "parsed" format): what Gmsh's `View "name" {...};`
 //! files contain, opened by `gmsh file.pos` or merged over a mesh.
 //!
-//! Elements carry their coordinates inline, so a view stands alone. Numbers are written with
-//! Rust's shortest round-trip formatting: deterministic and exact.
+//! Elements carry their coordinates inline, so a view stands alone. Numbers are written in
+//! their shortest round-trip form ([`crate::io::text`]): deterministic and exact.
 
 use std::io::{self, Write};
 
 use glam::DVec3;
+
+use crate::io::text::Text;
 
 /// One element of a view.
 #[derive(Debug, Clone, PartialEq)]
@@ -34,90 +36,65 @@ pub enum PosElement {
     },
 }
 
-fn coords(w: &mut dyn Write, points: &[DVec3]) -> io::Result<()> {
-    for (i, p) in points.iter().enumerate() {
-        if i > 0 {
-            w.write_all(b",")?;
-        }
-        write!(w, "{},{},{}", p.x, p.y, p.z)?;
-    }
-    Ok(())
-}
-
-fn scalars(w: &mut dyn Write, values: &[f64]) -> io::Result<()> {
-    for (i, v) in values.iter().enumerate() {
-        if i > 0 {
-            w.write_all(b",")?;
-        }
-        write!(w, "{v}")?;
-    }
-    Ok(())
-}
-
-fn vectors(w: &mut dyn Write, values: &[DVec3]) -> io::Result<()> {
-    for (i, v) in values.iter().enumerate() {
-        if i > 0 {
-            w.write_all(b",")?;
-        }
-        write!(w, "{},{},{}", v.x, v.y, v.z)?;
-    }
-    Ok(())
-}
-
-/// Writes one element line, e.g. `SL(0,0,0,1,0,0){1,0};`.
-pub fn write_element(w: &mut dyn Write, e: &PosElement) -> io::Result<()> {
+/// Appends one element line, e.g. `SL(0.0,0.0,0.0,1.0,0.0,0.0){1.0,0.0};`.
+pub fn element_text(t: &mut Text, e: &PosElement) {
     match e {
         PosElement::ScalarPoint { at, value } => {
-            w.write_all(b"SP(")?;
-            coords(w, &[*at])?;
-            w.write_all(b"){")?;
-            scalars(w, &[*value])?;
+            t.str("SP(").points(&[*at]).str("){").f64s(&[*value]);
         }
         PosElement::VectorPoint { at, value } => {
-            w.write_all(b"VP(")?;
-            coords(w, &[*at])?;
-            w.write_all(b"){")?;
-            vectors(w, &[*value])?;
+            t.str("VP(").points(&[*at]).str("){").points(&[*value]);
         }
         PosElement::ScalarLine { ends, values } => {
-            w.write_all(b"SL(")?;
-            coords(w, ends)?;
-            w.write_all(b"){")?;
-            scalars(w, values)?;
+            t.str("SL(").points(ends).str("){").f64s(values);
         }
         PosElement::VectorLine { ends, values } => {
-            w.write_all(b"VL(")?;
-            coords(w, ends)?;
-            w.write_all(b"){")?;
-            vectors(w, values)?;
+            t.str("VL(").points(ends).str("){").points(values);
         }
         PosElement::ScalarTriangle { corners, values } => {
-            w.write_all(b"ST(")?;
-            coords(w, corners)?;
-            w.write_all(b"){")?;
-            scalars(w, values)?;
+            t.str("ST(").points(corners).str("){").f64s(values);
         }
         PosElement::ScalarTet { corners, values } => {
-            w.write_all(b"SS(")?;
-            coords(w, corners)?;
-            w.write_all(b"){")?;
-            scalars(w, values)?;
+            t.str("SS(").points(corners).str("){").f64s(values);
         }
     }
-    w.write_all(b"};\n")
+    t.str("};\n");
 }
+
+/// Writes one element line ([`element_text`]).
+pub fn write_element(w: &mut dyn Write, e: &PosElement) -> io::Result<()> {
+    let mut t = Text::new();
+    element_text(&mut t, e);
+    t.flush_to(w)
+}
+
+/// The first line of a view named `name` (quotes and newlines dropped from the name).
+pub fn view_header(name: &str) -> String {
+    let safe: String = name.chars().filter(|c| *c != '"' && *c != '\n').collect();
+    format!("View \"{safe}\" {{\n")
+}
+
+/// The last line of a view.
+pub const VIEW_FOOTER: &str = "};\n";
+
+/// Bytes buffered before a sequential view is written out.
+const FLUSH_BYTES: usize = 1 << 20;
 
 /// Writes a whole view named `name` from its elements.
 pub fn write_view<I>(w: &mut dyn Write, name: &str, elements: I) -> io::Result<()>
 where
     I: IntoIterator<Item = PosElement>,
 {
-    let safe: String = name.chars().filter(|c| *c != '"' && *c != '\n').collect();
-    writeln!(w, "View \"{safe}\" {{")?;
+    let mut t = Text::new();
+    t.str(&view_header(name));
     for e in elements {
-        write_element(w, &e)?;
+        element_text(&mut t, &e);
+        if t.bytes.len() >= FLUSH_BYTES {
+            t.flush_to(w)?;
+        }
     }
-    writeln!(w, "}};")
+    t.str(VIEW_FOOTER);
+    t.flush_to(w)
 }
 
 #[cfg(test)]

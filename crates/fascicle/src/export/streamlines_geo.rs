@@ -17,8 +17,10 @@ use glam::DVec3;
 
 use crate::error::Result;
 use crate::geom::Aabb;
+use crate::io::text::{write_items, Text};
 use crate::io::write_atomic;
 use crate::trace::{Fascicles, Termination};
+use rayon::prelude::*;
 
 /// The Gmsh curve type written per fascicle.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
@@ -55,30 +57,28 @@ fn distinct_points(points: &[DVec3], tolerance: f64) -> Vec<DVec3> {
     out
 }
 
-/// Writes a Gmsh list, compressing runs of consecutive tags to `a:b`.
-fn write_tag_list(w: &mut dyn Write, tags: &[usize]) -> io::Result<()> {
+/// Appends a Gmsh list, compressing runs of consecutive tags to `a:b`.
+fn tag_list(t: &mut Text, tags: &[usize]) {
     let mut i = 0;
-    let mut first = true;
     while i < tags.len() {
         let mut j = i;
         while j + 1 < tags.len() && tags[j + 1] == tags[j] + 1 {
             j += 1;
         }
-        if !first {
-            w.write_all(b", ")?;
+        if i > 0 {
+            t.str(", ");
         }
-        first = false;
+        t.uint(tags[i]);
         if j > i {
-            write!(w, "{}:{}", tags[i], tags[j])?;
-        } else {
-            write!(w, "{}", tags[i])?;
+            t.str(":").uint(tags[j]);
         }
         i = j + 1;
     }
-    Ok(())
 }
 
-/// Writes `fascicles` as Gmsh geometry (see the module documentation).
+/// Writes `fascicles` as Gmsh geometry (see the module documentation): the points of each
+/// fascicle are numbered from a prefix sum, so fascicles are formatted in parallel and
+/// written in order ([`write_items`]).
 pub fn write_streamlines_geo(
     w: &mut dyn Write,
     fascicles: &Fascicles,
@@ -99,42 +99,60 @@ pub fn write_streamlines_geo(
         crate::VERSION,
         fascicles.lines.len()
     )?;
+    let distinct: Vec<Vec<DVec3>> = fascicles
+        .lines
+        .par_iter()
+        .map(|l| distinct_points(&l.points, tolerance))
+        .collect();
+    // (first point number, points) per fascicle; lines of fewer than two points get none.
     let mut next_point = 1usize;
-    let mut groups: Vec<(Termination, Vec<usize>)> = Vec::new();
-    for (k, line) in fascicles.lines.iter().enumerate() {
-        let points = distinct_points(&line.points, tolerance);
+    let numbered: Vec<(usize, &[DVec3])> = distinct
+        .iter()
+        .map(|points| {
+            let first = next_point;
+            if points.len() >= 2 {
+                next_point += points.len();
+            }
+            (first, points.as_slice())
+        })
+        .collect();
+    write_items(w, &numbered, |t, k, &(first, points)| {
         if points.len() < 2 {
-            writeln!(
-                w,
-                "// fascicle {k}: fewer than two distinct points, no curve"
-            )?;
-            continue;
+            t.str("// fascicle ")
+                .uint(k)
+                .str(": fewer than two distinct points, no curve\n");
+            return;
         }
-        let first = next_point;
-        for p in &points {
-            writeln!(w, "Point({next_point}) = {{{}, {}, {}}};", p.x, p.y, p.z)?;
-            next_point += 1;
+        for (i, &p) in points.iter().enumerate() {
+            t.str("Point(").uint(first + i).str(") = {");
+            t.point(p, ", ").str("};\n");
         }
-        write!(w, "{keyword}({}) = {{", k + 1)?;
-        write_tag_list(w, &(first..next_point).collect::<Vec<_>>())?;
-        writeln!(w, "}};")?;
-        match groups.iter_mut().find(|(t, _)| *t == line.termination) {
-            Some((_, tags)) => tags.push(k + 1),
-            None => groups.push((line.termination, vec![k + 1])),
-        }
-    }
+        t.str(keyword).str("(").uint(k + 1).str(") = {");
+        t.uint(first);
+        t.str(":").uint(first + points.len() - 1).str("};\n");
+    })?;
     if options.physical_groups {
-        groups.sort_by_key(|(t, _)| *t);
-        for (t, tags) in &groups {
-            write!(
-                w,
-                "Physical Curve(\"{}\", {}) = {{",
-                t.name(),
-                t.code() as u32 + 1
-            )?;
-            write_tag_list(w, tags)?;
-            writeln!(w, "}};")?;
+        let mut groups: Vec<(Termination, Vec<usize>)> = Vec::new();
+        for (k, (line, points)) in fascicles.lines.iter().zip(&distinct).enumerate() {
+            if points.len() < 2 {
+                continue;
+            }
+            match groups.iter_mut().find(|(t, _)| *t == line.termination) {
+                Some((_, tags)) => tags.push(k + 1),
+                None => groups.push((line.termination, vec![k + 1])),
+            }
         }
+        groups.sort_by_key(|(t, _)| *t);
+        let mut t = Text::new();
+        for (termination, tags) in &groups {
+            t.str("Physical Curve(\"")
+                .str(termination.name())
+                .str("\", ");
+            t.uint(termination.code() as usize + 1).str(") = {");
+            tag_list(&mut t, tags);
+            t.str("};\n");
+        }
+        t.flush_to(w)?;
     }
     Ok(())
 }

@@ -5,23 +5,26 @@
 use std::io::{self, Write};
 use std::path::Path;
 
-use super::pos::{write_view, PosElement};
+use super::pos::{element_text, view_header, PosElement, VIEW_FOOTER};
 use crate::error::Result;
+use crate::io::text::write_items;
 use crate::io::write_atomic;
 use crate::trace::Fascicles;
 
-/// Writes the view `streamlines` of `fascicles` (see the module documentation).
+/// Writes the view `streamlines` of `fascicles` (see the module documentation), fascicles
+/// formatted in parallel and written in order ([`write_items`]).
 pub fn write_streamlines_pos(w: &mut dyn Write, fascicles: &Fascicles) -> io::Result<()> {
-    let elements = fascicles.lines.iter().flat_map(|l| {
-        l.points
-            .windows(2)
-            .zip(l.potential.windows(2))
-            .map(|(p, u)| PosElement::ScalarLine {
+    w.write_all(view_header("streamlines").as_bytes())?;
+    write_items(w, &fascicles.lines, |t, _, l| {
+        for (p, u) in l.points.windows(2).zip(l.potential.windows(2)) {
+            let e = PosElement::ScalarLine {
                 ends: [p[0], p[1]],
                 values: [u[0], u[1]],
-            })
-    });
-    write_view(w, "streamlines", elements)
+            };
+            element_text(t, &e);
+        }
+    })?;
+    w.write_all(VIEW_FOOTER.as_bytes())
 }
 
 /// Writes `streamlines.pos` to `path` atomically.
