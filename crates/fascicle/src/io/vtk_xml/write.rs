@@ -50,8 +50,18 @@ impl BlockValues<'_> {
                 Values::U8(x) => w.write_all(x),
             },
             BlockValues::Points(p) => {
-                let flat: Vec<f64> = p.iter().flat_map(|q| q.to_array()).collect();
-                write_le(w, &flat, |v| v.to_le_bytes())
+                // Through a modest buffer, not a flat copy of every coordinate.
+                let mut buf = Vec::with_capacity(24 * p.len().min(1 << 16));
+                for chunk in p.chunks(1 << 16) {
+                    buf.clear();
+                    for q in chunk {
+                        for v in q.to_array() {
+                            buf.extend_from_slice(&v.to_le_bytes());
+                        }
+                    }
+                    w.write_all(&buf)?;
+                }
+                Ok(())
             }
             BlockValues::Indices(i) => write_le(w, i, |v| v.to_le_bytes()),
             BlockValues::Types(t) => w.write_all(t),
