@@ -5,12 +5,14 @@
 //! `potential`, `arc_length` (Float64). Cell data: `length` (Float64, mm), `termination`
 //! (UInt8, [`Termination::code`]), `seed` (Int32, the fascicle's seed index, which is its
 //! position). Field data: `fascicle_version`. Written through [`crate::io::vtk_xml`]
-//! (appended raw Float64): reading the file back gives exactly the same [`Fascicles`].
+//! (appended raw Float64), straight from the fascicles without a copy of the points
+//! ([`write_fascicles_vtp_to`]): reading the file back gives exactly the same [`Fascicles`].
 //!
 //! The reader also takes polylines written by other tools: a missing `arc_length` is
 //! computed from the points, a missing `potential` is NaN (unknown), a missing `termination`
 //! counts every line as complete. O(points) both ways.
 
+use std::io::{self, Write};
 use std::path::Path;
 
 use glam::DVec3;
@@ -18,7 +20,8 @@ use glam::DVec3;
 use crate::error::{Error, Result};
 use crate::geom::polyline::arc_lengths;
 use crate::io::vtk_xml::{
-    read_dataset_file, write_dataset_file, Cells, DataArray, Dataset, DatasetKind, Values,
+    polydata_piece, read_dataset_file, write_layout, Block, Cells, DataArray, Dataset, DatasetKind,
+    Layout, Values,
 };
 use crate::trace::{Fascicle, Fascicles, Termination};
 
@@ -46,7 +49,32 @@ pub fn fascicles_dataset(fascicles: &Fascicles) -> Dataset {
         DataArray::scalars("potential", potential),
         DataArray::scalars("arc_length", arc),
     ];
-    d.cell_data = vec![
+    d.cell_data = cell_data(fascicles);
+    d.field_data = field_data();
+    d
+}
+
+/// A writer of bytes that `f` appends per fascicle, through a modest buffer.
+fn per_point<'a>(
+    lines: &'a [Fascicle],
+    f: impl Fn(&Fascicle, &mut Vec<u8>) + Sync + 'a,
+) -> impl Fn(&mut dyn Write) -> io::Result<()> + Sync + 'a {
+    move |w: &mut dyn Write| {
+        let mut buf = Vec::with_capacity(1 << 16);
+        for l in lines {
+            f(l, &mut buf);
+            if buf.len() >= 1 << 16 {
+                w.write_all(&buf)?;
+                buf.clear();
+            }
+        }
+        w.write_all(&buf)
+    }
+}
+
+/// The cell data: per fascicle its length, termination and seed index.
+fn cell_data(fascicles: &Fascicles) -> Vec<DataArray> {
+    vec![
         DataArray::scalars(
             "length",
             fascicles.lines.iter().map(|l| l.length()).collect(),
@@ -67,18 +95,91 @@ pub fn fascicles_dataset(fascicles: &Fascicles) -> Dataset {
             components: 1,
             values: Values::I32((0..fascicles.lines.len() as i32).collect()),
         },
-    ];
-    d.field_data = vec![DataArray {
+    ]
+}
+
+/// The field data: the version that wrote the file.
+fn field_data() -> Vec<DataArray> {
+    vec![DataArray {
         name: "fascicle_version".into(),
         components: 1,
         values: Values::U8(crate::VERSION.as_bytes().to_vec()),
-    }];
-    d
+    }]
 }
 
 /// Writes `fascicles.vtp` to `path` atomically.
 pub fn write_fascicles_vtp(path: &Path, fascicles: &Fascicles) -> Result<()> {
-    write_dataset_file(path, &fascicles_dataset(fascicles))
+    crate::io::write_atomic(path, |w| write_fascicles_vtp_to(w, fascicles))
+}
+
+/// Writes the bytes of `fascicles_dataset(fascicles)` to `w` straight from the fascicles,
+/// without the dataset's copy of every point (which doubled the memory of a 250,000-fascicle
+/// trace). O(points) time, O(1) extra memory but for the per-fascicle cell data.
+pub fn write_fascicles_vtp_to(w: &mut dyn Write, fascicles: &Fascicles) -> io::Result<()> {
+    let lines = &fascicles.lines;
+    let total: usize = lines.iter().map(|l| l.points.len()).sum();
+    let field = field_data();
+    let cell = cell_data(fascicles);
+    let potential = per_point(lines, |l: &Fascicle, buf: &mut Vec<u8>| {
+        for v in &l.potential {
+            buf.extend_from_slice(&v.to_le_bytes());
+        }
+    });
+    let arc = per_point(lines, |l: &Fascicle, buf: &mut Vec<u8>| {
+        for v in &l.arc_length {
+            buf.extend_from_slice(&v.to_le_bytes());
+        }
+    });
+    let points = per_point(lines, |l: &Fascicle, buf: &mut Vec<u8>| {
+        for p in &l.points {
+            for v in p.to_array() {
+                buf.extend_from_slice(&v.to_le_bytes());
+            }
+        }
+    });
+    let connectivity = |w: &mut dyn Write| -> io::Result<()> {
+        let mut buf = Vec::with_capacity(1 << 16);
+        for i in 0..total as i64 {
+            buf.extend_from_slice(&i.to_le_bytes());
+            if buf.len() >= 1 << 16 {
+                w.write_all(&buf)?;
+                buf.clear();
+            }
+        }
+        w.write_all(&buf)
+    };
+    let offsets = |w: &mut dyn Write| -> io::Result<()> {
+        let mut end = 0i64;
+        let mut buf = Vec::with_capacity(8 * lines.len());
+        for l in lines {
+            end += l.points.len() as i64;
+            buf.extend_from_slice(&end.to_le_bytes());
+        }
+        w.write_all(&buf)
+    };
+    let mut layout = Layout {
+        kind: DatasetKind::PolyData,
+        piece: polydata_piece(total, 0, lines.len(), 0, 0),
+        field: field.iter().map(Block::of_array).collect(),
+        point: vec![
+            Block::lazy("potential", "Float64", 1, 8 * total, &potential),
+            Block::lazy("arc_length", "Float64", 1, 8 * total, &arc),
+        ],
+        cell: cell.iter().map(Block::of_array).collect(),
+        points: Block::lazy("Points", "Float64", 3, 24 * total, &points),
+        topology: vec![(
+            "Lines",
+            vec![
+                Block::lazy("connectivity", "Int64", 1, 8 * total, &connectivity),
+                Block::lazy("offsets", "Int64", 1, 8 * lines.len(), &offsets),
+            ],
+        )],
+    };
+    if lines.is_empty() {
+        // As the dataset writer does, an empty section is left out.
+        layout.topology.clear();
+    }
+    write_layout(w, &layout)
 }
 
 /// A point-data array of one component per point, as f64, if present.
@@ -223,6 +324,21 @@ mod tests {
     use super::*;
     use crate::export::streamlines_geo::tests::sample;
     use crate::io::vtk_xml::write_dataset;
+
+    #[test]
+    fn the_streamed_file_is_the_datasets_bytes() {
+        let mut many = sample();
+        let one = many.lines[0].clone();
+        // Enough points that the buffers flush several times.
+        many.lines = (0..3000).map(|_| one.clone()).collect();
+        for f in [sample(), many, Fascicles { lines: Vec::new() }] {
+            let mut streamed = Vec::new();
+            write_fascicles_vtp_to(&mut streamed, &f).unwrap();
+            let mut whole = Vec::new();
+            write_dataset(&mut whole, &fascicles_dataset(&f)).unwrap();
+            assert_eq!(streamed, whole);
+        }
+    }
 
     #[test]
     fn vtp_round_trip_is_exact() {

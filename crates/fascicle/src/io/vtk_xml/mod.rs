@@ -13,6 +13,7 @@ mod xml_tree;
 use glam::DVec3;
 
 pub use read::{read_dataset, read_dataset_file};
+pub(crate) use write::{polydata_piece, write_layout, Block, Layout};
 pub use write::{write_dataset, write_dataset_file};
 
 /// VTK cell type of a linear tetrahedron.

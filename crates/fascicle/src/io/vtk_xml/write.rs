@@ -8,15 +8,23 @@ use crate::error::Result;
 use crate::io::write_atomic;
 
 /// One binary block of the appended section: the array's XML attributes and its bytes.
-struct Block<'a> {
+pub(crate) struct Block<'a> {
     name: Option<&'a str>,
     type_name: &'static str,
     components: usize,
     values: BlockValues<'a>,
 }
 
+/// A writer of a block's bytes, for data that is not held as one array.
+pub(crate) type WriteBytes<'a> = &'a (dyn Fn(&mut dyn Write) -> io::Result<()> + Sync + 'a);
+
 enum BlockValues<'a> {
     Values(&'a Values),
+    /// `bytes` bytes that the function writes.
+    Lazy {
+        bytes: usize,
+        write: WriteBytes<'a>,
+    },
     Points(&'a [glam::DVec3]),
     Indices(&'a [i64]),
     Types(&'a [u8]),
@@ -36,6 +44,7 @@ impl BlockValues<'_> {
             BlockValues::Points(p) => 24 * p.len(),
             BlockValues::Indices(i) => 8 * i.len(),
             BlockValues::Types(t) => t.len(),
+            BlockValues::Lazy { bytes, .. } => *bytes,
         }
     }
 
@@ -65,6 +74,31 @@ impl BlockValues<'_> {
             }
             BlockValues::Indices(i) => write_le(w, i, |v| v.to_le_bytes()),
             BlockValues::Types(t) => w.write_all(t),
+            BlockValues::Lazy { write, .. } => write(w),
+        }
+    }
+}
+
+impl<'a> Block<'a> {
+    /// The block of a data array.
+    pub(crate) fn of_array(a: &'a DataArray) -> Self {
+        array_block(a)
+    }
+
+    /// A block of `bytes` bytes written by `write`: `count` values of VTK type `type_name`
+    /// with `components` components each.
+    pub(crate) fn lazy(
+        name: &'a str,
+        type_name: &'static str,
+        components: usize,
+        bytes: usize,
+        write: WriteBytes<'a>,
+    ) -> Self {
+        Block {
+            name: Some(name),
+            type_name,
+            components,
+            values: BlockValues::Lazy { bytes, write },
         }
     }
 }
@@ -140,65 +174,40 @@ fn write_array_tags(
     Ok(())
 }
 
-/// Writes `dataset` as VTK XML (appended raw, little endian, UInt64 headers) to `w`.
-/// Deterministic: the same dataset gives the same bytes.
-pub fn write_dataset(w: &mut dyn Write, dataset: &Dataset) -> io::Result<()> {
-    let kind = dataset.kind.tag();
-    writeln!(w, "<?xml version=\"1.0\"?>")?;
-    writeln!(
-        w,
-        "<VTKFile type=\"{kind}\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">"
-    )?;
-    writeln!(w, "  <{kind}>")?;
-    let mut offset = 0u64;
-    let mut order: Vec<Block> = Vec::new();
-    let field: Vec<Block> = dataset.field_data.iter().map(array_block).collect();
-    if !field.is_empty() {
-        writeln!(w, "    <FieldData>")?;
-        write_array_tags(w, "      ", &field, &mut offset)?;
-        writeln!(w, "    </FieldData>")?;
-    }
-    order.extend(field);
-    match dataset.kind {
-        DatasetKind::UnstructuredGrid => writeln!(
-            w,
-            "    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">",
-            dataset.points.len(),
-            dataset.cells.len()
-        )?,
-        DatasetKind::PolyData => writeln!(
-            w,
-            "    <Piece NumberOfPoints=\"{}\" NumberOfVerts=\"{}\" NumberOfLines=\"{}\" NumberOfStrips=\"{}\" NumberOfPolys=\"{}\">",
-            dataset.points.len(),
-            dataset.verts.len(),
-            dataset.lines.len(),
-            dataset.strips.len(),
-            dataset.polys.len()
-        )?,
-    }
-    for (tag, arrays) in [
-        ("PointData", &dataset.point_data),
-        ("CellData", &dataset.cell_data),
-    ] {
-        let blocks: Vec<Block> = arrays.iter().map(array_block).collect();
-        if !blocks.is_empty() {
-            writeln!(w, "      <{tag}>")?;
-            write_array_tags(w, "        ", &blocks, &mut offset)?;
-            writeln!(w, "      </{tag}>")?;
-        }
-        order.extend(blocks);
-    }
-    let points = [Block {
-        name: Some("Points"),
-        type_name: "Float64",
-        components: 3,
-        values: BlockValues::Points(&dataset.points),
-    }];
-    writeln!(w, "      <Points>")?;
-    write_array_tags(w, "        ", &points, &mut offset)?;
-    writeln!(w, "      </Points>")?;
-    order.extend(points);
-    match dataset.kind {
+/// What a VTK XML file holds, as blocks in file order: the piece's attributes, the field,
+/// point and cell data, the points, and the topology sections (`Cells`, or `Verts`, `Lines`,
+/// ...), each a tag and its blocks.
+pub(crate) struct Layout<'a> {
+    pub kind: DatasetKind,
+    /// The attributes of `<Piece ...>`, e.g. `NumberOfPoints="4" NumberOfCells="1"`.
+    pub piece: String,
+    pub field: Vec<Block<'a>>,
+    pub point: Vec<Block<'a>>,
+    pub cell: Vec<Block<'a>>,
+    pub points: Block<'a>,
+    pub topology: Vec<(&'static str, Vec<Block<'a>>)>,
+}
+
+/// The piece attributes of a PolyData file.
+pub(crate) fn polydata_piece(
+    points: usize,
+    verts: usize,
+    lines: usize,
+    strips: usize,
+    polys: usize,
+) -> String {
+    format!(
+        "NumberOfPoints=\"{points}\" NumberOfVerts=\"{verts}\" NumberOfLines=\"{lines}\" NumberOfStrips=\"{strips}\" NumberOfPolys=\"{polys}\""
+    )
+}
+
+fn blocks(arrays: &[DataArray]) -> Vec<Block<'_>> {
+    arrays.iter().map(array_block).collect()
+}
+
+/// The layout of `dataset`.
+fn layout_of(dataset: &Dataset) -> Layout<'_> {
+    let (piece, topology) = match dataset.kind {
         DatasetKind::UnstructuredGrid => {
             let [c, o] = index_blocks(&dataset.cells);
             let t = Block {
@@ -207,29 +216,97 @@ pub fn write_dataset(w: &mut dyn Write, dataset: &Dataset) -> io::Result<()> {
                 components: 1,
                 values: BlockValues::Types(&dataset.cell_types),
             };
-            let blocks = [c, o, t];
-            writeln!(w, "      <Cells>")?;
-            write_array_tags(w, "        ", &blocks, &mut offset)?;
-            writeln!(w, "      </Cells>")?;
-            order.extend(blocks);
+            (
+                format!(
+                    "NumberOfPoints=\"{}\" NumberOfCells=\"{}\"",
+                    dataset.points.len(),
+                    dataset.cells.len()
+                ),
+                vec![("Cells", vec![c, o, t])],
+            )
         }
-        DatasetKind::PolyData => {
-            for (tag, cells) in [
+        DatasetKind::PolyData => (
+            polydata_piece(
+                dataset.points.len(),
+                dataset.verts.len(),
+                dataset.lines.len(),
+                dataset.strips.len(),
+                dataset.polys.len(),
+            ),
+            [
                 ("Verts", &dataset.verts),
                 ("Lines", &dataset.lines),
                 ("Strips", &dataset.strips),
                 ("Polys", &dataset.polys),
-            ] {
-                if cells.is_empty() {
-                    continue;
-                }
-                let blocks = index_blocks(cells);
-                writeln!(w, "      <{tag}>")?;
-                write_array_tags(w, "        ", &blocks, &mut offset)?;
-                writeln!(w, "      </{tag}>")?;
-                order.extend(blocks);
-            }
+            ]
+            .into_iter()
+            .filter(|(_, cells)| !cells.is_empty())
+            .map(|(tag, cells)| (tag, index_blocks(cells).into()))
+            .collect(),
+        ),
+    };
+    Layout {
+        kind: dataset.kind,
+        piece,
+        field: blocks(&dataset.field_data),
+        point: blocks(&dataset.point_data),
+        cell: blocks(&dataset.cell_data),
+        points: Block {
+            name: Some("Points"),
+            type_name: "Float64",
+            components: 3,
+            values: BlockValues::Points(&dataset.points),
+        },
+        topology,
+    }
+}
+
+/// Writes `dataset` as VTK XML (appended raw, little endian, UInt64 headers) to `w`.
+/// Deterministic: the same dataset gives the same bytes.
+pub fn write_dataset(w: &mut dyn Write, dataset: &Dataset) -> io::Result<()> {
+    write_layout(w, &layout_of(dataset))
+}
+
+/// Writes `layout` as VTK XML (appended raw, little endian, UInt64 headers) to `w`.
+pub(crate) fn write_layout(w: &mut dyn Write, layout: &Layout) -> io::Result<()> {
+    let kind = layout.kind.tag();
+    writeln!(w, "<?xml version=\"1.0\"?>")?;
+    writeln!(
+        w,
+        "<VTKFile type=\"{kind}\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">"
+    )?;
+    writeln!(w, "  <{kind}>")?;
+    let mut offset = 0u64;
+    let mut order: Vec<&Block> = Vec::new();
+    if !layout.field.is_empty() {
+        writeln!(w, "    <FieldData>")?;
+        write_array_tags(w, "      ", &layout.field, &mut offset)?;
+        writeln!(w, "    </FieldData>")?;
+    }
+    order.extend(&layout.field);
+    writeln!(w, "    <Piece {}>", layout.piece)?;
+    for (tag, blocks) in [("PointData", &layout.point), ("CellData", &layout.cell)] {
+        if !blocks.is_empty() {
+            writeln!(w, "      <{tag}>")?;
+            write_array_tags(w, "        ", blocks, &mut offset)?;
+            writeln!(w, "      </{tag}>")?;
         }
+        order.extend(blocks.iter());
+    }
+    writeln!(w, "      <Points>")?;
+    write_array_tags(
+        w,
+        "        ",
+        std::slice::from_ref(&layout.points),
+        &mut offset,
+    )?;
+    writeln!(w, "      </Points>")?;
+    order.push(&layout.points);
+    for (tag, blocks) in &layout.topology {
+        writeln!(w, "      <{tag}>")?;
+        write_array_tags(w, "        ", blocks, &mut offset)?;
+        writeln!(w, "      </{tag}>")?;
+        order.extend(blocks.iter());
     }
     writeln!(w, "    </Piece>")?;
     writeln!(w, "  </{kind}>")?;
