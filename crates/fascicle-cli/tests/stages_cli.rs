@@ -92,6 +92,31 @@ fn repair_fills_the_holes_of_a_phantom_to_a_watertight_surface() {
     assert_eq!(fixed["inconsistent_edges"], 0);
     let (v, v0) = (f(&fixed["volume"]), f(&inspect(d, "clean.obj")["volume"]));
     assert!((v - v0).abs() / v0 < 0.01, "volume {v} vs clean {v0}");
+    // trimesh, where installed, reads the STL as watertight and without duplicate faces.
+    let script = "import sys, trimesh, numpy\n\
+                  m = trimesh.load(sys.argv[1], process=False)\n\
+                  m.merge_vertices()\n\
+                  f = numpy.sort(m.faces, axis=1)\n\
+                  print(m.is_watertight, m.is_winding_consistent, len(f) - len(numpy.unique(f, axis=0)))";
+    match std::process::Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .arg(d.join("fixed.stl"))
+        .output()
+    {
+        Ok(out) if String::from_utf8_lossy(&out.stderr).contains("ModuleNotFoundError") => {
+            eprintln!("skipped: the python module trimesh is not installed (pip install trimesh)")
+        }
+        Ok(out) => {
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            assert_eq!(String::from_utf8_lossy(&out.stdout).trim(), "True True 0");
+        }
+        Err(_) => eprintln!("skipped: python3 not found"),
+    }
     // --no-fill reports the holes instead of closing them.
     let open = ok(
         d,
