@@ -25,7 +25,9 @@ use crate::error::Result;
 use crate::field::solve::solve;
 use crate::io::StagedDir;
 use crate::progress::{check_cancelled, Progress};
-use crate::surface::{inspect, label_surface_with, prepare_surface, PrepareReport, TriMesh};
+use crate::surface::{
+    inspect_without_auto, label_surface_with, prepare_surface, PrepareReport, TriMesh,
+};
 use crate::trace::metrics::fascicle_metrics;
 use crate::trace::trace;
 use crate::volume::mesh;
@@ -77,7 +79,7 @@ pub fn run(
     if let Some(r) = &repair_report {
         stage_warnings(&mut warnings, "repair", &r.warnings);
     }
-    let inspected = timer.time("inspect", || inspect(&prepared, progress))?;
+    let inspected = timer.time("inspect", || inspect_without_auto(&prepared, progress))?;
     if let Some(w) = &inspected.unit_warning {
         stage_warnings(&mut warnings, "inspect", std::slice::from_ref(w));
     }

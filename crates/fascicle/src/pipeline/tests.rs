@@ -9,7 +9,7 @@ use crate::export::read_fascicles_vtp;
 use crate::field::vtu::read_field_vtu;
 use crate::surface::cut::HalfSpace;
 use crate::surface::phantom::{phantom, PhantomKind, PhantomOptions};
-use crate::surface::{read_surface, AttachmentSpec, Label};
+use crate::surface::{inspect, read_surface, AttachmentSpec, Label};
 use crate::volume::msh::read_msh_file;
 use crate::Silent;
 

@@ -42,6 +42,20 @@ pub struct AutoAttachmentSummary {
     pub after_repair: bool,
 }
 
+impl AutoAttachmentSummary {
+    /// The summary of a report that did not run `auto` ([`super::inspect::inspect_without_auto`]).
+    pub fn not_computed() -> Self {
+        AutoAttachmentSummary {
+            resolved: Vec::new(),
+            origin: None,
+            insertion: None,
+            components: Vec::new(),
+            error: Some("not computed".into()),
+            after_repair: false,
+        }
+    }
+}
+
 /// What `auto` chooses on `mesh`, repaired first with the default repair options unless
 /// `watertight` (see [`AutoAttachmentSummary::after_repair`]). O(n log n).
 pub fn auto_summary_as_run(mesh: &TriMesh, watertight: bool) -> AutoAttachmentSummary {

@@ -28,6 +28,18 @@ pub struct SurfaceGraph {
 }
 
 impl SurfaceGraph {
+    /// The graph nodes of the corners of `faces` of `mesh`, sorted, each once.
+    pub fn nodes_of_faces(&self, mesh: &TriMesh, faces: &[u32]) -> Vec<u32> {
+        let mut n: Vec<u32> = faces
+            .iter()
+            .flat_map(|&t| mesh.triangles[t as usize])
+            .map(|v| self.node_of_vertex[v as usize])
+            .collect();
+        n.sort_unstable();
+        n.dedup();
+        n
+    }
+
     /// The graph of the faces `faces` of `mesh`. O(n log n).
     pub fn of_faces(mesh: &TriMesh, faces: &[u32]) -> Self {
         let canon = canonical_vertices(&mesh.vertices);

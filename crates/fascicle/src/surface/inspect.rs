@@ -177,6 +177,16 @@ pub struct GroupReport {
 /// of range, non-finite coordinate) or when cancelled; every defect of a valid mesh is a finding
 /// of the report. O(n log n) time, O(n + p) memory for p candidate pairs of the BVH.
 pub fn inspect(mesh: &TriMesh, progress: &dyn Progress) -> Result<InspectReport> {
+    inspect_with(mesh, progress, true)
+}
+
+/// [`inspect`] without what `auto` would choose (`auto_attachment` says it was not computed):
+/// for `run`, whose attach stage makes that choice itself, so the tips are not found twice.
+pub fn inspect_without_auto(mesh: &TriMesh, progress: &dyn Progress) -> Result<InspectReport> {
+    inspect_with(mesh, progress, false)
+}
+
+fn inspect_with(mesh: &TriMesh, progress: &dyn Progress, auto: bool) -> Result<InspectReport> {
     mesh.validate()
         .map_err(|m| Error::input(format!("cannot inspect the surface: {m}")))?;
     check_index_range(mesh)?;
@@ -244,7 +254,11 @@ pub fn inspect(mesh: &TriMesh, progress: &dyn Progress) -> Result<InspectReport>
         principal_spread: axes.map_or([0.0; 3], |a| a.spread()),
         extent_along_axis: extent_along(mesh, directions[0]),
         groups: group_reports(mesh),
-        auto_attachment: auto_summary_as_run(mesh, watertight),
+        auto_attachment: if auto {
+            auto_summary_as_run(mesh, watertight)
+        } else {
+            AutoAttachmentSummary::not_computed()
+        },
         unit_warning: unit_warning(bbox.diagonal()),
     })
 }

@@ -24,7 +24,7 @@ pub use crate::geom::tri_mesh::{TriMesh, UNNAMED_GROUP};
 pub use attach::{label_surface, label_surface_with, AttachOptions, AttachReport, AttachmentSpec};
 pub use auto_attach::{auto_attachments, AutoChoice, AutoOptions};
 pub use cut::{cut_and_cap, split_in_halves, CutReport, HalfSpace};
-pub use inspect::{inspect, InspectReport};
+pub use inspect::{inspect, inspect_without_auto, InspectReport};
 pub use io::{detect_format, read_surface, read_surface_bytes, write_surface, SurfaceFormat};
 pub use label::{Label, LabelledSurface};
 pub use prepare::{prepare_surface, PrepareReport};

@@ -112,17 +112,7 @@ const FLANKING: f64 = 0.5;
 fn split_ends(graph: &SurfaceGraph, mesh: &TriMesh, ends: &[End]) -> (Vec<usize>, Vec<usize>) {
     let nodes: Vec<Vec<u32>> = ends
         .iter()
-        .map(|e| {
-            let mut n: Vec<u32> = e
-                .faces
-                .iter()
-                .flat_map(|&t| mesh.triangles[t as usize])
-                .map(|v| graph.node_of_vertex[v as usize])
-                .collect();
-            n.sort_unstable();
-            n.dedup();
-            n
-        })
+        .map(|e| graph.nodes_of_faces(mesh, &e.faces))
         .collect();
     let gap = |i: usize, j: usize| -> f64 {
         let from = |a: usize, b: usize| {
@@ -175,22 +165,11 @@ pub(super) fn ends_on_the_surface(
     options: &AutoOptions,
 ) -> (Vec<End>, Vec<usize>, Vec<usize>) {
     let graph = SurfaceGraph::of_faces(mesh, list);
-    let cap_nodes = |cap: &Cap| -> Vec<u32> {
-        let mut n: Vec<u32> = cap
-            .faces
-            .iter()
-            .flat_map(|&t| mesh.triangles[t as usize])
-            .map(|v| graph.node_of_vertex[v as usize])
-            .collect();
-        n.sort_unstable();
-        n.dedup();
-        n
-    };
     let mut ends: Vec<End> = caps
         .iter()
         .map(|cap| {
             let mut end = End::of_cap(faces, cap);
-            end.distances = Some(graph.distances(&cap_nodes(cap)));
+            end.distances = Some(graph.distances(&graph.nodes_of_faces(mesh, &cap.faces)));
             end
         })
         .collect();
