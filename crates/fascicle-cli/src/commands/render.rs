@@ -8,7 +8,10 @@ use clap::Args;
 use fascicle::export::read_fascicles_vtp;
 use fascicle::field::vtu::read_field_vtu;
 use fascicle::geom::DVec3;
-use fascicle::render::{render, write_png, ColorBy, RenderOptions, Scene, View, MAX_SIDE};
+use fascicle::render::{
+    drawn_lines, render, write_png, ColorBy, RenderOptions, Scene, View, DEFAULT_MAX_LINES,
+    MAX_SIDE,
+};
 use fascicle::surface::io::read_surface;
 use fascicle::trace::metrics::{estimated_line_of_action, line_of_action, line_pennations_deg};
 use fascicle::Fascicles;
@@ -28,6 +31,10 @@ pub struct RenderArgs {
     /// The colour of the fascicles.
     #[arg(long, value_parser = choice::<ColorBy>(), default_value = "potential")]
     pub color_by: ColorBy,
+    /// Draw at most N fascicles, well spread over their seeds (0: every one). More lines
+    /// read as a flat band.
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_MAX_LINES)]
+    pub max_lines: usize,
 }
 
 impl Default for RenderArgs {
@@ -36,6 +43,7 @@ impl Default for RenderArgs {
             view: View::Front,
             size: "1600x1200".into(),
             color_by: ColorBy::Potential,
+            max_lines: DEFAULT_MAX_LINES,
         }
     }
 }
@@ -49,6 +57,7 @@ impl RenderArgs {
             width,
             height,
             color_by: self.color_by,
+            max_lines: (self.max_lines > 0).then_some(self.max_lines),
             ..RenderOptions::default()
         };
         options.validate()?;
@@ -115,6 +124,8 @@ struct Summary {
     color_by: ColorBy,
     surface_triangles: usize,
     fascicles: usize,
+    /// The fascicles drawn (at most `--max-lines`, well spread).
+    drawn: usize,
 }
 
 /// Runs `fascicle render`.
@@ -149,14 +160,16 @@ pub fn run(args: RenderCmdArgs, ctx: &Context) -> Result<()> {
         color_by: options.color_by,
         surface_triangles: surface.len(),
         fascicles: fascicles.lines.len(),
+        drawn: drawn_lines(&fascicles, &options).len(),
     };
     ctx.print_summary(&summary, || {
         format!(
-            "{}: {}x{} pixels, {:?} view, {} fascicles coloured by {}\n",
+            "{}: {}x{} pixels, {:?} view, {} of {} fascicles drawn, coloured by {}\n",
             summary.output,
             summary.width,
             summary.height,
             options.view,
+            summary.drawn,
             summary.fascicles,
             options.color_by.label()
         )

@@ -13,7 +13,6 @@
 
 pub mod clearance;
 pub mod frames;
-pub mod select;
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -27,9 +26,9 @@ use crate::progress::{check_cancelled, Progress};
 use crate::surface::TriMesh;
 use crate::trace::{Fascicles, Termination};
 
+pub use crate::geom::farthest_point::farthest_point_selection;
 pub use clearance::FIT_MARGIN;
 pub use frames::{clean_polyline, tube_shell};
-pub use select::farthest_point_selection;
 
 /// How `fit` chooses radii.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -192,12 +191,6 @@ pub fn tubes(
             if line.points.iter().any(|p| !p.is_finite()) {
                 return Candidate::Degenerate;
             }
-            if let (Some(sd), Some(s)) = (&signed, surface) {
-                let tol = 1e-6 * s.bounding_box().diagonal();
-                if !polyline_inside(&line.points, sd, tol) {
-                    return Candidate::Outside;
-                }
-            }
             match clean_polyline(&line.points, r, 0.5 * r) {
                 Some(p) => Candidate::Line(p),
                 None => Candidate::Degenerate,
@@ -205,31 +198,30 @@ pub fn tubes(
         })
         .collect();
     check_cancelled(progress)?;
-    let mut kept: Vec<(usize, Vec<DVec3>)> = Vec::new();
+    let mut kept: Lines = Vec::new();
     for (i, c) in cleaned.into_iter().enumerate() {
         match c {
             Candidate::Incomplete => report.dropped_incomplete += 1,
-            Candidate::Outside => report.dropped_outside += 1,
             Candidate::Degenerate => report.dropped_degenerate += 1,
             Candidate::Line(p) => kept.push((i, p)),
         }
     }
-    // 2. Well-spread selection over the seeds.
-    if let Some(n) = options.max_fibers {
-        let seeds: Vec<DVec3> = kept.iter().map(|(_, p)| p[0]).collect();
-        let mut pick = farthest_point_selection(&seeds, n);
-        pick.sort_unstable();
-        report.dropped_unselected = kept.len() - pick.len();
-        let mut it = kept.into_iter();
-        let mut next = 0;
-        kept = Vec::with_capacity(pick.len());
-        for (j, item) in it.by_ref().enumerate() {
-            if pick.get(next) == Some(&j) {
-                kept.push(item);
-                next += 1;
-            }
+    // 2. Inside the surface, and a well-spread selection over the seeds.
+    let inside = |points: &[DVec3]| match (&signed, surface) {
+        (Some(sd), Some(s)) => polyline_inside(points, sd, 1e-6 * s.bounding_box().diagonal()),
+        _ => true,
+    };
+    let before = kept.len();
+    kept = match options.max_fibers {
+        Some(n) => select_inside(kept, n, &inside, &mut report),
+        None => {
+            let keep: Vec<bool> = kept.par_iter().map(|(_, p)| inside(p)).collect();
+            let mut keep = keep.into_iter();
+            kept.retain(|_| keep.next().unwrap_or(false));
+            kept
         }
-    }
+    };
+    report.dropped_outside = before - kept.len() - report.dropped_unselected;
     // 3. Radii.
     let (lines, radii) = match options.fit {
         None => {
@@ -327,12 +319,62 @@ pub fn polyline_inside(points: &[DVec3], sd: &SignedDistance, tol: f64) -> bool 
 
 enum Candidate {
     Incomplete,
-    Outside,
     Degenerate,
     Line(Vec<DVec3>),
 }
 
 type Lines = Vec<(usize, Vec<DVec3>)>;
+
+/// Selections after which [`select_inside`] checks every remaining line at once.
+const LAZY_SELECTIONS: usize = 4;
+
+/// At most `n` of `lines` well spread over their seeds (farthest-point selection, in input
+/// order) that are all `inside` the surface. Only the picked lines are checked: a picked line
+/// found outside is removed and the selection redone over the rest (a line that is never
+/// picked does not change a farthest-point selection but through the first pick), so the
+/// signed-distance queries of every other line are saved; after [`LAZY_SELECTIONS`] rounds
+/// every remaining line is checked. Sets `dropped_unselected`.
+fn select_inside(
+    mut lines: Lines,
+    n: usize,
+    inside: &(dyn Fn(&[DVec3]) -> bool + Sync),
+    report: &mut TubeReport,
+) -> Lines {
+    let mut verdict: Vec<Option<bool>> = vec![None; lines.len()];
+    let mut round = 0;
+    let pick = loop {
+        round += 1;
+        let seeds: Vec<DVec3> = lines.iter().map(|(_, p)| p[0]).collect();
+        let mut pick = farthest_point_selection(&seeds, n);
+        pick.sort_unstable();
+        let unchecked: Vec<usize> = if round > LAZY_SELECTIONS {
+            (0..lines.len()).filter(|&j| verdict[j].is_none()).collect()
+        } else {
+            pick.iter()
+                .copied()
+                .filter(|&j| verdict[j].is_none())
+                .collect()
+        };
+        let found: Vec<bool> = unchecked.par_iter().map(|&j| inside(&lines[j].1)).collect();
+        for (&j, v) in unchecked.iter().zip(found) {
+            verdict[j] = Some(v);
+        }
+        if pick.iter().all(|&j| verdict[j] == Some(true)) {
+            break pick;
+        }
+        let mut keep = verdict.iter().map(|v| *v != Some(false));
+        lines.retain(|_| keep.next().unwrap_or(false));
+        verdict.retain(|v| *v != Some(false));
+    };
+    report.dropped_unselected = lines.len() - pick.len();
+    let mut next = pick.iter().peekable();
+    lines
+        .into_iter()
+        .enumerate()
+        .filter(|(j, _)| next.next_if_eq(&j).is_some())
+        .map(|(_, line)| line)
+        .collect()
+}
 
 /// Trims the lines to the surface and chooses the radii by clearance (see [`clearance`]).
 fn fit_radii(

@@ -23,7 +23,9 @@
 use std::collections::HashMap;
 use std::path::Path;
 
+use foldhash::fast::FixedState;
 use glam::DVec3;
+use rayon::prelude::*;
 
 use super::gradient::cell_gradients;
 use super::Field;
@@ -60,17 +62,23 @@ fn group_tag(mesh: &TetMesh, g: u32) -> i32 {
 pub fn field_dataset(field: &Field) -> Dataset {
     let mesh = &field.mesh;
     let nt = mesh.tets.len();
-    let tet_of_face: HashMap<[u32; 3], u32> = boundary_faces(&mesh.tets)
+    let tet_of_face: HashMap<[u32; 3], u32, FixedState> = boundary_faces(&mesh.tets)
         .into_iter()
         .map(|(f, t)| (sorted(f), t))
         .collect();
     let face_tet: Vec<Option<usize>> = mesh
         .faces
-        .iter()
+        .par_iter()
         .map(|f| tet_of_face.get(&sorted(*f)).map(|&t| t as usize))
         .collect();
-    let tet_fiber: Vec<DVec3> = (0..nt).map(|t| field.cell_fiber(t)).collect();
-    let tet_quality: Vec<f64> = (0..nt).map(|t| mean_ratio(mesh.corners(t))).collect();
+    let tet_fiber: Vec<DVec3> = (0..nt)
+        .into_par_iter()
+        .map(|t| field.cell_fiber(t))
+        .collect();
+    let tet_quality: Vec<f64> = (0..nt)
+        .into_par_iter()
+        .map(|t| mean_ratio(mesh.corners(t)))
+        .collect();
     let mut fiber = tet_fiber.clone();
     fiber.extend(
         face_tet
@@ -333,7 +341,7 @@ pub fn field_from_dataset(d: &Dataset) -> Result<Field> {
 
     let mut tets = Vec::new();
     let mut tet_cells = Vec::new();
-    let mut stored_faces: HashMap<[u32; 3], (Label, Option<i32>)> = HashMap::new();
+    let mut stored_faces: HashMap<[u32; 3], (Label, Option<i32>), FixedState> = HashMap::default();
     for c in 0..d.cells.len() {
         let ids = d.cells.cell(c);
         let corner = |k: usize| ids[k] as u32; // in range: checked by the VTK reader

@@ -80,7 +80,7 @@ impl Bvh {
         if self.nodes.is_empty() {
             return;
         }
-        let mut stack = vec![0u32];
+        let mut stack = Stack::new(0u32);
         while let Some(n) = stack.pop() {
             let node = &self.nodes[n as usize];
             if !node.bbox.overlaps(query) {
@@ -114,7 +114,7 @@ impl Bvh {
         }
         let mut best: Option<(u32, f64)> = None;
         let mut best_d = limit_squared;
-        let mut stack: Vec<(u32, f64)> = vec![(0, self.nodes[0].bbox.distance_squared(p))];
+        let mut stack = Stack::new((0u32, self.nodes[0].bbox.distance_squared(p)));
         while let Some((n, box_d)) = stack.pop() {
             if box_d > best_d {
                 continue;
@@ -263,8 +263,67 @@ fn append_shifted(nodes: &mut Vec<Node>, subtree: Vec<Node>, shift: u32) {
     }));
 }
 
+/// The traversal stack of one query: on the call stack for the depths a tree has in practice
+/// (a query is made millions of times; a heap stack per query cost an allocation and its
+/// regrowth each time), spilling to the heap beyond.
+struct Stack<T: Copy> {
+    inline: [T; STACK_INLINE],
+    len: usize,
+    spill: Vec<T>,
+}
+
+/// Entries held inline by [`Stack`]: a depth-first traversal holds at most one entry per level
+/// plus one.
+const STACK_INLINE: usize = 64;
+
+impl<T: Copy> Stack<T> {
+    fn new(first: T) -> Self {
+        Stack {
+            inline: [first; STACK_INLINE],
+            len: 1,
+            spill: Vec::new(),
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, v: T) {
+        if self.len < STACK_INLINE {
+            self.inline[self.len] = v;
+            self.len += 1;
+        } else {
+            self.spill.push(v);
+        }
+    }
+
+    #[inline]
+    fn pop(&mut self) -> Option<T> {
+        if let Some(v) = self.spill.pop() {
+            return Some(v);
+        }
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        Some(self.inline[self.len])
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn the_traversal_stack_is_last_in_first_out_past_its_inline_part() {
+        let mut s = Stack::new(0usize);
+        for v in 1..200 {
+            s.push(v);
+            if v % 50 == 0 {
+                assert_eq!(s.pop(), Some(v));
+                s.push(v);
+            }
+        }
+        let popped: Vec<usize> = std::iter::from_fn(|| s.pop()).collect();
+        assert_eq!(popped, (0..200).rev().collect::<Vec<_>>());
+    }
+
     use super::*;
 
     fn point_boxes(points: &[DVec3]) -> Vec<Aabb> {

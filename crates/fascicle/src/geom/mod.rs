@@ -3,6 +3,7 @@
 
 pub mod aabb;
 pub mod bvh;
+pub mod farthest_point;
 pub mod kuhn;
 pub mod polyline;
 pub mod pseudo_normal;

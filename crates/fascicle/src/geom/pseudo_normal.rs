@@ -10,6 +10,7 @@
 
 use std::collections::HashMap;
 
+use foldhash::fast::FixedState;
 use glam::DVec3;
 
 use super::{triangle, SurfaceIndex, TriMesh};
@@ -20,7 +21,8 @@ pub struct SignedDistance<'a> {
     pub index: SurfaceIndex<'a>,
     face_normals: Vec<DVec3>,
     vertex_normals: Vec<DVec3>,
-    edge_normals: HashMap<(u32, u32), DVec3>,
+    /// Looked up, never iterated: a fast fixed hasher.
+    edge_normals: HashMap<(u32, u32), DVec3, FixedState>,
 }
 
 impl<'a> SignedDistance<'a> {
@@ -30,7 +32,8 @@ impl<'a> SignedDistance<'a> {
         let index = SurfaceIndex::new(mesh);
         let mut face_normals = Vec::with_capacity(mesh.len());
         let mut vertex_normals = vec![DVec3::ZERO; mesh.vertices.len()];
-        let mut edge_normals: HashMap<(u32, u32), DVec3> = HashMap::with_capacity(mesh.len() * 2);
+        let mut edge_normals: HashMap<(u32, u32), DVec3, FixedState> =
+            HashMap::with_capacity_and_hasher(mesh.len() * 2, FixedState::default());
         for (t, tri) in mesh.triangles.iter().enumerate() {
             let c = mesh.corners(t);
             let n = triangle::unit_normal(c[0], c[1], c[2]);

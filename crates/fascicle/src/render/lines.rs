@@ -31,12 +31,91 @@ impl ScreenSegment {
     }
 }
 
+/// The tolerances of [`simplify`]: how far a dropped point may lie from the segment that
+/// replaces it, in pixels, depth units and value units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tolerance {
+    pub pixels: f64,
+    pub depth: f64,
+    pub value: f64,
+}
+
+/// The longest run of points one segment may replace (bounds the work of [`simplify`]).
+const MAX_RUN: usize = 64;
+
+/// Indices of the projected points `p` (pixel x, y, depth) with values `v` to keep: the
+/// first, the last, and every point needed so that each dropped point lies within `tol` of
+/// the segment between the kept points around it (at the same fraction of that segment's
+/// pixel length for depth and value). A traced fascicle has points a pixel or two apart on the
+/// picture; drawing each as its own capsule visited every pixel of its joints several times.
+/// Greedy, O(n · [`MAX_RUN`]).
+pub fn simplify(p: &[[f64; 3]], v: &[f64], tol: Tolerance) -> Vec<usize> {
+    let n = p.len();
+    if n <= 2 {
+        return (0..n).collect();
+    }
+    let mut keep = vec![0];
+    let mut anchor = 0;
+    let mut end = 1;
+    while end < n - 1 {
+        let next = end + 1;
+        if next - anchor <= MAX_RUN && (anchor + 1..next).all(|k| near(p, v, anchor, next, k, tol))
+        {
+            end = next;
+        } else {
+            keep.push(end);
+            anchor = end;
+            end = anchor + 1;
+        }
+    }
+    keep.push(n - 1);
+    keep
+}
+
+/// True when point `k` lies within `tol` of the segment from point `a` to point `b`.
+fn near(p: &[[f64; 3]], v: &[f64], a: usize, b: usize, k: usize, tol: Tolerance) -> bool {
+    let (pa, pb, pk) = (p[a], p[b], p[k]);
+    let (dx, dy) = (pb[0] - pa[0], pb[1] - pa[1]);
+    let len2 = dx * dx + dy * dy;
+    let t = if len2 > 0.0 {
+        (((pk[0] - pa[0]) * dx + (pk[1] - pa[1]) * dy) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let (cx, cy) = (pa[0] + t * dx, pa[1] + t * dy);
+    let off = ((pk[0] - cx).powi(2) + (pk[1] - cy).powi(2)).sqrt();
+    let depth = pa[2] + t * (pb[2] - pa[2]);
+    let value = v[a] + t * (v[b] - v[a]);
+    off <= tol.pixels
+        && (pk[2] - depth).abs() <= tol.depth
+        && ((v[k] - value).abs() <= tol.value || (v[k].is_nan() && value.is_nan()))
+}
+
 /// How lines are drawn.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LineStyle {
     /// Width in pixels.
     pub width: f64,
     pub antialias: bool,
+}
+
+/// The pixel-x interval (pixel centres at `x + 0.5`) that can lie within `pad` of the
+/// segment on the row at height `py`: the x of the segment's points within `pad` vertically,
+/// grown by `pad`. A superset of the capsule's row, so a long diagonal segment visits only its
+/// own pixels rather than its whole bounding box.
+fn row_span(s: &ScreenSegment, py: f64, pad: f64) -> (f64, f64) {
+    let (ya, yb) = (s.a[1], s.b[1]);
+    let dy = yb - ya;
+    let (t0, t1) = if dy.abs() > 1e-12 {
+        let u = (py - pad - ya) / dy;
+        let v = (py + pad - ya) / dy;
+        (u.min(v).clamp(0.0, 1.0), u.max(v).clamp(0.0, 1.0))
+    } else {
+        (0.0, 1.0)
+    };
+    let x_at = |t: f64| s.a[0] + t * (s.b[0] - s.a[0]);
+    let (xa, xb) = (x_at(t0), x_at(t1));
+    (xa.min(xb) - pad - 0.5, xa.max(xb) + pad - 0.5)
 }
 
 /// Draws `s` into the band.
@@ -51,7 +130,10 @@ pub fn draw_segment(band: &mut Band, s: &ScreenSegment, style: LineStyle, scale:
     let len2 = dx * dx + dy * dy;
     for y in y0..y1 {
         let py = y as f64 + 0.5;
-        for x in x0..x1 {
+        let (xa, xb) = row_span(s, py, pad);
+        let xa = (xa.floor().max(x0 as f64) as usize).max(x0);
+        let xb = ((xb.ceil() + 1.0).clamp(x0 as f64, x1 as f64) as usize).min(x1);
+        for x in xa..xb {
             let px = x as f64 + 0.5;
             let t = if len2 > 0.0 {
                 (((px - s.a[0]) * dx + (py - s.a[1]) * dy) / len2).clamp(0.0, 1.0)
@@ -98,6 +180,55 @@ mod tests {
     use super::super::canvas::Canvas;
     use super::super::colormap::distance_to_colormap;
     use super::*;
+
+    const TOL: Tolerance = Tolerance {
+        pixels: 0.2,
+        depth: 0.1,
+        value: 1e-3,
+    };
+
+    #[test]
+    fn a_straight_run_becomes_one_segment_and_a_corner_stays() {
+        let straight: Vec<[f64; 3]> = (0..10)
+            .map(|i| [i as f64, 2.0 * i as f64, 0.5 * i as f64])
+            .collect();
+        let v: Vec<f64> = (0..10).map(|i| 0.1 * i as f64).collect();
+        assert_eq!(simplify(&straight, &v, TOL), vec![0, 9]);
+        let mut corner = straight.clone();
+        for (i, q) in corner.iter_mut().enumerate().skip(5) {
+            q[0] = 5.0 + (i - 5) as f64 * 3.0;
+            q[1] = 10.0;
+        }
+        let keep = simplify(&corner, &v, TOL);
+        assert!(keep.contains(&5) && keep.len() == 3, "{keep:?}");
+        // A value that jumps, or a depth that bends, keeps its point.
+        let mut jump = v.clone();
+        jump[4] = 0.9;
+        assert!(simplify(&straight, &jump, TOL).contains(&4));
+        let mut bent = straight.clone();
+        bent[6][2] += 1.0;
+        assert!(simplify(&bent, &v, TOL).contains(&6));
+        assert_eq!(simplify(&straight[..2], &v[..2], TOL), vec![0, 1]);
+    }
+
+    #[test]
+    fn every_dropped_point_is_near_its_segment() {
+        let p: Vec<[f64; 3]> = (0..300)
+            .map(|i| {
+                let t = i as f64 * 0.05;
+                [40.0 * t.cos() + 3.0 * t, 40.0 * t.sin(), t]
+            })
+            .collect();
+        let v: Vec<f64> = (0..300).map(|i| i as f64 / 299.0).collect();
+        let keep = simplify(&p, &v, TOL);
+        assert!(keep.len() < 150, "{}", keep.len());
+        for w in keep.windows(2) {
+            assert!(w[1] - w[0] <= MAX_RUN);
+            for k in w[0] + 1..w[1] {
+                assert!(near(&p, &v, w[0], w[1], k, TOL));
+            }
+        }
+    }
 
     #[test]
     fn a_horizontal_line_is_width_pixels_thick_with_colormap_colours() {

@@ -28,10 +28,11 @@ use serde::Serialize;
 pub use camera::{Camera, View};
 use canvas::{Canvas, BAND_ROWS};
 use colormap::ColorScale;
-use lines::{draw_segment, LineStyle, ScreenSegment};
+use lines::{draw_segment, simplify, LineStyle, ScreenSegment, Tolerance};
 use raster::{blend_triangle, ScreenTriangle};
 
 use crate::error::{Error, Result};
+use crate::geom::farthest_point::farthest_point_selection;
 use crate::geom::{triangle, Aabb};
 use crate::io::write_bytes_atomic;
 use crate::options::OptionName;
@@ -113,6 +114,10 @@ pub struct RenderOptions {
     pub line_width: f64,
     pub antialias: bool,
     pub legend: bool,
+    /// Draw at most this many fascicles, well spread over their seeds (farthest-point
+    /// selection, as the tubes choose theirs); `None` draws every one. A thousand lines read
+    /// as one flat band and cost most of the picture's time.
+    pub max_lines: Option<usize>,
 }
 
 impl Default for RenderOptions {
@@ -128,7 +133,41 @@ impl Default for RenderOptions {
             line_width: 1.6,
             antialias: true,
             legend: true,
+            max_lines: Some(DEFAULT_MAX_LINES),
         }
+    }
+}
+
+/// The number of fascicles a picture draws by default.
+pub const DEFAULT_MAX_LINES: usize = 300;
+
+/// The indices of the fascicles `options` draws, in order: all of them, or at most
+/// `max_lines` well spread over their seeds (lines without a finite first point are never
+/// picked while others remain).
+pub fn drawn_lines(fascicles: &Fascicles, options: &RenderOptions) -> Vec<usize> {
+    let n = fascicles.lines.len();
+    match options.max_lines {
+        Some(k) if k < n => {
+            let candidates: Vec<usize> = (0..n)
+                .filter(|&i| {
+                    fascicles.lines[i]
+                        .points
+                        .first()
+                        .is_some_and(|p| p.is_finite())
+                })
+                .collect();
+            let seeds: Vec<DVec3> = candidates
+                .iter()
+                .map(|&i| fascicles.lines[i].points[0])
+                .collect();
+            let mut picked: Vec<usize> = farthest_point_selection(&seeds, k)
+                .into_iter()
+                .map(|j| candidates[j])
+                .collect();
+            picked.sort_unstable();
+            picked
+        }
+        _ => (0..n).collect(),
     }
 }
 
@@ -171,7 +210,8 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<image::RgbaImage
     let (bg, fg) = options.background.colors();
     let (w, h) = (options.width as usize, options.height as usize);
     let mut canvas = Canvas::new(w, h, bg);
-    let segments = project_segments(scene, &values, &layout.camera);
+    let drawn = drawn_lines(scene.fascicles, options);
+    let segments = project_segments(scene, &drawn, &values, &layout.camera);
     let triangles = match scene.surface {
         Some(s) => shade_surface(s, &layout.camera, options),
         None => Vec::new(),
@@ -316,9 +356,29 @@ pub fn line_point_values(scene: &Scene, color_by: ColorBy) -> Result<Vec<Vec<f64
     })
 }
 
-fn project_segments(scene: &Scene, values: &[Vec<f64>], camera: &Camera) -> Vec<ScreenSegment> {
+/// The fascicles as screen segments, each polyline simplified to within a fifth of a pixel
+/// (and as little in depth and colour) of its drawn shape.
+fn project_segments(
+    scene: &Scene,
+    drawn: &[usize],
+    values: &[Vec<f64>],
+    camera: &Camera,
+) -> Vec<ScreenSegment> {
+    let (lo, hi) = drawn
+        .iter()
+        .flat_map(|&i| &values[i])
+        .filter(|x| x.is_finite())
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+            (a.min(x), b.max(x))
+        });
+    let tolerance = Tolerance {
+        pixels: 0.2,
+        depth: 0.2 / camera.scale.max(f64::MIN_POSITIVE),
+        value: if hi > lo { 1e-3 * (hi - lo) } else { 0.0 },
+    };
     let mut out = Vec::new();
-    for (l, v) in scene.fascicles.lines.iter().zip(values) {
+    for &i in drawn {
+        let (l, v) = (&scene.fascicles.lines[i], &values[i]);
         let p: Vec<[f64; 3]> = l
             .points
             .iter()
@@ -327,13 +387,15 @@ fn project_segments(scene: &Scene, values: &[Vec<f64>], camera: &Camera) -> Vec<
                 [s.x, s.y, s.depth]
             })
             .collect();
-        for i in 1..p.len() {
-            if p[i - 1].iter().chain(&p[i]).all(|c| c.is_finite()) {
+        let keep = simplify(&p, v, tolerance);
+        for w in keep.windows(2) {
+            let (i, j) = (w[0], w[1]);
+            if p[i].iter().chain(&p[j]).all(|c| c.is_finite()) {
                 out.push(ScreenSegment {
-                    a: p[i - 1],
-                    b: p[i],
-                    value_a: v[i - 1],
-                    value_b: v[i],
+                    a: p[i],
+                    b: p[j],
+                    value_a: v[i],
+                    value_b: v[j],
                 });
             }
         }

@@ -502,9 +502,9 @@ pub fn fascicle_metrics(
         .iter()
         .filter(|l| l.termination == Termination::ReachedInsertion && l.points.len() >= 2)
         .collect();
-    let lengths: Vec<f64> = complete.iter().map(|l| l.length()).collect();
+    let lengths: Vec<f64> = complete.par_iter().map(|l| l.length()).collect();
     let pennation: Vec<f64> = complete
-        .iter()
+        .par_iter()
         .map(|l| line_pennation_deg(l, action))
         .collect();
     let ends: Vec<(f64, f64)> = complete
@@ -522,7 +522,7 @@ pub fn fascicle_metrics(
         })
         .collect();
     let curvatures: Vec<(f64, f64)> = complete
-        .iter()
+        .par_iter()
         .filter_map(|l| curvature(&l.points))
         .collect();
     let curvature_per_mm = (!curvatures.is_empty()).then(|| Curvature {

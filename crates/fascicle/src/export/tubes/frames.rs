@@ -98,7 +98,9 @@ fn first_bend_back(points: &[DVec3], radius: f64) -> Option<usize> {
         let q = (p / cell).floor();
         (q.x as i64, q.y as i64, q.z as i64)
     };
-    let mut grid: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
+    // Lookups only (never iterated), with a fast fixed hasher.
+    let mut grid: HashMap<(i64, i64, i64), Vec<usize>, foldhash::fast::FixedState> =
+        HashMap::default();
     let mut arc = Vec::with_capacity(points.len());
     for (i, &p) in points.iter().enumerate() {
         let s = if i == 0 {

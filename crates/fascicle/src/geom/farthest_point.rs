@@ -1,4 +1,5 @@
-//! Farthest-point selection of well-spread fascicles.
+//! Farthest-point selection of well-spread points (the tubes' and the picture's choice of
+//! well-spread fascicles, by their seeds).
 //!
 //! Greedy farthest-point sampling (Gonzalez 1985, a 2-approximation of the k-centre problem)
 //! over one representative point per line, the seed: the first pick is the seed nearest to
