@@ -80,6 +80,7 @@ pub const FLAGS: &[Binding] = &[
     on(OptionName::MaxLength, "--max-length", TRACE),
     on(OptionName::TraceMemory, "--max-memory", &["run"]),
     on(OptionName::MaxMemory, "--max-memory", &["run"]),
+    on(OptionName::Outputs, "--outputs", &["run"]),
     on(OptionName::TubeRadius, "--tube-radius", TUBES),
     on(OptionName::TubeSides, "--tube-sides", TUBES),
     on(OptionName::MaxFibers, "--max-fibers", TUBES),

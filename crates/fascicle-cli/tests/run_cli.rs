@@ -376,3 +376,127 @@ fn render_of_a_run_folder_colours_pennation_as_the_run_did() {
     let again = fs::read(d.join("p.png")).unwrap();
     assert!(again == fs::read(d.join("out/render.png")).unwrap());
 }
+
+#[test]
+fn outputs_chooses_the_files_and_the_timings_cover_the_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    ok(
+        d,
+        &run_args(&[
+            "--phantom",
+            "cylinder",
+            "--outputs",
+            "fascicles.vtp,render.png",
+            "--compress",
+            "-q",
+            "-o",
+            "out",
+        ]),
+    );
+    let files = folder(&d.join("out"));
+    assert_eq!(
+        files.keys().map(String::as_str).collect::<Vec<_>>(),
+        ["fascicles.vtp", "render.png", "report.json"]
+    );
+    let report: serde_json::Value = serde_json::from_slice(&files["report.json"]).unwrap();
+    assert_eq!(
+        report["outputs"],
+        serde_json::json!(["fascicles.vtp", "render.png", "report.json"])
+    );
+    // Every second: the stages, reading and the outputs add up to the total.
+    let t = report["timings_s"].as_object().unwrap();
+    let total = t["total"].as_f64().unwrap();
+    let stages = [
+        "read", "prepare", "inspect", "attach", "mesh", "solve", "trace", "metrics", "outputs",
+    ];
+    let sum: f64 = stages.iter().map(|s| t[*s].as_f64().unwrap()).sum();
+    assert!(
+        sum <= total && total - sum < 0.02 + 0.02 * total,
+        "{sum} of {total}: {t:?}"
+    );
+    // The zlib Float32 file reads back: 40 straight lines of 100 mm (this coarse mesh).
+    let vtp = String::from_utf8_lossy(&files["fascicles.vtp"]);
+    assert!(vtp.contains("compressor=\"vtkZLibDataCompressor\""));
+    assert!(vtp.contains("type=\"Float32\" Name=\"Points\""));
+    let lines = fascicle::export::read_fascicles_vtp(&d.join("out/fascicles.vtp")).unwrap();
+    assert_eq!(lines.lines.len(), 40);
+    for l in &lines.lines {
+        assert!((l.length() - 100.0).abs() < 1e-2, "{}", l.length());
+    }
+    // VTK (ParaView's reader), where installed, reads both encodings to the same points.
+    ok(
+        d,
+        &run_args(&[
+            "--phantom",
+            "cylinder",
+            "--outputs",
+            "fascicles.vtp",
+            "-q",
+            "-o",
+            "raw",
+        ]),
+    );
+    let script = "import sys, vtk\n\
+                  from vtk.util.numpy_support import vtk_to_numpy as np\n\
+                  def read(p):\n\
+                  \x20   r = vtk.vtkXMLPolyDataReader()\n\
+                  \x20   r.SetFileName(p)\n\
+                  \x20   r.Update()\n\
+                  \x20   return r.GetErrorCode(), r.GetOutput()\n\
+                  (ea, a), (eb, b) = read(sys.argv[1]), read(sys.argv[2])\n\
+                  pa, pb = np(a.GetPoints().GetData()), np(b.GetPoints().GetData())\n\
+                  same = (pa == pb).all() and (np(a.GetCellData().GetArray('length')) == np(b.GetCellData().GetArray('length'))).all()\n\
+                  print(ea, eb, pa.dtype, len(pa), a.GetNumberOfLines(), b.GetNumberOfLines(), same)";
+    match std::process::Command::new("python3")
+        .arg("-c")
+        .arg(script)
+        .arg(d.join("out/fascicles.vtp"))
+        .arg(d.join("raw/fascicles.vtp"))
+        .output()
+    {
+        Ok(out) if String::from_utf8_lossy(&out.stderr).contains("ModuleNotFoundError") => {
+            eprintln!("skipped: the python module vtk is not installed (pip install vtk)")
+        }
+        Ok(out) => {
+            let err = String::from_utf8_lossy(&out.stderr);
+            assert!(out.status.success() && !err.contains("ERROR"), "{err}");
+            let text = String::from_utf8_lossy(&out.stdout);
+            let points: usize = lines.lines.iter().map(|l| l.points.len()).sum();
+            assert_eq!(text.trim(), format!("0 0 float32 {points} 40 40 True"));
+        }
+        Err(_) => eprintln!("skipped: python3 not found"),
+    }
+    // Unknown names are refused with the list; --outputs and --no-tubes do not mix.
+    let bad = fascicle(
+        d,
+        &run_args(&[
+            "--phantom",
+            "cylinder",
+            "--outputs",
+            "fibres.stl",
+            "-o",
+            "bad",
+        ]),
+    );
+    assert_eq!(bad.code, 1);
+    assert!(
+        bad.stderr.contains("fibres.stl") && bad.stderr.contains("fibers.stl, render.png"),
+        "{}",
+        bad.stderr
+    );
+    assert!(!d.join("bad").exists());
+    let clash = fascicle(
+        d,
+        &run_args(&[
+            "--phantom",
+            "cylinder",
+            "--outputs",
+            "default",
+            "--no-tubes",
+            "-o",
+            "c",
+        ]),
+    );
+    assert_eq!(clash.code, 2, "{}", clash.stderr);
+}

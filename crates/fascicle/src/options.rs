@@ -111,6 +111,8 @@ pub enum OptionName {
     Noise,
     /// The memory a run may use (`RunConfig::max_memory_bytes`).
     MaxMemory,
+    /// The outputs a run writes (`OutputOptions::select`).
+    Outputs,
     /// Replacing an existing output folder (the `force` of `pipeline::run`).
     Force,
 }
@@ -167,6 +169,7 @@ impl OptionName {
         OptionName::Holes,
         OptionName::Noise,
         OptionName::MaxMemory,
+        OptionName::Outputs,
         OptionName::Force,
     ];
 
@@ -222,6 +225,7 @@ impl OptionName {
             OptionName::Holes => "phantom.holes",
             OptionName::Noise => "phantom.noise",
             OptionName::MaxMemory => "max_memory_bytes",
+            OptionName::Outputs => "outputs.files",
             OptionName::Force => "force",
         }
     }
@@ -278,6 +282,7 @@ impl OptionName {
             OptionName::Holes => "the number of holes",
             OptionName::Noise => "the noise amplitude",
             OptionName::MaxMemory => "the memory limit",
+            OptionName::Outputs => "the outputs",
             OptionName::Force => "replacing the existing output",
         }
     }

@@ -21,7 +21,7 @@ fn outputs(field: &Field, options: &TraceOptions, dir: &Path, threads: usize) ->
         let (f, _) = trace(field, options, &Silent).unwrap();
         let m = fascicle_metrics(&f, field, &MetricsOptions::default()).unwrap();
         let path = dir.join(format!("fascicles-{threads}.vtp"));
-        write_fascicles_vtp(&path, &f).unwrap();
+        write_fascicles_vtp(&path, &f, &Default::default()).unwrap();
         (
             std::fs::read(&path).unwrap(),
             serde_json::to_string(&m).unwrap(),

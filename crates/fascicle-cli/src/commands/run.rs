@@ -15,7 +15,7 @@ use super::mesh::MeshSizeArgs;
 use super::render::RenderArgs;
 use super::repair::RepairArgs;
 use super::solve::SolveArgs;
-use super::trace::{metrics_table, TraceArgs};
+use super::trace::{metrics_table, TraceArgs, VtpArgs};
 use super::tubes::TubeArgs;
 use super::{AttachArgs, Context};
 
@@ -101,6 +101,19 @@ pub struct RunArgs {
     /// Also write the printing set into OUTDIR/print (49 fitted fibers, halves, 3MF).
     #[arg(long)]
     pub print: bool,
+    /// Write only these outputs, comma-separated: file names of the outputs table
+    /// (surface.stl, mesh.msh, field.vtu, potential.pos, streamlines.geo, streamlines.pos,
+    /// fascicles.vtp, fascicles.csv, fibers.stl, render.png, fibers.glb), print (the printing
+    /// folder) and default (all but print). report.json is always written.
+    #[arg(
+        long,
+        value_name = "LIST",
+        value_delimiter = ',',
+        conflicts_with_all = ["no_tubes", "no_render", "no_glb", "print"]
+    )]
+    pub outputs: Option<Vec<String>>,
+    #[command(flatten)]
+    pub vtp: VtpArgs,
     /// Memory the run may use (e.g. 8G); larger meshes or seed counts are refused up front.
     /// Default: three quarters of the physical memory.
     #[arg(long, value_name = "SIZE")]
@@ -136,6 +149,10 @@ impl RunArgs {
         };
         config.outputs.glb = !self.no_glb;
         config.outputs.print = self.print.then(default_print_tubes);
+        config.outputs.vtp = self.vtp.options();
+        if let Some(names) = &self.outputs {
+            config.outputs.select(names)?;
+        }
         if let Some(m) = &self.max_memory {
             config.max_memory_bytes = parse_memory(m).ok_or_else(|| {
                 anyhow::anyhow!("--max-memory {m:?}: expected a size such as 8G, 512M or 1000000")
@@ -147,6 +164,7 @@ impl RunArgs {
 
     /// The input surface and what it is.
     fn input(&self) -> Result<(TriMesh, InputInfo)> {
+        let start = std::time::Instant::now();
         let (mut mesh, source, format) = match (&self.phantom, &self.input) {
             (Some(name), _) => {
                 let kind: PhantomKind = name.parse()?;
@@ -181,6 +199,7 @@ impl RunArgs {
             vertices: mesh.vertices.len(),
             triangles: mesh.len(),
             scale,
+            read_seconds: start.elapsed().as_secs_f64(),
         };
         Ok((mesh, info))
     }
@@ -247,17 +266,12 @@ fn summary_text(r: &RunReport, target: &std::path::Path, verbose: bool) -> Strin
             t.tubes, t.radius.max
         ));
     }
-    let total: f64 = r
-        .timings_s
-        .iter()
-        .filter(|(k, _)| !k.starts_with("write:"))
-        .map(|(_, v)| v)
-        .sum();
     out.push_str(&format!(
-        "time      {total:.2} s ({})\n",
+        "time      {:.2} s ({})\n",
+        r.timings_s.get("total").copied().unwrap_or(f64::NAN),
         r.timings_s
             .iter()
-            .filter(|(k, _)| verbose || !k.starts_with("write:"))
+            .filter(|(k, _)| *k != "total" && (verbose || !k.starts_with("write:")))
             .map(|(k, v)| format!("{k} {v:.2}"))
             .collect::<Vec<_>>()
             .join(", ")

@@ -1,13 +1,15 @@
 //! `fascicle trace FIELD.vtu -o FASCICLES.vtp`: streamlines of the gradient from seeds on the
 //! origin, with their metrics.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
+use std::time::Instant;
 
 use anyhow::{bail, Context as _, Result};
 use clap::Args;
 use fascicle::export::{
     write_fascicles_csv_file, write_fascicles_vtp, write_streamlines_geo_file,
-    write_streamlines_pos_file, GeoOptions,
+    write_streamlines_pos_file, GeoOptions, Precision, VtpOptions,
 };
 use fascicle::field::vtu::read_field_vtu;
 use fascicle::trace::metrics::{fascicle_metrics, FascicleMetrics, MetricsOptions};
@@ -114,6 +116,30 @@ pub struct TraceCmdArgs {
     /// Also write the fascicles as a Gmsh view (.pos).
     #[arg(long, value_name = "FILE.pos")]
     pub pos: Option<PathBuf>,
+    #[command(flatten)]
+    pub vtp: VtpArgs,
+}
+
+/// How fascicles.vtp is written (shared with `run`).
+#[derive(Debug, Clone, Default, Args)]
+pub struct VtpArgs {
+    /// Floating-point type of fascicles.vtp: f32 (about 2e-5 mm on a 300 mm muscle, 40%
+    /// smaller) or f64 (the traced values exactly).
+    #[arg(long, value_parser = choice::<Precision>(), default_value = "f32")]
+    pub precision: Precision,
+    /// zlib-compress fascicles.vtp (ParaView and meshio read it; smaller, slower to write).
+    #[arg(long)]
+    pub compress: bool,
+}
+
+impl VtpArgs {
+    /// The library's options.
+    pub fn options(&self) -> VtpOptions {
+        VtpOptions {
+            precision: self.precision,
+            compress: self.compress,
+        }
+    }
 }
 
 #[derive(Serialize)]
@@ -122,6 +148,8 @@ struct Summary<'a> {
     #[serde(flatten)]
     metrics: &'a FascicleMetrics,
     trace: &'a TraceReport,
+    /// Seconds per step (read, trace, metrics, write:...) and `total`.
+    timings_s: &'a BTreeMap<String, f64>,
 }
 
 /// Runs `fascicle trace`.
@@ -141,32 +169,97 @@ pub fn run(mut args: TraceCmdArgs, ctx: &Context) -> Result<()> {
         args.trace.trace_tolerance = args.tolerance;
     }
     let options = args.trace.options()?;
+    let mut clock = Clock::start();
     let field = read_field_vtu(&args.field)?;
+    clock.lap("read");
     let (fascicles, report) =
         trace(&field, &options, &ctx.progress).map_err(in_file(&args.field))?;
     ctx.finish_progress();
     ctx.warn(&report.warnings);
-    let metrics = fascicle_metrics(&fascicles, &field, &MetricsOptions::default())
+    clock.lap("trace");
+    // The metrics and the file are independent: measured while it is written (writing is
+    // mostly waiting on the disk).
+    let (metrics, written) = rayon::join(
+        || fascicle_metrics(&fascicles, &field, &MetricsOptions::default()),
+        || write_fascicles_vtp(&args.output, &fascicles, &args.vtp.options()),
+    );
+    written?;
+    let metrics = metrics
         .map_err(in_file(&args.field))
         .context("measuring the fascicles")?;
-    write_fascicles_vtp(&args.output, &fascicles)?;
+    clock.lap("metrics+write:vtp");
     if let Some(p) = &args.csv {
         write_fascicles_csv_file(p, &fascicles)?;
+        clock.lap("write:csv");
     }
     if let Some(p) = &args.geo {
         write_streamlines_geo_file(p, &fascicles, &GeoOptions::default())?;
+        clock.lap("write:geo");
     }
     if let Some(p) = &args.pos {
         write_streamlines_pos_file(p, &fascicles)?;
+        clock.lap("write:pos");
     }
+    let timings_s = clock.finish();
     let summary = Summary {
         output: args.output.display().to_string(),
         metrics: &metrics,
         trace: &report,
+        timings_s: &timings_s,
     };
     ctx.print_summary(&summary, || {
-        format!("{}\n{}", summary.output, metrics_table(&metrics))
+        let mut text = format!("{}\n{}", summary.output, metrics_table(&metrics));
+        if ctx.verbose > 0 {
+            text.push_str(&format!("time      {}\n", timings_text(&timings_s)));
+        }
+        text
     })
+}
+
+/// Seconds per step of a command, in the order they ran, and their total.
+struct Clock {
+    start: Instant,
+    last: Instant,
+    laps: Vec<(String, f64)>,
+}
+
+impl Clock {
+    fn start() -> Self {
+        let now = Instant::now();
+        Clock {
+            start: now,
+            last: now,
+            laps: Vec::new(),
+        }
+    }
+
+    /// Records the time since the previous lap as `name`.
+    fn lap(&mut self, name: &str) {
+        let now = Instant::now();
+        self.laps
+            .push((name.to_string(), (now - self.last).as_secs_f64()));
+        self.last = now;
+    }
+
+    /// The laps and `total`, keyed by name.
+    fn finish(self) -> BTreeMap<String, f64> {
+        let mut all: BTreeMap<String, f64> = self.laps.into_iter().collect();
+        all.insert("total".into(), self.start.elapsed().as_secs_f64());
+        all
+    }
+}
+
+/// `total T s (name s, ...)`.
+fn timings_text(t: &BTreeMap<String, f64>) -> String {
+    format!(
+        "{:.2} s ({})",
+        t.get("total").copied().unwrap_or(f64::NAN),
+        t.iter()
+            .filter(|(k, _)| *k != "total")
+            .map(|(k, v)| format!("{k} {v:.2}"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    )
 }
 
 /// The metrics as an aligned table (shared with `run`).

@@ -2,11 +2,13 @@
 //! and picture stages start from this file).
 //!
 //! One polyline cell per fascicle, in order, over points numbered consecutively. Point data:
-//! `potential`, `arc_length` (Float64). Cell data: `length` (Float64, mm), `termination`
-//! (UInt8, [`Termination::code`]), `seed` (Int32, the fascicle's seed index, which is its
-//! position). Field data: `fascicle_version`. Written through [`crate::io::vtk_xml`]
-//! (appended raw Float64), straight from the fascicles without a copy of the points
-//! ([`write_fascicles_vtp_to`]): reading the file back gives exactly the same [`Fascicles`].
+//! `potential`, `arc_length`. Cell data: `length` (mm), `termination` (UInt8,
+//! [`Termination::code`]), `seed` (Int32, the fascicle's seed index, which is its position).
+//! Field data: `fascicle_version`. Written through [`crate::io::vtk_xml`] (appended, raw or
+//! zlib), straight from the fascicles without a copy of the points ([`write_fascicles_vtp_to`]).
+//! Points and point and cell values are Float32 by default ([`VtpOptions`]): a
+//! 300 mm muscle's coordinates keep about 2e-5 mm, the file is 40% smaller and writes that much
+//! faster; with [`Precision::F64`] reading the file back gives exactly the same [`Fascicles`].
 //!
 //! The reader also takes polylines written by other tools: a missing `arc_length` is
 //! computed from the points, a missing `potential` is NaN (unknown), a missing `termination`
@@ -19,13 +21,74 @@ use glam::DVec3;
 
 use crate::error::{Error, Result};
 use crate::geom::polyline::arc_lengths;
+use serde::Serialize;
+
 use crate::io::vtk_xml::{
-    polydata_piece, read_dataset_file, write_layout, Block, Cells, DataArray, Dataset, DatasetKind,
-    Layout, Values,
+    polydata_piece, read_dataset_file, write_layout_with, Block, Cells, Compression, DataArray,
+    Dataset, DatasetKind, Layout, Values,
 };
 use crate::trace::{Fascicle, Fascicles, Termination};
 
-/// The PolyData dataset of `fascicles` (see the module documentation).
+/// The floating-point type of the stored points and values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Precision {
+    /// Float32: ample for fibre directions and lengths (relative 6e-8), 40% smaller.
+    #[default]
+    F32,
+    /// Float64: the traced values exactly.
+    F64,
+}
+
+crate::named_choices!(Precision, "precision", [
+    F32 => "f32": "Float32 points and values: about 2e-5 mm on a 300 mm muscle, 40% smaller",
+    F64 => "f64": "Float64: the traced values exactly",
+]);
+
+impl Precision {
+    fn type_name(self) -> &'static str {
+        match self {
+            Precision::F32 => "Float32",
+            Precision::F64 => "Float64",
+        }
+    }
+
+    fn width(self) -> usize {
+        match self {
+            Precision::F32 => 4,
+            Precision::F64 => 8,
+        }
+    }
+
+    /// Appends `v` little endian in this precision.
+    #[inline]
+    fn push(self, buf: &mut Vec<u8>, v: f64) {
+        match self {
+            Precision::F32 => buf.extend_from_slice(&(v as f32).to_le_bytes()),
+            Precision::F64 => buf.extend_from_slice(&v.to_le_bytes()),
+        }
+    }
+}
+
+/// How fascicles.vtp is written.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct VtpOptions {
+    pub precision: Precision,
+    /// zlib-compressed blocks (smaller, slower to write); raw by default.
+    pub compress: bool,
+}
+
+impl VtpOptions {
+    fn compression(&self) -> Compression {
+        if self.compress {
+            Compression::Zlib
+        } else {
+            Compression::None
+        }
+    }
+}
+
+/// The PolyData dataset of `fascicles` (see the module documentation), in Float64.
 pub fn fascicles_dataset(fascicles: &Fascicles) -> Dataset {
     let total: usize = fascicles.lines.iter().map(|l| l.points.len()).sum();
     let mut d = Dataset::new(DatasetKind::PolyData);
@@ -108,32 +171,43 @@ fn field_data() -> Vec<DataArray> {
 }
 
 /// Writes `fascicles.vtp` to `path` atomically.
-pub fn write_fascicles_vtp(path: &Path, fascicles: &Fascicles) -> Result<()> {
-    crate::io::write_atomic(path, |w| write_fascicles_vtp_to(w, fascicles))
+pub fn write_fascicles_vtp(path: &Path, fascicles: &Fascicles, options: &VtpOptions) -> Result<()> {
+    crate::io::write_atomic(path, |w| write_fascicles_vtp_to(w, fascicles, options))
 }
 
-/// Writes the bytes of `fascicles_dataset(fascicles)` to `w` straight from the fascicles,
-/// without the dataset's copy of every point (which doubled the memory of a 250,000-fascicle
-/// trace). O(points) time, O(1) extra memory but for the per-fascicle cell data.
-pub fn write_fascicles_vtp_to(w: &mut dyn Write, fascicles: &Fascicles) -> io::Result<()> {
+/// Writes the fascicles as VTK PolyData to `w` straight from the fascicles, without a
+/// dataset's copy of every point (which doubled the memory of a 250,000-fascicle trace); with
+/// [`Precision::F64`] and no compression, the bytes of `fascicles_dataset(fascicles)`.
+/// O(points) time; O(1) extra memory but for the per-fascicle cell data when raw, the
+/// compressed file when compressed.
+pub fn write_fascicles_vtp_to(
+    w: &mut dyn Write,
+    fascicles: &Fascicles,
+    options: &VtpOptions,
+) -> io::Result<()> {
     let lines = &fascicles.lines;
     let total: usize = lines.iter().map(|l| l.points.len()).sum();
+    let precision = options.precision;
+    let (float, width) = (precision.type_name(), precision.width());
     let field = field_data();
-    let cell = cell_data(fascicles);
+    let mut cell = cell_data(fascicles);
+    if precision == Precision::F32 {
+        cell[0].values = Values::F32(cell[0].values.to_f64().iter().map(|&v| v as f32).collect());
+    }
     let potential = per_point(lines, |l: &Fascicle, buf: &mut Vec<u8>| {
-        for v in &l.potential {
-            buf.extend_from_slice(&v.to_le_bytes());
+        for &v in &l.potential {
+            precision.push(buf, v);
         }
     });
     let arc = per_point(lines, |l: &Fascicle, buf: &mut Vec<u8>| {
-        for v in &l.arc_length {
-            buf.extend_from_slice(&v.to_le_bytes());
+        for &v in &l.arc_length {
+            precision.push(buf, v);
         }
     });
     let points = per_point(lines, |l: &Fascicle, buf: &mut Vec<u8>| {
         for p in &l.points {
             for v in p.to_array() {
-                buf.extend_from_slice(&v.to_le_bytes());
+                precision.push(buf, v);
             }
         }
     });
@@ -162,11 +236,11 @@ pub fn write_fascicles_vtp_to(w: &mut dyn Write, fascicles: &Fascicles) -> io::R
         piece: polydata_piece(total, 0, lines.len(), 0, 0),
         field: field.iter().map(Block::of_array).collect(),
         point: vec![
-            Block::lazy("potential", "Float64", 1, 8 * total, &potential),
-            Block::lazy("arc_length", "Float64", 1, 8 * total, &arc),
+            Block::lazy("potential", float, 1, width * total, &potential),
+            Block::lazy("arc_length", float, 1, width * total, &arc),
         ],
         cell: cell.iter().map(Block::of_array).collect(),
-        points: Block::lazy("Points", "Float64", 3, 24 * total, &points),
+        points: Block::lazy("Points", float, 3, 3 * width * total, &points),
         topology: vec![(
             "Lines",
             vec![
@@ -179,7 +253,7 @@ pub fn write_fascicles_vtp_to(w: &mut dyn Write, fascicles: &Fascicles) -> io::R
         // As the dataset writer does, an empty section is left out.
         layout.topology.clear();
     }
-    write_layout(w, &layout)
+    write_layout_with(w, &layout, options.compression())
 }
 
 /// A point-data array of one component per point, as f64, if present.
@@ -325,6 +399,79 @@ mod tests {
     use crate::export::streamlines_geo::tests::sample;
     use crate::io::vtk_xml::write_dataset;
 
+    const EXACT: VtpOptions = VtpOptions {
+        precision: Precision::F64,
+        compress: false,
+    };
+
+    fn all_options() -> Vec<VtpOptions> {
+        [Precision::F32, Precision::F64]
+            .into_iter()
+            .flat_map(|precision| {
+                [false, true].map(|compress| VtpOptions {
+                    precision,
+                    compress,
+                })
+            })
+            .collect()
+    }
+
+    #[test]
+    fn float32_and_zlib_files_read_back_within_float32_rounding() {
+        let mut many = sample();
+        let one = many.lines[1].clone();
+        // Enough points for several zlib blocks.
+        many.lines.extend((0..4000).map(|_| one.clone()));
+        let dir = tempfile::tempdir().unwrap();
+        let mut sizes = Vec::new();
+        for options in all_options() {
+            let path = dir.path().join("f.vtp");
+            write_fascicles_vtp(&path, &many, &options).unwrap();
+            sizes.push(std::fs::metadata(&path).unwrap().len());
+            let back = read_fascicles_vtp(&path).unwrap();
+            assert_eq!(back.lines.len(), many.lines.len());
+            for (a, b) in back.lines.iter().zip(&many.lines) {
+                assert_eq!(a.termination, b.termination);
+                assert_eq!(a.points.len(), b.points.len());
+                for (p, q) in a.points.iter().zip(&b.points) {
+                    let exact = options.precision == Precision::F64;
+                    let tol = if exact {
+                        0.0
+                    } else {
+                        1e-6 * q.abs().max_element().max(1.0)
+                    };
+                    assert!((*p - *q).abs().max_element() <= tol, "{p} {q} {options:?}");
+                    assert!(exact || p.x == q.x as f32 as f64);
+                }
+                for (u, v) in a.potential.iter().zip(&b.potential) {
+                    assert_eq!(
+                        *u,
+                        if options.precision == Precision::F64 {
+                            *v
+                        } else {
+                            *v as f32 as f64
+                        }
+                    );
+                }
+            }
+            let d = read_dataset_file(&path).unwrap();
+            let float = d.point_array("potential").unwrap().values.type_name();
+            assert_eq!(
+                float,
+                if options.precision == Precision::F64 {
+                    "Float64"
+                } else {
+                    "Float32"
+                }
+            );
+        }
+        // f32 raw, f32 zlib, f64 raw, f64 zlib: float32 is smaller, zlib smaller still.
+        assert!(
+            sizes[0] < sizes[2] && sizes[1] < sizes[0] && sizes[3] < sizes[2],
+            "{sizes:?}"
+        );
+    }
+
     #[test]
     fn the_streamed_file_is_the_datasets_bytes() {
         let mut many = sample();
@@ -333,7 +480,7 @@ mod tests {
         many.lines = (0..3000).map(|_| one.clone()).collect();
         for f in [sample(), many, Fascicles { lines: Vec::new() }] {
             let mut streamed = Vec::new();
-            write_fascicles_vtp_to(&mut streamed, &f).unwrap();
+            write_fascicles_vtp_to(&mut streamed, &f, &EXACT).unwrap();
             let mut whole = Vec::new();
             write_dataset(&mut whole, &fascicles_dataset(&f)).unwrap();
             assert_eq!(streamed, whole);
@@ -346,7 +493,7 @@ mod tests {
         let path = dir.path().join("fascicles.vtp");
         let mut f = sample();
         f.lines[0].potential = vec![1.0, 0.1 + 0.2, 1e-300];
-        write_fascicles_vtp(&path, &f).unwrap();
+        write_fascicles_vtp(&path, &f, &EXACT).unwrap();
         let back = read_fascicles_vtp(&path).unwrap();
         assert_eq!(back, f);
         let d = read_dataset_file(&path).unwrap();
@@ -368,8 +515,10 @@ mod tests {
     fn empty_fascicles_round_trip() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("empty.vtp");
-        write_fascicles_vtp(&path, &Fascicles::default()).unwrap();
-        assert_eq!(read_fascicles_vtp(&path).unwrap(), Fascicles::default());
+        for options in all_options() {
+            write_fascicles_vtp(&path, &Fascicles::default(), &options).unwrap();
+            assert_eq!(read_fascicles_vtp(&path).unwrap(), Fascicles::default());
+        }
     }
 
     #[test]

@@ -2,7 +2,10 @@
 
 use serde::Serialize;
 
-use crate::error::Result;
+use super::outputs::CORE_FILES;
+use crate::error::{Error, Result};
+use crate::export::VtpOptions;
+use crate::options::OptionName;
 
 use crate::export::tubes::{FitMode, TubeGroups, TubeOptions};
 use crate::export::GeoOptions;
@@ -74,8 +77,12 @@ impl Default for RunConfig {
 /// The optional outputs and how they are written.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct OutputOptions {
+    /// The core files to write ([`super::outputs::CORE_FILES`] names, in that order).
+    pub files: Vec<String>,
     /// Write mesh.msh in binary (ASCII by default).
     pub binary_msh: bool,
+    /// How fascicles.vtp is written (Float32, raw by default).
+    pub vtp: VtpOptions,
     /// `potential.pos` over every tet (large: about 300 bytes per tet) instead of over the
     /// boundary faces.
     pub potential_pos_volume: bool,
@@ -95,7 +102,9 @@ pub struct OutputOptions {
 impl Default for OutputOptions {
     fn default() -> Self {
         OutputOptions {
+            files: CORE_FILES.iter().map(|f| f.to_string()).collect(),
             binary_msh: false,
+            vtp: VtpOptions::default(),
             potential_pos_volume: false,
             geo: GeoOptions::default(),
             tubes: Some(default_tubes()),
@@ -103,6 +112,60 @@ impl Default for OutputOptions {
             glb: true,
             print: None,
         }
+    }
+}
+
+/// The optional outputs `--outputs` names after the core files, in the order they are
+/// written.
+pub const OPTIONAL_OUTPUTS: [&str; 4] = ["fibers.stl", "render.png", "fibers.glb", "print"];
+
+impl OutputOptions {
+    /// Writes only the outputs in `names`: core file names ([`CORE_FILES`]), the optional
+    /// ones ([`OPTIONAL_OUTPUTS`]; `print` is the printing folder), `default` for today's set
+    /// (every core file, fibers.stl, render.png, fibers.glb) and `report.json` (always
+    /// written). An optional output named here keeps its options, or gets the defaults when it
+    /// had none. Errors: an unknown name (the error lists the names) or an empty list.
+    pub fn select<S: AsRef<str>>(&mut self, names: &[S]) -> Result<()> {
+        let mut wanted: Vec<&str> = Vec::new();
+        for name in names {
+            let name = name.as_ref().trim();
+            match name {
+                "default" => wanted.extend(CORE_FILES.iter().chain(&OPTIONAL_OUTPUTS[..3])),
+                "report.json" => {}
+                _ => match CORE_FILES
+                    .iter()
+                    .chain(&OPTIONAL_OUTPUTS)
+                    .find(|n| **n == name)
+                {
+                    Some(n) => wanted.push(n),
+                    None => {
+                        return Err(Error::input(format!(
+                            "unknown output '{name}' in {}: expected default or any of {}, {}",
+                            OptionName::Outputs,
+                            CORE_FILES.join(", "),
+                            OPTIONAL_OUTPUTS.join(", ")
+                        )))
+                    }
+                },
+            }
+        }
+        if names.is_empty() {
+            return Err(Error::input(format!(
+                "{} is empty: name the outputs to write, or default",
+                OptionName::Outputs
+            )));
+        }
+        let has = |n: &str| wanted.contains(&n);
+        self.files = CORE_FILES
+            .iter()
+            .filter(|n| has(n))
+            .map(|n| n.to_string())
+            .collect();
+        self.tubes = has("fibers.stl").then(|| self.tubes.clone().unwrap_or_else(default_tubes));
+        self.render = has("render.png").then(|| self.render.clone().unwrap_or_default());
+        self.glb = has("fibers.glb");
+        self.print = has("print").then(|| self.print.clone().unwrap_or_else(default_print_tubes));
+        Ok(())
     }
 }
 
@@ -209,6 +272,35 @@ impl RunConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn outputs_are_selected_by_name() {
+        let mut all = OutputOptions::default();
+        all.select(&["default"]).unwrap();
+        assert_eq!(all, OutputOptions::default());
+        let mut some = OutputOptions::default();
+        some.select(&["render.png", " fascicles.vtp", "report.json", "print"])
+            .unwrap();
+        assert_eq!(some.files, ["fascicles.vtp"]);
+        assert!(some.tubes.is_none() && !some.glb);
+        assert_eq!(some.render, Some(RenderOptions::default()));
+        assert_eq!(some.print, Some(default_print_tubes()));
+        // A named optional output that had no options gets the defaults.
+        let mut none = OutputOptions {
+            tubes: None,
+            ..OutputOptions::default()
+        };
+        none.select(&["fibers.stl"]).unwrap();
+        assert_eq!(none.tubes, Some(default_tubes()));
+        assert!(none.files.is_empty() && none.render.is_none());
+        let e = OutputOptions::default().select(&["mesh.vtu"]).unwrap_err();
+        assert!(
+            e.to_string().contains("mesh.vtu") && e.to_string().contains("mesh.msh"),
+            "{e}"
+        );
+        let empty: [&str; 0] = [];
+        assert!(OutputOptions::default().select(&empty).is_err());
+    }
 
     #[test]
     fn memory_sizes_parse_with_binary_units() {

@@ -42,9 +42,13 @@ impl Timer {
     pub(crate) fn time<T>(&mut self, stage: &str, work: impl FnOnce() -> Result<T>) -> Result<T> {
         let start = Instant::now();
         let out = work()?;
-        self.seconds
-            .insert(stage.to_string(), start.elapsed().as_secs_f64());
+        self.record(stage, start.elapsed().as_secs_f64());
         Ok(out)
+    }
+
+    /// Records `seconds` for `stage`.
+    pub(crate) fn record(&mut self, stage: &str, seconds: f64) {
+        self.seconds.insert(stage.to_string(), seconds);
     }
 }
 
@@ -64,9 +68,11 @@ pub fn run(
     force: bool,
     progress: &dyn Progress,
 ) -> Result<(RunReport, PathBuf)> {
+    let start = Instant::now();
     config.validate()?;
     let staged = StagedDir::create(outdir, force)?;
     let mut timer = Timer::default();
+    timer.record("read", input.read_seconds);
     let mut warnings = Vec::new();
 
     let (prepared, prep) = timer.time("prepare", || {
@@ -114,7 +120,9 @@ pub fn run(
         fascicles: &fascicles,
         metrics: &metrics,
     };
+    let outputs_start = Instant::now();
     let written = outputs::write_all(&staged, &results, &config.outputs, &mut timer, progress)?;
+    timer.record("outputs", outputs_start.elapsed().as_secs_f64());
     for (stage, w) in &written.warnings {
         stage_warnings(&mut warnings, stage, w);
     }
@@ -150,6 +158,11 @@ pub fn run(
         warnings,
         timings_s: timer.seconds,
     };
+    let mut report = report;
+    // `total`: reading and everything above (report.json and the folder's commit follow, a
+    // few milliseconds).
+    let total = report.input.read_seconds + start.elapsed().as_secs_f64();
+    report.timings_s.insert("total".to_string(), total);
     crate::io::write_bytes_atomic(&staged.file("report.json"), report.to_json().as_bytes())?;
     let target = staged.commit()?;
     Ok((report, target))

@@ -1,8 +1,10 @@
 //! Writing the outputs of a run into its staging folder (see DESIGN.md, "Outputs of `run`").
 
 use std::path::Path;
+use std::time::Instant;
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 use super::config::OutputOptions;
 use super::report::PrintSummary;
@@ -70,12 +72,24 @@ pub(crate) fn write_all(
     progress: &dyn Progress,
 ) -> Result<Written> {
     let mut written = Written::default();
-    for name in CORE_FILES {
-        check_cancelled(progress)?;
-        let path = dir.file(name);
-        timer.time(&format!("write:{name}"), || {
-            write_core_file(name, &path, results, options)
-        })?;
+    check_cancelled(progress)?;
+    // The core files are independent: written concurrently, each timed on its own (the
+    // times overlap; `outputs` in the run's timings is the wall time of all outputs).
+    let selected: Vec<&str> = CORE_FILES
+        .into_iter()
+        .filter(|name| options.files.iter().any(|f| f == name))
+        .collect();
+    let done: Vec<(f64, Result<()>)> = selected
+        .par_iter()
+        .map(|&name| {
+            let start = Instant::now();
+            let result = write_core_file(name, &dir.file(name), results, options);
+            (start.elapsed().as_secs_f64(), result)
+        })
+        .collect();
+    for (name, (seconds, result)) in selected.into_iter().zip(done) {
+        result?;
+        timer.record(&format!("write:{name}"), seconds);
         written.files.push(name.to_string());
     }
     if let Some(tube_options) = &options.tubes {
@@ -176,7 +190,7 @@ fn write_core_file(
         "potential.pos" => write_potential_pos_file(path, field, options.potential_pos_volume),
         "streamlines.geo" => write_streamlines_geo_file(path, fascicles, &options.geo),
         "streamlines.pos" => write_streamlines_pos_file(path, fascicles),
-        "fascicles.vtp" => write_fascicles_vtp(path, fascicles),
+        "fascicles.vtp" => write_fascicles_vtp(path, fascicles, &options.vtp),
         "fascicles.csv" => write_fascicles_csv_file(path, fascicles),
         other => Err(Error::input(format!("no output named {other}"))),
     }

@@ -26,6 +26,9 @@ pub struct InputInfo {
     pub triangles: usize,
     /// Scale applied to the coordinates on reading (1 for none).
     pub scale: f64,
+    /// Seconds spent reading (or making) the surface before the run: `read` in the timings.
+    #[serde(skip)]
+    pub read_seconds: f64,
 }
 
 /// The prepared surface (after repair and cuts), as `surface.stl` holds it.

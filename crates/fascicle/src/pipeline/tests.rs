@@ -36,6 +36,7 @@ fn input_of(kind: PhantomKind, resolution: usize) -> (TriMesh, InputInfo) {
     )
     .unwrap();
     let info = InputInfo {
+        read_seconds: 0.0,
         source: format!("phantom:{kind:?}"),
         format: "phantom".into(),
         vertices: surface.vertices.len(),

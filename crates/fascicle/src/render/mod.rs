@@ -504,6 +504,34 @@ mod tests {
     }
 
     #[test]
+    fn max_lines_draws_that_many_well_spread_lines() {
+        let (_, f) = scene_parts();
+        let scene = Scene {
+            surface: None,
+            fascicles: &f,
+            line_values: None,
+        };
+        let with = |max_lines| RenderOptions {
+            max_lines,
+            legend: false,
+            ..small(View::Front)
+        };
+        // Four lines: sorted, distinct, spread over the seeds (not the first four).
+        let four = drawn_lines(&f, &with(Some(4)));
+        assert_eq!(four.len(), 4);
+        assert!(four.windows(2).all(|w| w[0] < w[1]));
+        assert_ne!(four, vec![0, 1, 2, 3]);
+        assert_eq!(drawn_lines(&f, &with(None)).len(), 24);
+        assert_eq!(drawn_lines(&f, &with(Some(100))).len(), 24);
+        // Fewer lines, fewer line pixels (no surface: every non-background pixel is a line's).
+        let picked = render(&scene, &with(Some(4))).unwrap();
+        let drawn = picked.pixels().filter(|p| !is_background(p)).count();
+        let all = render(&scene, &with(None)).unwrap();
+        let every = all.pixels().filter(|p| !is_background(p)).count();
+        assert!(drawn > 0 && 3 * drawn < every, "{drawn} of {every}");
+    }
+
+    #[test]
     fn background_outside_and_foreground_inside_the_projected_box() {
         let (s, f) = scene_parts();
         let scene = Scene {

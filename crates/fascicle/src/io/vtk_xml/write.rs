@@ -153,12 +153,59 @@ fn index_blocks(cells: &Cells) -> [Block<'_>; 2] {
     ]
 }
 
-/// Writes the XML of `blocks` (each as an appended DataArray), advancing `offset`.
+/// How the appended blocks are encoded.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Compression {
+    /// Raw bytes after a UInt64 byte count: fastest to write and to read.
+    #[default]
+    None,
+    /// zlib (`vtkZLibDataCompressor`) in blocks of [`ZLIB_BLOCK`] bytes, compressed in
+    /// parallel; ParaView, VTK and meshio read it. Every block's bytes are held until the
+    /// file is written (their sizes come first).
+    Zlib,
+}
+
+/// Uncompressed bytes per zlib block (VTK's default).
+pub const ZLIB_BLOCK: usize = 1 << 15;
+
+/// The bytes of a block as VTK's zlib encoding stores them: a UInt64 header `[blocks,
+/// block size, last block's size, compressed size of each block]` and the compressed blocks.
+/// Deterministic for any thread count (each block is compressed on its own).
+fn zlib_encoded(block: &Block) -> io::Result<Vec<u8>> {
+    use rayon::prelude::*;
+    let mut raw = Vec::with_capacity(block.values.byte_len());
+    block.values.write_bytes(&mut raw)?;
+    let compressed: Vec<Vec<u8>> = raw
+        .par_chunks(ZLIB_BLOCK)
+        .map(|chunk| {
+            let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::default());
+            z.write_all(chunk)?;
+            z.finish()
+        })
+        .collect::<io::Result<_>>()?;
+    let last = raw.len() % ZLIB_BLOCK;
+    let header = [compressed.len() as u64, ZLIB_BLOCK as u64, last as u64];
+    let sizes = compressed.iter().map(|c| c.len() as u64);
+    let mut out = Vec::with_capacity(
+        8 * (3 + compressed.len()) + compressed.iter().map(Vec::len).sum::<usize>(),
+    );
+    for v in header.into_iter().chain(sizes) {
+        out.extend_from_slice(&v.to_le_bytes());
+    }
+    for c in &compressed {
+        out.extend_from_slice(c);
+    }
+    Ok(out)
+}
+
+/// Writes the XML of `blocks` (each as an appended DataArray), advancing `offset` by each
+/// block's stored size (`stored(i)` for the `i`-th block overall, counted by `next`).
 fn write_array_tags(
     w: &mut dyn Write,
     indent: &str,
     blocks: &[Block],
     offset: &mut u64,
+    stored: &dyn Fn(&Block) -> u64,
 ) -> io::Result<()> {
     for b in blocks {
         write!(w, "{indent}<DataArray type=\"{}\"", b.type_name)?;
@@ -169,7 +216,7 @@ fn write_array_tags(
             write!(w, " NumberOfComponents=\"{}\"", b.components)?;
         }
         writeln!(w, " format=\"appended\" offset=\"{offset}\"/>")?;
-        *offset += 8 + b.values.byte_len() as u64;
+        *offset += stored(b);
     }
     Ok(())
 }
@@ -269,29 +316,69 @@ pub fn write_dataset(w: &mut dyn Write, dataset: &Dataset) -> io::Result<()> {
 
 /// Writes `layout` as VTK XML (appended raw, little endian, UInt64 headers) to `w`.
 pub(crate) fn write_layout(w: &mut dyn Write, layout: &Layout) -> io::Result<()> {
+    write_layout_with(w, layout, Compression::None)
+}
+
+/// Every block of `layout` in file order.
+fn blocks_in_order<'b>(layout: &'b Layout<'b>) -> Vec<&'b Block<'b>> {
+    let mut order: Vec<&Block> = Vec::new();
+    order.extend(&layout.field);
+    order.extend(&layout.point);
+    order.extend(&layout.cell);
+    order.push(&layout.points);
+    for (_, blocks) in &layout.topology {
+        order.extend(blocks.iter());
+    }
+    order
+}
+
+/// Writes `layout` as VTK XML (appended, little endian, UInt64 headers) to `w`, its blocks
+/// encoded as `compression` says.
+pub(crate) fn write_layout_with(
+    w: &mut dyn Write,
+    layout: &Layout,
+    compression: Compression,
+) -> io::Result<()> {
+    let order = blocks_in_order(layout);
+    // zlib sizes are known only once compressed: every block is encoded before the XML.
+    let encoded: Vec<Vec<u8>> = match compression {
+        Compression::None => Vec::new(),
+        Compression::Zlib => order
+            .iter()
+            .map(|b| zlib_encoded(b))
+            .collect::<io::Result<_>>()?,
+    };
+    let position = |b: &Block| order.iter().position(|o| std::ptr::eq(*o, b));
+    let stored = |b: &Block| -> u64 {
+        match compression {
+            Compression::None => 8 + b.values.byte_len() as u64,
+            Compression::Zlib => position(b).map_or(0, |i| encoded[i].len() as u64),
+        }
+    };
     let kind = layout.kind.tag();
+    let compressor = match compression {
+        Compression::None => "",
+        Compression::Zlib => " compressor=\"vtkZLibDataCompressor\"",
+    };
     writeln!(w, "<?xml version=\"1.0\"?>")?;
     writeln!(
         w,
-        "<VTKFile type=\"{kind}\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">"
+        "<VTKFile type=\"{kind}\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\"{compressor}>"
     )?;
     writeln!(w, "  <{kind}>")?;
     let mut offset = 0u64;
-    let mut order: Vec<&Block> = Vec::new();
     if !layout.field.is_empty() {
         writeln!(w, "    <FieldData>")?;
-        write_array_tags(w, "      ", &layout.field, &mut offset)?;
+        write_array_tags(w, "      ", &layout.field, &mut offset, &stored)?;
         writeln!(w, "    </FieldData>")?;
     }
-    order.extend(&layout.field);
     writeln!(w, "    <Piece {}>", layout.piece)?;
     for (tag, blocks) in [("PointData", &layout.point), ("CellData", &layout.cell)] {
         if !blocks.is_empty() {
             writeln!(w, "      <{tag}>")?;
-            write_array_tags(w, "        ", blocks, &mut offset)?;
+            write_array_tags(w, "        ", blocks, &mut offset, &stored)?;
             writeln!(w, "      </{tag}>")?;
         }
-        order.extend(blocks.iter());
     }
     writeln!(w, "      <Points>")?;
     write_array_tags(
@@ -299,21 +386,29 @@ pub(crate) fn write_layout(w: &mut dyn Write, layout: &Layout) -> io::Result<()>
         "        ",
         std::slice::from_ref(&layout.points),
         &mut offset,
+        &stored,
     )?;
     writeln!(w, "      </Points>")?;
-    order.push(&layout.points);
     for (tag, blocks) in &layout.topology {
         writeln!(w, "      <{tag}>")?;
-        write_array_tags(w, "        ", blocks, &mut offset)?;
+        write_array_tags(w, "        ", blocks, &mut offset, &stored)?;
         writeln!(w, "      </{tag}>")?;
-        order.extend(blocks.iter());
     }
     writeln!(w, "    </Piece>")?;
     writeln!(w, "  </{kind}>")?;
     write!(w, "  <AppendedData encoding=\"raw\">\n   _")?;
-    for b in &order {
-        w.write_all(&(b.values.byte_len() as u64).to_le_bytes())?;
-        b.values.write_bytes(w)?;
+    match compression {
+        Compression::None => {
+            for b in &order {
+                w.write_all(&(b.values.byte_len() as u64).to_le_bytes())?;
+                b.values.write_bytes(w)?;
+            }
+        }
+        Compression::Zlib => {
+            for e in &encoded {
+                w.write_all(e)?;
+            }
+        }
     }
     writeln!(w, "\n  </AppendedData>")?;
     writeln!(w, "</VTKFile>")
