@@ -58,11 +58,12 @@ def main():
         for r in [int(s) for s in args.sizes.split(",")]:
             report, wall, rss = run_once(args.binary, r, args.seeds, workdir)
             t = report["timings_s"]
-            writes = sum(v for k, v in t.items() if k.startswith("write:"))
+            # Every output together, wall (the core files are written concurrently).
+            writes = t.get("outputs", sum(v for k, v in t.items() if k.startswith("write:")))
             rows.append([str(r), f"{report['mesh']['tets']:,}", f"{report['fascicles']['seeded']:,}"]
                         + [f"{t.get(s, 0.0):.2f}" for s in STAGES]
                         + [f"{writes:.2f}", f"{wall:.2f}", f"{rss:.0f}"])
-    head = ["resolution", "tets", "fascicles"] + [f"{s} s" for s in STAGES] + ["writing s", "total s", "peak MiB"]
+    head = ["resolution", "tets", "fascicles"] + [f"{s} s" for s in STAGES] + ["outputs s", "total s", "peak MiB"]
     print(f"biceps phantom, `fascicle run`, {time.strftime('%Y-%m-%d')}; machine: {machine()}\n")
     print("| " + " | ".join(head) + " |")
     print("|" + "---|" * len(head))
