@@ -192,7 +192,12 @@ pub fn write_fascicles_vtp_to(
     let field = field_data();
     let mut cell = cell_data(fascicles);
     if precision == Precision::F32 {
-        cell[0].values = Values::F32(cell[0].values.to_f64().iter().map(|&v| v as f32).collect());
+        for a in cell
+            .iter_mut()
+            .filter(|a| matches!(a.values, Values::F64(_)))
+        {
+            a.values = Values::F32(a.values.to_f64().iter().map(|&v| v as f32).collect());
+        }
     }
     let potential = per_point(lines, |l: &Fascicle, buf: &mut Vec<u8>| {
         for &v in &l.potential {

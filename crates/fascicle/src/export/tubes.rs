@@ -333,7 +333,8 @@ const LAZY_SELECTIONS: usize = 4;
 /// found outside is removed and the selection redone over the rest (a line that is never
 /// picked does not change a farthest-point selection but through the first pick), so the
 /// signed-distance queries of every other line are saved; after [`LAZY_SELECTIONS`] rounds
-/// every remaining line is checked. Sets `dropped_unselected`.
+/// every remaining line is checked. Sets `dropped_unselected` (the caller counts the lines
+/// found outside as the ones neither kept nor unselected).
 fn select_inside(
     mut lines: Lines,
     n: usize,
@@ -366,7 +367,9 @@ fn select_inside(
         lines.retain(|_| keep.next().unwrap_or(false));
         verdict.retain(|v| *v != Some(false));
     };
-    report.dropped_unselected = lines.len() - pick.len();
+    // Lines found outside in the last round are neither picked nor unselected.
+    let outside = verdict.iter().filter(|v| **v == Some(false)).count();
+    report.dropped_unselected = lines.len() - pick.len() - outside;
     let mut next = pick.iter().peekable();
     lines
         .into_iter()
@@ -618,6 +621,47 @@ mod tests {
         };
         let (_, rep) = tubes(&f, Some(&m), &keep_all, &Silent).unwrap();
         assert_eq!(rep.tubes, 2);
+    }
+
+    #[test]
+    fn selection_never_keeps_a_line_outside_and_counts_every_line() {
+        // Inside the cylinder (radius 5, z 0..20): six lines near the axis. Outside: eight
+        // lines far apart around it, which a farthest-point selection picks first, so the
+        // selection is redone until past the lazy rounds.
+        let m = muscle();
+        let mut lines: Vec<crate::trace::Fascicle> = (0..6)
+            .map(|k| {
+                let a = k as f64;
+                let p = DVec3::new(0.5 * a.cos(), 0.5 * a.sin(), 1.0);
+                straight(p, p + DVec3::new(0.0, 0.0, 18.0), 20)
+            })
+            .collect();
+        let outside: Vec<usize> = (0..8).map(|k| lines.len() + k).collect();
+        lines.extend((0..8).map(|k| {
+            let a = k as f64 * std::f64::consts::TAU / 8.0;
+            let p = DVec3::new(30.0 * a.cos(), 30.0 * a.sin(), 1.0);
+            straight(p, p + DVec3::new(0.0, 0.0, 18.0), 20)
+        }));
+        let f = Fascicles { lines };
+        let options = TubeOptions {
+            max_fibers: Some(2),
+            ..TubeOptions::default()
+        };
+        let (_, rep) = tubes(&f, Some(&m), &options, &Silent).unwrap();
+        assert_eq!(rep.tubes, 2);
+        assert!(
+            rep.fascicles.iter().all(|i| !outside.contains(i)),
+            "{:?}",
+            rep.fascicles
+        );
+        assert_eq!(rep.dropped_outside, 8);
+        assert_eq!(rep.dropped_unselected, 4);
+        let with_all = TubeOptions {
+            max_fibers: None,
+            ..TubeOptions::default()
+        };
+        let (_, all) = tubes(&f, Some(&m), &with_all, &Silent).unwrap();
+        assert_eq!((all.tubes, all.dropped_outside), (6, 8));
     }
 
     #[test]
