@@ -295,18 +295,28 @@ fn cylinder_potential_is_linear_and_its_fascicles_straight_at_the_default_size()
     options.seeds = 200;
     let (lines, report) = trace(&field, &options, &Silent).unwrap();
     assert_eq!(report.terminations.reached_insertion, 200);
+    let mut drifts = Vec::new();
     for line in &lines.lines {
         let length = *line.arc_length.last().unwrap();
-        assert!((length - 100.0).abs() < 0.01, "length {length}");
+        assert!((length - 100.0).abs() < 1e-3, "length {length}");
         let start = line.points[0];
         let drift = line
             .points
             .iter()
             .map(|p| (p.truncate() - start.truncate()).length())
             .fold(0.0, f64::max);
-        // Measured 0.038 mm at most, on lines seeded within 0.1 mm of the faceted wall.
-        assert!(drift < 0.06, "lateral drift {drift} from {start}");
+        // No line starts on the faceted wall (seeds keep a tenth of an edge from the rim):
+        // measured 0.0127 mm at most over 1000 lines (0.038 before, when lines started at
+        // the rim and slid inward along the wall's chords), all within 0.5 mm of the wall.
+        assert!(drift < 0.02, "lateral drift {drift} from {start}");
+        drifts.push(drift);
     }
+    drifts.sort_by(f64::total_cmp);
+    assert!(drifts[drifts.len() * 99 / 100] < 0.01, "{drifts:?}");
+    let metrics = fascicle_metrics(&lines, &field, &config.metrics).unwrap();
+    let curvature = metrics.curvature_per_mm.unwrap();
+    // Measured 0.0020 per mm at most (0.008 before the rim inset).
+    assert!(curvature.max < 4e-3, "{curvature:?}");
 }
 
 /// The volume of `{inside a closed outward surface} ∩ {z >= z0 when up, z <= z0 otherwise} ∩

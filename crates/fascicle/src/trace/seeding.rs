@@ -13,8 +13,14 @@
 //! - [`volume_seeds`]: exactly `n` points stratified in the tets by volume, each to be traced
 //!   both ways (even coverage of the volume rather than of the origin).
 //!
-//! Surface seeds start just inside the volume: moved along the inward face normal by 1e-4 of
-//! the height of the face's tet. All seeding is deterministic: hashed jitter streams
+//! Surface seeds keep [`RIM_INSET`] mean edges from the border of the origin (where it meets
+//! the free surface; never more than half the face's height over that edge: the border faces
+//! are shrunk towards their inner corner), so that no
+//! fascicle starts on the lateral wall: the mesh's wall is a chordal approximation of the
+//! surface, and a line started at the rim meets its chords and slides inward along them
+//! (0.03 mm on the cylinder phantom, with a kink). Surface seeds start just inside the
+//! volume: moved along the inward face normal by 1e-4 of the height of the face's tet. All
+//! seeding is deterministic: hashed jitter streams
 //! ([`super::random`]), Hilbert orders with index tie-breaks.
 
 use glam::DVec3;
@@ -50,9 +56,14 @@ pub struct Seed {
 /// Fraction of the tet height over an origin face by which surface seeds move inward.
 const INWARD_FRACTION: f64 = 1e-4;
 
+/// Distance, in mean edge lengths, that surface seeds keep from the origin's border.
+pub const RIM_INSET: f64 = 0.1;
+
 /// An origin face ready for seeding.
 #[derive(Debug, Clone, Copy)]
 struct OriginFace {
+    /// The face's nodes, in the order of `corners`.
+    nodes: [u32; 3],
     corners: [DVec3; 3],
     tet: u32,
     /// Outward unit normal (away from the tet).
@@ -60,6 +71,52 @@ struct OriginFace {
     area: f64,
     /// Height of the tet over the face.
     height: f64,
+    /// Edge `k` (corners `k`, `k + 1`) lies on the origin's border: no other origin face
+    /// shares it.
+    border: [bool; 3],
+}
+
+impl OriginFace {
+    /// `p` (in the face) moved away from each border edge by the homothety towards the
+    /// opposite corner that takes the edge `inset` inside (at most half the face's height
+    /// over it): the face maps into itself, stratified points stay apart and in their face,
+    /// and every point ends at least that far from the edge (with two border edges, the
+    /// second map keeps at least half of the first one's inset).
+    fn inset_from_border(&self, mut p: DVec3, inset: f64) -> DVec3 {
+        for k in (0..3).filter(|&k| self.border[k]) {
+            let (a, b, o) = (
+                self.corners[k],
+                self.corners[(k + 1) % 3],
+                self.corners[(k + 2) % 3],
+            );
+            let e = (b - a).normalize_or_zero();
+            let height = ((o - a) - e * (o - a).dot(e)).length();
+            if height <= 0.0 || !height.is_finite() {
+                continue;
+            }
+            let shrink = 1.0 - inset.min(0.5 * height) / height;
+            p = o + (p - o) * shrink;
+        }
+        p
+    }
+}
+
+/// Marks the edges of `faces` that no other face of `faces` shares. O(n log n).
+fn mark_border_edges(faces: &mut [OriginFace]) {
+    let key = |a: u32, b: u32| (a.min(b), a.max(b));
+    let mut edges: Vec<((u32, u32), usize, usize)> = faces
+        .iter()
+        .enumerate()
+        .flat_map(|(f, face)| {
+            (0..3).map(move |k| (key(face.nodes[k], face.nodes[(k + 1) % 3]), f, k))
+        })
+        .collect();
+    edges.sort_unstable();
+    for run in edges.chunk_by(|x, y| x.0 == y.0) {
+        if let [(_, f, k)] = run {
+            faces[*f].border[*k] = true;
+        }
+    }
 }
 
 /// The origin faces that bound a tet, with outward normals checked against the tet.
@@ -87,6 +144,8 @@ fn origin_faces(locator: &Locator) -> Result<Vec<OriginFace>> {
         }
         let height = 3.0 * mesh.tet_volume(tet as usize).abs() / area;
         out.push(OriginFace {
+            nodes: mesh.faces[f],
+            border: [false; 3],
             corners,
             tet,
             normal,
@@ -94,6 +153,7 @@ fn origin_faces(locator: &Locator) -> Result<Vec<OriginFace>> {
             height,
         });
     }
+    mark_border_edges(&mut out);
     if out.is_empty() {
         return Err(Error::input(format!(
             "the mesh has no origin faces to seed fascicles on: label the origin attachment \
@@ -143,6 +203,7 @@ fn weighted_surface_seeds(
         .map(|f| f.corners.iter().sum::<DVec3>() / 3.0)
         .collect();
     let order = hilbert_order(&centroids);
+    let inset = RIM_INSET * locator.edge_length;
     stratified_allocation(weights, &order, n, stream)
         .iter()
         .enumerate()
@@ -150,7 +211,8 @@ fn weighted_surface_seeds(
             let face = &faces[sample.element as usize];
             let (r, v) = triangle_coordinates(sample, i as u64);
             let [a, b, c] = face.corners;
-            surface_seed(locator, face, point_in_triangle(a, b, c, r, v))
+            let point = face.inset_from_border(point_in_triangle(a, b, c, r, v), inset);
+            surface_seed(locator, face, point)
         })
         .collect()
 }
