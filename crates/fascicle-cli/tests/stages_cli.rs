@@ -553,3 +553,52 @@ fn print_writes_four_closed_halves_and_a_two_object_3mf() {
     assert_eq!(again.code, 1, "existing outputs need --force");
     assert!(again.stderr.contains("--force"), "{}", again.stderr);
 }
+
+#[test]
+fn trace_streams_the_same_file_and_summary_as_in_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    solved_cylinder(d);
+    // Only the VTP: traced, measured and written in batches. With --csv: in memory.
+    let streamed = ok(
+        d,
+        &[
+            "trace",
+            "field.vtu",
+            "--seeds",
+            "300",
+            "-o",
+            "s.vtp",
+            "--json",
+        ],
+    );
+    let memory = ok(
+        d,
+        &[
+            "trace",
+            "field.vtu",
+            "--seeds",
+            "300",
+            "-o",
+            "m.vtp",
+            "--csv",
+            "m.csv",
+            "--json",
+        ],
+    );
+    assert!(fs::read(d.join("s.vtp")).unwrap() == fs::read(d.join("m.vtp")).unwrap());
+    let (mut a, mut b) = (streamed.json(), memory.json());
+    for j in [&mut a, &mut b] {
+        let m = j.as_object_mut().unwrap();
+        m.remove("timings_s");
+        m.remove("output");
+    }
+    assert_eq!(a, b);
+    assert_eq!(a["seeded"], 300);
+    let left: Vec<String> = fs::read_dir(d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".part"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}

@@ -1,15 +1,18 @@
 //! The tracing stage end to end on reference fields: thread-count determinism of the written
-//! files and metrics, and (where Gmsh is installed) that Gmsh reads the geometry and the view.
+//! files and metrics, streamed tracing against in-memory tracing, and (where Gmsh is
+//! installed) that Gmsh reads the geometry and the view.
 
 use std::path::Path;
 use std::process::Command;
 
 use fascicle::export::{
     write_fascicles_csv_file, write_fascicles_vtp, write_streamlines_geo_file,
-    write_streamlines_pos_file, GeoOptions,
+    write_streamlines_pos_file, GeoOptions, Precision, VtpOptions, VtpStream,
 };
 use fascicle::trace::analytic::bent_sector;
+use fascicle::trace::metrics::MetricsAccumulator;
 use fascicle::trace::{fascicle_metrics, trace, MetricsOptions, SeedingMethod, TraceOptions};
+use fascicle::trace::{trace_in_batches, Batch};
 use fascicle::{Field, Silent};
 
 fn outputs(field: &Field, options: &TraceOptions, dir: &Path, threads: usize) -> (Vec<u8>, String) {
@@ -54,6 +57,78 @@ fn one_and_two_threads_write_identical_fascicles_and_metrics() {
         assert_eq!(json1, json2, "{seeding:?}");
         assert!(json1.contains("\"reached_insertion\""));
     }
+}
+
+#[test]
+fn streamed_batches_give_the_in_memory_fascicles_file_and_metrics() {
+    let field = bent_sector([40.0, 60.0], 1.5, 10.0, [3, 30, 2]);
+    let o = TraceOptions {
+        seeds: 300,
+        ..TraceOptions::default()
+    };
+    let (whole, report) = trace(&field, &o, &Silent).unwrap();
+    let metrics = fascicle_metrics(&whole, &field, &MetricsOptions::default()).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    for (batch, options) in [
+        (7, VtpOptions::default()),
+        (
+            64,
+            VtpOptions {
+                precision: Precision::F64,
+                compress: true,
+            },
+        ),
+        (1000, VtpOptions::default()),
+    ] {
+        let path = dir.path().join(format!("streamed-{batch}.vtp"));
+        let mut file = VtpStream::create(&path, options).unwrap();
+        let mut acc = MetricsAccumulator::new(&field, &MetricsOptions::default()).unwrap();
+        let (mut pilots, mut lines) = (0, Vec::new());
+        let streamed_report = trace_in_batches(&field, &o, &Silent, batch, &mut |b| {
+            match b {
+                Batch::Pilot(p) => {
+                    // Spread over every seed, and traced exactly as in its batch.
+                    assert!(p.len() <= 300 && whole.lines.contains(&p[p.len() - 1]));
+                    pilots += 1;
+                    acc.prime(&p);
+                }
+                Batch::Lines(b) => {
+                    assert!(b.len() <= batch);
+                    acc.add(&b)?;
+                    file.push(&b)?;
+                    lines.extend(b);
+                }
+            }
+            Ok(())
+        })
+        .unwrap();
+        file.finish().unwrap();
+        assert_eq!(pilots, usize::from(batch < 300), "batch {batch}");
+        assert_eq!(lines, whole.lines, "batch {batch}");
+        assert_eq!(format!("{streamed_report:?}"), format!("{report:?}"));
+        assert_eq!(acc.finish(), metrics, "batch {batch}");
+        let memory = dir.path().join(format!("memory-{batch}.vtp"));
+        write_fascicles_vtp(&memory, &whole, &options).unwrap();
+        assert!(
+            std::fs::read(&path).unwrap() == std::fs::read(&memory).unwrap(),
+            "batch {batch}: the streamed file differs"
+        );
+    }
+    // No part file is left behind, and a stream dropped midway leaves nothing.
+    let dropped = dir.path().join("dropped.vtp");
+    let mut file = VtpStream::create(&dropped, VtpOptions::default()).unwrap();
+    file.push(&whole.lines[..10]).unwrap();
+    drop(file);
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        names
+            .iter()
+            .all(|n| !n.ends_with(".part") && n != "dropped.vtp"),
+        "{names:?}"
+    );
 }
 
 #[test]

@@ -9,12 +9,14 @@ use anyhow::{bail, Context as _, Result};
 use clap::Args;
 use fascicle::export::{
     write_fascicles_csv_file, write_fascicles_vtp, write_streamlines_geo_file,
-    write_streamlines_pos_file, GeoOptions, Precision, VtpOptions,
+    write_streamlines_pos_file, GeoOptions, Precision, VtpOptions, VtpStream,
 };
 use fascicle::field::vtu::read_field_vtu;
-use fascicle::trace::metrics::{fascicle_metrics, FascicleMetrics, MetricsOptions};
+use fascicle::trace::metrics::{
+    fascicle_metrics, FascicleMetrics, MetricsAccumulator, MetricsOptions,
+};
 use fascicle::trace::options::{parse_grid, SeedingMethod, TraceOptions};
-use fascicle::trace::{trace, TraceReport};
+use fascicle::trace::{trace, trace_in_batches, Batch, TraceReport};
 use serde::Serialize;
 
 use super::{choice, in_file, Context};
@@ -172,6 +174,9 @@ pub fn run(mut args: TraceCmdArgs, ctx: &Context) -> Result<()> {
     let mut clock = Clock::start();
     let field = read_field_vtu(&args.field)?;
     clock.lap("read");
+    if args.csv.is_none() && args.geo.is_none() && args.pos.is_none() {
+        return streamed(&args, &field, &options, clock, ctx);
+    }
     let (fascicles, report) =
         trace(&field, &options, &ctx.progress).map_err(in_file(&args.field))?;
     ctx.finish_progress();
@@ -207,13 +212,66 @@ pub fn run(mut args: TraceCmdArgs, ctx: &Context) -> Result<()> {
         trace: &report,
         timings_s: &timings_s,
     };
-    ctx.print_summary(&summary, || {
-        let mut text = format!("{}\n{}", summary.output, metrics_table(&metrics));
-        if ctx.verbose > 0 {
-            text.push_str(&format!("time      {}\n", timings_text(&timings_s)));
-        }
-        text
-    })
+    ctx.print_summary(&summary, || summary_text(&summary, ctx.verbose > 0))
+}
+
+/// Fascicles traced per batch when only the VTP file is written.
+const BATCH: usize = 16384;
+
+/// `fascicle trace` with fascicles.vtp only: traced in batches that are measured and written
+/// as they finish ([`trace_in_batches`], [`MetricsAccumulator`], [`VtpStream`]), so memory does
+/// not grow with the number of fascicles; the same file and metrics as in memory.
+fn streamed(
+    args: &TraceCmdArgs,
+    field: &fascicle::field::Field,
+    options: &TraceOptions,
+    mut clock: Clock,
+    ctx: &Context,
+) -> Result<()> {
+    let mut metrics = MetricsAccumulator::new(field, &MetricsOptions::default())
+        .map_err(in_file(&args.field))
+        .context("measuring the fascicles")?;
+    let mut file = VtpStream::create(&args.output, args.vtp.options())?;
+    let report = trace_in_batches(
+        field,
+        options,
+        &ctx.progress,
+        BATCH,
+        &mut |batch| match batch {
+            Batch::Pilot(lines) => {
+                metrics.prime(&lines);
+                Ok(())
+            }
+            Batch::Lines(lines) => {
+                let (measured, written) = rayon::join(|| metrics.add(&lines), || file.push(&lines));
+                measured.and(written)
+            }
+        },
+    )
+    .map_err(in_file(&args.field))?;
+    ctx.finish_progress();
+    ctx.warn(&report.warnings);
+    clock.lap("trace+metrics");
+    file.finish()?;
+    clock.lap("write:vtp");
+    let metrics = metrics.finish();
+    let timings_s = clock.finish();
+    let summary = Summary {
+        output: args.output.display().to_string(),
+        metrics: &metrics,
+        trace: &report,
+        timings_s: &timings_s,
+    };
+    ctx.print_summary(&summary, || summary_text(&summary, ctx.verbose > 0))
+}
+
+/// The summary as text: the output, the metrics table and (verbose) the timings.
+fn summary_text(summary: &Summary, verbose: bool) -> String {
+    let mut text = format!("{}\n{}", summary.output, metrics_table(summary.metrics));
+    if verbose {
+        text.push_str(&format!("time      {}\n", timings_text(summary.timings_s)));
+    }
+    text
 }
 
 /// Seconds per step of a command, in the order they ran, and their total.

@@ -14,8 +14,9 @@
 //! computed from the points, a missing `potential` is NaN (unknown), a missing `termination`
 //! counts every line as complete. O(points) both ways.
 
-use std::io::{self, Write};
-use std::path::Path;
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
 
 use glam::DVec3;
 
@@ -25,7 +26,7 @@ use serde::Serialize;
 
 use crate::io::vtk_xml::{
     polydata_piece, read_dataset_file, write_layout_with, Block, Cells, Compression, DataArray,
-    Dataset, DatasetKind, Layout, Values,
+    Dataset, DatasetKind, Layout, Values, WriteBytes,
 };
 use crate::trace::{Fascicle, Fascicles, Termination};
 
@@ -186,19 +187,7 @@ pub fn write_fascicles_vtp_to(
     options: &VtpOptions,
 ) -> io::Result<()> {
     let lines = &fascicles.lines;
-    let total: usize = lines.iter().map(|l| l.points.len()).sum();
     let precision = options.precision;
-    let (float, width) = (precision.type_name(), precision.width());
-    let field = field_data();
-    let mut cell = cell_data(fascicles);
-    if precision == Precision::F32 {
-        for a in cell
-            .iter_mut()
-            .filter(|a| matches!(a.values, Values::F64(_)))
-        {
-            a.values = Values::F32(a.values.to_f64().iter().map(|&v| v as f32).collect());
-        }
-    }
     let potential = per_point(lines, |l: &Fascicle, buf: &mut Vec<u8>| {
         for &v in &l.potential {
             precision.push(buf, v);
@@ -216,6 +205,56 @@ pub fn write_fascicles_vtp_to(
             }
         }
     });
+    let counts: Vec<usize> = lines.iter().map(|l| l.points.len()).collect();
+    let per_line = PerLine {
+        counts: &counts,
+        lengths: lines.iter().map(|l| l.length()).collect(),
+        terminations: lines.iter().map(|l| l.termination.code()).collect(),
+    };
+    write_polylines(w, options, per_line, [&potential, &arc, &points])
+}
+
+/// What the file keeps of each line: its point count, length and termination code.
+struct PerLine<'a> {
+    counts: &'a [usize],
+    lengths: Vec<f64>,
+    terminations: Vec<u8>,
+}
+
+/// Writes the PolyData file of lines with `per_line`, their point values and points written
+/// by `writers` (potential, arc length, points: in `options.precision`, in line order).
+fn write_polylines(
+    w: &mut dyn Write,
+    options: &VtpOptions,
+    per_line: PerLine,
+    writers: [WriteBytes; 3],
+) -> io::Result<()> {
+    let n = per_line.counts.len();
+    let total: usize = per_line.counts.iter().sum();
+    let precision = options.precision;
+    let (float, width) = (precision.type_name(), precision.width());
+    let field = field_data();
+    let lengths = match precision {
+        Precision::F64 => Values::F64(per_line.lengths),
+        Precision::F32 => Values::F32(per_line.lengths.iter().map(|&v| v as f32).collect()),
+    };
+    let cell = [
+        DataArray {
+            name: "length".into(),
+            components: 1,
+            values: lengths,
+        },
+        DataArray {
+            name: "termination".into(),
+            components: 1,
+            values: Values::U8(per_line.terminations),
+        },
+        DataArray {
+            name: "seed".into(),
+            components: 1,
+            values: Values::I32((0..n as i32).collect()),
+        },
+    ];
     let connectivity = |w: &mut dyn Write| -> io::Result<()> {
         let mut buf = Vec::with_capacity(1 << 16);
         for i in 0..total as i64 {
@@ -229,36 +268,154 @@ pub fn write_fascicles_vtp_to(
     };
     let offsets = |w: &mut dyn Write| -> io::Result<()> {
         let mut end = 0i64;
-        let mut buf = Vec::with_capacity(8 * lines.len());
-        for l in lines {
-            end += l.points.len() as i64;
+        let mut buf = Vec::with_capacity(8 * n);
+        for &c in per_line.counts {
+            end += c as i64;
             buf.extend_from_slice(&end.to_le_bytes());
         }
         w.write_all(&buf)
     };
+    let [potential, arc, points] = writers;
     let mut layout = Layout {
         kind: DatasetKind::PolyData,
-        piece: polydata_piece(total, 0, lines.len(), 0, 0),
+        piece: polydata_piece(total, 0, n, 0, 0),
         field: field.iter().map(Block::of_array).collect(),
         point: vec![
-            Block::lazy("potential", float, 1, width * total, &potential),
-            Block::lazy("arc_length", float, 1, width * total, &arc),
+            Block::lazy("potential", float, 1, width * total, potential),
+            Block::lazy("arc_length", float, 1, width * total, arc),
         ],
         cell: cell.iter().map(Block::of_array).collect(),
-        points: Block::lazy("Points", float, 3, 3 * width * total, &points),
+        points: Block::lazy("Points", float, 3, 3 * width * total, points),
         topology: vec![(
             "Lines",
             vec![
                 Block::lazy("connectivity", "Int64", 1, 8 * total, &connectivity),
-                Block::lazy("offsets", "Int64", 1, 8 * lines.len(), &offsets),
+                Block::lazy("offsets", "Int64", 1, 8 * n, &offsets),
             ],
         )],
     };
-    if lines.is_empty() {
+    if n == 0 {
         // As the dataset writer does, an empty section is left out.
         layout.topology.clear();
     }
     write_layout_with(w, &layout, options.compression())
+}
+
+/// fascicles.vtp written as the fascicles arrive in batches ([`crate::trace::trace_in_batches`]):
+/// each batch's point values go to three part files beside the output (the names start with
+/// `.` and end in `.part`), and [`VtpStream::finish`] writes the file (atomically) from them
+/// and removes them; memory holds three numbers per line. The bytes are those of
+/// [`write_fascicles_vtp`] for the same fascicles and options. Dropped without `finish` (an
+/// error or Ctrl-C midway), it removes its parts and leaves no output.
+pub struct VtpStream {
+    path: PathBuf,
+    options: VtpOptions,
+    /// Part files of potential, arc length and points, with their writers.
+    parts: Vec<(PathBuf, BufWriter<File>)>,
+    counts: Vec<usize>,
+    lengths: Vec<f64>,
+    terminations: Vec<u8>,
+    buf: Vec<u8>,
+}
+
+impl VtpStream {
+    /// Starts the file `path`. Errors: the part files cannot be created.
+    pub fn create(path: &Path, options: VtpOptions) -> Result<Self> {
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "fascicles.vtp".into());
+        let dir = path.parent().filter(|d| !d.as_os_str().is_empty());
+        let mut stream = VtpStream {
+            path: path.to_path_buf(),
+            options,
+            parts: Vec::new(),
+            counts: Vec::new(),
+            lengths: Vec::new(),
+            terminations: Vec::new(),
+            buf: Vec::new(),
+        };
+        for part in ["potential", "arc_length", "points"] {
+            let file = format!(".{name}.{}.{part}.part", std::process::id());
+            let p = dir.map_or_else(|| PathBuf::from(&file), |d| d.join(&file));
+            let f = File::create(&p).map_err(|e| Error::io(&p, "create", e))?;
+            stream.parts.push((p, BufWriter::with_capacity(1 << 20, f)));
+        }
+        Ok(stream)
+    }
+
+    /// Appends the next `lines`. Errors: a part file cannot be written.
+    pub fn push(&mut self, lines: &[Fascicle]) -> Result<()> {
+        let precision = self.options.precision;
+        for (k, part) in self.parts.iter_mut().enumerate() {
+            self.buf.clear();
+            for l in lines {
+                match k {
+                    0 => l
+                        .potential
+                        .iter()
+                        .for_each(|&v| precision.push(&mut self.buf, v)),
+                    1 => l
+                        .arc_length
+                        .iter()
+                        .for_each(|&v| precision.push(&mut self.buf, v)),
+                    _ => l
+                        .points
+                        .iter()
+                        .flat_map(|p| p.to_array())
+                        .for_each(|v| precision.push(&mut self.buf, v)),
+                }
+            }
+            part.1
+                .write_all(&self.buf)
+                .map_err(|e| Error::io(&part.0, "write", e))?;
+        }
+        for l in lines {
+            self.counts.push(l.points.len());
+            self.lengths.push(l.length());
+            self.terminations.push(l.termination.code());
+        }
+        Ok(())
+    }
+
+    /// Writes the file from the parts and removes them. Errors: reading the parts or writing
+    /// the file (nothing is left at `path` then).
+    pub fn finish(mut self) -> Result<()> {
+        let mut paths = Vec::new();
+        for (p, w) in std::mem::take(&mut self.parts) {
+            w.into_inner()
+                .map_err(|e| Error::io(&p, "write", e.into_error()))?;
+            paths.push(p);
+        }
+        let copy = |i: usize| {
+            let p = paths[i].clone();
+            move |w: &mut dyn Write| -> io::Result<()> {
+                io::copy(&mut File::open(&p)?, w).map(|_| ())
+            }
+        };
+        let (potential, arc, points) = (copy(0), copy(1), copy(2));
+        let per_line = PerLine {
+            counts: &self.counts,
+            lengths: std::mem::take(&mut self.lengths),
+            terminations: std::mem::take(&mut self.terminations),
+        };
+        let options = self.options;
+        let result = crate::io::write_atomic(&self.path, |w| {
+            write_polylines(w, &options, per_line, [&potential, &arc, &points])
+        });
+        for p in &paths {
+            let _ = std::fs::remove_file(p);
+        }
+        result
+    }
+}
+
+impl Drop for VtpStream {
+    fn drop(&mut self) {
+        for (p, _) in &self.parts {
+            let _ = std::fs::remove_file(p);
+        }
+    }
 }
 
 /// A point-data array of one component per point, as f64, if present.

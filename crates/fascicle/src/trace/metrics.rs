@@ -355,15 +355,24 @@ fn refine_nearest(lines: &[&Fascicle], samples: &[DVec3], best: &mut [f64]) {
     }
 }
 
-/// Distances from `samples` to the nearest polyline of `lines`: exact distances to an even
-/// subset of at most [`COVERAGE_DIRECT_LINES`] lines, lowered by the segments of the others.
-fn coverage(lines: &[&Fascicle], samples: &[DVec3]) -> Option<Coverage> {
+/// Lowers the squared distances `best` of `samples` to the nearest polyline of `lines`: while
+/// some are unbounded, exact distances to an even subset of at most [`COVERAGE_DIRECT_LINES`]
+/// lines first, then lowered by the segments of the others. Exact minima, so any split of the
+/// lines gives the same result.
+fn lower_nearest(lines: &[&Fascicle], samples: &[DVec3], best: &mut [f64]) {
     if lines.iter().all(|l| l.points.is_empty()) || samples.is_empty() {
-        return None;
+        return;
+    }
+    if best.iter().all(|d| d.is_finite()) {
+        // Bounds from earlier lines: refining is enough (and cheapest).
+        refine_nearest(lines, samples, best);
+        return;
     }
     let stride = lines.len().div_ceil(COVERAGE_DIRECT_LINES).max(1);
     let direct: Vec<&Fascicle> = lines.iter().step_by(stride).copied().collect();
-    let mut best = nearest_squared(&direct, samples);
+    for (b, d) in best.iter_mut().zip(nearest_squared(&direct, samples)) {
+        *b = b.min(d);
+    }
     if stride > 1 {
         let rest: Vec<&Fascicle> = lines
             .iter()
@@ -371,9 +380,16 @@ fn coverage(lines: &[&Fascicle], samples: &[DVec3]) -> Option<Coverage> {
             .filter(|(i, _)| i % stride != 0)
             .map(|(_, l)| *l)
             .collect();
-        refine_nearest(&rest, samples, &mut best);
+        refine_nearest(&rest, samples, best);
     }
-    let mut distances: Vec<f64> = best.iter().map(|d| d.sqrt()).collect();
+}
+
+/// The coverage statistics of squared sample distances; `None` without samples.
+fn coverage_of(squared: &[f64]) -> Option<Coverage> {
+    if squared.is_empty() {
+        return None;
+    }
+    let mut distances: Vec<f64> = squared.iter().map(|d| d.sqrt()).collect();
     let mean = distances.iter().sum::<f64>() / distances.len() as f64;
     distances.sort_by(f64::total_cmp);
     let rank = ((0.95 * distances.len() as f64).ceil() as usize).clamp(1, distances.len());
@@ -383,6 +399,18 @@ fn coverage(lines: &[&Fascicle], samples: &[DVec3]) -> Option<Coverage> {
         p95: distances[rank - 1],
         max: *distances.last().unwrap_or(&f64::NAN),
     })
+}
+
+/// Distances from `samples` to the nearest polyline of `lines` ([`lower_nearest`] from
+/// infinity); `None` without samples or points.
+#[cfg(test)]
+fn coverage(lines: &[&Fascicle], samples: &[DVec3]) -> Option<Coverage> {
+    if lines.iter().all(|l| l.points.is_empty()) {
+        return None;
+    }
+    let mut best = vec![f64::INFINITY; samples.len()];
+    lower_nearest(lines, samples, &mut best);
+    coverage_of(&best)
 }
 
 /// Squared distance from `p` to the segment `ab`.
@@ -475,41 +503,107 @@ pub fn fascicle_metrics(
     field: &Field,
     options: &MetricsOptions,
 ) -> Result<FascicleMetrics> {
-    options.validate()?;
-    let mesh = &field.mesh;
-    mesh.validate()
-        .map_err(|e| Error::input(format!("the field's mesh is invalid: {e}")))?;
-    for (i, l) in fascicles.lines.iter().enumerate() {
-        if l.arc_length.len() != l.points.len() || l.potential.len() != l.points.len() {
-            return Err(Error::input(format!(
-                "fascicle {i}: {} points, {} potentials, {} arc lengths",
-                l.points.len(),
-                l.potential.len(),
-                l.arc_length.len()
-            )));
-        }
-    }
-    let origin = AttachmentFaces::new(mesh, Label::Origin);
-    let insertion = AttachmentFaces::new(mesh, Label::Insertion);
-    let (origin_centroid, insertion_centroid) = centroids(&origin, &insertion)?;
-    let action = (insertion_centroid - origin_centroid).normalize_or_zero();
-    let h = mean_edge_length(mesh);
-    let window = options.end_window_mm.unwrap_or(2.0 * h);
-    let radius = options.attachment_radius_mm.unwrap_or(h);
+    let mut m = MetricsAccumulator::new(field, options)?;
+    m.add(&fascicles.lines)?;
+    Ok(m.finish())
+}
 
-    let complete: Vec<&Fascicle> = fascicles
-        .lines
-        .iter()
-        .filter(|l| l.termination == Termination::ReachedInsertion && l.points.len() >= 2)
+/// [`fascicle_metrics`] of fascicles that arrive in batches (from
+/// [`super::trace_in_batches`]): per line it keeps a few numbers, never the points, and the
+/// coverage distances only fall with each batch (exact minima), so the result is the same for
+/// any split of the same fascicles, in the same order.
+pub struct MetricsAccumulator<'a> {
+    field: &'a Field,
+    origin: AttachmentFaces,
+    insertion: AttachmentFaces,
+    origin_centroid: DVec3,
+    insertion_centroid: DVec3,
+    action: DVec3,
+    window: f64,
+    radius: f64,
+    /// Lines added so far.
+    seen: usize,
+    terminations: TerminationCounts,
+    lengths: Vec<f64>,
+    pennation: Vec<f64>,
+    /// Attachment angles (insertion, origin) per complete line.
+    ends: Vec<(f64, f64)>,
+    curvatures: Vec<(f64, f64)>,
+    samples: Vec<DVec3>,
+    /// Squared distance from each sample to the nearest complete line so far.
+    nearest: Vec<f64>,
+}
+
+impl<'a> MetricsAccumulator<'a> {
+    /// Prepares the metrics of fascicles traced in `field`. Errors: invalid options, an
+    /// invalid mesh, or no origin or insertion faces.
+    pub fn new(field: &'a Field, options: &MetricsOptions) -> Result<Self> {
+        options.validate()?;
+        let mesh = &field.mesh;
+        mesh.validate()
+            .map_err(|e| Error::input(format!("the field's mesh is invalid: {e}")))?;
+        let origin = AttachmentFaces::new(mesh, Label::Origin);
+        let insertion = AttachmentFaces::new(mesh, Label::Insertion);
+        let (origin_centroid, insertion_centroid) = centroids(&origin, &insertion)?;
+        let h = mean_edge_length(mesh);
+        let samples: Vec<DVec3> = volume_samples(
+            mesh,
+            options.coverage_samples,
+            options.random_seed ^ 0xC0FE_57A6_E000_0001,
+        )
+        .into_iter()
+        .map(|(p, _)| p)
         .collect();
-    let lengths: Vec<f64> = complete.par_iter().map(|l| l.length()).collect();
-    let pennation: Vec<f64> = complete
-        .par_iter()
-        .map(|l| line_pennation_deg(l, action))
-        .collect();
-    let ends: Vec<(f64, f64)> = complete
-        .par_iter()
-        .map(|l| {
+        Ok(MetricsAccumulator {
+            field,
+            origin,
+            insertion,
+            origin_centroid,
+            insertion_centroid,
+            action: (insertion_centroid - origin_centroid).normalize_or_zero(),
+            window: options.end_window_mm.unwrap_or(2.0 * h),
+            radius: options.attachment_radius_mm.unwrap_or(h),
+            seen: 0,
+            terminations: TerminationCounts::default(),
+            lengths: Vec::new(),
+            pennation: Vec::new(),
+            ends: Vec::new(),
+            curvatures: Vec::new(),
+            nearest: vec![f64::INFINITY; samples.len()],
+            samples,
+        })
+    }
+
+    /// Adds the next `lines`. Errors: a line whose points, potentials and arc lengths differ in
+    /// number (named by its index among all lines added).
+    pub fn add(&mut self, lines: &[Fascicle]) -> Result<()> {
+        for (i, l) in lines.iter().enumerate() {
+            if l.arc_length.len() != l.points.len() || l.potential.len() != l.points.len() {
+                return Err(Error::input(format!(
+                    "fascicle {}: {} points, {} potentials, {} arc lengths",
+                    self.seen + i,
+                    l.points.len(),
+                    l.potential.len(),
+                    l.arc_length.len()
+                )));
+            }
+        }
+        self.seen += lines.len();
+        for l in lines {
+            self.terminations.count(l.termination);
+        }
+        let complete: Vec<&Fascicle> = lines
+            .iter()
+            .filter(|l| l.termination == Termination::ReachedInsertion && l.points.len() >= 2)
+            .collect();
+        let action = self.action;
+        self.lengths
+            .par_extend(complete.par_iter().map(|l| l.length()));
+        self.pennation
+            .par_extend(complete.par_iter().map(|l| line_pennation_deg(l, action)));
+        let (window, radius) = (self.window, self.radius);
+        let (origin, insertion) = (&self.origin, &self.insertion);
+        self.ends.par_extend(complete.par_iter().map(|l| {
             let first = l.points[0];
             let last = *l.points.last().unwrap();
             let w = window.min(l.length());
@@ -519,50 +613,57 @@ pub fn fascicle_metrics(
                 attachment_angle(t_end, insertion.normal_near(last, radius)),
                 attachment_angle(t_start, origin.normal_near(first, radius)),
             )
-        })
-        .collect();
-    let curvatures: Vec<(f64, f64)> = complete
-        .par_iter()
-        .filter_map(|l| curvature(&l.points))
-        .collect();
-    let curvature_per_mm = (!curvatures.is_empty()).then(|| Curvature {
-        mean: curvatures.iter().map(|c| c.0).sum::<f64>() / curvatures.len() as f64,
-        max: curvatures.iter().map(|c| c.1).fold(0.0, f64::max),
-    });
-    let volume = mesh.volume();
-    let length_mm = Summary::of(&lengths);
-    let pennation_deg = Summary::of(&pennation);
-    let pcsa_mm2 = match (length_mm, pennation_deg) {
-        (Some(l), Some(p)) if l.mean > 0.0 => Some(volume * p.mean.to_radians().cos() / l.mean),
-        _ => None,
-    };
-    let samples: Vec<DVec3> = volume_samples(
-        mesh,
-        options.coverage_samples,
-        options.random_seed ^ 0xC0FE_57A6_E000_0001,
-    )
-    .into_iter()
-    .map(|(p, _)| p)
-    .collect();
-    let terminations = TerminationCounts::of(fascicles);
-    Ok(FascicleMetrics {
-        seeded: fascicles.lines.len(),
-        reached_insertion: terminations.reached_insertion,
-        terminations,
-        length_mm,
-        curvature_per_mm,
-        pennation_deg,
-        attachment_pennation_deg: AttachmentPennation {
-            insertion: Summary::of(&ends.iter().map(|e| e.0).collect::<Vec<_>>()),
-            origin: Summary::of(&ends.iter().map(|e| e.1).collect::<Vec<_>>()),
-        },
-        line_of_action: action.to_array(),
-        origin_centroid: origin_centroid.to_array(),
-        insertion_centroid: insertion_centroid.to_array(),
-        volume_mm3: volume,
-        pcsa_mm2,
-        coverage_mm: coverage(&complete, &samples),
-    })
+        }));
+        self.curvatures
+            .par_extend(complete.par_iter().filter_map(|l| curvature(&l.points)));
+        lower_nearest(&complete, &self.samples, &mut self.nearest);
+        Ok(())
+    }
+
+    /// Lowers the coverage bounds with `lines` that are also among the lines added (before or
+    /// after): they change nothing but the cost of the later batches ([`super::Batch::Pilot`]).
+    pub fn prime(&mut self, lines: &[Fascicle]) {
+        let complete: Vec<&Fascicle> = lines
+            .iter()
+            .filter(|l| l.termination == Termination::ReachedInsertion && l.points.len() >= 2)
+            .collect();
+        lower_nearest(&complete, &self.samples, &mut self.nearest);
+    }
+
+    /// The metrics of every line added.
+    pub fn finish(self) -> FascicleMetrics {
+        let curvature_per_mm = (!self.curvatures.is_empty()).then(|| Curvature {
+            mean: self.curvatures.iter().map(|c| c.0).sum::<f64>() / self.curvatures.len() as f64,
+            max: self.curvatures.iter().map(|c| c.1).fold(0.0, f64::max),
+        });
+        let volume = self.field.mesh.volume();
+        let length_mm = Summary::of(&self.lengths);
+        let pennation_deg = Summary::of(&self.pennation);
+        let pcsa_mm2 = match (length_mm, pennation_deg) {
+            (Some(l), Some(p)) if l.mean > 0.0 => Some(volume * p.mean.to_radians().cos() / l.mean),
+            _ => None,
+        };
+        FascicleMetrics {
+            seeded: self.seen,
+            reached_insertion: self.terminations.reached_insertion,
+            terminations: self.terminations,
+            length_mm,
+            curvature_per_mm,
+            pennation_deg,
+            attachment_pennation_deg: AttachmentPennation {
+                insertion: Summary::of(&self.ends.iter().map(|e| e.0).collect::<Vec<_>>()),
+                origin: Summary::of(&self.ends.iter().map(|e| e.1).collect::<Vec<_>>()),
+            },
+            line_of_action: self.action.to_array(),
+            origin_centroid: self.origin_centroid.to_array(),
+            insertion_centroid: self.insertion_centroid.to_array(),
+            volume_mm3: volume,
+            pcsa_mm2,
+            coverage_mm: (!self.lengths.is_empty())
+                .then(|| coverage_of(&self.nearest))
+                .flatten(),
+        }
+    }
 }
 
 #[cfg(test)]

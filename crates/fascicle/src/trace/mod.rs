@@ -24,7 +24,7 @@ use serde::Serialize;
 
 pub use metrics::{fascicle_metrics, FascicleMetrics, MetricsOptions};
 pub use options::{parse_grid, SeedingMethod, TraceOptions};
-pub use tracer::{trace, TraceReport};
+pub use tracer::{trace, trace_in_batches, Batch, TraceReport, PILOT_LINES};
 
 /// Why the tracing of a fascicle stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -117,13 +117,18 @@ impl TerminationCounts {
     pub fn of(fascicles: &Fascicles) -> Self {
         let mut c = TerminationCounts::default();
         for l in &fascicles.lines {
-            match l.termination {
-                Termination::ReachedInsertion => c.reached_insertion += 1,
-                Termination::LeftVolume => c.left_volume += 1,
-                Termination::Stalled => c.stalled += 1,
-                Termination::TooLong => c.too_long += 1,
-            }
+            c.count(l.termination);
         }
         c
+    }
+
+    /// Counts one more line that ended with `t`.
+    pub fn count(&mut self, t: Termination) {
+        match t {
+            Termination::ReachedInsertion => self.reached_insertion += 1,
+            Termination::LeftVolume => self.left_volume += 1,
+            Termination::Stalled => self.stalled += 1,
+            Termination::TooLong => self.too_long += 1,
+        }
     }
 }

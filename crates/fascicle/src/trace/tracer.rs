@@ -269,6 +269,43 @@ pub fn trace(
     options: &TraceOptions,
     progress: &dyn Progress,
 ) -> Result<(Fascicles, TraceReport)> {
+    let mut lines = Vec::new();
+    let report = trace_in_batches(field, options, progress, usize::MAX, &mut |batch| {
+        if let Batch::Lines(batch) = batch {
+            lines.extend(batch);
+        }
+        Ok(())
+    })?;
+    Ok((Fascicles { lines }, report))
+}
+
+/// What [`trace_in_batches`] hands on.
+#[derive(Debug)]
+pub enum Batch {
+    /// Before the first batch, when there is more than one: the lines of at most
+    /// [`PILOT_LINES`] seeds evenly spread over all of them (traced again in their batch), so
+    /// that a measure of the whole set (the coverage distances) starts from bounds everywhere
+    /// rather than from the first batch's corner of the origin.
+    Pilot(Vec<Fascicle>),
+    /// The next fascicles, in seed order.
+    Lines(Vec<Fascicle>),
+}
+
+/// The most lines of a [`Batch::Pilot`].
+pub const PILOT_LINES: usize = 2000;
+
+/// [`trace`] in batches of `batch` seeds: each batch's fascicles, in seed order, go to `sink`
+/// as soon as they are traced (the whole batch in parallel), so the memory of the fascicles
+/// is that of one batch; a [`Batch::Pilot`] comes first when there are several batches. The
+/// fascicles and the report are those of [`trace`] for any batch size. Errors: those of
+/// [`trace`], and the sink's (which stop the tracing).
+pub fn trace_in_batches(
+    field: &Field,
+    options: &TraceOptions,
+    progress: &dyn Progress,
+    batch: usize,
+    sink: &mut (dyn FnMut(Batch) -> Result<()> + Send),
+) -> Result<TraceReport> {
     options.validate()?;
     check_field(field)?;
     let locator = Locator::new(&field.mesh)?;
@@ -279,38 +316,70 @@ pub fn trace(
     let seeds = place_seeds(field, &locator, options, n, &mut warnings)?;
     let integrator = Integrator::new(field, &locator, control, options.tangential_boundary)?;
     progress.begin("trace", seeds.len() as u64);
-    let chunks: Vec<Vec<(Fascicle, StepStats)>> = seeds
-        .par_chunks(CHUNK)
-        .map(|chunk| {
-            crate::progress::check_cancelled(progress)?;
-            let lines = chunk.iter().map(|s| trace_seed(&integrator, s)).collect();
-            progress.advance(chunk.len() as u64);
-            Ok(lines)
-        })
-        .collect::<Result<_>>()?;
-    progress.end();
-    let mut lines = Vec::with_capacity(seeds.len());
     let mut steps = StepStats::default();
-    for (line, stats) in chunks.into_iter().flatten() {
-        steps = steps.plus(stats);
-        lines.push(line);
+    let mut terminations = TerminationCounts::default();
+    let mut points = 0usize;
+    if seeds.len() > batch {
+        let stride = seeds.len().div_ceil(PILOT_LINES);
+        let pilot: Vec<Fascicle> = seeds
+            .par_iter()
+            .step_by(stride)
+            .map(|s| trace_seed(&integrator, s).0)
+            .collect();
+        crate::progress::check_cancelled(progress)?;
+        sink(Batch::Pilot(pilot))?;
     }
-    let fascicles = Fascicles { lines };
-    let terminations = TerminationCounts::of(&fascicles);
-    let missed = fascicles.lines.len() - terminations.reached_insertion;
+    // Each batch is traced while the sink takes the one before (two batches in memory).
+    let trace_batch = |batch_seeds: &[Seed]| -> Result<Vec<(Fascicle, StepStats)>> {
+        let chunks: Vec<Vec<(Fascicle, StepStats)>> = batch_seeds
+            .par_chunks(CHUNK)
+            .map(|chunk| {
+                crate::progress::check_cancelled(progress)?;
+                let lines = chunk.iter().map(|s| trace_seed(&integrator, s)).collect();
+                progress.advance(chunk.len() as u64);
+                Ok(lines)
+            })
+            .collect::<Result<_>>()?;
+        Ok(chunks.into_iter().flatten().collect())
+    };
+    let mut pending: Option<Vec<Fascicle>> = None;
+    let mut batches = seeds.chunks(batch.max(1));
+    loop {
+        let next = batches.next();
+        let (traced, sunk) = rayon::join(
+            || next.map(trace_batch).transpose(),
+            || {
+                pending
+                    .take()
+                    .map_or(Ok(()), |lines| sink(Batch::Lines(lines)))
+            },
+        );
+        sunk?;
+        let Some(traced) = traced? else { break };
+        let mut lines = Vec::with_capacity(traced.len());
+        for (line, stats) in traced {
+            steps = steps.plus(stats);
+            terminations.count(line.termination);
+            points += line.points.len();
+            lines.push(line);
+        }
+        pending = Some(lines);
+    }
+    progress.end();
+    let missed = seeds.len() - terminations.reached_insertion;
     if missed > 0 {
         warnings.push(format!(
             "{missed} of {} fascicles did not reach the insertion ({} left the volume, {} \
              stalled, {} too long)",
-            fascicles.lines.len(),
+            seeds.len(),
             terminations.left_volume,
             terminations.stalled,
             terminations.too_long
         ));
     }
-    let report = TraceReport {
+    Ok(TraceReport {
         seeding: options.seeding,
-        seeds: fascicles.lines.len(),
+        seeds: seeds.len(),
         grid_points: (options.seeding == SeedingMethod::Grid).then_some(n),
         terminations,
         tolerance_mm: control.tolerance,
@@ -319,10 +388,9 @@ pub fn trace(
         max_length_mm: control.max_length,
         mean_edge_mm: locator.edge_length,
         steps,
-        points: fascicles.lines.iter().map(|l| l.points.len()).sum(),
+        points,
         warnings,
-    };
-    Ok((fascicles, report))
+    })
 }
 
 #[cfg(test)]

@@ -13,7 +13,7 @@ mod xml_tree;
 use glam::DVec3;
 
 pub use read::{read_dataset, read_dataset_file};
-pub(crate) use write::{polydata_piece, write_layout_with, Block, Layout};
+pub(crate) use write::{polydata_piece, write_layout_with, Block, Layout, WriteBytes};
 pub use write::{write_dataset, write_dataset_file};
 pub use write::{Compression, ZLIB_BLOCK};
 
