@@ -205,14 +205,7 @@ pub fn run(mut args: TraceCmdArgs, ctx: &Context) -> Result<()> {
         write_streamlines_pos_file(p, &fascicles)?;
         clock.lap("write:pos");
     }
-    let timings_s = clock.finish();
-    let summary = Summary {
-        output: args.output.display().to_string(),
-        metrics: &metrics,
-        trace: &report,
-        timings_s: &timings_s,
-    };
-    ctx.print_summary(&summary, || summary_text(&summary, ctx.verbose > 0))
+    print_summary(&args.output, &metrics, &report, clock, ctx)
 }
 
 /// Fascicles traced per batch when only the VTP file is written.
@@ -255,11 +248,22 @@ fn streamed(
     file.finish()?;
     clock.lap("write:vtp");
     let metrics = metrics.finish();
+    print_summary(&args.output, &metrics, &report, clock, ctx)
+}
+
+/// Prints the summary of a trace that wrote `output`.
+fn print_summary(
+    output: &std::path::Path,
+    metrics: &FascicleMetrics,
+    report: &TraceReport,
+    clock: Clock,
+    ctx: &Context,
+) -> Result<()> {
     let timings_s = clock.finish();
     let summary = Summary {
-        output: args.output.display().to_string(),
-        metrics: &metrics,
-        trace: &report,
+        output: output.display().to_string(),
+        metrics,
+        trace: report,
         timings_s: &timings_s,
     };
     ctx.print_summary(&summary, || summary_text(&summary, ctx.verbose > 0))
