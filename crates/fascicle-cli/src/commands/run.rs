@@ -228,6 +228,16 @@ pub fn run_command(args: RunArgs, ctx: &Context) -> Result<()> {
     ctx.print_summary(&report, || summary_text(&report, &target, ctx.verbose > 0))
 }
 
+/// `x` with three significant digits and no exponent (0.0005 for a tube radius in metres, not
+/// 0.00).
+fn three_digits(x: f64) -> String {
+    if !x.is_finite() || x == 0.0 {
+        return format!("{x}");
+    }
+    let decimals = (2 - x.abs().log10().floor() as i32).clamp(0, 12) as usize;
+    format!("{x:.decimals$}")
+}
+
 fn summary_text(r: &RunReport, target: &std::path::Path, verbose: bool) -> String {
     let s = &r.surface;
     let m = &r.mesh;
@@ -262,8 +272,9 @@ fn summary_text(r: &RunReport, target: &std::path::Path, verbose: bool) -> Strin
     );
     if let Some(t) = &r.tubes {
         out.push_str(&format!(
-            "tubes     {} tubes of radius {:.2} in fibers.stl\n",
-            t.tubes, t.radius.max
+            "tubes     {} tubes of radius {} in fibers.stl\n",
+            t.tubes,
+            three_digits(t.radius.max)
         ));
     }
     out.push_str(&format!(
@@ -278,4 +289,18 @@ fn summary_text(r: &RunReport, target: &std::path::Path, verbose: bool) -> Strin
     ));
     out.push_str(&format!("outputs   {}\n", r.outputs.join(" ")));
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::three_digits;
+
+    #[test]
+    fn radii_print_with_three_significant_digits() {
+        assert_eq!(three_digits(0.5), "0.500");
+        assert_eq!(three_digits(0.0005), "0.000500");
+        assert_eq!(three_digits(12.345), "12.3");
+        assert_eq!(three_digits(1500.0), "1500");
+        assert_eq!(three_digits(0.0), "0");
+    }
 }
