@@ -92,7 +92,7 @@ fn the_raw_triceps_gets_its_heads_as_origins_and_its_fascicles_reach() {
     let (_, report) = fascicle::trace::trace(&field, &config.trace_options(), &Silent).unwrap();
     let reached = report.terminations.reached_insertion;
     assert!(
-        reached * 1000 >= 985 * report.seeds,
+        reached * 100 >= 99 * report.seeds,
         "{reached} of {}: {:?}",
         report.seeds,
         report.terminations

@@ -22,13 +22,16 @@
 //!    and its tendon tips ([`tips`]: maxima of the average geodesic distance, each attached
 //!    over the tendon's end), split into two sides by single linkage on their geodesic
 //!    distances, so that the heads of one end stay together; with a single end, the other side
-//!    is the border farthest from it (a fan);
+//!    is the border farthest from it (a fan), and so it is when the border farthest from one end
+//!    (within [`AutoOptions::end_distance`] of the largest distance) is one region that holds
+//!    every other tip: those are the corners of a fan's rounded border, not heads (the heads'
+//!    ends are apart, with a fork between them);
 //! 5. the rules for which side is the origin, in order: a single end between two that flank
 //!    the muscle from opposite sides is the origin (a bipennate muscle's central aponeurosis);
 //!    **the side with more ends is the origin** (the heads of the biceps, triceps, quadriceps
 //!    are proximal); with as many ends on both sides, the larger attachment area (a fan's wide
 //!    origin), and when the areas agree within 1% (a cylinder), the end toward `+axis`; with
-//!    one tendon tip and a border, the tip is the insertion. A choice between sides alike
+//!    a tendon tip and a border, the tip is the insertion. A choice between sides alike
 //!    within [`AutoOptions::uncertain_margin`] is marked uncertain, and a warning names the
 //!    `tip:N` specs that would swap it.
 //!
@@ -579,8 +582,8 @@ fn choose_component(
         let tip_is_low = ends[low[0]].kind != EndKind::Border;
         (
             !tip_is_low,
-            "one tendon tip: it is the insertion, and the origin is the border farthest from it \
-             (a fan muscle's wide origin)"
+            "a fan: its narrow end is the insertion, and its wide origin the border farthest \
+             from it"
                 .to_string(),
             false,
         )

@@ -71,6 +71,21 @@ impl End {
         }
     }
 
+    /// The border end over some faces (sorted).
+    fn of_border(faces: &Faces, border: Vec<u32>) -> Self {
+        let (centroid, _) = weighted_centroid_normal(faces, &border);
+        let area: f64 = border.iter().map(|&t| faces.areas[t as usize]).sum();
+        End {
+            kind: EndKind::Border,
+            faces: border,
+            position: centroid,
+            cross_section: 2.0 * (area / std::f64::consts::PI).sqrt(),
+            persistence: None,
+            length: None,
+            distances: None,
+        }
+    }
+
     pub(super) fn area(&self, faces: &Faces) -> f64 {
         self.faces.iter().map(|&t| faces.areas[t as usize]).sum()
     }
@@ -194,6 +209,23 @@ pub(super) fn ends_on_the_surface(
             });
         }
     }
+    if ends.len() >= 3 {
+        // A narrow end opposite a long border whose corners are the other tips: a fan.
+        let fan = (0..ends.len()).find_map(|c| {
+            let border = border_opposite(mesh, &graph, list, &ends[c], options)?;
+            let holds_the_rest = (0..ends.len()).filter(|&e| e != c).all(|e| {
+                ends[e]
+                    .faces
+                    .iter()
+                    .any(|t| border.binary_search(t).is_ok())
+            });
+            (holds_the_rest && connected(faces, &border)).then_some((c, border))
+        });
+        if let Some((c, border)) = fan {
+            let tip = ends.swap_remove(c);
+            return (vec![tip, End::of_border(faces, border)], vec![0], vec![1]);
+        }
+    }
     if ends.len() >= 2 {
         let (a, b) = split_ends(&graph, mesh, &ends);
         return (ends, a, b);
@@ -201,10 +233,28 @@ pub(super) fn ends_on_the_surface(
     let Some(only) = ends.first() else {
         return (ends, Vec::new(), Vec::new());
     };
-    let d = only.distances.as_ref().expect("graph ends have distances");
+    match border_opposite(mesh, &graph, list, only, options) {
+        Some(border) => {
+            ends.push(End::of_border(faces, border));
+            (ends, vec![0], vec![1])
+        }
+        None => (ends, vec![0], Vec::new()),
+    }
+}
+
+/// The border farthest from an end: the faces (sorted) whose geodesic distance from it is
+/// within [`AutoOptions::end_distance`] of the largest; `None` when there are none.
+fn border_opposite(
+    mesh: &TriMesh,
+    graph: &SurfaceGraph,
+    list: &[u32],
+    end: &End,
+    options: &AutoOptions,
+) -> Option<Vec<u32>> {
+    let d = end.distances.as_ref()?;
     let far = max_finite(d);
     let node_distance = |v: u32| d[graph.node_of_vertex[v as usize] as usize];
-    let border: Vec<u32> = list
+    let mut border: Vec<u32> = list
         .iter()
         .copied()
         .filter(|&t| {
@@ -216,21 +266,32 @@ pub(super) fn ends_on_the_surface(
             mean >= (1.0 - options.end_distance) * far
         })
         .collect();
-    if border.is_empty() {
-        return (ends, vec![0], Vec::new());
+    border.sort_unstable();
+    (!border.is_empty()).then_some(border)
+}
+
+/// True when the faces (sorted) form one edge-connected region.
+fn connected(faces: &Faces, set: &[u32]) -> bool {
+    let Some(&first) = set.first() else {
+        return false;
+    };
+    let mut seen = vec![false; set.len()];
+    let index = |t: u32| set.binary_search(&t).ok();
+    let mut stack = vec![first];
+    seen[0] = true;
+    let mut count = 1;
+    while let Some(t) = stack.pop() {
+        for &u in faces.neighbours(t as usize) {
+            if let Some(i) = index(u) {
+                if !seen[i] {
+                    seen[i] = true;
+                    count += 1;
+                    stack.push(u);
+                }
+            }
+        }
     }
-    let (centroid, _) = weighted_centroid_normal(faces, &border);
-    let area: f64 = border.iter().map(|&t| faces.areas[t as usize]).sum();
-    ends.push(End {
-        kind: EndKind::Border,
-        faces: border,
-        position: centroid,
-        cross_section: 2.0 * (area / std::f64::consts::PI).sqrt(),
-        persistence: None,
-        length: None,
-        distances: None,
-    });
-    (ends, vec![0], vec![1])
+    count == set.len()
 }
 
 fn max_finite(d: &[f64]) -> f64 {

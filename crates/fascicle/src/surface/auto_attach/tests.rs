@@ -435,3 +435,68 @@ fn an_uncertain_choice_names_the_tip_specs_that_swap_it() {
     assert!(e.contains("found 2 ends"), "{e}");
     assert!("tip:0".parse::<AttachmentSpec>().is_err());
 }
+
+/// A fan without caps: a rounded slab over a circular sector (apex at the origin, radius 120 mm,
+/// half-angle 35 degrees, in the xz plane), 6 mm thick at its apex and 12 mm at its arc.
+fn capless_fan() -> TriMesh {
+    use crate::surface::phantom::marching_tetrahedra::{polygonise, ClippedSolid};
+    let half = 35f64.to_radians();
+    let radius = 120.0;
+    let field = move |p: DVec3| {
+        // Distance in the xz plane to the sector, then a slab whose thickness grows with z.
+        let q = glam::DVec2::new(p.x, p.z);
+        let r = q.length();
+        let angle = p.x.atan2(p.z);
+        let planar = if angle.abs() <= half && r <= radius {
+            0.0
+        } else if angle.abs() <= half {
+            r - radius
+        } else {
+            // Distance to the nearer straight edge (a segment from the apex).
+            let dir = glam::DVec2::new(half.sin() * angle.signum(), half.cos());
+            let t = q.dot(dir).clamp(0.0, radius);
+            (q - t * dir).length()
+        };
+        let thickness = 3.0 + 3.0 * (p.z / radius).clamp(0.0, 1.0);
+        (planar * planar + p.y * p.y).sqrt() - thickness
+    };
+    polygonise(
+        &ClippedSolid {
+            field: &field,
+            min: DVec3::new(-80.0, -10.0, -8.0),
+            max: DVec3::new(80.0, 10.0, 130.0),
+            caps: &[],
+        },
+        2.0,
+    )
+    .unwrap()
+}
+
+#[test]
+fn a_fan_without_caps_has_its_insertion_at_the_apex_and_its_origin_along_the_arc() {
+    let (m, _) = moved(&capless_fan(), 5);
+    let unmoved = capless_fan();
+    let s = auto_attachments(&m, &AutoOptions::default()).unwrap();
+    let c = &s.choices[0];
+    assert_eq!(c.method, AutoMethod::TipAndBorder, "{c:#?}");
+    assert!(c.rule.contains("fan"), "{}", c.rule);
+    // In the unmoved frame: the insertion around the apex, the origin along the whole arc.
+    let centroid = |t: u32| unmoved.corners(t as usize).iter().sum::<DVec3>() / 3.0;
+    let insertion: Vec<DVec3> = (0..m.len() as u32)
+        .filter(|&t| s.insertion[t as usize])
+        .map(centroid)
+        .collect();
+    assert!(insertion.iter().all(|p| p.length() < 25.0), "{insertion:?}");
+    let origin: Vec<DVec3> = (0..m.len() as u32)
+        .filter(|&t| s.origin[t as usize])
+        .map(centroid)
+        .collect();
+    assert!(origin.iter().all(|p| p.length() > 100.0), "{origin:?}");
+    let (lo, hi) = origin
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), p| {
+            (a.min(p.x), b.max(p.x))
+        });
+    // The arc runs from x = -69 to 69 (120 sin 35 degrees).
+    assert!(lo < -55.0 && hi > 55.0, "{lo} {hi}");
+}
