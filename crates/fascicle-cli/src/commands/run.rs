@@ -163,7 +163,7 @@ impl RunArgs {
     }
 
     /// The input surface and what it is.
-    fn input(&self) -> Result<(TriMesh, InputInfo)> {
+    pub fn input(&self) -> Result<(TriMesh, InputInfo)> {
         let start = std::time::Instant::now();
         let (mut mesh, source, format) = match (&self.phantom, &self.input) {
             (Some(name), _) => {

@@ -23,13 +23,14 @@ pub use report::{InputInfo, PrintSummary, RunReport, SurfaceSummary};
 
 use crate::error::Result;
 use crate::field::solve::solve;
+use crate::field::Field;
 use crate::io::StagedDir;
 use crate::progress::{check_cancelled, Progress};
 use crate::surface::{
     inspect_without_auto, label_surface_with, prepare_surface, PrepareReport, TriMesh,
 };
-use crate::trace::metrics::fascicle_metrics;
-use crate::trace::trace;
+use crate::trace::metrics::{fascicle_metrics, FascicleMetrics};
+use crate::trace::{trace, Fascicles};
 use crate::volume::mesh;
 
 /// Seconds per stage, in the order they ran.
@@ -52,25 +53,36 @@ impl Timer {
     }
 }
 
-/// Runs the whole chain on `surface` (described by `input`) with `config` and writes every
-/// output into the folder `outdir` (replacing an existing one only with `force`, and only once
-/// the new results are complete). Returns the report also written as `report.json`.
-///
-/// Errors: options that [`RunConfig::validate`] refuses and an existing `outdir` without
-/// `force` (both checked before any work), an `outdir` that is
-/// a file or cannot be created, and every stage's errors (they name the stage's input);
-/// [`crate::Error::Cancelled`] when `progress` asks to stop. On error nothing is left behind.
-pub fn run(
+/// Everything a run computes before any output is written: the prepared surface, the field,
+/// the fascicles, their metrics, and the report without the outputs' part. [`write`] writes
+/// it into a folder (as often as asked); [`run`] is [`compute`] then [`write`].
+pub struct Computed {
+    /// The prepared (repaired, cut) surface.
+    pub surface: TriMesh,
+    /// The mesh, potential and gradients.
+    pub field: Field,
+    pub fascicles: Fascicles,
+    pub metrics: FascicleMetrics,
+    /// The report so far: no outputs, tubes or printing set yet, and the stages' timings.
+    pub report: RunReport,
+    /// The options it was computed with (the outputs' among them).
+    pub config: RunConfig,
+    /// Seconds from the start of [`compute`] to its end, reading included.
+    seconds: f64,
+}
+
+/// Runs the chain's stages on `surface` (described by `input`) with `config`: prepare,
+/// inspect, attach, mesh, solve, trace and measure. Errors: options that
+/// [`RunConfig::validate`] refuses, every stage's errors (they name the stage's input), and
+/// [`crate::Error::Cancelled`] when `progress` asks to stop.
+pub fn compute(
     surface: &TriMesh,
     input: InputInfo,
     config: &RunConfig,
-    outdir: &Path,
-    force: bool,
     progress: &dyn Progress,
-) -> Result<(RunReport, PathBuf)> {
+) -> Result<Computed> {
     let start = Instant::now();
     config.validate()?;
-    let staged = StagedDir::create(outdir, force)?;
     let mut timer = Timer::default();
     timer.record("read", input.read_seconds);
     let mut warnings = Vec::new();
@@ -114,22 +126,8 @@ pub fn run(
     })?;
     check_cancelled(progress)?;
 
-    let results = outputs::Results {
-        surface: &prepared,
-        field: &field,
-        fascicles: &fascicles,
-        metrics: &metrics,
-    };
-    let outputs_start = Instant::now();
-    let written = outputs::write_all(&staged, &results, &config.outputs, &mut timer, progress)?;
-    timer.record("outputs", outputs_start.elapsed().as_secs_f64());
-    for (stage, w) in &written.warnings {
-        stage_warnings(&mut warnings, stage, w);
-    }
-
     let report = RunReport {
         fascicle_version: crate::VERSION,
-        input,
         parameters: config.clone(),
         surface: SurfaceSummary {
             vertices: prepared.vertices.len(),
@@ -146,22 +144,104 @@ pub fn run(
         mesh: mesh_report,
         solve: solve_report,
         trace: trace_report,
-        fascicles: metrics,
-        tubes: written.tubes,
-        print: written.print,
-        outputs: written
-            .files
-            .iter()
-            .cloned()
-            .chain(["report.json".to_string()])
-            .collect(),
+        fascicles: metrics.clone(),
+        tubes: None,
+        print: None,
+        outputs: Vec::new(),
         warnings,
         timings_s: timer.seconds,
+        input,
     };
-    let mut report = report;
-    // `total`: reading and everything above (report.json and the folder's commit follow, a
-    // few milliseconds).
-    let total = report.input.read_seconds + start.elapsed().as_secs_f64();
+    let seconds = report.input.read_seconds + start.elapsed().as_secs_f64();
+    Ok(Computed {
+        surface: prepared,
+        field,
+        fascicles,
+        metrics,
+        report,
+        config: config.clone(),
+        seconds,
+    })
+}
+
+/// Writes what [`compute`] computed into the folder `outdir` (replacing an existing one only
+/// with `force`, and only once the new files are complete): the outputs its options select
+/// and report.json. Returns the completed report and the folder.
+///
+/// Errors: an existing `outdir` without `force`, an `outdir` that is a file or cannot be
+/// created, the writers' errors, and [`crate::Error::Cancelled`]. On error nothing is left
+/// behind.
+pub fn write(
+    computed: &Computed,
+    outdir: &Path,
+    force: bool,
+    progress: &dyn Progress,
+) -> Result<(RunReport, PathBuf)> {
+    let staged = StagedDir::create(outdir, force)?;
+    write_into(staged, computed, progress)
+}
+
+/// Runs the whole chain on `surface` (described by `input`) with `config` and writes every
+/// output into the folder `outdir` (replacing an existing one only with `force`, and only once
+/// the new results are complete). Returns the report also written as `report.json`.
+///
+/// Errors: options that [`RunConfig::validate`] refuses and an existing `outdir` without
+/// `force` (both checked before any work), an `outdir` that is
+/// a file or cannot be created, and every stage's errors (they name the stage's input);
+/// [`crate::Error::Cancelled`] when `progress` asks to stop. On error nothing is left behind.
+pub fn run(
+    surface: &TriMesh,
+    input: InputInfo,
+    config: &RunConfig,
+    outdir: &Path,
+    force: bool,
+    progress: &dyn Progress,
+) -> Result<(RunReport, PathBuf)> {
+    config.validate()?;
+    let staged = StagedDir::create(outdir, force)?;
+    let computed = compute(surface, input, config, progress)?;
+    write_into(staged, &computed, progress)
+}
+
+fn write_into(
+    staged: StagedDir,
+    computed: &Computed,
+    progress: &dyn Progress,
+) -> Result<(RunReport, PathBuf)> {
+    let start = Instant::now();
+    let mut report = computed.report.clone();
+    let mut timer = Timer {
+        seconds: std::mem::take(&mut report.timings_s),
+    };
+    let results = outputs::Results {
+        surface: &computed.surface,
+        field: &computed.field,
+        fascicles: &computed.fascicles,
+        metrics: &computed.metrics,
+    };
+    let written = outputs::write_all(
+        &staged,
+        &results,
+        &computed.config.outputs,
+        &mut timer,
+        progress,
+    )?;
+    timer.record("outputs", start.elapsed().as_secs_f64());
+    for (stage, w) in &written.warnings {
+        stage_warnings(&mut report.warnings, stage, w);
+    }
+    report.tubes = written.tubes;
+    report.print = written.print;
+    report.outputs = written
+        .files
+        .iter()
+        .cloned()
+        .chain(["report.json".to_string()])
+        .collect();
+    report.timings_s = timer.seconds;
+    // `total`: reading, the stages and the outputs (report.json and the folder's commit
+    // follow, a few milliseconds).
+    let total = computed.seconds + start.elapsed().as_secs_f64();
     report.timings_s.insert("total".to_string(), total);
     crate::io::write_bytes_atomic(&staged.file("report.json"), report.to_json().as_bytes())?;
     let target = staged.commit()?;
