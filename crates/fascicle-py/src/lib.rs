@@ -1,0 +1,527 @@
+//! The native half of the Python package `fascicle` (`fascicle._native`): thin PyO3 bindings
+//! that convert arrays and options and call the library's stages. No algorithm lives here.
+//!
+//! - Arrays cross as little-endian bytes (float64 points, int64 indices); the Python half
+//!   (`python/fascicle/__init__.py`) turns them into numpy arrays, so the wheel needs numpy only
+//!   at run time and one abi3 wheel serves every CPython from 3.9.
+//! - Options are the command line's flags: the Python half turns keyword arguments into
+//!   `--flag value` words and [`RunArgs`] parses and checks them exactly as `fascicle run` does,
+//!   so names, defaults and error messages are the CLI's.
+//! - Long work runs on a worker thread while the calling thread, without the GIL, waits in
+//!   short slices: between them it checks for signals (Ctrl-C raises `KeyboardInterrupt` and
+//!   cancels the work) and calls the progress callback. Errors become `FascicleError` (a
+//!   `ValueError`) with the message the CLI prints.
+
+use std::fmt::Display;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::Mutex;
+use std::time::Duration;
+
+use clap::Parser;
+use fascicle::pipeline::{self, Computed, InputInfo};
+use fascicle::surface::phantom::{phantom as make_phantom, PhantomKind, PhantomOptions};
+use fascicle::surface::{inspect::inspect as inspect_surface, prepare_surface};
+use fascicle::{Progress, TriMesh};
+use fascicle_cli::commands::repair::RepairArgs;
+use fascicle_cli::commands::run::RunArgs;
+use glam::DVec3;
+use pyo3::create_exception;
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyBytes;
+
+create_exception!(
+    _native,
+    FascicleError,
+    PyValueError,
+    "An error of fascicle, with the message the command line prints."
+);
+
+/// A library or argument error as a `FascicleError` (the CLI's `{:#}` form).
+fn fail(e: impl Display) -> PyErr {
+    FascicleError::new_err(format!("{e:#}"))
+}
+
+fn anyhow_fail(e: anyhow::Error) -> PyErr {
+    FascicleError::new_err(format!("{e:#}"))
+}
+
+/// Options of a subcommand parsed from the words the Python half made of keyword arguments.
+#[derive(Parser)]
+#[command(name = "fascicle", no_binary_name = true)]
+struct RunWords {
+    #[command(flatten)]
+    args: RunArgs,
+}
+
+#[derive(Parser)]
+#[command(name = "fascicle", no_binary_name = true)]
+struct RepairWords {
+    #[command(flatten)]
+    args: RepairArgs,
+}
+
+fn parse<P: Parser>(words: Vec<String>) -> PyResult<P> {
+    P::try_parse_from(words).map_err(|e| {
+        let text = e.render().to_string();
+        let first = text.lines().next().unwrap_or("").trim();
+        FascicleError::new_err(first.trim_start_matches("error: ").to_string())
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Arrays as bytes
+
+fn f64s(bytes: &[u8]) -> Vec<f64> {
+    bytes
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+        .collect()
+}
+
+fn i64s(bytes: &[u8]) -> Vec<i64> {
+    bytes
+        .chunks_exact(8)
+        .map(|c| i64::from_le_bytes(c.try_into().expect("8 bytes")))
+        .collect()
+}
+
+fn points_bytes<'py>(py: Python<'py>, points: &[DVec3]) -> Bound<'py, PyBytes> {
+    let mut out = Vec::with_capacity(points.len() * 24);
+    for p in points {
+        for x in [p.x, p.y, p.z] {
+            out.extend_from_slice(&x.to_le_bytes());
+        }
+    }
+    PyBytes::new(py, &out)
+}
+
+fn float_bytes<'py>(py: Python<'py>, values: impl Iterator<Item = f64>) -> Bound<'py, PyBytes> {
+    let out: Vec<u8> = values.flat_map(f64::to_le_bytes).collect();
+    PyBytes::new(py, &out)
+}
+
+fn index_bytes<'py>(py: Python<'py>, values: impl Iterator<Item = u64>) -> Bound<'py, PyBytes> {
+    let out: Vec<u8> = values.flat_map(|v| (v as i64).to_le_bytes()).collect();
+    PyBytes::new(py, &out)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Long work: a worker thread, signals and progress on the calling thread
+
+/// What the worker reports; read by the calling thread.
+#[derive(Default)]
+struct Shared {
+    cancelled: AtomicBool,
+    stage: Mutex<String>,
+    total: AtomicU64,
+    done: AtomicU64,
+    changed: AtomicBool,
+}
+
+impl Progress for Shared {
+    fn begin(&self, stage: &str, total: u64) {
+        *self.stage.lock().unwrap_or_else(|e| e.into_inner()) = stage.to_string();
+        self.total.store(total, Ordering::Relaxed);
+        self.done.store(0, Ordering::Relaxed);
+        self.changed.store(true, Ordering::Release);
+    }
+
+    fn advance(&self, units: u64) {
+        self.done.fetch_add(units, Ordering::Relaxed);
+        self.changed.store(true, Ordering::Release);
+    }
+
+    fn is_cancelled(&self) -> bool {
+        self.cancelled.load(Ordering::Relaxed)
+    }
+}
+
+/// How often the calling thread looks at signals and progress.
+const POLL: Duration = Duration::from_millis(20);
+
+/// Runs `work` on a worker thread without the GIL; meanwhile the calling thread checks for
+/// signals (a pending `KeyboardInterrupt` cancels the work and is raised once it has stopped)
+/// and calls `callback(stage, done, total)` when the progress changed.
+fn interruptible<T: Send>(
+    py: Python<'_>,
+    callback: Option<&Bound<'_, PyAny>>,
+    work: impl FnOnce(&dyn Progress) -> fascicle::Result<T> + Send,
+) -> PyResult<T> {
+    let shared = Shared::default();
+    std::thread::scope(|scope| {
+        let worker = scope.spawn(|| work(&shared));
+        let mut raised: Option<PyErr> = None;
+        while !worker.is_finished() {
+            py.detach(|| {
+                let mut waited = Duration::ZERO;
+                while waited < POLL && !worker.is_finished() {
+                    std::thread::sleep(Duration::from_millis(2));
+                    waited += Duration::from_millis(2);
+                }
+            });
+            if raised.is_some() {
+                continue;
+            }
+            if let Err(e) = py.check_signals() {
+                shared.cancelled.store(true, Ordering::Relaxed);
+                raised = Some(e);
+                continue;
+            }
+            if let Some(cb) = callback {
+                if shared.changed.swap(false, Ordering::Acquire) {
+                    let stage = shared
+                        .stage
+                        .lock()
+                        .unwrap_or_else(|e| e.into_inner())
+                        .clone();
+                    let done = shared.done.load(Ordering::Relaxed);
+                    let total = shared.total.load(Ordering::Relaxed);
+                    if let Err(e) = cb.call1((stage, done, total)) {
+                        shared.cancelled.store(true, Ordering::Relaxed);
+                        raised = Some(e);
+                    }
+                }
+            }
+        }
+        let result = worker
+            .join()
+            .map_err(|_| FascicleError::new_err("internal error: the worker thread panicked"))?;
+        if let Some(e) = raised {
+            return Err(e);
+        }
+        result.map_err(fail)
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Surfaces
+
+/// A triangle surface held by the library (the Python `Surface` wraps it).
+#[pyclass(module = "fascicle._native", frozen)]
+struct NativeSurface {
+    mesh: TriMesh,
+    /// Where it came from (a path, `phantom:NAME` or `arrays`).
+    source: String,
+    format: String,
+}
+
+#[pymethods]
+impl NativeSurface {
+    /// A surface from little-endian float64 vertices (3 per vertex), int64 triangles (3 each)
+    /// and optionally int64 face groups (one per triangle) with their names.
+    #[new]
+    #[pyo3(signature = (vertices, triangles, face_groups=None, groups=None))]
+    fn new(
+        vertices: &[u8],
+        triangles: &[u8],
+        face_groups: Option<&[u8]>,
+        groups: Option<Vec<String>>,
+    ) -> PyResult<Self> {
+        let coords = f64s(vertices);
+        let vertex_count = coords.len() / 3;
+        let vertices: Vec<DVec3> = coords
+            .chunks_exact(3)
+            .map(|c| DVec3::new(c[0], c[1], c[2]))
+            .collect();
+        let indices = i64s(triangles);
+        let mut tris = Vec::with_capacity(indices.len() / 3);
+        for (i, t) in indices.chunks_exact(3).enumerate() {
+            let mut tri = [0u32; 3];
+            for (k, &v) in t.iter().enumerate() {
+                if v < 0 || v as u64 >= vertex_count as u64 {
+                    return Err(fail(format!(
+                        "surface: triangle {i} refers to vertex {v} but there are {vertex_count} vertices"
+                    )));
+                }
+                tri[k] = v as u32;
+            }
+            tris.push(tri);
+        }
+        let mut mesh = TriMesh::new(vertices, tris);
+        if let Some(fg) = face_groups {
+            let names = groups.unwrap_or_default();
+            let fg: Vec<i64> = i64s(fg);
+            if fg.len() != mesh.len() {
+                return Err(fail(format!(
+                    "surface: {} face groups for {} triangles",
+                    fg.len(),
+                    mesh.len()
+                )));
+            }
+            if let Some(g) = fg.iter().find(|&&g| g < 0 || g as usize >= names.len()) {
+                return Err(fail(format!(
+                    "surface: face group {g} has no name ({} names)",
+                    names.len()
+                )));
+            }
+            mesh.face_groups = fg.iter().map(|&g| g as u32).collect();
+            mesh.groups = names;
+        }
+        mesh.validate().map_err(|e| fail(format!("surface: {e}")))?;
+        Ok(NativeSurface {
+            mesh,
+            source: "arrays".to_string(),
+            format: "arrays".to_string(),
+        })
+    }
+
+    /// Vertices as little-endian float64 bytes, 3 per vertex.
+    fn vertices<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        points_bytes(py, &self.mesh.vertices)
+    }
+
+    /// Triangles as little-endian int64 bytes, 3 per triangle.
+    fn triangles<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        index_bytes(
+            py,
+            self.mesh.triangles.iter().flatten().map(|&v| u64::from(v)),
+        )
+    }
+
+    /// Face groups as little-endian int64 bytes, one per triangle.
+    fn face_groups<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        index_bytes(py, self.mesh.face_groups.iter().map(|&g| u64::from(g)))
+    }
+
+    /// The face groups' names.
+    fn group_names(&self) -> Vec<String> {
+        self.mesh.groups.clone()
+    }
+
+    #[getter]
+    fn source(&self) -> String {
+        self.source.clone()
+    }
+
+    /// The `inspect --json` report as JSON text.
+    fn inspect_json(&self, py: Python<'_>) -> PyResult<String> {
+        let mesh = &self.mesh;
+        let report = interruptible(py, None, |p| inspect_surface(mesh, p))?;
+        serde_json::to_string(&report).map_err(fail)
+    }
+
+    /// The repaired surface (options as `fascicle repair` flags) and the repair report as JSON.
+    fn repair(&self, py: Python<'_>, words: Vec<String>) -> PyResult<(NativeSurface, String)> {
+        let args = parse::<RepairWords>(words)?.args;
+        let (options, cuts) = args.options().map_err(anyhow_fail)?;
+        let mesh = &self.mesh;
+        let (repaired, report) = interruptible(py, None, |p| {
+            prepare_surface(mesh, Some(&options), &cuts, p)
+        })?;
+        let json = serde_json::to_string(&report).map_err(fail)?;
+        Ok((
+            NativeSurface {
+                mesh: repaired,
+                source: self.source.clone(),
+                format: self.format.clone(),
+            },
+            json,
+        ))
+    }
+}
+
+/// Reads a surface file (STL, OBJ, PLY, VTK, VTP or a Gmsh MSH triangle surface).
+#[pyfunction]
+fn read_surface(py: Python<'_>, path: PathBuf) -> PyResult<NativeSurface> {
+    let p = path.clone();
+    let mesh = interruptible(py, None, move |_| fascicle::surface::read_surface(&p))?;
+    Ok(NativeSurface {
+        mesh,
+        source: path.display().to_string(),
+        format: "file".to_string(),
+    })
+}
+
+/// A built-in phantom muscle surface.
+#[pyfunction]
+#[pyo3(signature = (name, resolution=None))]
+fn phantom(name: &str, resolution: Option<usize>) -> PyResult<NativeSurface> {
+    let kind: PhantomKind = name.parse().map_err(fail)?;
+    let mut options = PhantomOptions::default();
+    if let Some(r) = resolution {
+        options.resolution = r;
+    }
+    let mesh = make_phantom(kind, &options).map_err(fail)?;
+    Ok(NativeSurface {
+        mesh,
+        source: format!("phantom:{}", kind.name()),
+        format: "phantom".to_string(),
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
+// Runs
+
+/// Everything a run computed (the Python `Result` wraps it).
+#[pyclass(module = "fascicle._native", frozen)]
+struct NativeResult {
+    computed: Computed,
+}
+
+#[pymethods]
+impl NativeResult {
+    /// The report (report.json without the outputs) as JSON text.
+    fn report_json(&self) -> String {
+        self.computed.report.to_json()
+    }
+
+    /// The metrics as JSON text.
+    fn metrics_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.computed.metrics).map_err(fail)
+    }
+
+    fn nodes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        points_bytes(py, &self.computed.field.mesh.nodes)
+    }
+
+    fn tets<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        let tets = &self.computed.field.mesh.tets;
+        index_bytes(py, tets.iter().flatten().map(|&v| u64::from(v)))
+    }
+
+    fn boundary_faces<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        let faces = &self.computed.field.mesh.faces;
+        index_bytes(py, faces.iter().flatten().map(|&v| u64::from(v)))
+    }
+
+    /// Per boundary face: 0 free, 1 origin, 2 insertion.
+    fn boundary_labels<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        use fascicle::surface::Label;
+        let labels = &self.computed.field.mesh.face_label;
+        index_bytes(
+            py,
+            labels.iter().map(|l| match l {
+                Label::Free => 0,
+                Label::Origin => 1,
+                Label::Insertion => 2,
+            }),
+        )
+    }
+
+    fn potential<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        float_bytes(py, self.computed.field.potential.iter().copied())
+    }
+
+    fn gradient<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        points_bytes(py, &self.computed.field.gradient)
+    }
+
+    fn cell_gradient<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        points_bytes(py, &self.computed.field.cell_gradient)
+    }
+
+    fn fiber<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        let field = &self.computed.field;
+        let fibers: Vec<DVec3> = (0..field.mesh.tets.len())
+            .map(|t| field.cell_fiber(t))
+            .collect();
+        points_bytes(py, &fibers)
+    }
+
+    /// The fascicles: points (3 floats each), potential and arc length per point, offsets
+    /// (lines + 1 of them) and per line its termination.
+    #[allow(clippy::type_complexity)]
+    fn fascicles<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (
+        Bound<'py, PyBytes>,
+        Bound<'py, PyBytes>,
+        Bound<'py, PyBytes>,
+        Bound<'py, PyBytes>,
+        Vec<String>,
+    ) {
+        let lines = &self.computed.fascicles.lines;
+        let points: Vec<DVec3> = lines
+            .iter()
+            .flat_map(|l| l.points.iter().copied())
+            .collect();
+        let potential = lines.iter().flat_map(|l| l.potential.iter().copied());
+        let arc = lines.iter().flat_map(|l| l.arc_length.iter().copied());
+        let mut offsets = vec![0u64];
+        for l in lines {
+            offsets.push(offsets.last().copied().unwrap_or(0) + l.points.len() as u64);
+        }
+        let terminations = lines
+            .iter()
+            .map(|l| l.termination.name().to_string())
+            .collect();
+        (
+            points_bytes(py, &points),
+            float_bytes(py, potential),
+            float_bytes(py, arc),
+            index_bytes(py, offsets.into_iter()),
+            terminations,
+        )
+    }
+
+    /// Writes the run's outputs into `outdir` (complete or not at all); returns report.json's
+    /// text.
+    #[pyo3(signature = (outdir, force=false))]
+    fn write(&self, py: Python<'_>, outdir: PathBuf, force: bool) -> PyResult<String> {
+        let computed = &self.computed;
+        let (report, _) =
+            interruptible(py, None, |p| pipeline::write(computed, &outdir, force, p))?;
+        Ok(report.to_json())
+    }
+}
+
+/// Runs the chain on a surface (or, when `surface` is None, on the input the words name) with
+/// the options of `fascicle run` given as command-line words.
+#[pyfunction]
+#[pyo3(signature = (surface, words, progress=None))]
+fn run(
+    py: Python<'_>,
+    surface: Option<&NativeSurface>,
+    words: Vec<String>,
+    progress: Option<&Bound<'_, PyAny>>,
+) -> PyResult<NativeResult> {
+    let args = parse::<RunWords>(words)?.args;
+    let config = args.config().map_err(anyhow_fail)?;
+    let (mesh, info) = match surface {
+        Some(s) => {
+            let mut mesh = s.mesh.clone();
+            let scale = args.scale.unwrap_or(1.0);
+            if !(scale.is_finite() && scale > 0.0) {
+                return Err(fail(format!(
+                    "--scale must be a positive number, not {scale}"
+                )));
+            }
+            if scale != 1.0 {
+                mesh.scale(scale);
+            }
+            let info = InputInfo {
+                source: s.source.clone(),
+                format: s.format.clone(),
+                vertices: mesh.vertices.len(),
+                triangles: mesh.len(),
+                scale,
+                read_seconds: 0.0,
+            };
+            (mesh, info)
+        }
+        None => py.detach(|| args.input()).map_err(anyhow_fail)?,
+    };
+    let computed = interruptible(py, progress, |p| pipeline::compute(&mesh, info, &config, p))?;
+    Ok(NativeResult { computed })
+}
+
+/// The library's version.
+#[pyfunction]
+fn version() -> &'static str {
+    fascicle::VERSION
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("FascicleError", m.py().get_type::<FascicleError>())?;
+    m.add_class::<NativeSurface>()?;
+    m.add_class::<NativeResult>()?;
+    m.add_function(wrap_pyfunction!(read_surface, m)?)?;
+    m.add_function(wrap_pyfunction!(phantom, m)?)?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(version, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,222 @@
+"""pytest suite of the Python package, run on the installed wheel (see .ci/run)."""
+
+import _thread
+import json
+import os
+import shutil
+import subprocess
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import fascicle
+
+REPO = Path(__file__).resolve().parents[3]
+
+
+def cli():
+    """The fascicle binary of this checkout (or on PATH); None when there is none."""
+    for candidate in [os.environ.get("FASCICLE_BIN"), REPO / "target/release/fascicle"]:
+        if candidate and Path(candidate).is_file():
+            return str(candidate)
+    return shutil.which("fascicle")
+
+
+def untimed(value):
+    """A report without its wall-clock times."""
+    if isinstance(value, dict):
+        return {
+            k: untimed(v)
+            for k, v in value.items()
+            if not (k.endswith("seconds") or k == "timings_s")
+        }
+    if isinstance(value, list):
+        return [untimed(v) for v in value]
+    return value
+
+
+def test_the_cylinders_fascicles_are_straight_and_as_long_as_the_cylinder():
+    result = fascicle.run(fascicle.phantom("cylinder"), seeds=200)
+    f = result.fascicles
+    assert len(f) == 200
+    assert all(t == "reached_insertion" for t in f.terminations)
+    # Radius 20, length 100 along z: every fascicle an axial line 100 mm long.
+    assert np.abs(f.lengths - 100.0).max() < 1e-3
+    for line in f:
+        drift = np.linalg.norm(line[:, :2] - line[0, :2], axis=1).max()
+        assert drift < 0.02
+        assert line[0, 2] == pytest.approx(100.0, abs=1e-6)
+        assert line[-1, 2] == pytest.approx(0.0, abs=1e-6)
+    # The potential is linear in z.
+    u = result.potential
+    z = result.mesh.nodes[:, 2]
+    assert np.abs(u - z / 100.0).max() < 1e-4
+
+
+def test_arrays_have_the_documented_shapes_and_dtypes():
+    result = fascicle.run(fascicle.phantom("spindle"), seeds=50, no_tubes=True)
+    m = result.mesh
+    n, k = len(m.nodes), len(m.tets)
+    assert m.nodes.shape == (n, 3) and m.nodes.dtype == np.float64
+    assert m.tets.shape == (k, 4) and m.tets.dtype == np.int64
+    assert m.tets.min() >= 0 and m.tets.max() < n
+    assert m.boundary_faces.shape[1] == 3 and m.boundary_faces.dtype == np.int64
+    assert m.boundary_labels.shape == (len(m.boundary_faces),)
+    assert set(np.unique(m.boundary_labels)) == {0, 1, 2}
+    assert result.potential.shape == (n,) and result.potential.dtype == np.float64
+    assert result.gradient.shape == (n, 3)
+    assert result.cell_gradient.shape == (k, 3)
+    assert result.fiber.shape == (k, 3)
+    assert np.allclose(np.linalg.norm(result.fiber, axis=1), 1.0)
+    assert 0.0 <= result.potential.min() and result.potential.max() <= 1.0
+    f = result.fascicles
+    assert f.points.dtype == np.float64 and f.points.shape[1] == 3
+    assert f.offsets[0] == 0 and f.offsets[-1] == len(f.points)
+    assert f.potential.shape == f.arc_length.shape == (len(f.points),)
+    assert len(f.lines) == len(f) == result.metrics["seeded"] == 50
+    assert result.report["mesh"]["tets"] == k
+    # The fascicles start on the origin (potential 1) and descend.
+    assert all(line_u[0] > line_u[-1] for line_u in np.split(f.potential, f.offsets[1:-1]))
+
+
+def test_a_surface_from_arrays_runs_and_keeps_its_groups():
+    p = fascicle.phantom("cylinder", resolution=10)
+    s = fascicle.Surface(p.vertices, p.faces, groups=p.groups)
+    assert np.array_equal(s.vertices, p.vertices) and np.array_equal(s.faces, p.faces)
+    assert set(s.groups) == {"surface", "origin", "insertion"}
+    for name, faces in p.groups.items():
+        assert np.array_equal(s.groups[name], faces)
+    info = s.inspect()
+    assert info["watertight"] and info["triangles"] == len(p.faces)
+    result = fascicle.run(s, origin="group:origin", insertion="group:insertion", seeds=20)
+    assert result.metrics["reached_insertion"] == 20
+    repaired = s.repair()
+    assert repaired.inspect()["watertight"]
+    assert "holes_filled" in json.dumps(repaired.repair_report)
+
+
+@pytest.mark.skipif(cli() is None, reason="no fascicle binary: build it with cargo build --release")
+def test_run_matches_the_command_lines_report_exactly(tmp_path):
+    out = tmp_path / "cli"
+    subprocess.run(
+        [cli(), "run", "--phantom", "biceps", "--seeds", "300", "-o", str(out), "-q"],
+        check=True,
+    )
+    with open(out / "report.json") as f:
+        cli_report = json.load(f)
+    result = fascicle.run(fascicle.phantom("biceps"), seeds=300)
+    assert result.metrics == cli_report["fascicles"]
+    for key in ["surface", "mesh", "solve", "trace", "attach"]:
+        assert untimed(result.report[key]) == untimed(cli_report[key]), key
+    # The files it writes are the command line's, byte for byte (report.json aside).
+    mine = tmp_path / "py"
+    report = result.write(mine)
+    assert report["outputs"] == cli_report["outputs"]
+    for name in ["fascicles.csv", "streamlines.geo", "mesh.msh"]:
+        assert (mine / name).read_bytes() == (out / name).read_bytes(), name
+
+
+def test_bad_input_raises_fascicle_error_with_the_command_lines_message(tmp_path):
+    assert issubclass(fascicle.FascicleError, ValueError)
+    p = fascicle.phantom("cylinder", resolution=8)
+    v = p.vertices.copy()
+    v[3, 1] = np.nan
+    with pytest.raises(fascicle.FascicleError, match="non-finite"):
+        fascicle.Surface(v, p.faces)
+    bad = p.faces.copy()
+    bad[0, 0] = len(v) + 5
+    with pytest.raises(fascicle.FascicleError, match="refers to vertex"):
+        fascicle.Surface(p.vertices, bad)
+    with pytest.raises(fascicle.FascicleError, match="unexpected argument"):
+        fascicle.run(p, no_such_option=3)
+    # An attachment that selects nothing: the CLI's message, word for word.
+    stl = tmp_path / "c.stl"
+    subprocess_message = None
+    with pytest.raises(fascicle.FascicleError) as raised:
+        fascicle.run(p, origin="group:nothing")
+    message = str(raised.value)
+    assert "nothing" in message
+    if cli() is not None:
+        obj = tmp_path / "c.obj"
+        subprocess.run([cli(), "phantom", "cylinder", "--resolution", "8", "-o", str(obj), "-q"], check=True)
+        done = subprocess.run(
+            [cli(), "run", str(obj), "--origin", "group:nothing", "-o", str(tmp_path / "o")],
+            capture_output=True,
+            text=True,
+        )
+        assert done.returncode != 0
+        subprocess_message = done.stderr.strip().splitlines()[-1]
+        with pytest.raises(fascicle.FascicleError) as from_file:
+            fascicle.run(obj, origin="group:nothing")
+        assert subprocess_message == "error: " + str(from_file.value)
+    # An unreadable file.
+    stl.write_bytes(b"\x00garbage" * 3)
+    with pytest.raises(fascicle.FascicleError):
+        fascicle.read_surface(stl)
+
+
+def test_keyboard_interrupt_stops_a_run_and_leaves_no_output(tmp_path):
+    out = tmp_path / "out"
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            # Large enough to take several seconds.
+            fascicle.run(fascicle.phantom("biceps"), resolution=90, output=out)
+    finally:
+        timer.cancel()
+    assert not out.exists()
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_two_runs_in_threads_give_identical_results():
+    surface = fascicle.phantom("fan", resolution=10)
+    results = [None, None]
+
+    def work(i):
+        results[i] = fascicle.run(surface, seeds=100, no_tubes=True)
+
+    threads = [threading.Thread(target=work, args=(i,)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    a, b = results
+    assert np.array_equal(a.fascicles.points, b.fascicles.points)
+    assert np.array_equal(a.potential, b.potential)
+    assert a.metrics == b.metrics
+
+
+def test_progress_reports_the_stages_from_the_calling_thread():
+    calls = []
+    me = threading.get_ident()
+    fascicle.run(
+        fascicle.phantom("spindle", resolution=10),
+        seeds=30,
+        progress=lambda stage, done, total: calls.append((stage, done, total, threading.get_ident())),
+    )
+    stages = {c[0] for c in calls}
+    assert stages, "no progress reported"
+    assert all(c[3] == me for c in calls)
+    assert all(c[1] >= 0 and c[2] >= 0 for c in calls)
+
+
+def test_an_error_in_the_progress_callback_stops_the_run():
+    def boom(stage, done, total):
+        raise RuntimeError("stop here")
+
+    with pytest.raises(RuntimeError, match="stop here"):
+        fascicle.run(fascicle.phantom("biceps"), progress=boom)
+
+
+def test_to_meshio_where_installed(tmp_path):
+    meshio = pytest.importorskip("meshio")
+    result = fascicle.run(fascicle.phantom("spindle", resolution=10), seeds=10)
+    m = result.to_meshio()
+    path = tmp_path / "m.vtu"
+    m.write(path)
+    back = meshio.read(path)
+    assert len(back.points) == len(result.mesh.nodes)
+    assert np.allclose(back.point_data["potential"], result.potential)
