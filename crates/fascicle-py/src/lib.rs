@@ -12,6 +12,7 @@
 //!   cancels the work) and calls the progress callback. Errors become `FascicleError` (a
 //!   `ValueError`) with the message the CLI prints.
 
+use std::collections::HashMap;
 use std::fmt::Display;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -19,12 +20,25 @@ use std::sync::Mutex;
 use std::time::Duration;
 
 use clap::Parser;
+use fascicle::field::solve as solve_field;
 use fascicle::pipeline::{self, Computed, InputInfo};
+use fascicle::surface::attach::{AttachOptions, AttachmentSpec};
+use fascicle::surface::label_surface_with;
 use fascicle::surface::phantom::{phantom as make_phantom, PhantomKind, PhantomOptions};
+use fascicle::surface::Label;
 use fascicle::surface::{inspect::inspect as inspect_surface, prepare_surface};
-use fascicle::{Progress, TriMesh};
+use fascicle::trace::metrics::{fascicle_metrics, MetricsOptions};
+use fascicle::trace::trace as trace_field;
+use fascicle::volume::mesh as volume_mesh;
+use fascicle::volume::msh::{read_msh_file, relabel};
+use fascicle::volume::topology::boundary_faces;
+use fascicle::{Fascicles, Field, Progress, TetMesh, TriMesh};
+use fascicle_cli::commands::mesh::MeshSizeArgs;
 use fascicle_cli::commands::repair::RepairArgs;
 use fascicle_cli::commands::run::RunArgs;
+use fascicle_cli::commands::solve::SolveArgs;
+use fascicle_cli::commands::trace::TraceArgs;
+use fascicle_cli::commands::AttachArgs;
 use glam::DVec3;
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
@@ -105,6 +119,70 @@ fn float_bytes<'py>(py: Python<'py>, values: impl Iterator<Item = f64>) -> Bound
 fn index_bytes<'py>(py: Python<'py>, values: impl Iterator<Item = u64>) -> Bound<'py, PyBytes> {
     let out: Vec<u8> = values.flat_map(|v| (v as i64).to_le_bytes()).collect();
     PyBytes::new(py, &out)
+}
+
+// ---------------------------------------------------------------------------------------------
+// Meshes, fields and fascicles as bytes
+
+type Arrays<'py, const N: usize> = [Bound<'py, PyBytes>; N];
+type FascicleArrays<'py> = (Arrays<'py, 4>, Vec<String>);
+
+/// Nodes (3 floats each), tets (4 indices each), boundary faces (3 indices each) and per
+/// boundary face its label (0 free, 1 origin, 2 insertion).
+fn mesh_arrays<'py>(py: Python<'py>, mesh: &TetMesh) -> Arrays<'py, 4> {
+    [
+        points_bytes(py, &mesh.nodes),
+        index_bytes(py, mesh.tets.iter().flatten().map(|&v| u64::from(v))),
+        index_bytes(py, mesh.faces.iter().flatten().map(|&v| u64::from(v))),
+        index_bytes(
+            py,
+            mesh.face_label.iter().map(|l| match l {
+                Label::Free => 0,
+                Label::Origin => 1,
+                Label::Insertion => 2,
+            }),
+        ),
+    ]
+}
+
+/// Potential and gradient per node, the tet gradients and fibre directions (unit `-grad u`).
+fn field_arrays<'py>(py: Python<'py>, field: &Field) -> Arrays<'py, 4> {
+    let fibers: Vec<DVec3> = (0..field.mesh.tets.len())
+        .map(|t| field.cell_fiber(t))
+        .collect();
+    [
+        float_bytes(py, field.potential.iter().copied()),
+        points_bytes(py, &field.gradient),
+        points_bytes(py, &field.cell_gradient),
+        points_bytes(py, &fibers),
+    ]
+}
+
+/// Points (3 floats each), potential and arc length per point, offsets (lines + 1 of them),
+/// and per line its termination.
+fn fascicle_arrays<'py>(py: Python<'py>, fascicles: &Fascicles) -> FascicleArrays<'py> {
+    let lines = &fascicles.lines;
+    let points: Vec<DVec3> = lines
+        .iter()
+        .flat_map(|l| l.points.iter().copied())
+        .collect();
+    let mut offsets = vec![0u64];
+    for l in lines {
+        offsets.push(offsets.last().copied().unwrap_or(0) + l.points.len() as u64);
+    }
+    let terminations = lines
+        .iter()
+        .map(|l| l.termination.name().to_string())
+        .collect();
+    (
+        [
+            points_bytes(py, &points),
+            float_bytes(py, lines.iter().flat_map(|l| l.potential.iter().copied())),
+            float_bytes(py, lines.iter().flat_map(|l| l.arc_length.iter().copied())),
+            index_bytes(py, offsets.into_iter()),
+        ],
+        terminations,
+    )
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -352,6 +430,283 @@ fn phantom(name: &str, resolution: Option<usize>) -> PyResult<NativeSurface> {
 }
 
 // ---------------------------------------------------------------------------------------------
+// The stages one by one
+
+#[derive(Parser)]
+#[command(name = "fascicle", no_binary_name = true)]
+struct MeshWords {
+    #[command(flatten)]
+    attach: AttachArgs,
+    #[command(flatten)]
+    size: MeshSizeArgs,
+}
+
+#[derive(Parser)]
+#[command(name = "fascicle", no_binary_name = true)]
+struct SolveWords {
+    #[command(flatten)]
+    solve: SolveArgs,
+}
+
+#[derive(Parser)]
+#[command(name = "fascicle", no_binary_name = true)]
+struct TraceWords {
+    #[command(flatten)]
+    trace: TraceArgs,
+}
+
+/// A tetrahedral mesh with labelled boundary faces (the Python `Mesh` of the stages).
+#[pyclass(module = "fascicle._native", frozen)]
+struct NativeMesh {
+    mesh: TetMesh,
+    /// The mesher's report as JSON (null for a mesh read or given).
+    report: String,
+}
+
+#[pymethods]
+impl NativeMesh {
+    fn mesh_arrays<'py>(&self, py: Python<'py>) -> Arrays<'py, 4> {
+        mesh_arrays(py, &self.mesh)
+    }
+
+    fn report_json(&self) -> String {
+        self.report.clone()
+    }
+}
+
+/// Meshes a surface between its attachments (`fascicle mesh` options as words).
+#[pyfunction]
+#[pyo3(signature = (surface, words, progress=None))]
+fn mesh(
+    py: Python<'_>,
+    surface: &NativeSurface,
+    words: Vec<String>,
+    progress: Option<&Bound<'_, PyAny>>,
+) -> PyResult<NativeMesh> {
+    let args = parse::<MeshWords>(words)?;
+    let (origin, insertion) = args.attach.specs().map_err(anyhow_fail)?;
+    let options = args.size.options().map_err(anyhow_fail)?;
+    let surface = &surface.mesh;
+    let (mesh, report) = interruptible(py, progress, |p| {
+        let (labelled, _) =
+            label_surface_with(surface, &origin, &insertion, &AttachOptions::default())?;
+        volume_mesh(&labelled, &options, p)
+    })?;
+    Ok(NativeMesh {
+        mesh,
+        report: serde_json::to_string(&report).map_err(fail)?,
+    })
+}
+
+/// Reads a Gmsh MSH tetrahedral mesh (physical surfaces named Origin and Insertion, or
+/// relabelled by `group:` specs).
+#[pyfunction]
+#[pyo3(signature = (path, origin, insertion))]
+fn read_mesh(
+    py: Python<'_>,
+    path: PathBuf,
+    origin: Vec<String>,
+    insertion: Vec<String>,
+) -> PyResult<NativeMesh> {
+    let specs = |v: &[String]| -> PyResult<Vec<AttachmentSpec>> {
+        v.iter()
+            .map(|s| s.parse::<AttachmentSpec>().map_err(fail))
+            .collect()
+    };
+    let (origin, insertion) = (specs(&origin)?, specs(&insertion)?);
+    let mesh = interruptible(py, None, move |_| {
+        let (mut mesh, _) = read_msh_file(&path)?;
+        if !origin.is_empty() || !insertion.is_empty() {
+            relabel(&mut mesh, &origin, &insertion)?;
+        }
+        Ok(mesh)
+    })?;
+    Ok(NativeMesh {
+        mesh,
+        report: "null".to_string(),
+    })
+}
+
+/// A mesh from arrays: nodes (3 floats each), tets (4 indices each; either orientation), and
+/// the boundary triangles of the origin and of the insertion (3 indices each, any order).
+#[pyfunction]
+fn mesh_from_arrays(
+    nodes: &[u8],
+    tets: &[u8],
+    origin_faces: &[u8],
+    insertion_faces: &[u8],
+) -> PyResult<NativeMesh> {
+    let nodes: Vec<DVec3> = f64s(nodes)
+        .chunks_exact(3)
+        .map(|c| DVec3::new(c[0], c[1], c[2]))
+        .collect();
+    if let Some(i) = nodes.iter().position(|p| !p.is_finite()) {
+        return Err(fail(format!("mesh: node {i} has a non-finite coordinate")));
+    }
+    let index = |what: &str, i: usize, v: i64| -> PyResult<u32> {
+        if v < 0 || v as u64 >= nodes.len() as u64 {
+            Err(fail(format!(
+                "mesh: {what} {i} refers to node {v} but there are {} nodes",
+                nodes.len()
+            )))
+        } else {
+            Ok(v as u32)
+        }
+    };
+    let mut tet_list = Vec::new();
+    for (i, t) in i64s(tets).chunks_exact(4).enumerate() {
+        let mut tet = [0u32; 4];
+        for k in 0..4 {
+            tet[k] = index("tet", i, t[k])?;
+        }
+        let [a, b, c, d] = tet.map(|v| nodes[v as usize]);
+        let volume = (b - a).cross(c - a).dot(d - a);
+        if volume.is_nan() || volume == 0.0 {
+            return Err(fail(format!("mesh: tet {i} has zero volume")));
+        }
+        if volume < 0.0 {
+            tet.swap(2, 3);
+        }
+        tet_list.push(tet);
+    }
+    if tet_list.is_empty() {
+        return Err(fail("mesh: no tets"));
+    }
+    let key = |f: [u32; 3]| {
+        let mut k = f;
+        k.sort_unstable();
+        k
+    };
+    let mut labels: HashMap<[u32; 3], Label> = HashMap::new();
+    for (what, bytes, label) in [
+        ("origin face", origin_faces, Label::Origin),
+        ("insertion face", insertion_faces, Label::Insertion),
+    ] {
+        for (i, f) in i64s(bytes).chunks_exact(3).enumerate() {
+            let face = [
+                index(what, i, f[0])?,
+                index(what, i, f[1])?,
+                index(what, i, f[2])?,
+            ];
+            labels.insert(key(face), label);
+        }
+    }
+    let boundary = boundary_faces(&tet_list);
+    let (faces, face_label): (Vec<[u32; 3]>, Vec<Label>) = boundary
+        .iter()
+        .map(|&(f, _)| (f, labels.get(&key(f)).copied().unwrap_or(Label::Free)))
+        .unzip();
+    for (side, label) in [("origin", Label::Origin), ("insertion", Label::Insertion)] {
+        let given = labels.values().filter(|&&l| l == label).count();
+        let found = face_label.iter().filter(|&&l| l == label).count();
+        if found < given {
+            return Err(fail(format!(
+                "mesh: {} of the {given} {side} faces are not boundary faces of the tets",
+                given - found
+            )));
+        }
+    }
+    let mesh = TetMesh::with_labels(nodes, tet_list, faces, face_label);
+    mesh.validate().map_err(|e| fail(format!("mesh: {e}")))?;
+    Ok(NativeMesh {
+        mesh,
+        report: "null".to_string(),
+    })
+}
+
+/// A solved field (the Python `Field`).
+#[pyclass(module = "fascicle._native", frozen)]
+struct NativeField {
+    field: Field,
+    report: String,
+}
+
+#[pymethods]
+impl NativeField {
+    fn mesh_arrays<'py>(&self, py: Python<'py>) -> Arrays<'py, 4> {
+        mesh_arrays(py, &self.field.mesh)
+    }
+
+    fn field_arrays<'py>(&self, py: Python<'py>) -> Arrays<'py, 4> {
+        field_arrays(py, &self.field)
+    }
+
+    fn report_json(&self) -> String {
+        self.report.clone()
+    }
+}
+
+/// Solves Laplace's equation on a mesh (`fascicle solve` options as words).
+#[pyfunction]
+#[pyo3(signature = (mesh, words, progress=None))]
+fn solve(
+    py: Python<'_>,
+    mesh: &NativeMesh,
+    words: Vec<String>,
+    progress: Option<&Bound<'_, PyAny>>,
+) -> PyResult<NativeField> {
+    let options = parse::<SolveWords>(words)?
+        .solve
+        .options()
+        .map_err(anyhow_fail)?;
+    let tets = mesh.mesh.clone();
+    let (field, report) = interruptible(py, progress, move |p| solve_field(tets, &options, p))?;
+    Ok(NativeField {
+        field,
+        report: serde_json::to_string(&report).map_err(fail)?,
+    })
+}
+
+/// Traced fascicles and their metrics (the Python `Traced`).
+#[pyclass(module = "fascicle._native", frozen)]
+struct NativeTraced {
+    fascicles: Fascicles,
+    metrics: String,
+    report: String,
+}
+
+#[pymethods]
+impl NativeTraced {
+    fn fascicle_arrays<'py>(&self, py: Python<'py>) -> FascicleArrays<'py> {
+        fascicle_arrays(py, &self.fascicles)
+    }
+
+    fn metrics_json(&self) -> String {
+        self.metrics.clone()
+    }
+
+    fn report_json(&self) -> String {
+        self.report.clone()
+    }
+}
+
+/// Traces the fascicles of a field and measures them (`fascicle trace` options as words).
+#[pyfunction]
+#[pyo3(signature = (field, words, progress=None))]
+fn trace(
+    py: Python<'_>,
+    field: &NativeField,
+    words: Vec<String>,
+    progress: Option<&Bound<'_, PyAny>>,
+) -> PyResult<NativeTraced> {
+    let options = parse::<TraceWords>(words)?
+        .trace
+        .options()
+        .map_err(anyhow_fail)?;
+    let field = &field.field;
+    let (fascicles, report, metrics) = interruptible(py, progress, |p| {
+        let (fascicles, report) = trace_field(field, &options, p)?;
+        let metrics = fascicle_metrics(&fascicles, field, &MetricsOptions::default())?;
+        Ok((fascicles, report, metrics))
+    })?;
+    Ok(NativeTraced {
+        fascicles,
+        metrics: serde_json::to_string(&metrics).map_err(fail)?,
+        report: serde_json::to_string(&report).map_err(fail)?,
+    })
+}
+
+// ---------------------------------------------------------------------------------------------
 // Runs
 
 /// Everything a run computed (the Python `Result` wraps it).
@@ -372,89 +727,19 @@ impl NativeResult {
         serde_json::to_string(&self.computed.metrics).map_err(fail)
     }
 
-    fn nodes<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        points_bytes(py, &self.computed.field.mesh.nodes)
+    /// The mesh's nodes, tets, boundary faces and labels as bytes ([`mesh_arrays`]).
+    fn mesh_arrays<'py>(&self, py: Python<'py>) -> Arrays<'py, 4> {
+        mesh_arrays(py, &self.computed.field.mesh)
     }
 
-    fn tets<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        let tets = &self.computed.field.mesh.tets;
-        index_bytes(py, tets.iter().flatten().map(|&v| u64::from(v)))
+    /// Potential, gradient, cell gradient and fiber as bytes ([`field_arrays`]).
+    fn field_arrays<'py>(&self, py: Python<'py>) -> Arrays<'py, 4> {
+        field_arrays(py, &self.computed.field)
     }
 
-    fn boundary_faces<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        let faces = &self.computed.field.mesh.faces;
-        index_bytes(py, faces.iter().flatten().map(|&v| u64::from(v)))
-    }
-
-    /// Per boundary face: 0 free, 1 origin, 2 insertion.
-    fn boundary_labels<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        use fascicle::surface::Label;
-        let labels = &self.computed.field.mesh.face_label;
-        index_bytes(
-            py,
-            labels.iter().map(|l| match l {
-                Label::Free => 0,
-                Label::Origin => 1,
-                Label::Insertion => 2,
-            }),
-        )
-    }
-
-    fn potential<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        float_bytes(py, self.computed.field.potential.iter().copied())
-    }
-
-    fn gradient<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        points_bytes(py, &self.computed.field.gradient)
-    }
-
-    fn cell_gradient<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        points_bytes(py, &self.computed.field.cell_gradient)
-    }
-
-    fn fiber<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
-        let field = &self.computed.field;
-        let fibers: Vec<DVec3> = (0..field.mesh.tets.len())
-            .map(|t| field.cell_fiber(t))
-            .collect();
-        points_bytes(py, &fibers)
-    }
-
-    /// The fascicles: points (3 floats each), potential and arc length per point, offsets
-    /// (lines + 1 of them) and per line its termination.
-    #[allow(clippy::type_complexity)]
-    fn fascicles<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> (
-        Bound<'py, PyBytes>,
-        Bound<'py, PyBytes>,
-        Bound<'py, PyBytes>,
-        Bound<'py, PyBytes>,
-        Vec<String>,
-    ) {
-        let lines = &self.computed.fascicles.lines;
-        let points: Vec<DVec3> = lines
-            .iter()
-            .flat_map(|l| l.points.iter().copied())
-            .collect();
-        let potential = lines.iter().flat_map(|l| l.potential.iter().copied());
-        let arc = lines.iter().flat_map(|l| l.arc_length.iter().copied());
-        let mut offsets = vec![0u64];
-        for l in lines {
-            offsets.push(offsets.last().copied().unwrap_or(0) + l.points.len() as u64);
-        }
-        let terminations = lines
-            .iter()
-            .map(|l| l.termination.name().to_string())
-            .collect();
-        (
-            points_bytes(py, &points),
-            float_bytes(py, potential),
-            float_bytes(py, arc),
-            index_bytes(py, offsets.into_iter()),
-            terminations,
-        )
+    /// The fascicles as bytes ([`fascicle_arrays`]).
+    fn fascicle_arrays<'py>(&self, py: Python<'py>) -> FascicleArrays<'py> {
+        fascicle_arrays(py, &self.computed.fascicles)
     }
 
     /// Writes the run's outputs into `outdir` (complete or not at all); returns report.json's
@@ -522,6 +807,14 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(read_surface, m)?)?;
     m.add_function(wrap_pyfunction!(phantom, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_class::<NativeMesh>()?;
+    m.add_class::<NativeField>()?;
+    m.add_class::<NativeTraced>()?;
+    m.add_function(wrap_pyfunction!(mesh, m)?)?;
+    m.add_function(wrap_pyfunction!(read_mesh, m)?)?;
+    m.add_function(wrap_pyfunction!(mesh_from_arrays, m)?)?;
+    m.add_function(wrap_pyfunction!(solve, m)?)?;
+    m.add_function(wrap_pyfunction!(trace, m)?)?;
     m.add_function(wrap_pyfunction!(version, m)?)?;
     Ok(())
 }

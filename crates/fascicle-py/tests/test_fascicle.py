@@ -220,3 +220,53 @@ def test_to_meshio_where_installed(tmp_path):
     back = meshio.read(path)
     assert len(back.points) == len(result.mesh.nodes)
     assert np.allclose(back.point_data["potential"], result.potential)
+
+
+def test_the_stages_one_by_one_give_what_run_gives():
+    surface = fascicle.phantom("spindle", resolution=12)
+    whole = fascicle.run(surface, seeds=60)
+    m = fascicle.mesh(surface, resolution=whole.report["parameters"]["mesh"]["resolution"])
+    assert np.array_equal(m.nodes, whole.mesh.nodes)
+    assert np.array_equal(m.tets, whole.mesh.tets)
+    assert m.report["tets"] == len(m.tets)
+    field = fascicle.solve(m)
+    assert np.array_equal(field.potential, whole.potential)
+    assert field.report["iterations"] > 0
+    traced = fascicle.trace(field, seeds=60)
+    assert np.array_equal(traced.fascicles.points, whole.fascicles.points)
+    assert traced.metrics == whole.metrics
+    assert traced.report["seeds"] == 60
+
+
+def test_a_mesh_of_your_own_solves_to_the_same_field(tmp_path):
+    whole = fascicle.run(fascicle.phantom("cylinder", resolution=10), seeds=20)
+    m = whole.mesh
+    labels = m.boundary_labels
+    # Tets flipped to negative orientation and attachment faces reversed and shuffled: the
+    # library orients and matches them.
+    rng = np.random.default_rng(3)
+    origin = m.boundary_faces[labels == 1][:, ::-1]
+    own = fascicle.Mesh(
+        m.nodes,
+        m.tets[:, [0, 1, 3, 2]],
+        rng.permutation(origin),
+        m.boundary_faces[labels == 2],
+    )
+    assert own.report is None
+    assert np.array_equal(np.sort(own.tets, axis=1), np.sort(m.tets, axis=1))
+    assert (own.boundary_labels == 1).sum() == (labels == 1).sum()
+    field = fascicle.solve(own)
+    assert np.abs(field.potential - whole.potential).max() < 1e-9
+    traced = fascicle.trace(field, seeds=20)
+    assert np.abs(traced.fascicles.lengths - 100.0).max() < 1e-3
+    # A face that is not on the boundary, a node out of range: clear errors.
+    with pytest.raises(fascicle.FascicleError, match="not boundary faces"):
+        fascicle.Mesh(m.nodes, m.tets, m.tets[:1, :3], m.boundary_faces[labels == 2])
+    with pytest.raises(fascicle.FascicleError, match="refers to node"):
+        fascicle.Mesh(m.nodes, m.tets + len(m.nodes), origin, origin)
+    # The mesh.msh a run writes reads back with its attachments.
+    whole.write(tmp_path / "out")
+    back = fascicle.read_mesh(tmp_path / "out" / "mesh.msh")
+    assert len(back.tets) == len(m.tets)
+    assert (back.boundary_labels == 1).sum() == (labels == 1).sum()
+    assert np.abs(fascicle.solve(back).potential - whole.potential).max() < 1e-6

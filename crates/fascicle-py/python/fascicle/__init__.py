@@ -33,8 +33,14 @@ __all__ = [
     "FascicleError",
     "Surface",
     "Mesh",
+    "Field",
     "Fascicles",
+    "Traced",
     "Result",
+    "mesh",
+    "read_mesh",
+    "solve",
+    "trace",
     "read_surface",
     "phantom",
     "run",
@@ -159,18 +165,68 @@ def phantom(name: str, resolution: Optional[int] = None) -> Surface:
 
 
 class Mesh:
-    """The tetrahedral mesh of a run: ``nodes`` ``(n, 3)`` float64, ``tets`` ``(k, 4)`` int64,
-    ``boundary_faces`` ``(f, 3)`` int64 and ``boundary_labels`` ``(f,)`` int64 (0 free
-    surface, 1 origin, 2 insertion)."""
+    """A tetrahedral mesh: ``nodes`` ``(n, 3)`` float64, ``tets`` ``(k, 4)`` int64 (positively
+    oriented), ``boundary_faces`` ``(f, 3)`` int64 (outward) and ``boundary_labels`` ``(f,)``
+    int64 (0 free surface, 1 origin, 2 insertion).
 
-    def __init__(self, native: Any):
-        self.nodes: np.ndarray = _floats(native.nodes(), 3)
-        self.tets: np.ndarray = _ints(native.tets(), 4)
-        self.boundary_faces: np.ndarray = _ints(native.boundary_faces(), 3)
-        self.boundary_labels: np.ndarray = _ints(native.boundary_labels())
+    ``Mesh(nodes, tets, origin_faces, insertion_faces)`` makes one from your own arrays: tets
+    in either orientation, and the boundary triangles of each attachment in any order (the
+    rest of the boundary is free). :func:`mesh` and :func:`read_mesh` make one too; ``report``
+    is the mesher's report (None for a mesh read or given).
+    """
+
+    def __init__(self, nodes: Any, tets: Any, origin_faces: Any, insertion_faces: Any):
+        native = _native.mesh_from_arrays(
+            np.ascontiguousarray(nodes, dtype="<f8").tobytes(),
+            np.ascontiguousarray(tets, dtype="<i8").tobytes(),
+            np.ascontiguousarray(origin_faces, dtype="<i8").tobytes(),
+            np.ascontiguousarray(insertion_faces, dtype="<i8").tobytes(),
+        )
+        self._load(native)
+
+    @classmethod
+    def _wrap(cls, native: Any) -> "Mesh":
+        m = cls.__new__(cls)
+        m._load(native)
+        return m
+
+    def _load(self, native: Any) -> None:
+        self._native = native
+        nodes, tets, faces, labels = native.mesh_arrays()
+        self.nodes: np.ndarray = _floats(nodes, 3)
+        self.tets: np.ndarray = _ints(tets, 4)
+        self.boundary_faces: np.ndarray = _ints(faces, 3)
+        self.boundary_labels: np.ndarray = _ints(labels)
+        report = getattr(native, "report_json", None)
+        self.report: Optional[Dict[str, Any]] = json.loads(report()) if report else None
 
     def __repr__(self) -> str:
         return f"Mesh({len(self.nodes)} nodes, {len(self.tets)} tets)"
+
+
+class Field:
+    """A solved field: ``mesh`` (:class:`Mesh`), ``potential`` ``(n,)`` and ``gradient``
+    ``(n, 3)`` per node, ``cell_gradient`` and ``fiber`` (unit ``-grad u``) ``(k, 3)`` per
+    tet, and ``report`` (the solver's report: iterations, residual, ...)."""
+
+    def __init__(self, native: Any):
+        self._native = native
+        potential, gradient, cell_gradient, fiber = native.field_arrays()
+        self.potential: np.ndarray = _floats(potential)
+        self.gradient: np.ndarray = _floats(gradient, 3)
+        self.cell_gradient: np.ndarray = _floats(cell_gradient, 3)
+        self.fiber: np.ndarray = _floats(fiber, 3)
+
+    @cached_property
+    def mesh(self) -> Mesh:
+        return Mesh._wrap(self._native)
+
+    @cached_property
+    def report(self) -> Dict[str, Any]:
+        return json.loads(self._native.report_json())
+
+    def __repr__(self) -> str:
+        return f"Field({len(self.potential)} nodes)"
 
 
 class Fascicles(Sequence[np.ndarray]):
@@ -181,7 +237,7 @@ class Fascicles(Sequence[np.ndarray]):
     ``stalled``, ``too_long``)."""
 
     def __init__(self, native: Any):
-        points, potential, arc, offsets, terminations = native.fascicles()
+        (points, potential, arc, offsets), terminations = native.fascicle_arrays()
         self.points: np.ndarray = _floats(points, 3)
         self.potential: np.ndarray = _floats(potential)
         self.arc_length: np.ndarray = _floats(arc)
@@ -232,24 +288,28 @@ class Result:
         self._native = native
 
     @cached_property
+    def _field(self) -> Field:
+        return Field(self._native)
+
+    @property
     def mesh(self) -> Mesh:
-        return Mesh(self._native)
+        return self._field.mesh
 
-    @cached_property
+    @property
     def potential(self) -> np.ndarray:
-        return _floats(self._native.potential())
+        return self._field.potential
 
-    @cached_property
+    @property
     def gradient(self) -> np.ndarray:
-        return _floats(self._native.gradient(), 3)
+        return self._field.gradient
 
-    @cached_property
+    @property
     def cell_gradient(self) -> np.ndarray:
-        return _floats(self._native.cell_gradient(), 3)
+        return self._field.cell_gradient
 
-    @cached_property
+    @property
     def fiber(self) -> np.ndarray:
-        return _floats(self._native.fiber(), 3)
+        return self._field.fiber
 
     @cached_property
     def fascicles(self) -> Fascicles:
@@ -366,3 +426,63 @@ def run(
     if output is not None:
         result.write(output, force=force)
     return result
+
+
+class Traced:
+    """What :func:`trace` made: ``fascicles`` (:class:`Fascicles`), ``metrics`` (the metrics
+    dict of report.json) and ``report`` (the tracer's report: seeds, terminations, ...)."""
+
+    def __init__(self, native: Any):
+        self._native = native
+        self.fascicles = Fascicles(native)
+        self.metrics: Dict[str, Any] = json.loads(native.metrics_json())
+        self.report: Dict[str, Any] = json.loads(native.report_json())
+
+    def __repr__(self) -> str:
+        return f"Traced({len(self.fascicles)} fascicles)"
+
+
+def mesh(
+    surface: Surface,
+    origin: Union[str, Sequence[str]] = "auto",
+    insertion: Union[str, Sequence[str]] = "auto",
+    *,
+    progress: Optional[Progress] = None,
+    **options: Any,
+) -> Mesh:
+    """Fills a closed surface with tetrahedra whose boundary faces are labelled origin,
+    insertion or free, as ``fascicle mesh`` does (repair the surface first with
+    :meth:`Surface.repair` if it has holes). Options are ``fascicle mesh`` flags:
+    ``cell_size``, ``resolution``, ``refine``, ``grading``, ``min_cell_size``, ...
+    """
+    words = _specs("--origin", origin) + _specs("--insertion", insertion) + _words(options)
+    return Mesh._wrap(_native.mesh(surface._native, words, progress))
+
+
+def read_mesh(
+    path: PathLike,
+    origin: Union[str, Sequence[str]] = "auto",
+    insertion: Union[str, Sequence[str]] = "auto",
+) -> Mesh:
+    """Reads a Gmsh MSH (2.2 or 4.1) tetrahedral mesh. Its physical surfaces named Origin and
+    Insertion are the attachments, unless ``origin``/``insertion`` name others
+    (``"group:NAME"`` or ``"group:TAG"``)."""
+    def specs(value: Union[str, Sequence[str]]) -> List[str]:
+        values = [value] if isinstance(value, str) else list(value)
+        return [] if values == ["auto"] else values
+
+    return Mesh._wrap(_native.read_mesh(os.fspath(path), specs(origin), specs(insertion)))
+
+
+def solve(mesh: Mesh, *, progress: Optional[Progress] = None, **options: Any) -> Field:
+    """Solves Laplace's equation on a mesh: potential 1 on the origin, 0 on the insertion, no
+    flux through the free surface, as ``fascicle solve`` does. Options are its flags
+    (``solver="cg"``, ``tolerance=1e-10``, ``bc="flux"``, ``conductivity=[...]``, ...)."""
+    return Field(_native.solve(mesh._native, _words(options), progress))
+
+
+def trace(field: Field, *, progress: Optional[Progress] = None, **options: Any) -> Traced:
+    """Traces the fascicles of a solved field from the origin to the insertion and measures
+    them, as ``fascicle trace`` does. Options are its flags (``seeds=5000``,
+    ``seeding="area"``, ``random_seed=7``, ...)."""
+    return Traced(_native.trace(field._native, _words(options), progress))
