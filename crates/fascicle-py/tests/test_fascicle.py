@@ -270,3 +270,13 @@ def test_a_mesh_of_your_own_solves_to_the_same_field(tmp_path):
     assert len(back.tets) == len(m.tets)
     assert (back.boundary_labels == 1).sum() == (labels == 1).sum()
     assert np.abs(fascicle.solve(back).potential - whole.potential).max() < 1e-6
+
+
+def test_to_pyvista_where_installed():
+    pytest.importorskip("pyvista")
+    result = fascicle.run(fascicle.phantom("spindle", resolution=10), seeds=10)
+    grid, lines = result.to_pyvista()
+    assert grid.n_cells == len(result.mesh.tets) and grid.n_points == len(result.mesh.nodes)
+    assert np.array_equal(grid.point_data["potential"], result.potential)
+    assert lines.n_lines == len(result.fascicles)
+    assert lines.n_points == len(result.fascicles.points)
