@@ -94,6 +94,9 @@ pub enum Command {
     Print(commands::print::PrintArgs),
     /// Write fiber directions for FE models: FEBio, Abaqus or CSV, numbered like the mesh.
     Export(commands::export::ExportArgs),
+    /// One CSV row per run folder (attachments, tets, residual, terminations, metrics,
+    /// warnings): a cohort's table.
+    Summarize(commands::summarize::SummarizeArgs),
 }
 
 impl Command {
@@ -111,6 +114,7 @@ impl Command {
             Command::Render(_) => "render",
             Command::Print(_) => "print",
             Command::Export(_) => "export",
+            Command::Summarize(_) => "summarize",
         }
     }
 }

@@ -10,8 +10,18 @@ use fascicle::options::OptionName;
 
 /// Every subcommand (for options whose flag is global).
 const ALL_COMMANDS: &[&str] = &[
-    "run", "phantom", "inspect", "repair", "mesh", "solve", "trace", "tubes", "render", "print",
+    "run",
+    "phantom",
+    "inspect",
+    "repair",
+    "mesh",
+    "solve",
+    "trace",
+    "tubes",
+    "render",
+    "print",
     "export",
+    "summarize",
 ];
 
 /// One option's flag on some commands.

@@ -156,11 +156,15 @@ fn run_is_byte_identical_for_one_and_two_threads_on_two_phantoms() {
         );
         for (file, bytes) in &outputs[0] {
             if file == "report.json" {
-                assert_eq!(
-                    report_without_timings(bytes),
-                    report_without_timings(&outputs[1][file]),
-                    "{name}: report.json differs"
-                );
+                // Equal but for the timings and the command line, which records the
+                // --threads it was given.
+                let [a, b] = [bytes, &outputs[1][file]].map(|r| {
+                    let mut v = report_without_timings(r);
+                    let words = v["input"]["command_line"].take();
+                    assert!(words.to_string().contains("--threads"), "{words}");
+                    v
+                });
+                assert_eq!(a, b, "{name}: report.json differs");
             } else {
                 assert!(
                     bytes == &outputs[1][file],

@@ -763,6 +763,10 @@ fn run(
     words: Vec<String>,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<NativeResult> {
+    let command_line: Vec<String> = ["python: fascicle.run".to_string()]
+        .into_iter()
+        .chain(words.iter().cloned())
+        .collect();
     let args = parse::<RunWords>(words)?.args;
     let config = args.config().map_err(anyhow_fail)?;
     let (mesh, info) = match surface {
@@ -783,11 +787,16 @@ fn run(
                 vertices: mesh.vertices.len(),
                 triangles: mesh.len(),
                 scale,
+                command_line: command_line.clone(),
                 read_seconds: 0.0,
             };
             (mesh, info)
         }
-        None => py.detach(|| args.input()).map_err(anyhow_fail)?,
+        None => {
+            let (mesh, mut info) = py.detach(|| args.input()).map_err(anyhow_fail)?;
+            info.command_line = command_line;
+            (mesh, info)
+        }
     };
     let computed = interruptible(py, progress, |p| pipeline::compute(&mesh, info, &config, p))?;
     Ok(NativeResult { computed })

@@ -9,6 +9,7 @@ pub mod render;
 pub mod repair;
 pub mod run;
 pub mod solve;
+pub mod summarize;
 pub mod trace;
 pub mod tubes;
 
@@ -141,6 +142,7 @@ pub fn run(command: Command, ctx: &Context) -> Result<()> {
         Command::Tubes(a) => tubes::run(a, ctx),
         Command::Render(a) => render::run(a, ctx),
         Command::Print(a) => print::run(a, ctx),
+        Command::Summarize(a) => summarize::run(a, ctx),
     }
 }
 

@@ -199,6 +199,7 @@ impl RunArgs {
             vertices: mesh.vertices.len(),
             triangles: mesh.len(),
             scale,
+            command_line: std::env::args().collect(),
             read_seconds: start.elapsed().as_secs_f64(),
         };
         Ok((mesh, info))

@@ -26,6 +26,9 @@ pub struct InputInfo {
     pub triangles: usize,
     /// Scale applied to the coordinates on reading (1 for none).
     pub scale: f64,
+    /// The command that asked for the run, word by word (the CLI's arguments, or the Python
+    /// call's options as flags), so that a run folder says how to make it again.
+    pub command_line: Vec<String>,
     /// Seconds spent reading (or making) the surface before the run: `read` in the timings.
     #[serde(skip)]
     pub read_seconds: f64,

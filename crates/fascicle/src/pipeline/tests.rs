@@ -42,6 +42,7 @@ fn input_of(kind: PhantomKind, resolution: usize) -> (TriMesh, InputInfo) {
         vertices: surface.vertices.len(),
         triangles: surface.len(),
         scale: 1.0,
+        command_line: vec!["test".into()],
     };
     (surface, info)
 }
