@@ -132,6 +132,7 @@ fn main() {
         surface: Some(&surface),
         fascicles: &lines,
         line_values: None,
+        labels: None,
     };
     println!("| task | size | time (s) |");
     println!("|---|---|---|");

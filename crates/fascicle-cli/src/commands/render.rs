@@ -97,6 +97,10 @@ pub fn pennation_axis(input: &RunFolderInput, fascicles: &Fascicles) -> Result<D
 Draws the muscle surface shaded and semi-transparent over the fascicles, coloured with the
 viridis colormap, with a legend; headless (no GPU, no display). The inputs are a run folder's
 surface.stl and fascicles.vtp, or the files given with --surface and --fascicles.
+From a run folder it draws the boundary of OUTDIR/mesh.msh with the origin painted orange and
+the insertion blue, as run's render.png does; with --surface, or without mesh.msh, the surface is
+drawn unpainted.
+
 --color-by pennation measures each line's chord against the line of action of the run's field
 (OUTDIR/field.vtu), as run's render.png and the metrics do; fascicles given without their run
 folder are measured against the mean direction from their seeds to their ends.
@@ -133,7 +137,20 @@ pub fn run(args: RenderCmdArgs, ctx: &Context) -> Result<()> {
     ctx.check_output(&args.output)?;
     let options = args.render.options()?;
     let (surface_path, fascicles_path) = args.input.paths()?;
-    let surface = read_surface(&surface_path)?;
+    // A run folder's mesh.msh holds the boundary the run drew, attachments labelled; without
+    // it (or with --surface) the surface is drawn unlabelled.
+    let mesh_path = match (&args.input.outdir, &args.input.surface) {
+        (Some(dir), None) => Some(dir.join("mesh.msh")).filter(|p| p.is_file()),
+        _ => None,
+    };
+    let (surface, labels) = match &mesh_path {
+        Some(p) => {
+            let (tets, _) = fascicle::volume::msh::read_msh_file(p)?;
+            let (boundary, labels) = tets.boundary_surface();
+            (boundary, Some(labels))
+        }
+        None => (read_surface(&surface_path)?, None),
+    };
     let fascicles = read_fascicles_vtp(&fascicles_path)?;
     if fascicles.lines.is_empty() && surface.is_empty() {
         bail!("{}: no fascicles to draw", fascicles_path.display());
@@ -149,6 +166,7 @@ pub fn run(args: RenderCmdArgs, ctx: &Context) -> Result<()> {
         surface: Some(&surface),
         fascicles: &fascicles,
         line_values: pennation.as_deref(),
+        labels: labels.as_deref(),
     };
     let image = render(&scene, &options).map_err(in_file(&fascicles_path))?;
     write_png(&args.output, &image)?;

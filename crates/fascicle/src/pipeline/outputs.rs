@@ -212,12 +212,16 @@ pub fn line_values(
     }
 }
 
+/// render.png: the fascicles over the mesh's boundary, its attachments painted (the picture
+/// `fascicle render OUTDIR` draws again from mesh.msh).
 fn render_picture(path: &Path, results: &Results, options: &RenderOptions) -> Result<()> {
     let values = line_values(results.fascicles, results.metrics, options.color_by);
+    let (boundary, labels) = results.field.mesh.boundary_surface();
     let scene = Scene {
-        surface: Some(results.surface),
+        surface: Some(&boundary),
         fascicles: results.fascicles,
         line_values: values.as_deref(),
+        labels: Some(&labels),
     };
     let picture = render(&scene, options)?;
     write_png(path, &picture)

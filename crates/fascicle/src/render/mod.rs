@@ -36,7 +36,7 @@ use crate::geom::farthest_point::farthest_point_selection;
 use crate::geom::{triangle, Aabb};
 use crate::io::write_bytes_atomic;
 use crate::options::OptionName;
-use crate::surface::TriMesh;
+use crate::surface::{Label, TriMesh};
 use crate::trace::Fascicles;
 
 /// What the lines are coloured by.
@@ -95,6 +95,26 @@ pub struct Scene<'a> {
     pub fascicles: &'a Fascicles,
     /// One value per line for [`ColorBy::Length`] and [`ColorBy::Pennation`].
     pub line_values: Option<&'a [f64]>,
+    /// Per surface triangle, its label: the origin and the insertion are painted in
+    /// [`ORIGIN_COLOR`] and [`INSERTION_COLOR`] and named in a key under the legend (ignored
+    /// when it does not have one label per triangle).
+    pub labels: Option<&'a [Label]>,
+}
+
+/// The colour of the origin's faces (orange).
+pub const ORIGIN_COLOR: [f32; 3] = [0.95, 0.45, 0.05];
+/// The colour of the insertion's faces (blue).
+pub const INSERTION_COLOR: [f32; 3] = [0.15, 0.40, 0.90];
+/// The opacity of attachment faces: they show through the fascicles' ends but stand out from
+/// the veil of the free surface.
+pub const ATTACHMENT_ALPHA: f32 = 0.75;
+
+/// The labels of `scene`'s surface when there is one per triangle.
+fn surface_labels<'a>(scene: &Scene<'a>) -> Option<&'a [Label]> {
+    match (scene.surface, scene.labels) {
+        (Some(s), Some(l)) if l.len() == s.len() => Some(l),
+        _ => None,
+    }
 }
 
 /// How to draw it.
@@ -212,8 +232,9 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<image::RgbaImage
     let mut canvas = Canvas::new(w, h, bg);
     let drawn = drawn_lines(scene.fascicles, options);
     let segments = project_segments(scene, &drawn, &values, &layout.camera);
+    let labels = surface_labels(scene);
     let triangles = match scene.surface {
-        Some(s) => shade_surface(s, &layout.camera, options),
+        Some(s) => shade_surface(s, labels, &layout.camera, options),
         None => Vec::new(),
     };
     let bands = h.div_ceil(BAND_ROWS);
@@ -244,11 +265,47 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<image::RgbaImage
             fg,
         );
     }
+    if let (true, Some(labels)) = (options.legend, labels) {
+        draw_attachment_key(&mut img, &layout, labels, fg);
+    }
     if let Some(t) = &options.title {
         let s = layout.text_scale as i64;
         text::draw_text(&mut img, 3 * s, 3 * s, t, layout.text_scale, fg);
     }
     Ok(img)
+}
+
+/// The width of the attachment key: a margin, a swatch, a gap and the longer name.
+fn attachment_key_width(text_scale: u32) -> u32 {
+    (3 + text::GLYPH_HEIGHT + 3 + 3) * text_scale.max(1) + text::text_width("INSERTION", text_scale)
+}
+
+/// Under the legend, a swatch and the name of each attachment the surface has.
+fn draw_attachment_key(img: &mut image::RgbaImage, layout: &Layout, labels: &[Label], fg: [u8; 3]) {
+    let s = layout.text_scale.max(1) as i64;
+    let [x, y, _, h] = layout.legend;
+    let line = (text::GLYPH_HEIGHT as i64 + 4) * s;
+    let mut row = y + h + 2 * s;
+    for (label, color, name) in [
+        (Label::Origin, ORIGIN_COLOR, "ORIGIN"),
+        (Label::Insertion, INSERTION_COLOR, "INSERTION"),
+    ] {
+        if !labels.contains(&label) {
+            continue;
+        }
+        let rgb = color.map(|c| (c * 255.0).round() as u8);
+        text::fill_rect(
+            img,
+            x + 3 * s,
+            row,
+            text::GLYPH_HEIGHT as i64 * s,
+            text::GLYPH_HEIGHT as i64 * s,
+            rgb,
+        );
+        let name_x = x + 3 * s + (text::GLYPH_HEIGHT as i64 + 3) * s;
+        text::draw_text(img, name_x, row, name, layout.text_scale, fg);
+        row += line;
+    }
 }
 
 /// Writes `image` as PNG atomically.
@@ -274,7 +331,14 @@ pub fn layout(scene: &Scene, options: &RenderOptions, values: &[Vec<f64>]) -> Re
         0
     };
     let legend_w = if options.legend {
-        text::legend_width(options.color_by.label(), &scale, text_scale).min(options.width / 2)
+        let key_w = if surface_labels(scene).is_some() {
+            attachment_key_width(text_scale)
+        } else {
+            0
+        };
+        text::legend_width(options.color_by.label(), &scale, text_scale)
+            .max(key_w)
+            .min(options.width / 2)
     } else {
         0
     };
@@ -405,7 +469,12 @@ fn project_segments(
 
 /// Shaded, projected surface triangles sorted back to front (farthest first; ties in input
 /// order).
-fn shade_surface(s: &TriMesh, camera: &Camera, options: &RenderOptions) -> Vec<ScreenTriangle> {
+fn shade_surface(
+    s: &TriMesh,
+    labels: Option<&[Label]>,
+    camera: &Camera,
+    options: &RenderOptions,
+) -> Vec<ScreenTriangle> {
     let light = (-camera.direction + 0.35 * camera.up + 0.25 * camera.right).normalize();
     let base: [f32; 3] = match options.background {
         Background::White => [0.80, 0.62, 0.56],
@@ -434,10 +503,15 @@ fn shade_surface(s: &TriMesh, camera: &Camera, options: &RenderOptions) -> Vec<S
                 projected[j as usize],
                 projected[k as usize],
             ];
+            let (color, alpha) = match labels.map(|l| l[t]) {
+                Some(Label::Origin) => (ORIGIN_COLOR, ATTACHMENT_ALPHA),
+                Some(Label::Insertion) => (INSERTION_COLOR, ATTACHMENT_ALPHA),
+                _ => (base, options.surface_alpha),
+            };
             let tri = ScreenTriangle {
                 corners,
-                color: base.map(|x| (x * intensity).min(1.0)),
-                alpha: options.surface_alpha,
+                color: color.map(|x| (x * intensity).min(1.0)),
+                alpha,
             };
             Some((tri.mean_depth(), tri))
         })
@@ -469,6 +543,7 @@ mod tests {
     use super::*;
     use crate::test_support::{capped_cylinder, fascicle};
     use crate::trace::Termination;
+    use std::f64::consts::PI;
 
     /// A cylinder with helical fascicles around its axis.
     fn scene_parts() -> (TriMesh, Fascicles) {
@@ -510,6 +585,7 @@ mod tests {
             surface: None,
             fascicles: &f,
             line_values: None,
+            labels: None,
         };
         let with = |max_lines| RenderOptions {
             max_lines,
@@ -538,6 +614,7 @@ mod tests {
             surface: Some(&s),
             fascicles: &f,
             line_values: None,
+            labels: None,
         };
         let opts = small(View::Front);
         let img = render(&scene, &opts).unwrap();
@@ -596,6 +673,7 @@ mod tests {
             surface: None,
             fascicles: &f,
             line_values: None,
+            labels: None,
         };
         let opts = RenderOptions {
             antialias: false,
@@ -632,6 +710,7 @@ mod tests {
             surface: None,
             fascicles: &framed,
             line_values: None,
+            labels: None,
         };
         let img = render(&framed_scene, &opts).unwrap();
         let veiled = render(
@@ -658,6 +737,7 @@ mod tests {
             surface: Some(&s),
             fascicles: &f,
             line_values: None,
+            labels: None,
         };
         let pics: Vec<image::RgbaImage> = [View::Front, View::Side, View::Top, View::Iso]
             .iter()
@@ -701,6 +781,7 @@ mod tests {
             surface: Some(&s),
             fascicles: &f,
             line_values: None,
+            labels: None,
         };
         let penn = RenderOptions {
             color_by: ColorBy::Pennation,
@@ -749,6 +830,7 @@ mod tests {
             surface: Some(&s),
             fascicles: &f,
             line_values: None,
+            labels: None,
         };
         let one = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
@@ -762,5 +844,73 @@ mod tests {
         write_png(&path, &a).unwrap();
         let back = image::open(&path).unwrap().to_rgba8();
         assert!(back == a, "PNG round trip changed the picture");
+    }
+
+    /// The top cap of a cylinder labelled `label`, seen from the top: pixels of the
+    /// attachment's colour (`is_colour`) cover the projected cap and lie nowhere else, and the
+    /// legend's key shows the colour beside its name.
+    fn check_painted_cap(label: Label, is_colour: fn(&image::Rgba<u8>) -> bool) {
+        let surface = capped_cylinder(5.0, 30.0, 48, 6);
+        let labels: Vec<Label> = surface
+            .face_groups
+            .iter()
+            .map(|&g| {
+                if surface.groups[g as usize] == "top" {
+                    label
+                } else {
+                    Label::Free
+                }
+            })
+            .collect();
+        let empty = Fascicles::default();
+        let scene = Scene {
+            surface: Some(&surface),
+            fascicles: &empty,
+            line_values: None,
+            labels: Some(&labels),
+        };
+        let options = RenderOptions {
+            legend: false,
+            ..small(View::Top)
+        };
+        let values = line_point_values(&scene, options.color_by).unwrap();
+        let camera = layout(&scene, &options, &values).unwrap().camera;
+        let centre = camera.project(DVec3::new(0.0, 0.0, 30.0));
+        // The cap is a 48-gon: its inscribed circle is within 0.3% of the radius.
+        let rim = camera.project(DVec3::new(5.0 * (PI / 48.0).cos(), 0.0, 30.0));
+        let radius = ((rim.x - centre.x).powi(2) + (rim.y - centre.y).powi(2)).sqrt();
+        assert!(radius > 50.0, "{radius}");
+        let img = render(&scene, &options).unwrap();
+        let (mut inside, mut inside_painted) = (0, 0);
+        for (x, y, p) in img.enumerate_pixels() {
+            let d =
+                ((x as f64 + 0.5 - centre.x).powi(2) + (y as f64 + 0.5 - centre.y).powi(2)).sqrt();
+            if d < radius - 1.5 {
+                inside += 1;
+                inside_painted += usize::from(is_colour(p));
+            } else if d > radius + 1.5 {
+                assert!(
+                    !is_colour(p),
+                    "{label:?} colour at ({x}, {y}), {d} px from the centre"
+                );
+            }
+        }
+        assert_eq!(inside_painted, inside, "{label:?}: the cap is not covered");
+        // With the legend, its key shows the colour.
+        let with_key = render(&scene, &small(View::Top)).unwrap();
+        let key = layout(&scene, &small(View::Top), &values).unwrap().legend;
+        let in_key = with_key
+            .enumerate_pixels()
+            .filter(|(x, y, p)| *x as i64 >= key[0] && *y as i64 >= key[1] + key[3] && is_colour(p))
+            .count();
+        assert!(in_key > 20, "{label:?}: no key ({in_key} pixels)");
+    }
+
+    #[test]
+    fn attachments_are_painted_over_their_faces_and_nowhere_else() {
+        // Orange: red well above blue; blue: blue well above red. The free surface's veil is
+        // pink (red above blue by less than 60 on white).
+        check_painted_cap(Label::Origin, |p| p.0[0] as i32 - p.0[2] as i32 > 100);
+        check_painted_cap(Label::Insertion, |p| p.0[2] as i32 - p.0[0] as i32 > 80);
     }
 }

@@ -81,10 +81,20 @@ pub fn blend_triangle(band: &mut Band, t: &ScreenTriangle) {
     }
 }
 
-/// Twice the signed area of `(a, b, p)` in pixel space (positive clockwise on screen).
+/// Twice the signed area of `(a, b, p)` in pixel space (positive clockwise on screen),
+/// exactly antisymmetric in `a` and `b`: it is evaluated from the lexicographically smaller
+/// endpoint, so the two triangles that share an edge see one value with opposite signs, and a
+/// pixel on that edge is covered once (the top-left rule decides exact zeros), never by
+/// neither through rounding.
 #[inline]
 fn edge(a: [f64; 3], b: [f64; 3], p: [f64; 3]) -> f64 {
-    (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0])
+    let raw =
+        |a: [f64; 3], b: [f64; 3]| (b[0] - a[0]) * (p[1] - a[1]) - (b[1] - a[1]) * (p[0] - a[0]);
+    if (a[0], a[1]) <= (b[0], b[1]) {
+        raw(a, b)
+    } else {
+        -raw(b, a)
+    }
 }
 
 #[cfg(test)]
@@ -122,6 +132,38 @@ mod tests {
             c.color.iter().all(|p| p[0] == 0.0 || p[0] == 0.5),
             "no pixel blended twice"
         );
+    }
+
+    #[test]
+    fn a_fan_of_triangles_leaves_no_crack_along_its_shared_edges() {
+        // 48 triangles around an off-grid centre: edges at every angle, some through pixel
+        // centres; every pixel well inside the polygon is blended exactly once.
+        let mut c = Canvas::new(200, 200, [0.0; 3]);
+        let centre = [100.0, 100.0, 0.0];
+        let corner = |k: usize| {
+            let a = std::f64::consts::TAU * k as f64 / 48.0;
+            [100.0 + 80.0 * a.cos(), 100.0 + 80.0 * a.sin(), 0.0]
+        };
+        let fan: Vec<ScreenTriangle> = (0..48)
+            .map(|k| ScreenTriangle {
+                corners: [centre, corner(k), corner(k + 1)],
+                color: [1.0; 3],
+                alpha: 0.5,
+            })
+            .collect();
+        draw(&mut c, &fan);
+        for y in 0..200 {
+            for x in 0..200 {
+                let d =
+                    ((x as f64 + 0.5 - 100.0).powi(2) + (y as f64 + 0.5 - 100.0).powi(2)).sqrt();
+                let v = c.color[y * 200 + x][0];
+                if d < 78.0 {
+                    assert_eq!(v, 0.5, "pixel ({x}, {y})");
+                } else {
+                    assert!(v == 0.0 || v == 0.5, "pixel ({x}, {y}) blended twice");
+                }
+            }
+        }
     }
 
     #[test]

@@ -38,6 +38,15 @@ pub struct TetMesh {
 pub const BODY_TAG: i32 = 1;
 
 impl TetMesh {
+    /// The boundary as a triangle surface over all the nodes (faces outward, in order) and
+    /// its labels: what the field was solved on, attachments included.
+    pub fn boundary_surface(&self) -> (crate::geom::tri_mesh::TriMesh, Vec<Label>) {
+        (
+            crate::geom::tri_mesh::TriMesh::new(self.nodes.clone(), self.faces.clone()),
+            self.face_label.clone(),
+        )
+    }
+
     /// Builds a mesh from nodes, positively oriented tets and labelled outward boundary faces,
     /// with fascicle's standard physical groups (Body; Origin, Insertion, Surface) and
     /// consecutive 1-based tags.
