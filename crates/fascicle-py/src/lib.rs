@@ -38,7 +38,7 @@ use fascicle_cli::commands::repair::RepairArgs;
 use fascicle_cli::commands::run::RunArgs;
 use fascicle_cli::commands::solve::SolveArgs;
 use fascicle_cli::commands::trace::TraceArgs;
-use fascicle_cli::commands::AttachArgs;
+use fascicle_cli::commands::{error_message, AttachArgs};
 use glam::DVec3;
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
@@ -52,13 +52,15 @@ create_exception!(
     "An error of fascicle, with the message the command line prints."
 );
 
-/// A library or argument error as a `FascicleError` (the CLI's `{:#}` form).
+/// An error the bindings word themselves as a `FascicleError`.
 fn fail(e: impl Display) -> PyErr {
     FascicleError::new_err(format!("{e:#}"))
 }
 
-fn anyhow_fail(e: anyhow::Error) -> PyErr {
-    FascicleError::new_err(format!("{e:#}"))
+/// A library or option error as a `FascicleError` with the message `fascicle COMMAND` prints
+/// (option keys shown as that command's flags).
+fn cli_fail(command: &'static str) -> impl Fn(anyhow::Error) -> PyErr {
+    move |e| FascicleError::new_err(error_message(command, &e))
 }
 
 /// Options of a subcommand parsed from the words the Python half made of keyword arguments.
@@ -219,11 +221,13 @@ impl Progress for Shared {
 /// How often the calling thread looks at signals and progress.
 const POLL: Duration = Duration::from_millis(20);
 
-/// Runs `work` on a worker thread without the GIL; meanwhile the calling thread checks for
+/// Runs `work` (a part of `fascicle COMMAND`, whose message its errors get) on a worker thread
+/// without the GIL; meanwhile the calling thread checks for
 /// signals (a pending `KeyboardInterrupt` cancels the work and is raised once it has stopped)
 /// and calls `callback(stage, done, total)` when the progress changed.
 fn interruptible<T: Send>(
     py: Python<'_>,
+    command: &'static str,
     callback: Option<&Bound<'_, PyAny>>,
     work: impl FnOnce(&dyn Progress) -> fascicle::Result<T> + Send,
 ) -> PyResult<T> {
@@ -269,7 +273,7 @@ fn interruptible<T: Send>(
         if let Some(e) = raised {
             return Err(e);
         }
-        result.map_err(fail)
+        result.map_err(|e| cli_fail(command)(e.into()))
     })
 }
 
@@ -376,16 +380,16 @@ impl NativeSurface {
     /// The `inspect --json` report as JSON text.
     fn inspect_json(&self, py: Python<'_>) -> PyResult<String> {
         let mesh = &self.mesh;
-        let report = interruptible(py, None, |p| inspect_surface(mesh, p))?;
+        let report = interruptible(py, "inspect", None, |p| inspect_surface(mesh, p))?;
         serde_json::to_string(&report).map_err(fail)
     }
 
     /// The repaired surface (options as `fascicle repair` flags) and the repair report as JSON.
     fn repair(&self, py: Python<'_>, words: Vec<String>) -> PyResult<(NativeSurface, String)> {
         let args = parse::<RepairWords>(words)?.args;
-        let (options, cuts) = args.options().map_err(anyhow_fail)?;
+        let (options, cuts) = args.options().map_err(cli_fail("repair"))?;
         let mesh = &self.mesh;
-        let (repaired, report) = interruptible(py, None, |p| {
+        let (repaired, report) = interruptible(py, "repair", None, |p| {
             prepare_surface(mesh, Some(&options), &cuts, p)
         })?;
         let json = serde_json::to_string(&report).map_err(fail)?;
@@ -404,7 +408,9 @@ impl NativeSurface {
 #[pyfunction]
 fn read_surface(py: Python<'_>, path: PathBuf) -> PyResult<NativeSurface> {
     let p = path.clone();
-    let mesh = interruptible(py, None, move |_| fascicle::surface::read_surface(&p))?;
+    let mesh = interruptible(py, "inspect", None, move |_| {
+        fascicle::surface::read_surface(&p)
+    })?;
     Ok(NativeSurface {
         mesh,
         source: path.display().to_string(),
@@ -484,10 +490,10 @@ fn mesh(
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<NativeMesh> {
     let args = parse::<MeshWords>(words)?;
-    let (origin, insertion) = args.attach.specs().map_err(anyhow_fail)?;
-    let options = args.size.options().map_err(anyhow_fail)?;
+    let (origin, insertion) = args.attach.specs().map_err(cli_fail("mesh"))?;
+    let options = args.size.options().map_err(cli_fail("mesh"))?;
     let surface = &surface.mesh;
-    let (mesh, report) = interruptible(py, progress, |p| {
+    let (mesh, report) = interruptible(py, "mesh", progress, |p| {
         let (labelled, _) =
             label_surface_with(surface, &origin, &insertion, &AttachOptions::default())?;
         volume_mesh(&labelled, &options, p)
@@ -514,7 +520,7 @@ fn read_mesh(
             .collect()
     };
     let (origin, insertion) = (specs(&origin)?, specs(&insertion)?);
-    let mesh = interruptible(py, None, move |_| {
+    let mesh = interruptible(py, "solve", None, move |_| {
         let (mut mesh, _) = read_msh_file(&path)?;
         if !origin.is_empty() || !insertion.is_empty() {
             relabel(&mut mesh, &origin, &insertion)?;
@@ -648,9 +654,11 @@ fn solve(
     let options = parse::<SolveWords>(words)?
         .solve
         .options()
-        .map_err(anyhow_fail)?;
+        .map_err(cli_fail("solve"))?;
     let tets = mesh.mesh.clone();
-    let (field, report) = interruptible(py, progress, move |p| solve_field(tets, &options, p))?;
+    let (field, report) = interruptible(py, "solve", progress, move |p| {
+        solve_field(tets, &options, p)
+    })?;
     Ok(NativeField {
         field,
         report: serde_json::to_string(&report).map_err(fail)?,
@@ -692,9 +700,9 @@ fn trace(
     let options = parse::<TraceWords>(words)?
         .trace
         .options()
-        .map_err(anyhow_fail)?;
+        .map_err(cli_fail("trace"))?;
     let field = &field.field;
-    let (fascicles, report, metrics) = interruptible(py, progress, |p| {
+    let (fascicles, report, metrics) = interruptible(py, "trace", progress, |p| {
         let (fascicles, report) = trace_field(field, &options, p)?;
         let metrics = fascicle_metrics(&fascicles, field, &MetricsOptions::default())?;
         Ok((fascicles, report, metrics))
@@ -724,7 +732,7 @@ impl NativeResult {
 
     /// The metrics as JSON text.
     fn metrics_json(&self) -> PyResult<String> {
-        serde_json::to_string(&self.computed.metrics).map_err(fail)
+        serde_json::to_string(&self.computed.report.fascicles).map_err(fail)
     }
 
     /// The mesh's nodes, tets, boundary faces and labels as bytes ([`mesh_arrays`]).
@@ -747,8 +755,9 @@ impl NativeResult {
     #[pyo3(signature = (outdir, force=false))]
     fn write(&self, py: Python<'_>, outdir: PathBuf, force: bool) -> PyResult<String> {
         let computed = &self.computed;
-        let (report, _) =
-            interruptible(py, None, |p| pipeline::write(computed, &outdir, force, p))?;
+        let (report, _) = interruptible(py, "run", None, |p| {
+            pipeline::write(computed, &outdir, force, p)
+        })?;
         Ok(report.to_json())
     }
 }
@@ -768,7 +777,7 @@ fn run(
         .chain(words.iter().cloned())
         .collect();
     let args = parse::<RunWords>(words)?.args;
-    let config = args.config().map_err(anyhow_fail)?;
+    let config = args.config().map_err(cli_fail("run"))?;
     let (mesh, info) = match surface {
         Some(s) => {
             let mut mesh = s.mesh.clone();
@@ -793,12 +802,14 @@ fn run(
             (mesh, info)
         }
         None => {
-            let (mesh, mut info) = py.detach(|| args.input()).map_err(anyhow_fail)?;
+            let (mesh, mut info) = py.detach(|| args.input()).map_err(cli_fail("run"))?;
             info.command_line = command_line;
             (mesh, info)
         }
     };
-    let computed = interruptible(py, progress, |p| pipeline::compute(&mesh, info, &config, p))?;
+    let computed = interruptible(py, "run", progress, |p| {
+        pipeline::compute(&mesh, info, &config, p)
+    })?;
     Ok(NativeResult { computed })
 }
 

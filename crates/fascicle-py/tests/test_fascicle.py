@@ -133,7 +133,6 @@ def test_bad_input_raises_fascicle_error_with_the_command_lines_message(tmp_path
         fascicle.run(p, no_such_option=3)
     # An attachment that selects nothing: the CLI's message, word for word.
     stl = tmp_path / "c.stl"
-    subprocess_message = None
     with pytest.raises(fascicle.FascicleError) as raised:
         fascicle.run(p, origin="group:nothing")
     message = str(raised.value)
@@ -151,6 +150,16 @@ def test_bad_input_raises_fascicle_error_with_the_command_lines_message(tmp_path
         with pytest.raises(fascicle.FascicleError) as from_file:
             fascicle.run(obj, origin="group:nothing")
         assert subprocess_message == "error: " + str(from_file.value)
+        # A message that names an option names the CLI's flag, as the CLI prints it.
+        done = subprocess.run(
+            [cli(), "run", str(obj), "--seeds", "0", "-o", str(tmp_path / "o")],
+            capture_output=True,
+            text=True,
+        )
+        with pytest.raises(fascicle.FascicleError) as bad_option:
+            fascicle.run(obj, seeds=0)
+        assert "--seeds" in str(bad_option.value)
+        assert done.stderr.strip().splitlines()[-1] == "error: " + str(bad_option.value)
     # An unreadable file.
     stl.write_bytes(b"\x00garbage" * 3)
     with pytest.raises(fascicle.FascicleError):

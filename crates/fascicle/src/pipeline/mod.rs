@@ -29,7 +29,7 @@ use crate::progress::{check_cancelled, Progress};
 use crate::surface::{
     inspect_without_auto, label_surface_with, prepare_surface, PrepareReport, TriMesh,
 };
-use crate::trace::metrics::{fascicle_metrics, FascicleMetrics};
+use crate::trace::metrics::fascicle_metrics;
 use crate::trace::{trace, Fascicles};
 use crate::volume::mesh;
 
@@ -54,7 +54,8 @@ impl Timer {
 }
 
 /// Everything a run computes before any output is written: the prepared surface, the field,
-/// the fascicles, their metrics, and the report without the outputs' part. [`write`] writes
+/// the fascicles, and the report without the outputs' part (its `fascicles` are the metrics,
+/// its `parameters` the options). [`write`] writes
 /// it into a folder (as often as asked); [`run`] is [`compute`] then [`write`].
 pub struct Computed {
     /// The prepared (repaired, cut) surface.
@@ -62,11 +63,8 @@ pub struct Computed {
     /// The mesh, potential and gradients.
     pub field: Field,
     pub fascicles: Fascicles,
-    pub metrics: FascicleMetrics,
     /// The report so far: no outputs, tubes or printing set yet, and the stages' timings.
     pub report: RunReport,
-    /// The options it was computed with (the outputs' among them).
-    pub config: RunConfig,
     /// Seconds from the start of [`compute`] to its end, reading included.
     seconds: f64,
 }
@@ -144,7 +142,7 @@ pub fn compute(
         mesh: mesh_report,
         solve: solve_report,
         trace: trace_report,
-        fascicles: metrics.clone(),
+        fascicles: metrics,
         tubes: None,
         print: None,
         outputs: Vec::new(),
@@ -157,9 +155,7 @@ pub fn compute(
         surface: prepared,
         field,
         fascicles,
-        metrics,
         report,
-        config: config.clone(),
         seconds,
     })
 }
@@ -217,12 +213,12 @@ fn write_into(
         surface: &computed.surface,
         field: &computed.field,
         fascicles: &computed.fascicles,
-        metrics: &computed.metrics,
+        metrics: &computed.report.fascicles,
     };
     let written = outputs::write_all(
         &staged,
         &results,
-        &computed.config.outputs,
+        &computed.report.parameters.outputs,
         &mut timer,
         progress,
     )?;
