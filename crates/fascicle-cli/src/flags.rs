@@ -97,6 +97,7 @@ pub const FLAGS: &[Binding] = &[
     on(OptionName::Fit, "--fit", TUBES),
     on(OptionName::Width, "--size", RENDER),
     on(OptionName::Height, "--size", RENDER),
+    on(OptionName::View, "--view", RENDER),
     on(OptionName::PhantomResolution, "--resolution", &["phantom"]),
     on(
         OptionName::PhantomResolution,

@@ -382,6 +382,60 @@ fn render_of_a_run_folder_colours_pennation_as_the_run_did() {
 }
 
 #[test]
+fn the_pictures_caption_states_the_reports_numbers() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ok(
+        d,
+        &run_args(&[
+            "--phantom",
+            "fan",
+            "--no-tubes",
+            "--no-glb",
+            "-o",
+            "out",
+            "-q",
+        ]),
+    );
+    // Redrawn from the folder, the picture is the run's byte for byte, so the caption the
+    // summary gives is the one on render.png.
+    let r = ok(
+        d,
+        &[
+            "render", "out", "--size", "200x150", "-o", "p.png", "--json",
+        ],
+    )
+    .json();
+    assert!(fs::read(d.join("p.png")).unwrap() == fs::read(d.join("out/render.png")).unwrap());
+    let report: serde_json::Value =
+        serde_json::from_slice(&fs::read(d.join("out/report.json")).unwrap()).unwrap();
+    let caption: Vec<&str> = r["caption"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| l.as_str().unwrap())
+        .collect();
+    let f = &report["fascicles"];
+    assert_eq!(caption[0], "phantom:fan");
+    assert_eq!(
+        caption[1],
+        format!(
+            "{} TETS, {} OF {} FASCICLES REACH THE INSERTION",
+            report["mesh"]["tets"], f["reached_insertion"], f["seeded"]
+        )
+    );
+    let one_decimal = |v: &serde_json::Value| format!("{:.1}", v.as_f64().unwrap());
+    assert_eq!(
+        caption[2],
+        format!(
+            "MEAN LENGTH {} MM, PENNATION {} DEG",
+            one_decimal(&f["length_mm"]["mean"]),
+            one_decimal(&f["pennation_deg"]["mean"])
+        )
+    );
+}
+
+#[test]
 fn outputs_chooses_the_files_and_the_timings_cover_the_run() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();

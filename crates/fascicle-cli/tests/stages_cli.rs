@@ -548,7 +548,26 @@ fn print_writes_four_closed_halves_and_a_two_object_3mf() {
         .unwrap()
         .read_to_string(&mut model)
         .unwrap();
-    assert_eq!(model.matches("<object ").count(), 2, "two objects");
+    // PrusaSlicer's form: one object, split into two volumes on extruders 1 and 2.
+    assert_eq!(model.matches("<object ").count(), 1, "one object");
+    let mut config = String::new();
+    zip.by_name("Metadata/Slic3r_PE_model.config")
+        .unwrap()
+        .read_to_string(&mut config)
+        .unwrap();
+    assert_eq!(config.matches("<volume ").count(), 2, "{config}");
+    assert!(config.contains(r#"key="extruder" value="2""#), "{config}");
+    // Cura's: a group of the two parts with their extruder numbers.
+    let cura = fs::File::open(d.join("out/print/muscle_fibers_cura.3mf")).unwrap();
+    let mut model = String::new();
+    zip::ZipArchive::new(cura)
+        .unwrap()
+        .by_name("3D/3dmodel.model")
+        .unwrap()
+        .read_to_string(&mut model)
+        .unwrap();
+    assert_eq!(model.matches("<component ").count(), 2);
+    assert_eq!(model.matches("cura:extruder_nr").count(), 2);
     let again = fascicle(d, &["print", "out"]);
     assert_eq!(again.code, 1, "existing outputs need --force");
     assert!(again.stderr.contains("--force"), "{}", again.stderr);

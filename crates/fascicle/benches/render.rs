@@ -11,7 +11,7 @@ use fascicle::export::gltf::{glb_bytes, GltfScene};
 use fascicle::export::overlap::check_shells;
 use fascicle::export::tubes::clearance::gaps_to_other_lines;
 use fascicle::export::tubes::{tubes, FitMode, TubeOptions};
-use fascicle::render::{render, write_png, RenderOptions, Scene, View};
+use fascicle::render::{render, write_png, Caption, RenderOptions, Scene, View, DEFAULT_VIEWS};
 use fascicle::{Fascicle, Fascicles, Silent, Termination, TriMesh};
 use glam::DVec3;
 
@@ -128,21 +128,28 @@ fn main() {
     let surface = spindle(200, 75, h);
     let lines = fascicles(2000, 100, h);
     let out = std::env::var_os("FASCICLE_BENCH_OUT").map(std::path::PathBuf::from);
+    let caption = Caption {
+        input: "spindle benchmark".into(),
+        tets: Some(300_000),
+        seeded: lines.lines.len(),
+        reached: lines.lines.len(),
+        mean_length_mm: Some(h),
+        mean_pennation_deg: Some(0.0),
+    };
     let scene = Scene {
         surface: Some(&surface),
         fascicles: &lines,
         line_values: None,
         labels: None,
+        caption: Some(&caption),
     };
     println!("| task | size | time (s) |");
     println!("|---|---|---|");
     let skip_render = std::env::var_os("FASCICLE_BENCH_FIT_ONLY").is_some();
-    for view in [View::Front, View::Iso]
-        .into_iter()
-        .filter(|_| !skip_render)
-    {
+    let views = [DEFAULT_VIEWS.to_vec(), vec![View::Iso]];
+    for views in views.into_iter().filter(|_| !skip_render) {
         let opts = RenderOptions {
-            view,
+            views: views.clone(),
             title: Some("Spindle benchmark".into()),
             ..RenderOptions::default()
         };
@@ -150,18 +157,21 @@ fn main() {
         let best = (0..3)
             .map(|_| time(|| render(&scene, &opts).expect("render")).1)
             .fold(f64::INFINITY, f64::min);
+        let img = render(&scene, &opts).expect("render");
+        let name = views
+            .iter()
+            .map(|v| v.to_string())
+            .collect::<Vec<_>>()
+            .join("+");
         println!(
-            "| render {view:?} 1600x1200 | {} triangles, {} lines x 100 points | {best:.3} |",
+            "| render {name} {}x{} (300 lines drawn) | {} triangles, {} lines x 100 points | {best:.3} |",
+            img.width(),
+            img.height(),
             surface.len(),
             lines.lines.len()
         );
         if let Some(dir) = &out {
-            let img = render(&scene, &opts).expect("render");
-            write_png(
-                &dir.join(format!("bench-{view:?}.png").to_lowercase()),
-                &img,
-            )
-            .expect("png");
+            write_png(&dir.join(format!("bench-{name}.png")), &img).expect("png");
         }
     }
     let many = fascicles(if skip_render { 10 } else { 10_000 }, 100, h);

@@ -103,6 +103,8 @@ pub enum OptionName {
     Width,
     /// The picture's height in pixels.
     Height,
+    /// The picture's views.
+    View,
     /// The tessellation density of a phantom.
     PhantomResolution,
     /// Holes punched in a phantom's free surface.
@@ -165,6 +167,7 @@ impl OptionName {
         OptionName::MinTubeRadius,
         OptionName::Width,
         OptionName::Height,
+        OptionName::View,
         OptionName::PhantomResolution,
         OptionName::Holes,
         OptionName::Noise,
@@ -221,6 +224,7 @@ impl OptionName {
             OptionName::MinTubeRadius => "tubes.min_radius",
             OptionName::Width => "render.width",
             OptionName::Height => "render.height",
+            OptionName::View => "render.views",
             OptionName::PhantomResolution => "phantom.resolution",
             OptionName::Holes => "phantom.holes",
             OptionName::Noise => "phantom.noise",
@@ -278,6 +282,7 @@ impl OptionName {
             OptionName::MinTubeRadius => "the smallest tube radius",
             OptionName::Width => "the picture width",
             OptionName::Height => "the picture height",
+            OptionName::View => "the views",
             OptionName::PhantomResolution => "the phantom resolution",
             OptionName::Holes => "the number of holes",
             OptionName::Noise => "the noise amplitude",
@@ -427,8 +432,23 @@ mod tests {
     #[test]
     fn no_library_message_names_a_command_line_flag() {
         // Messages name options through `OptionName`; only the command line knows its flags.
-        // The one exception is an argument the mesher passes to the external gmsh program.
-        let allowed = [("volume/gmsh_external.rs", "version")];
+        // The exceptions are arguments passed to external programs: gmsh by the mesher, and
+        // PrusaSlicer by the test that slices the 3MF.
+        let slicer = [
+            "help",
+            "export-gcode",
+            "nozzle-diameter",
+            "filament-diameter",
+            "temperature",
+            "first-layer-temperature",
+            "layer-height",
+            "first-layer-height",
+            "output",
+        ];
+        let allowed: Vec<(&str, &str)> = [("volume/gmsh_external.rs", "version")]
+            .into_iter()
+            .chain(slicer.map(|f| ("export/threemf.rs", f)))
+            .collect();
         let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
         let mut stack = vec![root.clone()];
         let mut found = Vec::new();

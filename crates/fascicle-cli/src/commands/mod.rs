@@ -337,8 +337,8 @@ mod tests {
         assert_eq!(tube.radius, 0.8);
         assert_eq!(tube.fit, Some(fascicle::export::FitMode::Common));
         let p = a.render.options().unwrap();
-        assert_eq!((p.width, p.height), (640, 480));
-        assert_eq!(p.view, fascicle::render::View::Iso);
+        assert_eq!(p.size, Some([640, 480]));
+        assert_eq!(p.views, [fascicle::render::View::Iso]);
         assert_eq!(p.color_by, fascicle::render::ColorBy::Length);
     }
 

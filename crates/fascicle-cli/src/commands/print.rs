@@ -7,7 +7,7 @@ use anyhow::{bail, Context as _, Result};
 use clap::Args;
 use fascicle::export::print::{print_set, PrintReport};
 use fascicle::export::read_fascicles_vtp;
-use fascicle::export::threemf::write_two_material_3mf;
+use fascicle::export::threemf::{write_two_material_3mf, Form};
 use fascicle::export::tubes::{tubes, TubeGroups, TubeReport};
 use fascicle::surface::io::{read_surface, write_surface};
 use serde::Serialize;
@@ -19,12 +19,13 @@ use super::{in_file, Context, RunFolderInput};
 pub const DEFAULT_PRINT_FIBERS: usize = 49;
 
 /// The files of a printing set, in the folder.
-pub const PRINT_FILES: [&str; 5] = [
+pub const PRINT_FILES: [&str; 6] = [
     "muscle_a.stl",
     "muscle_b.stl",
     "fibers_a.stl",
     "fibers_b.stl",
     "muscle_fibers.3mf",
+    "muscle_fibers_cura.3mf",
 ];
 
 /// Arguments of `fascicle print`.
@@ -34,11 +35,15 @@ Thickens up to --max-fibers well-spread fascicles (default 49, as the paper prin
 tubes fitted inside the muscle and apart from each other (always, as if --fit), then cuts the muscle and the tubes
 in two halves along the plane through the long and middle axes; each half is closed by a flat
 cap, so it prints lying on it, and the halves glue together (the muscle halves show grooves
-where the fiber halves lie). Also writes muscle_fibers.3mf: the muscle with the tubes as
-cavities and the tubes, two objects with two materials (clear muscle, red fibers) for a
-dual-extrusion printer.
+where the fiber halves lie). Also writes the two-material model for a dual-extrusion printer:
+the muscle with the tubes as cavities on extruder 1 (clear) and the tubes on extruder 2 (red),
+one object of two parts. muscle_fibers.3mf is for PrusaSlicer (and OrcaSlicer, Bambu Studio
+and core-spec readers, which see the two colours); muscle_fibers_cura.3mf is the same model
+for Cura (a group of the two parts with Cura's extruder numbers), since the two slicers read
+extruders from different, incompatible metadata.
 
-Writes PRINTDIR/muscle_a.stl, muscle_b.stl, fibers_a.stl, fibers_b.stl, muscle_fibers.3mf.
+Writes PRINTDIR/muscle_a.stl, muscle_b.stl, fibers_a.stl, fibers_b.stl, muscle_fibers.3mf,
+muscle_fibers_cura.3mf.
 
 Examples:
   fascicle print out
@@ -108,7 +113,8 @@ pub fn run(args: PrintArgs, ctx: &Context) -> Result<()> {
     for (mesh, path) in halves.into_iter().zip(&files) {
         write_surface(path, mesh)?;
     }
-    write_two_material_3mf(&files[4], &set.model)?;
+    write_two_material_3mf(&files[4], &set.model, Form::OneObject)?;
+    write_two_material_3mf(&files[5], &set.model, Form::Group)?;
     let summary = Summary {
         output: dir.display().to_string(),
         files: files.iter().map(|f| f.display().to_string()).collect(),

@@ -9,8 +9,8 @@ use fascicle::export::read_fascicles_vtp;
 use fascicle::field::vtu::read_field_vtu;
 use fascicle::geom::DVec3;
 use fascicle::render::{
-    drawn_lines, render, write_png, ColorBy, RenderOptions, Scene, View, DEFAULT_MAX_LINES,
-    MAX_SIDE,
+    drawn_lines, render, write_png, Caption, ColorBy, RenderOptions, Scene, View,
+    DEFAULT_MAX_LINES, DEFAULT_VIEWS, MAX_SIDE,
 };
 use fascicle::surface::io::read_surface;
 use fascicle::trace::metrics::{estimated_line_of_action, line_of_action, line_pennations_deg};
@@ -22,12 +22,14 @@ use super::{choice, in_file, Context, RunFolderInput};
 /// Picture options, shared by `render` and `run`.
 #[derive(Debug, Args, Clone)]
 pub struct RenderArgs {
-    /// The camera direction.
-    #[arg(long, value_parser = choice::<View>(), default_value = "front")]
-    pub view: View,
-    /// Picture size in pixels, WIDTHxHEIGHT.
-    #[arg(long, value_name = "WxH", default_value = "1600x1200")]
-    pub size: String,
+    /// The camera directions, one panel each, side by side (default: front,side); one view
+    /// for a single panel, e.g. --view iso.
+    #[arg(long, value_parser = choice::<View>(), value_delimiter = ',', value_name = "VIEW[,VIEW]")]
+    pub view: Vec<View>,
+    /// Picture size in pixels, WIDTHxHEIGHT (default: 1200 pixels high, as wide as the
+    /// muscle's views: portrait for a long muscle).
+    #[arg(long, value_name = "WxH")]
+    pub size: Option<String>,
     /// The colour of the fascicles.
     #[arg(long, value_parser = choice::<ColorBy>(), default_value = "potential")]
     pub color_by: ColorBy,
@@ -40,8 +42,8 @@ pub struct RenderArgs {
 impl Default for RenderArgs {
     fn default() -> Self {
         RenderArgs {
-            view: View::Front,
-            size: "1600x1200".into(),
+            view: Vec::new(),
+            size: None,
             color_by: ColorBy::Potential,
             max_lines: DEFAULT_MAX_LINES,
         }
@@ -51,11 +53,15 @@ impl Default for RenderArgs {
 impl RenderArgs {
     /// The library's options, checked ([`RenderOptions::validate`]).
     pub fn options(&self) -> Result<RenderOptions> {
-        let [width, height] = parse_size(&self.size)?;
+        let size = self.size.as_deref().map(parse_size).transpose()?;
+        let views = if self.view.is_empty() {
+            DEFAULT_VIEWS.to_vec()
+        } else {
+            self.view.clone()
+        };
         let options = RenderOptions {
-            view: self.view,
-            width,
-            height,
+            views,
+            size,
             color_by: self.color_by,
             max_lines: (self.max_lines > 0).then_some(self.max_lines),
             ..RenderOptions::default()
@@ -91,6 +97,52 @@ pub fn pennation_axis(input: &RunFolderInput, fascicles: &Fascicles) -> Result<D
     Ok(estimated_line_of_action(fascicles).unwrap_or(DVec3::ZERO))
 }
 
+/// The caption: a run folder's numbers from its report.json (as run's render.png states
+/// them), else the surface's file name and what the fascicles themselves give (no tets).
+fn caption_of(
+    input: &RunFolderInput,
+    surface_path: &std::path::Path,
+    fascicles: &Fascicles,
+    from_mesh: bool,
+) -> Caption {
+    let report = input
+        .outdir
+        .as_ref()
+        .map(|d| d.join("report.json"))
+        .and_then(|p| std::fs::read(p).ok())
+        .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok());
+    if let (Some(r), true) = (&report, from_mesh) {
+        let f = &r["fascicles"];
+        let count = |v: &serde_json::Value| v.as_u64().map(|n| n as usize);
+        if let (Some(seeded), Some(reached)) = (count(&f["seeded"]), count(&f["reached_insertion"]))
+        {
+            return Caption {
+                input: Caption::input_name(r["input"]["source"].as_str().unwrap_or("")),
+                tets: count(&r["mesh"]["tets"]),
+                seeded,
+                reached,
+                mean_length_mm: f["length_mm"]["mean"].as_f64(),
+                mean_pennation_deg: f["pennation_deg"]["mean"].as_f64(),
+            };
+        }
+    }
+    let lines = &fascicles.lines;
+    let reached = lines
+        .iter()
+        .filter(|l| l.termination == fascicle::trace::Termination::ReachedInsertion)
+        .count();
+    let mean_length = (!lines.is_empty())
+        .then(|| lines.iter().map(|l| l.length()).sum::<f64>() / lines.len() as f64);
+    Caption {
+        input: Caption::input_name(&surface_path.display().to_string()),
+        tets: None,
+        seeded: lines.len(),
+        reached,
+        mean_length_mm: mean_length,
+        mean_pennation_deg: None,
+    }
+}
+
 /// Arguments of `fascicle render`.
 #[derive(Debug, Args)]
 #[command(after_help = "\
@@ -124,12 +176,14 @@ struct Summary {
     output: String,
     width: u32,
     height: u32,
-    view: View,
+    views: Vec<View>,
     color_by: ColorBy,
     surface_triangles: usize,
     fascicles: usize,
     /// The fascicles drawn (at most `--max-lines`, well spread).
     drawn: usize,
+    /// The caption under the muscle, line by line.
+    caption: Vec<String>,
 }
 
 /// Runs `fascicle render`.
@@ -162,11 +216,13 @@ pub fn run(args: RenderCmdArgs, ctx: &Context) -> Result<()> {
         )),
         _ => None,
     };
+    let caption = caption_of(&args.input, &surface_path, &fascicles, mesh_path.is_some());
     let scene = Scene {
         surface: Some(&surface),
         fascicles: &fascicles,
         line_values: pennation.as_deref(),
         labels: labels.as_deref(),
+        caption: Some(&caption),
     };
     let image = render(&scene, &options).map_err(in_file(&fascicles_path))?;
     write_png(&args.output, &image)?;
@@ -174,19 +230,26 @@ pub fn run(args: RenderCmdArgs, ctx: &Context) -> Result<()> {
         output: args.output.display().to_string(),
         width: image.width(),
         height: image.height(),
-        view: options.view,
+        views: options.views.clone(),
         color_by: options.color_by,
         surface_triangles: surface.len(),
         fascicles: fascicles.lines.len(),
         drawn: drawn_lines(&fascicles, &options).len(),
+        caption: caption.lines(),
     };
     ctx.print_summary(&summary, || {
         format!(
-            "{}: {}x{} pixels, {:?} view, {} of {} fascicles drawn, coloured by {}\n",
+            "{}: {}x{} pixels, {} view{}, {} of {} fascicles drawn, coloured by {}\n",
             summary.output,
             summary.width,
             summary.height,
-            options.view,
+            options
+                .views
+                .iter()
+                .map(|v| v.to_string())
+                .collect::<Vec<_>>()
+                .join(" and "),
+            if options.views.len() > 1 { "s" } else { "" },
             summary.drawn,
             summary.fascicles,
             options.color_by.label()

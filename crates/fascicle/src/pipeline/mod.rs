@@ -214,6 +214,7 @@ fn write_into(
         field: &computed.field,
         fascicles: &computed.fascicles,
         metrics: &computed.report.fascicles,
+        source: &computed.report.input.source,
     };
     let written = outputs::write_all(
         &staged,

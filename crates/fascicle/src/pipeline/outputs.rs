@@ -13,7 +13,7 @@ use crate::error::{Error, Result};
 use crate::export::gltf::{write_glb, GltfScene};
 use crate::export::potential_pos::write_potential_pos_file;
 use crate::export::print::print_set;
-use crate::export::threemf::write_two_material_3mf;
+use crate::export::threemf::{two_material_file_name, write_two_material_3mf, Form};
 use crate::export::tubes::{tubes, TubeOptions, TubeReport};
 use crate::export::{
     write_fascicles_csv_file, write_fascicles_vtp, write_streamlines_geo_file,
@@ -23,7 +23,7 @@ use crate::field::vtu::write_field_vtu;
 use crate::field::Field;
 use crate::io::StagedDir;
 use crate::progress::{check_cancelled, Progress};
-use crate::render::{render, write_png, ColorBy, RenderOptions, Scene};
+use crate::render::{render, write_png, Caption, ColorBy, RenderOptions, Scene};
 use crate::surface::{write_surface, TriMesh};
 use crate::trace::metrics::{line_pennations_deg, FascicleMetrics};
 use crate::trace::Fascicles;
@@ -36,6 +36,8 @@ pub struct Results<'a> {
     pub field: &'a Field,
     pub fascicles: &'a Fascicles,
     pub metrics: &'a FascicleMetrics,
+    /// The input's source (report.json's `input.source`), for the picture's caption.
+    pub source: &'a str,
 }
 
 /// What [`write_all`] wrote.
@@ -203,7 +205,7 @@ pub fn line_values(
     color_by: ColorBy,
 ) -> Option<Vec<f64>> {
     match color_by {
-        ColorBy::Potential => None,
+        ColorBy::Potential | ColorBy::Head | ColorBy::Termination => None,
         ColorBy::Length => Some(fascicles.lines.iter().map(|l| l.length()).collect()),
         ColorBy::Pennation => Some(line_pennations_deg(
             fascicles,
@@ -217,18 +219,29 @@ pub fn line_values(
 fn render_picture(path: &Path, results: &Results, options: &RenderOptions) -> Result<()> {
     let values = line_values(results.fascicles, results.metrics, options.color_by);
     let (boundary, labels) = results.field.mesh.boundary_surface();
+    let m = results.metrics;
+    let caption = Caption {
+        input: Caption::input_name(results.source),
+        tets: Some(results.field.mesh.tets.len()),
+        seeded: m.seeded,
+        reached: m.reached_insertion,
+        mean_length_mm: m.length_mm.as_ref().map(|s| s.mean),
+        mean_pennation_deg: m.pennation_deg.as_ref().map(|s| s.mean),
+    };
     let scene = Scene {
         surface: Some(&boundary),
         fascicles: results.fascicles,
         line_values: values.as_deref(),
         labels: Some(&labels),
+        caption: Some(&caption),
     };
     let picture = render(&scene, options)?;
     write_png(path, &picture)
 }
 
 /// The printing set in `print/`: muscle_a/b.stl and fibers_a/b.stl (halves with flat caps)
-/// and muscle_fibers.3mf (the two-material model). Returns the files written.
+/// and the two-material model as muscle_fibers.3mf (PrusaSlicer and others) and
+/// muscle_fibers_cura.3mf (Cura). Returns the files written.
 fn write_print_set(
     dir: &StagedDir,
     results: &Results,
@@ -259,8 +272,11 @@ fn write_print_set(
         write_surface(&folder.join(name), mesh)?;
         files.push(format!("print/{name}"));
     }
-    write_two_material_3mf(&folder.join("muscle_fibers.3mf"), &set.model)?;
-    files.push("print/muscle_fibers.3mf".into());
+    for form in [Form::OneObject, Form::Group] {
+        let name = two_material_file_name(form);
+        write_two_material_3mf(&folder.join(name), &set.model, form)?;
+        files.push(format!("print/{name}"));
+    }
     Ok((
         files,
         PrintSummary {

@@ -19,8 +19,7 @@ fn small_config(seeds: usize) -> RunConfig {
     config.trace.seeds = seeds;
     config.metrics.coverage_samples = 256;
     config.outputs.render = Some(crate::render::RenderOptions {
-        width: 160,
-        height: 120,
+        size: Some([160, 120]),
         ..Default::default()
     });
     config

@@ -2,7 +2,8 @@
 //!
 //! A segment is a capsule of `width` pixels around the projected segment. Each pixel near it
 //! takes the value interpolated at its closest point on the segment, mapped through the
-//! colormap (so every fully covered pixel has a colormap entry's colour), and the interpolated
+//! colormap (or the segment's flat colour), darkened by the interpolated depth cue (so with
+//! no cue every fully covered pixel has a colormap entry's colour), and the interpolated
 //! depth; it is drawn when nearer than what the pixel holds. Anti-aliasing blends by the
 //! coverage `clamp(width/2 + 1/2 − distance, 0, 1)` and writes depth only where the line
 //! covers at least half the pixel.
@@ -17,6 +18,10 @@ pub struct ScreenSegment {
     pub b: [f64; 3],
     pub value_a: f64,
     pub value_b: f64,
+    /// A flat colour (a category's) instead of the colormap's colour of the value.
+    pub color: Option<[f32; 3]>,
+    /// Brightness at both ends (depth cueing: 1 at the nearest point of the scene).
+    pub shade: [f32; 2],
 }
 
 impl ScreenSegment {
@@ -157,8 +162,15 @@ pub fn draw_segment(band: &mut Band, s: &ScreenSegment, style: LineStyle, scale:
             if depth >= band.depth[i] {
                 continue;
             }
-            let value = s.value_a + t * (s.value_b - s.value_a);
-            let c = VIRIDIS[scale.index(value)].map(|v| v as f32 / 255.0);
+            let c = match s.color {
+                Some(c) => c,
+                None => {
+                    let value = s.value_a + t * (s.value_b - s.value_a);
+                    VIRIDIS[scale.index(value)].map(|v| v as f32 / 255.0)
+                }
+            };
+            let shade = s.shade[0] + t as f32 * (s.shade[1] - s.shade[0]);
+            let c = c.map(|v| v * shade);
             let dst = &mut band.color[i];
             if coverage >= 1.0 {
                 *dst = c;
@@ -238,6 +250,8 @@ mod tests {
             b: [90.0, 20.5, 0.0],
             value_a: 0.0,
             value_b: 1.0,
+            color: None,
+            shade: [1.0; 2],
         };
         let style = LineStyle {
             width: 3.0,
@@ -266,12 +280,16 @@ mod tests {
             b: [20.0, 10.0, 1.0],
             value_a: 0.0,
             value_b: 0.0,
+            color: None,
+            shade: [1.0; 2],
         };
         let far = ScreenSegment {
             a: [10.0, 0.0, 5.0],
             b: [10.0, 20.0, 5.0],
             value_a: 1.0,
             value_b: 1.0,
+            color: None,
+            shade: [1.0; 2],
         };
         let style = LineStyle {
             width: 2.0,

@@ -2,21 +2,29 @@
 //! display: an own z-buffer rasteriser.
 //!
 //! The paper's figures show the muscle surface with the streamlines coloured by the potential.
-//! [`render`] draws the fascicles first, opaque, into colour and depth ([`lines`]), then blends
-//! the shaded surface triangles (Lambert plus ambient, two-sided) back to front over them
-//! ([`raster`]), so the surface is a veil through which the fibers show. Colours come from the
-//! viridis colormap ([`colormap`]); a legend gives the quantity and its range ([`text`]). The
-//! picture is split into row bands drawn in parallel, each band taking every primitive in the
-//! same order: the same input gives the same pixels for any thread count.
+//! [`render`] draws, in one panel per view (front and side by default), the fascicles first,
+//! opaque, into colour and depth ([`lines`]), darker the farther they are (depth cueing, so
+//! crossing layers separate), then blends the shaded surface triangles (Lambert plus ambient,
+//! two-sided) back to front over them ([`raster`]), so the surface is a veil through which the
+//! fibers show. The origin is painted orange and the insertion blue, each connected patch (a
+//! head's tendon) in its own shade ([`regions`]); lines that did not reach the insertion end
+//! in a red dot. Colours come from the viridis colormap ([`colormap`]) or, for `head` and
+//! `termination`, one colour per category; the legend, the key, a scale bar and a caption with
+//! the run's numbers go beside and under the muscle ([`annotate`], [`layout`]). The picture is
+//! split into row bands drawn in parallel, each band taking every primitive in the same
+//! order: the same input gives the same pixels for any thread count.
 //!
 //! Cost: O(P + F) for P primitives and F covered pixel fragments, plus the O(T log T) depth
 //! sort of the T surface triangles.
 
+pub mod annotate;
 pub mod camera;
 pub mod canvas;
 pub mod colormap;
+pub mod layout;
 pub mod lines;
 pub mod raster;
+pub mod regions;
 pub mod text;
 
 use std::path::Path;
@@ -25,11 +33,14 @@ use glam::DVec3;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use annotate::{Colours, Entry, Legend};
 pub use camera::{Camera, View};
 use canvas::{Canvas, BAND_ROWS};
 use colormap::ColorScale;
+pub use layout::{Caption, Layout};
 use lines::{draw_segment, simplify, LineStyle, ScreenSegment, Tolerance};
 use raster::{blend_triangle, ScreenTriangle};
+use regions::Regions;
 
 use crate::error::{Error, Result};
 use crate::geom::farthest_point::farthest_point_selection;
@@ -37,7 +48,7 @@ use crate::geom::{triangle, Aabb};
 use crate::io::write_bytes_atomic;
 use crate::options::OptionName;
 use crate::surface::{Label, TriMesh};
-use crate::trace::Fascicles;
+use crate::trace::{Fascicles, Termination};
 
 /// What the lines are coloured by.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
@@ -50,12 +61,18 @@ pub enum ColorBy {
     Length,
     /// Each line's pennation angle (from [`Scene::line_values`], required).
     Pennation,
+    /// The origin region (head) each line starts from, in that region's shade.
+    Head,
+    /// How each line ended: reached the insertion, left the volume, stalled, too long.
+    Termination,
 }
 
 crate::named_choices!(ColorBy, "colouring", [
     Potential => "potential": "The potential along each line (1 at the origin, 0 at the insertion)",
     Length => "length": "Each line's length",
     Pennation => "pennation": "Each line's pennation: the angle of its chord to the line of action",
+    Head => "head": "The head each line starts from (the origin patch it leaves), in that patch's shade",
+    Termination => "termination": "How each line ended: reached the insertion, left the volume, stalled or too long",
 ]);
 
 impl ColorBy {
@@ -65,7 +82,14 @@ impl ColorBy {
             ColorBy::Potential => "potential",
             ColorBy::Length => "length",
             ColorBy::Pennation => "pennation (deg)",
+            ColorBy::Head => "head",
+            ColorBy::Termination => "termination",
         }
+    }
+
+    /// Whether lines take one colour per category rather than the colormap.
+    pub fn is_categorical(self) -> bool {
+        matches!(self, ColorBy::Head | ColorBy::Termination)
     }
 }
 
@@ -95,10 +119,12 @@ pub struct Scene<'a> {
     pub fascicles: &'a Fascicles,
     /// One value per line for [`ColorBy::Length`] and [`ColorBy::Pennation`].
     pub line_values: Option<&'a [f64]>,
-    /// Per surface triangle, its label: the origin and the insertion are painted in
-    /// [`ORIGIN_COLOR`] and [`INSERTION_COLOR`] and named in a key under the legend (ignored
-    /// when it does not have one label per triangle).
+    /// Per surface triangle, its label: the origin and the insertion are painted in shades of
+    /// [`ORIGIN_COLOR`] and [`INSERTION_COLOR`] (one per connected patch) and named in a key
+    /// under the legend (ignored when it does not have one label per triangle).
     pub labels: Option<&'a [Label]>,
+    /// The run's numbers, written under the muscle.
+    pub caption: Option<&'a Caption>,
 }
 
 /// The colour of the origin's faces (orange).
@@ -108,6 +134,16 @@ pub const INSERTION_COLOR: [f32; 3] = [0.15, 0.40, 0.90];
 /// The opacity of attachment faces: they show through the fascicles' ends but stand out from
 /// the veil of the free surface.
 pub const ATTACHMENT_ALPHA: f32 = 0.75;
+/// The warning colour: the dot where a line that did not reach the insertion ended.
+pub const WARNING_COLOR: [f32; 3] = [0.90, 0.0, 0.0];
+
+/// The colours of [`ColorBy::Termination`], by [`Termination::code`].
+pub const TERMINATION_COLORS: [[f32; 3]; 4] = [
+    [0.13, 0.60, 0.33],
+    WARNING_COLOR,
+    [0.58, 0.25, 0.72],
+    [0.55, 0.36, 0.16],
+];
 
 /// The labels of `scene`'s surface when there is one per triangle.
 fn surface_labels<'a>(scene: &Scene<'a>) -> Option<&'a [Label]> {
@@ -120,10 +156,11 @@ fn surface_labels<'a>(scene: &Scene<'a>) -> Option<&'a [Label]> {
 /// How to draw it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RenderOptions {
-    pub view: View,
-    /// Picture size in pixels.
-    pub width: u32,
-    pub height: u32,
+    /// One panel per view, side by side (at least one).
+    pub views: Vec<View>,
+    /// Picture size in pixels `[width, height]`; `None` fits the canvas to the muscle's
+    /// projected shape ([`layout::AUTO_HEIGHT`] pixels high).
+    pub size: Option<[u32; 2]>,
     pub color_by: ColorBy,
     pub background: Background,
     /// A title line at the top, if any.
@@ -133,19 +170,24 @@ pub struct RenderOptions {
     /// Line width in pixels.
     pub line_width: f64,
     pub antialias: bool,
+    /// The legend, the key, the scale bar and the caption.
     pub legend: bool,
     /// Draw at most this many fascicles, well spread over their seeds (farthest-point
     /// selection, as the tubes choose theirs); `None` draws every one. A thousand lines read
     /// as one flat band and cost most of the picture's time.
     pub max_lines: Option<usize>,
+    /// How much darker the farthest line is than the nearest (0: no depth cueing).
+    pub depth_cue: f32,
 }
+
+/// The views drawn by default: front and side.
+pub const DEFAULT_VIEWS: [View; 2] = [View::Front, View::Side];
 
 impl Default for RenderOptions {
     fn default() -> Self {
         RenderOptions {
-            view: View::Front,
-            width: 1600,
-            height: 1200,
+            views: DEFAULT_VIEWS.to_vec(),
+            size: None,
             color_by: ColorBy::Potential,
             background: Background::White,
             title: None,
@@ -154,6 +196,7 @@ impl Default for RenderOptions {
             antialias: true,
             legend: true,
             max_lines: Some(DEFAULT_MAX_LINES),
+            depth_cue: 0.45,
         }
     }
 }
@@ -194,61 +237,239 @@ pub fn drawn_lines(fascicles: &Fascicles, options: &RenderOptions) -> Vec<usize>
 /// Largest picture side accepted.
 pub const MAX_SIDE: u32 = 16384;
 
+/// The most views one picture takes.
+pub const MAX_VIEWS: usize = 4;
+
 impl RenderOptions {
-    /// Checks the option values: a width and a height of 16 to [`MAX_SIDE`] pixels.
+    /// Checks the option values: a width and a height of 16 to [`MAX_SIDE`] pixels, and one
+    /// to [`MAX_VIEWS`] views.
     pub fn validate(&self) -> Result<()> {
-        for (option, v) in [
-            (OptionName::Width, self.width),
-            (OptionName::Height, self.height),
-        ] {
-            if !(16..=MAX_SIDE).contains(&v) {
-                let problem = format!("must be between 16 and {MAX_SIDE} pixels, not {v}");
-                return Err(Error::option(option, problem));
+        if let Some([w, h]) = self.size {
+            for (option, v) in [(OptionName::Width, w), (OptionName::Height, h)] {
+                if !(16..=MAX_SIDE).contains(&v) {
+                    let problem = format!("must be between 16 and {MAX_SIDE} pixels, not {v}");
+                    return Err(Error::option(option, problem));
+                }
             }
+        }
+        if !(1..=MAX_VIEWS).contains(&self.views.len()) {
+            let problem = format!("must name 1 to {MAX_VIEWS} views, not {}", self.views.len());
+            return Err(Error::option(OptionName::View, problem));
         }
         Ok(())
     }
 }
 
-/// The layout of a picture: where the scene, the legend and the title go.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Layout {
-    pub camera: Camera,
-    /// The legend rectangle `[x, y, w, h]` (zero width without a legend).
-    pub legend: [i64; 4],
-    /// Height of the title band at the top.
-    pub title_height: u32,
-    pub text_scale: u32,
-    pub scale: ColorScale,
+/// What colours the drawn lines take and how the legend explains them.
+struct LinePaint {
+    /// Per drawn line, its flat colour (categorical colourings only).
+    colors: Option<Vec<[f32; 3]>>,
+    legend: Legend,
 }
 
-/// Draws `scene` headlessly. Errors: a picture size outside 16..=16384, `Pennation` without
-/// line values, or line values of the wrong count.
+/// The categories of a categorical colouring: per drawn line, its category's colour, and the
+/// categories present with their line counts.
+fn categories(
+    scene: &Scene,
+    color_by: ColorBy,
+    regions: Option<&Regions>,
+    drawn: &[usize],
+) -> (Vec<[f32; 3]>, Vec<Entry>) {
+    let lines = &scene.fascicles.lines;
+    match color_by {
+        ColorBy::Termination => {
+            let all = [
+                Termination::ReachedInsertion,
+                Termination::LeftVolume,
+                Termination::Stalled,
+                Termination::TooLong,
+            ];
+            let colors: Vec<[f32; 3]> = drawn
+                .iter()
+                .map(|&i| TERMINATION_COLORS[lines[i].termination.code() as usize])
+                .collect();
+            let entries = all
+                .iter()
+                .filter_map(|&t| {
+                    let n = drawn.iter().filter(|&&i| lines[i].termination == t).count();
+                    let name = t.name().replace('_', " ");
+                    (n > 0).then(|| {
+                        Entry::new(
+                            format!("{name} ({n})"),
+                            TERMINATION_COLORS[t.code() as usize],
+                        )
+                    })
+                })
+                .collect();
+            (colors, entries)
+        }
+        _ => {
+            const NO_HEAD: [f32; 3] = [0.55, 0.55, 0.55];
+            let heads = match (regions, scene.surface) {
+                (Some(r), Some(s)) => r.heads(s, scene.fascicles, drawn),
+                _ => vec![None; drawn.len()],
+            };
+            let color = |h: Option<u32>| match (h, regions) {
+                (Some(k), Some(r)) => r.regions[k as usize].color,
+                _ => NO_HEAD,
+            };
+            let colors = heads.iter().map(|&h| color(h)).collect();
+            let mut present: Vec<Option<u32>> = heads.clone();
+            present.sort_unstable();
+            present.dedup();
+            let single = present.len() == 1;
+            let entries = present
+                .into_iter()
+                .map(|h| {
+                    let n = heads.iter().filter(|&&x| x == h).count();
+                    let name = match (h, regions) {
+                        (Some(k), Some(r)) if !single => {
+                            format!("ORIGIN {} ({n})", r.regions[k as usize].rank + 1)
+                        }
+                        (Some(_), Some(_)) => format!("ORIGIN ({n})"),
+                        _ => format!("NO ORIGIN ({n})"),
+                    };
+                    Entry::new(name, color(h))
+                })
+                .collect();
+            (colors, entries)
+        }
+    }
+}
+
+fn paint(
+    scene: &Scene,
+    options: &RenderOptions,
+    regions: Option<&Regions>,
+    drawn: &[usize],
+    values: &[Vec<f64>],
+) -> LinePaint {
+    // Coloured by head, the legend itself names the origins.
+    let mut key: Vec<Entry> = regions
+        .map(|r| r.key().into_iter().map(|(n, c)| Entry::new(n, c)).collect())
+        .unwrap_or_default();
+    if options.color_by == ColorBy::Head {
+        key.retain(|e| !e.name.starts_with("ORIGIN"));
+    }
+    let failed = drawn
+        .iter()
+        .filter(|&&i| scene.fascicles.lines[i].termination != Termination::ReachedInsertion)
+        .count();
+    if failed > 0 {
+        key.push(Entry::new(format!("NOT REACHED ({failed})"), WARNING_COLOR));
+    }
+    let name = options.color_by.label().to_string();
+    if options.color_by.is_categorical() {
+        let (colors, entries) = categories(scene, options.color_by, regions, drawn);
+        LinePaint {
+            colors: Some(colors),
+            legend: Legend {
+                name,
+                colours: Colours::Categories(entries),
+                key,
+            },
+        }
+    } else {
+        let scale = ColorScale::spanning(drawn.iter().flat_map(|&i| values[i].iter().copied()));
+        LinePaint {
+            colors: None,
+            legend: Legend {
+                name,
+                colours: Colours::Bar(scale),
+                key,
+            },
+        }
+    }
+}
+
+/// Draws `scene` headlessly. Errors: a picture size outside 16..=16384, no view or more than
+/// [`MAX_VIEWS`], `Pennation` without line values, or line values of the wrong count.
 pub fn render(scene: &Scene, options: &RenderOptions) -> Result<image::RgbaImage> {
+    options.validate()?;
     let values = line_point_values(scene, options.color_by)?;
-    let layout = layout(scene, options, &values)?;
-    let (bg, fg) = options.background.colors();
-    let (w, h) = (options.width as usize, options.height as usize);
-    let mut canvas = Canvas::new(w, h, bg);
-    let drawn = drawn_lines(scene.fascicles, options);
-    let segments = project_segments(scene, &drawn, &values, &layout.camera);
     let labels = surface_labels(scene);
-    let triangles = match scene.surface {
-        Some(s) => shade_surface(s, labels, &layout.camera, options),
-        None => Vec::new(),
+    let regions = match (scene.surface, labels) {
+        (Some(s), Some(l)) => Some(Regions::of_surface(s, l)),
+        _ => None,
     };
+    let drawn = drawn_lines(scene.fascicles, options);
+    let paint = paint(scene, options, regions.as_ref(), &drawn, &values);
+    let caption = scene.caption.map(Caption::lines).unwrap_or_default();
+    let layout = layout_with(scene, options, &paint.legend, &caption)?;
+    let (bg, fg) = options.background.colors();
+    let (w, h) = (layout.width as usize, layout.height as usize);
+    let mut canvas = Canvas::new(w, h, bg);
+    let bounds = scene_bounds(scene);
+    let rims = match (scene.surface, &regions) {
+        (Some(s), Some(r)) => r.rims(s),
+        _ => Vec::new(),
+    };
+    let (mut segments, mut marks, mut outlines, mut triangles) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for camera in &layout.panels {
+        let cue = DepthCue::new(camera, &bounds, options.depth_cue);
+        let project = Projection {
+            camera,
+            cue,
+            values: &values,
+            colors: paint.colors.as_deref(),
+        };
+        segments.extend(project.segments(scene, &drawn));
+        marks.extend(project.failed_ends(scene, &drawn));
+        outlines.extend(rims.iter().map(|&(a, b, color)| ScreenSegment {
+            a: project.project(a),
+            b: project.project(b),
+            value_a: 0.0,
+            value_b: 0.0,
+            color: Some(color),
+            shade: [1.0; 2],
+        }));
+        if let Some(s) = scene.surface {
+            triangles.extend(shade_surface(s, regions.as_ref(), camera, options));
+        }
+    }
     let bands = h.div_ceil(BAND_ROWS);
-    let pad = 0.5 * options.line_width + 1.0;
-    let seg_bins = bin_by_band(segments.iter().map(|s| s.bounds(pad)), bands);
-    let tri_bins = bin_by_band(triangles.iter().map(|t| t.bounds()), bands);
     let style = LineStyle {
         width: options.line_width,
         antialias: options.antialias,
     };
+    let mark_style = LineStyle {
+        width: (3.5 * options.line_width).max(5.0),
+        antialias: options.antialias,
+    };
+    let rim_style = LineStyle {
+        width: rim_width(options.line_width),
+        antialias: options.antialias,
+    };
+    let seg_bins = bin_by_band(
+        segments.iter().map(|s| s.bounds(0.5 * style.width + 1.0)),
+        bands,
+    );
+    let mark_bins = bin_by_band(
+        marks.iter().map(|s| s.bounds(0.5 * mark_style.width + 1.0)),
+        bands,
+    );
+    let rim_bins = bin_by_band(
+        outlines
+            .iter()
+            .map(|s| s.bounds(0.5 * rim_style.width + 1.0)),
+        bands,
+    );
+    let tri_bins = bin_by_band(triangles.iter().map(|t| t.bounds()), bands);
+    let scale = match &paint.legend.colours {
+        Colours::Bar(scale) => *scale,
+        Colours::Categories(_) => ColorScale::new(0.0, 1.0),
+    };
     canvas.for_each_band(|band| {
         let b = band.y0 / BAND_ROWS;
         for &i in &seg_bins[b] {
-            draw_segment(band, &segments[i as usize], style, &layout.scale);
+            draw_segment(band, &segments[i as usize], style, &scale);
+        }
+        for &i in &rim_bins[b] {
+            draw_segment(band, &outlines[i as usize], rim_style, &scale);
+        }
+        for &i in &mark_bins[b] {
+            draw_segment(band, &marks[i as usize], mark_style, &scale);
         }
         for &i in &tri_bins[b] {
             blend_triangle(band, &triangles[i as usize]);
@@ -256,17 +477,13 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<image::RgbaImage
     });
     let mut img = canvas.to_rgba();
     if options.legend {
-        text::draw_legend(
-            &mut img,
-            layout.legend,
-            options.color_by.label(),
-            &layout.scale,
-            layout.text_scale,
-            fg,
-        );
-    }
-    if let (true, Some(labels)) = (options.legend, labels) {
-        draw_attachment_key(&mut img, &layout, labels, fg);
+        paint.legend.draw(&mut img, &layout, fg);
+        let panel_h = layout.panels.first().map_or(0.0, |c| {
+            let [_, y0, _, y1] = c.projected_box(&bounds);
+            y1 - y0
+        });
+        annotate::draw_scale_bar(&mut img, &layout, panel_h, fg);
+        annotate::draw_caption(&mut img, &layout, &caption, fg);
     }
     if let Some(t) = &options.title {
         let s = layout.text_scale as i64;
@@ -275,37 +492,9 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<image::RgbaImage
     Ok(img)
 }
 
-/// The width of the attachment key: a margin, a swatch, a gap and the longer name.
-fn attachment_key_width(text_scale: u32) -> u32 {
-    (3 + text::GLYPH_HEIGHT + 3 + 3) * text_scale.max(1) + text::text_width("INSERTION", text_scale)
-}
-
-/// Under the legend, a swatch and the name of each attachment the surface has.
-fn draw_attachment_key(img: &mut image::RgbaImage, layout: &Layout, labels: &[Label], fg: [u8; 3]) {
-    let s = layout.text_scale.max(1) as i64;
-    let [x, y, _, h] = layout.legend;
-    let line = (text::GLYPH_HEIGHT as i64 + 4) * s;
-    let mut row = y + h + 2 * s;
-    for (label, color, name) in [
-        (Label::Origin, ORIGIN_COLOR, "ORIGIN"),
-        (Label::Insertion, INSERTION_COLOR, "INSERTION"),
-    ] {
-        if !labels.contains(&label) {
-            continue;
-        }
-        let rgb = color.map(|c| (c * 255.0).round() as u8);
-        text::fill_rect(
-            img,
-            x + 3 * s,
-            row,
-            text::GLYPH_HEIGHT as i64 * s,
-            text::GLYPH_HEIGHT as i64 * s,
-            rgb,
-        );
-        let name_x = x + 3 * s + (text::GLYPH_HEIGHT as i64 + 3) * s;
-        text::draw_text(img, name_x, row, name, layout.text_scale, fg);
-        row += line;
-    }
+/// The width of the attachments' outlines for lines `line_width` pixels wide.
+pub fn rim_width(line_width: f64) -> f64 {
+    (2.5 * line_width).max(4.0)
 }
 
 /// Writes `image` as PNG atomically.
@@ -320,67 +509,52 @@ pub fn write_png(path: &Path, image: &image::RgbaImage) -> Result<()> {
     write_bytes_atomic(path, &bytes)
 }
 
-/// The picture layout for `scene` (camera, legend, title), as [`render`] uses it.
-pub fn layout(scene: &Scene, options: &RenderOptions, values: &[Vec<f64>]) -> Result<Layout> {
-    options.validate()?;
-    let scale = ColorScale::spanning(values.iter().flatten().copied());
-    let text_scale = ((options.height as f64 / 400.0).round() as u32).max(1);
-    let title_height = if options.title.is_some() {
-        (text::GLYPH_HEIGHT + 6) * text_scale
-    } else {
-        0
+fn layout_with(
+    scene: &Scene,
+    options: &RenderOptions,
+    legend: &Legend,
+    caption: &[String],
+) -> Result<Layout> {
+    let scale = match &legend.colours {
+        Colours::Bar(scale) => *scale,
+        Colours::Categories(_) => ColorScale::new(0.0, 1.0),
     };
-    let legend_w = if options.legend {
-        let key_w = if surface_labels(scene).is_some() {
-            attachment_key_width(text_scale)
-        } else {
-            0
-        };
-        text::legend_width(options.color_by.label(), &scale, text_scale)
-            .max(key_w)
-            .min(options.width / 2)
-    } else {
-        0
-    };
-    let (w, h) = (options.width as f64, options.height as f64);
-    let viewport = [
-        0.0,
-        title_height as f64,
-        w - legend_w as f64,
-        (h - title_height as f64).max(1.0),
-    ];
-    let camera = Camera::fit(options.view, &scene_bounds(scene), viewport, 0.04);
-    let legend_h = (options.height as i64 * 3 / 4).max(1);
-    let legend = [
-        options.width as i64 - legend_w as i64,
-        (options.height as i64 - legend_h) / 2,
-        legend_w as i64,
-        legend_h,
-    ];
-    Ok(Layout {
-        camera,
-        legend,
-        title_height,
-        text_scale,
-        scale,
-    })
+    layout::layout(scene, options, scale, legend, caption)
 }
 
-/// The box of everything drawn (finite points only).
+/// The picture layout for `scene` (panels, legend, title, footer), as [`render`] uses it.
+pub fn layout(scene: &Scene, options: &RenderOptions) -> Result<Layout> {
+    options.validate()?;
+    let values = line_point_values(scene, options.color_by)?;
+    let regions = match (scene.surface, surface_labels(scene)) {
+        (Some(s), Some(l)) => Some(Regions::of_surface(s, l)),
+        _ => None,
+    };
+    let drawn = drawn_lines(scene.fascicles, options);
+    let paint = paint(scene, options, regions.as_ref(), &drawn, &values);
+    let caption = scene.caption.map(Caption::lines).unwrap_or_default();
+    layout_with(scene, options, &paint.legend, &caption)
+}
+
+/// The box the cameras frame: the surface's (finite vertices), which holds the fascicles, or
+/// without a surface the fascicles' points. Framing by the surface alone makes the picture of
+/// a run folder, whose fascicles are read back in single precision, the run's own.
 pub fn scene_bounds(scene: &Scene) -> Aabb {
-    let mut b = Aabb::empty();
-    if let Some(s) = scene.surface {
-        b = b.union(Aabb::from_points(
-            s.vertices.iter().filter(|p| p.is_finite()),
-        ));
+    if let Some(s) = scene.surface.filter(|s| !s.is_empty()) {
+        let b = Aabb::from_points(s.vertices.iter().filter(|p| p.is_finite()));
+        if !b.is_empty() {
+            return b;
+        }
     }
+    let mut b = Aabb::empty();
     for l in &scene.fascicles.lines {
         b = b.union(Aabb::from_points(l.points.iter().filter(|p| p.is_finite())));
     }
     b
 }
 
-/// Per line, the value at each point for `color_by`.
+/// Per line, the value at each point for `color_by` (zeros for the categorical colourings,
+/// whose colours are per line).
 pub fn line_point_values(scene: &Scene, color_by: ColorBy) -> Result<Vec<Vec<f64>>> {
     let lines = &scene.fascicles.lines;
     if let Some(v) = scene.line_values {
@@ -393,14 +567,18 @@ pub fn line_point_values(scene: &Scene, color_by: ColorBy) -> Result<Vec<Vec<f64
         }
     }
     Ok(match color_by {
+        // At single precision, as fascicles.vtp keeps it (see `Projection::project`).
         ColorBy::Potential => lines
             .iter()
             .map(|l| {
                 (0..l.points.len())
-                    .map(|i| l.potential.get(i).copied().unwrap_or(f64::NAN))
+                    .map(|i| l.potential.get(i).map_or(f64::NAN, |&u| u as f32 as f64))
                     .collect()
             })
             .collect(),
+        ColorBy::Head | ColorBy::Termination => {
+            lines.iter().map(|l| vec![0.0; l.points.len()]).collect()
+        }
         ColorBy::Length | ColorBy::Pennation => {
             let per_line: Vec<f64> = match (scene.line_values, color_by) {
                 (Some(v), _) => v.to_vec(),
@@ -420,58 +598,138 @@ pub fn line_point_values(scene: &Scene, color_by: ColorBy) -> Result<Vec<Vec<f64
     })
 }
 
-/// The fascicles as screen segments, each polyline simplified to within a fifth of a pixel
-/// (and as little in depth and colour) of its drawn shape.
-fn project_segments(
-    scene: &Scene,
-    drawn: &[usize],
-    values: &[Vec<f64>],
-    camera: &Camera,
-) -> Vec<ScreenSegment> {
-    let (lo, hi) = drawn
-        .iter()
-        .flat_map(|&i| &values[i])
-        .filter(|x| x.is_finite())
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-            (a.min(x), b.max(x))
-        });
-    let tolerance = Tolerance {
-        pixels: 0.2,
-        depth: 0.2 / camera.scale.max(f64::MIN_POSITIVE),
-        value: if hi > lo { 1e-3 * (hi - lo) } else { 0.0 },
-    };
-    let mut out = Vec::new();
-    for &i in drawn {
-        let (l, v) = (&scene.fascicles.lines[i], &values[i]);
-        let p: Vec<[f64; 3]> = l
-            .points
-            .iter()
-            .map(|&q| {
-                let s = camera.project(q);
-                [s.x, s.y, s.depth]
-            })
-            .collect();
-        let keep = simplify(&p, v, tolerance);
-        for w in keep.windows(2) {
-            let (i, j) = (w[0], w[1]);
-            if p[i].iter().chain(&p[j]).all(|c| c.is_finite()) {
-                out.push(ScreenSegment {
-                    a: p[i],
-                    b: p[j],
-                    value_a: v[i],
-                    value_b: v[j],
-                });
+/// Depth cueing of one panel: brightness 1 at the scene's nearest depth, `1 - cue` at its
+/// farthest.
+#[derive(Debug, Clone, Copy)]
+struct DepthCue {
+    near: f64,
+    span: f64,
+    cue: f32,
+}
+
+impl DepthCue {
+    fn new(camera: &Camera, bounds: &Aabb, cue: f32) -> Self {
+        let (mut near, mut far) = (f64::INFINITY, f64::NEG_INFINITY);
+        if !bounds.is_empty() {
+            for i in 0..8 {
+                let pick = |bit: usize, lo: f64, hi: f64| if i & bit == 0 { lo } else { hi };
+                let c = DVec3::new(
+                    pick(1, bounds.min.x, bounds.max.x),
+                    pick(2, bounds.min.y, bounds.max.y),
+                    pick(4, bounds.min.z, bounds.max.z),
+                );
+                let d = camera.project(c).depth;
+                near = near.min(d);
+                far = far.max(d);
             }
         }
+        let span = far - near;
+        DepthCue {
+            near,
+            span,
+            cue: if span > 0.0 && span.is_finite() {
+                cue.clamp(0.0, 1.0)
+            } else {
+                0.0
+            },
+        }
     }
-    out
+
+    fn shade(&self, depth: f64) -> f32 {
+        if self.cue == 0.0 || !depth.is_finite() {
+            return 1.0;
+        }
+        let f = ((depth - self.near) / self.span).clamp(0.0, 1.0) as f32;
+        1.0 - self.cue * f
+    }
+}
+
+/// How one panel projects the lines.
+struct Projection<'a> {
+    camera: &'a Camera,
+    cue: DepthCue,
+    values: &'a [Vec<f64>],
+    /// Per drawn line, its flat colour.
+    colors: Option<&'a [[f32; 3]]>,
+}
+
+impl Projection<'_> {
+    /// The pixel position and depth of `q`, taken at single precision (2e-5 mm on a 300 mm
+    /// muscle, far below a pixel): a run's picture and the picture of its folder, whose
+    /// fascicles.vtp keeps single precision, are then drawn from the same numbers.
+    fn project(&self, q: DVec3) -> [f64; 3] {
+        let s = self.camera.project(q.as_vec3().as_dvec3());
+        [s.x, s.y, s.depth]
+    }
+
+    /// The fascicles as screen segments, each polyline simplified to within a fifth of a
+    /// pixel (and as little in depth and colour) of its drawn shape.
+    fn segments(&self, scene: &Scene, drawn: &[usize]) -> Vec<ScreenSegment> {
+        let values = self.values;
+        let (lo, hi) = drawn
+            .iter()
+            .flat_map(|&i| &values[i])
+            .filter(|x| x.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
+        let tolerance = Tolerance {
+            pixels: 0.2,
+            depth: 0.2 / self.camera.scale.max(f64::MIN_POSITIVE),
+            value: if hi > lo { 1e-3 * (hi - lo) } else { 0.0 },
+        };
+        let mut out = Vec::new();
+        for (k, &i) in drawn.iter().enumerate() {
+            let (l, v) = (&scene.fascicles.lines[i], &values[i]);
+            let p: Vec<[f64; 3]> = l.points.iter().map(|&q| self.project(q)).collect();
+            let keep = simplify(&p, v, tolerance);
+            let color = self.colors.map(|c| c[k]);
+            for w in keep.windows(2) {
+                let (i, j) = (w[0], w[1]);
+                if p[i].iter().chain(&p[j]).all(|c| c.is_finite()) {
+                    out.push(ScreenSegment {
+                        a: p[i],
+                        b: p[j],
+                        value_a: v[i],
+                        value_b: v[j],
+                        color,
+                        shade: [self.cue.shade(p[i][2]), self.cue.shade(p[j][2])],
+                    });
+                }
+            }
+        }
+        out
+    }
+
+    /// A dot in the warning colour where each drawn line that did not reach the insertion
+    /// ended.
+    fn failed_ends(&self, scene: &Scene, drawn: &[usize]) -> Vec<ScreenSegment> {
+        drawn
+            .iter()
+            .filter_map(|&i| {
+                let l = &scene.fascicles.lines[i];
+                if l.termination == Termination::ReachedInsertion {
+                    return None;
+                }
+                let end = self.project(*l.points.iter().rev().find(|p| p.is_finite())?);
+                Some(ScreenSegment {
+                    a: end,
+                    b: end,
+                    value_a: 0.0,
+                    value_b: 0.0,
+                    color: Some(WARNING_COLOR),
+                    shade: [1.0; 2],
+                })
+            })
+            .collect()
+    }
 }
 
 /// Shaded, projected surface triangles sorted back to front (farthest first; ties in input
 /// order).
 fn shade_surface(
     s: &TriMesh,
-    labels: Option<&[Label]>,
+    regions: Option<&Regions>,
     camera: &Camera,
     options: &RenderOptions,
 ) -> Vec<ScreenTriangle> {
@@ -503,10 +761,16 @@ fn shade_surface(
                 projected[j as usize],
                 projected[k as usize],
             ];
-            let (color, alpha) = match labels.map(|l| l[t]) {
-                Some(Label::Origin) => (ORIGIN_COLOR, ATTACHMENT_ALPHA),
-                Some(Label::Insertion) => (INSERTION_COLOR, ATTACHMENT_ALPHA),
-                _ => (base, options.surface_alpha),
+            let region = regions.and_then(|r| {
+                r.of_triangle
+                    .get(t)
+                    .copied()
+                    .flatten()
+                    .map(|k| &r.regions[k as usize])
+            });
+            let (color, alpha) = match region {
+                Some(r) => (r.color, ATTACHMENT_ALPHA),
+                None => (base, options.surface_alpha),
             };
             let tri = ScreenTriangle {
                 corners,
@@ -567,9 +831,9 @@ mod tests {
 
     fn small(view: View) -> RenderOptions {
         RenderOptions {
-            view,
-            width: 320,
-            height: 240,
+            views: vec![view],
+            size: Some([320, 240]),
+            depth_cue: 0.0,
             ..RenderOptions::default()
         }
     }
@@ -586,6 +850,7 @@ mod tests {
             fascicles: &f,
             line_values: None,
             labels: None,
+            caption: None,
         };
         let with = |max_lines| RenderOptions {
             max_lines,
@@ -615,16 +880,16 @@ mod tests {
             fascicles: &f,
             line_values: None,
             labels: None,
+            caption: None,
         };
         let opts = small(View::Front);
         let img = render(&scene, &opts).unwrap();
-        let values = line_point_values(&scene, opts.color_by).unwrap();
-        let lay = layout(&scene, &opts, &values).unwrap();
-        let [x0, y0, x1, y1] = lay.camera.projected_box(&scene_bounds(&scene));
+        let lay = layout(&scene, &opts).unwrap();
+        let [x0, y0, x1, y1] = lay.panels[0].projected_box(&scene_bounds(&scene));
         let legend_x = lay.legend[0] as u32;
         let (mut inside, mut inside_fg, mut outside_fg) = (0, 0, 0);
         for (x, y, p) in img.enumerate_pixels() {
-            if x >= legend_x {
+            if x >= legend_x || y as i64 >= lay.footer[1] {
                 continue;
             }
             let (cx, cy) = (x as f64 + 0.5, y as f64 + 0.5);
@@ -674,6 +939,7 @@ mod tests {
             fascicles: &f,
             line_values: None,
             labels: None,
+            caption: None,
         };
         let opts = RenderOptions {
             antialias: false,
@@ -711,6 +977,7 @@ mod tests {
             fascicles: &framed,
             line_values: None,
             labels: None,
+            caption: None,
         };
         let img = render(&framed_scene, &opts).unwrap();
         let veiled = render(
@@ -738,6 +1005,7 @@ mod tests {
             fascicles: &f,
             line_values: None,
             labels: None,
+            caption: None,
         };
         let pics: Vec<image::RgbaImage> = [View::Front, View::Side, View::Top, View::Iso]
             .iter()
@@ -759,12 +1027,13 @@ mod tests {
         // The top view of an upright cylinder is a disc: its ink is about pi/4 of its box.
         let top = &pics[2];
         let ink = top.pixels().filter(|p| !is_background(p)).count() as f64;
-        let values = line_point_values(&scene, ColorBy::Potential).unwrap();
-        let lay = layout(&scene, &small(View::Top), &values).unwrap();
-        let [x0, y0, x1, y1] = lay.camera.projected_box(&scene_bounds(&scene));
+        let lay = layout(&scene, &small(View::Top)).unwrap();
+        let [x0, y0, x1, y1] = lay.panels[0].projected_box(&scene_bounds(&scene));
         let legend_ink = top
             .enumerate_pixels()
-            .filter(|(x, _, p)| *x >= lay.legend[0] as u32 && !is_background(p))
+            .filter(|(x, y, p)| {
+                (*x >= lay.legend[0] as u32 || *y as i64 >= lay.footer[1]) && !is_background(p)
+            })
             .count() as f64;
         let ratio = (ink - legend_ink) / ((x1 - x0) * (y1 - y0));
         assert!(
@@ -782,6 +1051,7 @@ mod tests {
             fascicles: &f,
             line_values: None,
             labels: None,
+            caption: None,
         };
         let penn = RenderOptions {
             color_by: ColorBy::Pennation,
@@ -814,8 +1084,7 @@ mod tests {
             .any(|(_, y, p)| y < 20 && p.0[0] > 200));
         for (w, h) in [(0, 100), (100, 8), (20000, 100)] {
             let o = RenderOptions {
-                width: w,
-                height: h,
+                size: Some([w, h]),
                 ..RenderOptions::default()
             };
             assert!(render(&scene, &o).is_err());
@@ -831,6 +1100,7 @@ mod tests {
             fascicles: &f,
             line_values: None,
             labels: None,
+            caption: None,
         };
         let one = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
@@ -847,7 +1117,8 @@ mod tests {
     }
 
     /// The top cap of a cylinder labelled `label`, seen from the top: pixels of the
-    /// attachment's colour (`is_colour`) cover the projected cap and lie nowhere else, and the
+    /// attachment's colour (`is_colour`) cover the projected cap and lie nowhere else (but on
+    /// the outline along its rim), and the
     /// legend's key shows the colour beside its name.
     fn check_painted_cap(label: Label, is_colour: fn(&image::Rgba<u8>) -> bool) {
         let surface = capped_cylinder(5.0, 30.0, 48, 6);
@@ -868,13 +1139,13 @@ mod tests {
             fascicles: &empty,
             line_values: None,
             labels: Some(&labels),
+            caption: None,
         };
         let options = RenderOptions {
             legend: false,
             ..small(View::Top)
         };
-        let values = line_point_values(&scene, options.color_by).unwrap();
-        let camera = layout(&scene, &options, &values).unwrap().camera;
+        let camera = layout(&scene, &options).unwrap().panels[0];
         let centre = camera.project(DVec3::new(0.0, 0.0, 30.0));
         // The cap is a 48-gon: its inscribed circle is within 0.3% of the radius.
         let rim = camera.project(DVec3::new(5.0 * (PI / 48.0).cos(), 0.0, 30.0));
@@ -888,7 +1159,8 @@ mod tests {
             if d < radius - 1.5 {
                 inside += 1;
                 inside_painted += usize::from(is_colour(p));
-            } else if d > radius + 1.5 {
+            } else if d > radius / (PI / 48.0).cos() + 0.5 * rim_width(options.line_width) + 1.0 {
+                // Beyond the outline drawn on the cap's rim.
                 assert!(
                     !is_colour(p),
                     "{label:?} colour at ({x}, {y}), {d} px from the centre"
@@ -898,7 +1170,7 @@ mod tests {
         assert_eq!(inside_painted, inside, "{label:?}: the cap is not covered");
         // With the legend, its key shows the colour.
         let with_key = render(&scene, &small(View::Top)).unwrap();
-        let key = layout(&scene, &small(View::Top), &values).unwrap().legend;
+        let key = layout(&scene, &small(View::Top)).unwrap().legend;
         let in_key = with_key
             .enumerate_pixels()
             .filter(|(x, y, p)| *x as i64 >= key[0] && *y as i64 >= key[1] + key[3] && is_colour(p))
@@ -912,5 +1184,199 @@ mod tests {
         // pink (red above blue by less than 60 on white).
         check_painted_cap(Label::Origin, |p| p.0[0] as i32 - p.0[2] as i32 > 100);
         check_painted_cap(Label::Insertion, |p| p.0[2] as i32 - p.0[0] as i32 > 80);
+    }
+
+    #[test]
+    fn a_long_muscle_gets_a_portrait_canvas_with_a_panel_per_view() {
+        let (s, f) = scene_parts();
+        let scene = Scene {
+            surface: Some(&s),
+            fascicles: &f,
+            line_values: None,
+            labels: None,
+            caption: None,
+        };
+        let two = layout(&scene, &RenderOptions::default()).unwrap();
+        assert_eq!(two.height, layout::AUTO_HEIGHT);
+        assert!(two.width < two.height, "{} x {}", two.width, two.height);
+        assert_eq!(two.panels.len(), 2);
+        assert_ne!(two.panels[0].direction, two.panels[1].direction);
+        // The panels sit side by side, each muscle inside its own, the legend right of both.
+        let b = scene_bounds(&scene);
+        let [_, _, right0, _] = two.panels[0].projected_box(&b);
+        let [left1, _, right1, _] = two.panels[1].projected_box(&b);
+        assert!(right0 < left1 && (right1 as i64) < two.legend[0]);
+        let img = render(&scene, &RenderOptions::default()).unwrap();
+        assert_eq!(img.dimensions(), (two.width, two.height));
+        // One view: about half as wide; a requested size is kept.
+        let one = RenderOptions {
+            views: vec![View::Front],
+            ..RenderOptions::default()
+        };
+        let w1 = layout(&scene, &one).unwrap().width;
+        assert!(
+            w1 < two.width && w1 > two.width / 3,
+            "{w1} vs {}",
+            two.width
+        );
+        let sized = RenderOptions {
+            size: Some([800, 300]),
+            ..RenderOptions::default()
+        };
+        assert_eq!(render(&scene, &sized).unwrap().dimensions(), (800, 300));
+        let none = RenderOptions {
+            views: vec![],
+            ..RenderOptions::default()
+        };
+        assert!(render(&scene, &none)
+            .unwrap_err()
+            .to_string()
+            .contains("views"));
+    }
+
+    /// Mean brightness (r + g + b) of the non-background pixels in columns `x0..x1`.
+    fn ink_brightness(img: &image::RgbaImage, x0: u32, x1: u32) -> f64 {
+        let ink: Vec<f64> = img
+            .enumerate_pixels()
+            .filter(|(x, _, p)| (x0..x1).contains(x) && !is_background(p))
+            .map(|(_, _, p)| p.0[..3].iter().map(|&c| c as f64).sum())
+            .collect();
+        assert!(!ink.is_empty());
+        ink.iter().sum::<f64>() / ink.len() as f64
+    }
+
+    #[test]
+    fn farther_lines_are_darker_by_the_depth_cue() {
+        // Two vertical lines of the same value, one near (y = -5) and one far (y = 5) in the
+        // front view (looking along +y), at x = -5 and x = 5.
+        let lines = [-5.0, 5.0]
+            .iter()
+            .map(|&c: &f64| {
+                let pts = (0..10).map(|i| DVec3::new(c, c, i as f64)).collect();
+                let mut l = fascicle(pts, Termination::ReachedInsertion);
+                l.potential = vec![0.5; 10];
+                l
+            })
+            .collect();
+        let f = Fascicles { lines };
+        let scene = Scene {
+            surface: None,
+            fascicles: &f,
+            line_values: None,
+            labels: None,
+            caption: None,
+        };
+        let cued = RenderOptions {
+            depth_cue: 0.5,
+            legend: false,
+            antialias: false,
+            ..small(View::Front)
+        };
+        let img = render(&scene, &cued).unwrap();
+        let (near, far) = (ink_brightness(&img, 0, 160), ink_brightness(&img, 160, 320));
+        assert!((far / near - 0.5).abs() < 0.02, "near {near}, far {far}");
+        let flat = render(
+            &scene,
+            &RenderOptions {
+                depth_cue: 0.0,
+                ..cued
+            },
+        )
+        .unwrap();
+        let (near, far) = (
+            ink_brightness(&flat, 0, 160),
+            ink_brightness(&flat, 160, 320),
+        );
+        assert_eq!(near, far);
+    }
+
+    #[test]
+    fn lines_that_failed_end_in_a_warning_dot_named_in_the_key() {
+        let (_, mut f) = scene_parts();
+        let is_warning = |p: &image::Rgba<u8>| p.0[0] > 200 && p.0[1] < 40 && p.0[2] < 40;
+        let count = |f: &Fascicles, legend: bool| {
+            let scene = Scene {
+                surface: None,
+                fascicles: f,
+                line_values: None,
+                labels: None,
+                caption: None,
+            };
+            let o = RenderOptions {
+                legend,
+                ..small(View::Front)
+            };
+            render(&scene, &o)
+                .unwrap()
+                .pixels()
+                .filter(|p| is_warning(p))
+                .count()
+        };
+        assert_eq!(count(&f, true), 0);
+        f.lines[3].termination = Termination::Stalled;
+        let dot = count(&f, false);
+        // A dot 5.6 px across (3.5 line widths): about 25 pixels, a dozen of them fully red.
+        assert!((8..60).contains(&dot), "{dot}");
+        assert!(count(&f, true) > dot, "the key shows the warning colour");
+    }
+
+    #[test]
+    fn colour_by_head_and_termination_give_one_colour_per_category() {
+        // Two cylinders side by side, origins on top; a line down each.
+        let mut s = capped_cylinder(5.0, 30.0, 24, 4);
+        let mut b = capped_cylinder(3.0, 30.0, 24, 4);
+        for v in &mut b.vertices {
+            v.x += 20.0;
+        }
+        s.append(&b);
+        let labels: Vec<Label> = s
+            .face_groups
+            .iter()
+            .map(|&g| match s.groups[g as usize].as_str() {
+                "top" => Label::Origin,
+                "bottom" => Label::Insertion,
+                _ => Label::Free,
+            })
+            .collect();
+        let line = |x: f64, t: Termination| {
+            fascicle(
+                (0..20)
+                    .map(|i| DVec3::new(x, 0.0, 30.0 - 1.5 * i as f64))
+                    .collect(),
+                t,
+            )
+        };
+        let f = Fascicles {
+            lines: vec![
+                line(0.0, Termination::ReachedInsertion),
+                line(20.0, Termination::TooLong),
+            ],
+        };
+        let scene = Scene {
+            surface: Some(&s),
+            fascicles: &f,
+            line_values: None,
+            labels: Some(&labels),
+            caption: None,
+        };
+        let options = |color_by| RenderOptions {
+            color_by,
+            surface_alpha: 0.0,
+            antialias: false,
+            line_width: 3.0,
+            ..small(View::Front)
+        };
+        let has = |img: &image::RgbaImage, c: [f32; 3]| {
+            let rgb = c.map(|v| (v * 255.0).round() as u8);
+            img.pixels().filter(|p| p.0[..3] == rgb).count()
+        };
+        let by_head = render(&scene, &options(ColorBy::Head)).unwrap();
+        assert!(has(&by_head, regions::ORIGIN_SHADES[0]) > 30);
+        assert!(has(&by_head, regions::ORIGIN_SHADES[1]) > 30);
+        let by_end = render(&scene, &options(ColorBy::Termination)).unwrap();
+        assert!(has(&by_end, TERMINATION_COLORS[0]) > 30);
+        assert!(has(&by_end, TERMINATION_COLORS[3]) > 30);
+        assert_eq!(has(&by_end, TERMINATION_COLORS[2]), 0, "no line stalled");
+        assert_eq!("head".parse::<ColorBy>().ok(), Some(ColorBy::Head));
     }
 }
