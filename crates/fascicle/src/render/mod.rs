@@ -1379,4 +1379,57 @@ mod tests {
         assert_eq!(has(&by_end, TERMINATION_COLORS[2]), 0, "no line stalled");
         assert_eq!("head".parse::<ColorBy>().ok(), Some(ColorBy::Head));
     }
+
+    #[test]
+    fn caps_seen_edge_on_show_as_their_colours_along_the_ends_and_nowhere_else() {
+        // The cylinder phantom's caps from the side: the origin on top, the insertion below.
+        let surface = capped_cylinder(5.0, 30.0, 48, 6);
+        let labels: Vec<Label> = surface
+            .face_groups
+            .iter()
+            .map(|&g| match surface.groups[g as usize].as_str() {
+                "top" => Label::Origin,
+                "bottom" => Label::Insertion,
+                _ => Label::Free,
+            })
+            .collect();
+        let empty = Fascicles::default();
+        let scene = Scene {
+            surface: Some(&surface),
+            fascicles: &empty,
+            line_values: None,
+            labels: Some(&labels),
+            caption: None,
+        };
+        let options = RenderOptions {
+            legend: false,
+            ..small(View::Side)
+        };
+        let camera = layout(&scene, &options).unwrap().panels[0];
+        let img = render(&scene, &options).unwrap();
+        let reach = 0.5 * rim_width(options.line_width) + 1.0;
+        let orange = |p: &image::Rgba<u8>| p.0[0] as i32 - p.0[2] as i32 > 100;
+        let blue = |p: &image::Rgba<u8>| p.0[2] as i32 - p.0[0] as i32 > 80;
+        for (z, is_colour) in [(30.0, orange as fn(&image::Rgba<u8>) -> bool), (0.0, blue)] {
+            let left = camera.project(DVec3::new(0.0, -5.0, z));
+            let right = camera.project(DVec3::new(0.0, 5.0, z));
+            let (x0, x1) = (left.x.min(right.x), left.x.max(right.x));
+            let mut covered = vec![false; img.width() as usize];
+            for (x, y, _) in img.enumerate_pixels().filter(|(_, _, p)| is_colour(p)) {
+                let (cx, cy) = (x as f64 + 0.5, y as f64 + 0.5);
+                assert!(
+                    (cy - left.y).abs() <= reach && cx >= x0 - reach && cx <= x1 + reach,
+                    "cap colour at ({x}, {y}), the cap at y {} from x {x0} to {x1}",
+                    left.y
+                );
+                covered[x as usize] = true;
+            }
+            let span = (x0.ceil() as usize + 1)..(x1.floor() as usize - 1);
+            assert!(span.len() > 50, "{span:?}");
+            assert!(
+                span.clone().all(|x| covered[x]),
+                "the cap at z {z} is not covered"
+            );
+        }
+    }
 }
