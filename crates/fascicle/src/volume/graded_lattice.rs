@@ -285,28 +285,64 @@ impl Lattice for GradedLattice {
     }
 }
 
-/// Sorted neighbour lists of every vertex from the tets' edges: O(t log t).
+/// Sorted neighbour lists of every vertex from the tets' edges, in compressed rows: each
+/// vertex's neighbours are bucketed by a counting pass (three per tet it is in, repeats
+/// included), then each short bucket is sorted and deduplicated in parallel. O(t) but for the
+/// buckets' sorts of a few dozen entries, instead of one global sort of the 12 t directed
+/// edges.
 fn vertex_adjacency(tets: &[[u32; 4]], nv: usize) -> (Vec<u32>, Vec<usize>) {
-    let mut edges: Vec<(u32, u32)> = tets
-        .par_iter()
-        .with_min_len(1024)
-        .flat_map_iter(|t| {
-            let t = *t;
-            [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
-                .into_iter()
-                .flat_map(move |(i, j)| [(t[i], t[j]), (t[j], t[i])])
-        })
-        .collect();
-    edges.par_sort_unstable();
-    edges.dedup();
     let mut start = vec![0usize; nv + 1];
-    for &(u, _) in &edges {
-        start[u as usize + 1] += 1;
+    for t in tets {
+        for &v in t {
+            start[v as usize + 1] += 3;
+        }
     }
     for i in 0..nv {
         start[i + 1] += start[i];
     }
-    (edges.into_iter().map(|(_, v)| v).collect(), start)
+    let mut filled = start[..nv].to_vec();
+    let mut bucketed = vec![0u32; start[nv]];
+    for t in tets {
+        for (i, &v) in t.iter().enumerate() {
+            let at = &mut filled[v as usize];
+            for (j, &u) in t.iter().enumerate() {
+                if i != j {
+                    bucketed[*at] = u;
+                    *at += 1;
+                }
+            }
+        }
+    }
+    let mut buckets: Vec<&mut [u32]> = Vec::with_capacity(nv);
+    let mut rest = bucketed.as_mut_slice();
+    for v in 0..nv {
+        let (head, tail) = rest.split_at_mut(start[v + 1] - start[v]);
+        buckets.push(head);
+        rest = tail;
+    }
+    let lengths: Vec<usize> = buckets
+        .into_par_iter()
+        .with_min_len(4096)
+        .map(|b| {
+            b.sort_unstable();
+            let mut n = 0;
+            for k in 0..b.len() {
+                if n == 0 || b[k] != b[n - 1] {
+                    b[n] = b[k];
+                    n += 1;
+                }
+            }
+            n
+        })
+        .collect();
+    let mut adjacency = Vec::with_capacity(lengths.iter().sum());
+    let mut rows = Vec::with_capacity(nv + 1);
+    rows.push(0);
+    for (v, &n) in lengths.iter().enumerate() {
+        adjacency.extend_from_slice(&bucketed[start[v]..start[v] + n]);
+        rows.push(adjacency.len());
+    }
+    (adjacency, rows)
 }
 
 /// Doubled-coordinate geometry of one leaf.
@@ -588,6 +624,28 @@ mod tests {
                 assert!(l.edge(v, w).is_some());
             }
         }
+    }
+
+    #[test]
+    fn vertex_adjacency_is_every_edge_once_each_way_in_sorted_rows() {
+        let tets = [[0, 1, 2, 3], [1, 2, 3, 4], [4, 5, 6, 1], [6, 7, 0, 2]];
+        let (adjacency, start) = vertex_adjacency(&tets, 9);
+        let mut expected = vec![Vec::new(); 9];
+        for t in &tets {
+            for &a in t {
+                for &b in t {
+                    if a != b && !expected[a as usize].contains(&b) {
+                        expected[a as usize].push(b);
+                    }
+                }
+            }
+        }
+        for (v, row) in expected.iter_mut().enumerate() {
+            row.sort_unstable();
+            assert_eq!(&adjacency[start[v]..start[v + 1]], row.as_slice(), "vertex {v}");
+        }
+        assert_eq!(start[9], adjacency.len(), "vertex 8 is in no tet");
+        assert_eq!(start[8], start[9]);
     }
 
     #[test]
