@@ -36,9 +36,12 @@ the origin to the insertion, measure them, and write every output into OUTDIR:
   fascicles.vtp     polylines for ParaView: potential, arc_length; length, termination
   fascicles.csv     fascicle,point,x,y,z,potential,arc_length
   fibers.stl        closed tubes around up to 100 fascicles (--max-fibers, --no-tubes)
-  render.png        a picture of the surface and the fascicles (--no-render)
+  render.png        front and side views: the attachments painted (a shade per head), the
+                    fascicles, a scale bar and the run's numbers (--view, --no-render)
   fibers.glb        surface and fascicles for any glTF viewer or Blender (--no-glb)
-  print/            with --print: muscle and fiber halves and a two-material 3MF
+  print/            with --print: muscle and fiber halves, and the two-material model
+                    (fibres on extruder 2) as muscle_fibers.3mf (PrusaSlicer, OrcaSlicer)
+                    and muscle_fibers_cura.3mf (Cura)
   report.json       parameters, counts, quality, residual, metrics, seconds per stage
 
 OUTDIR appears complete or not at all: an existing OUTDIR is replaced only with --force, and
