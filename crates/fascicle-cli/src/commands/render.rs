@@ -147,19 +147,29 @@ fn caption_of(
 #[derive(Debug, Args)]
 #[command(after_help = "\
 Draws the muscle surface shaded and semi-transparent over the fascicles, coloured with the
-viridis colormap, with a legend; headless (no GPU, no display). The inputs are a run folder's
-surface.stl and fascicles.vtp, or the files given with --surface and --fascicles.
-From a run folder it draws the boundary of OUTDIR/mesh.msh with the origin painted orange and
-the insertion blue, as run's render.png does; with --surface, or without mesh.msh, the surface is
-drawn unpainted.
+viridis colormap, headless (no GPU, no display): by default the front and side views side by
+side, on a canvas 1200 pixels high and as wide as the muscle's views (portrait for a long
+muscle); --view for other panels (one, or a list: --view front,iso), --size for a fixed canvas.
+Lines are darker the deeper they lie; a line that stopped short of the insertion ends in a red
+dot, counted in the key. Beside the muscle: the legend and the key; under it: a scale bar in mm
+and a caption (the input, tets, fascicles reaching the insertion, mean length and pennation).
+
+The inputs are a run folder's surface.stl and fascicles.vtp, or the files given with --surface
+and --fascicles. From a run folder it draws the boundary of OUTDIR/mesh.msh with the origin
+painted orange (each patch, a head, its own shade) and the insertion blue, and the caption from
+OUTDIR/report.json: the same picture as run's render.png, byte for byte. With --surface, or
+without mesh.msh, the surface is drawn unpainted and the caption counts the fascicles alone.
 
 --color-by pennation measures each line's chord against the line of action of the run's field
 (OUTDIR/field.vtu), as run's render.png and the metrics do; fascicles given without their run
-folder are measured against the mean direction from their seeds to their ends.
+folder are measured against the mean direction from their seeds to their ends. --color-by head
+gives each line the shade of the origin patch it starts from; --color-by termination colours
+lines by how they ended.
 
 Examples:
   fascicle render out -o render.png
   fascicle render out --view iso --size 800x600 --color-by length -o iso.png
+  fascicle render out --color-by head --view front -o heads.png
   fascicle render --surface clean.stl --fascicles f.vtp -o picture.png")]
 pub struct RenderCmdArgs {
     #[command(flatten)]

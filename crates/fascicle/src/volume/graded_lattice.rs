@@ -642,7 +642,11 @@ mod tests {
         }
         for (v, row) in expected.iter_mut().enumerate() {
             row.sort_unstable();
-            assert_eq!(&adjacency[start[v]..start[v + 1]], row.as_slice(), "vertex {v}");
+            assert_eq!(
+                &adjacency[start[v]..start[v + 1]],
+                row.as_slice(),
+                "vertex {v}"
+            );
         }
         assert_eq!(start[9], adjacency.len(), "vertex 8 is in no tet");
         assert_eq!(start[8], start[9]);
