@@ -833,4 +833,51 @@ pub(crate) mod tests {
             "the muscle is 10 mm across: {by_tool:?}"
         );
     }
+
+    /// Cura's own 3MF parser (Savitar, Debian's python3-savitar) reads the Cura form as one
+    /// group of two parts with extruders 0 and 1 and every triangle of each part.
+    #[test]
+    fn curas_parser_reads_the_cura_package_as_a_group_of_two_parts_on_two_extruders() {
+        let python = "/usr/bin/python3";
+        let probe = std::process::Command::new(python)
+            .args(["-c", "import Savitar"])
+            .output();
+        if !probe.is_ok_and(|o| o.status.success()) {
+            eprintln!(
+                "skipped: Savitar not importable by {python} (apt-get install python3-savitar)"
+            );
+            return;
+        }
+        let surface = capped_cylinder(5.0, 20.0, 48, 10);
+        let (t, of) = fitted_tubes(&surface);
+        let model = two_material_model(&surface, &t, &of).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let package = dir.path().join(two_material_file_name(Form::Group));
+        write_two_material_3mf(&package, &model, Form::Group).unwrap();
+        let script = "import sys, zipfile, Savitar\n\
+            z = zipfile.ZipFile(sys.argv[1])\n\
+            scene = Savitar.ThreeMFParser().parse(z.open('3D/3dmodel.model').read())\n\
+            for node in scene.getSceneNodes():\n\
+            \x20   print('group', node.getName(), len(node.getChildren()))\n\
+            \x20   for c in node.getChildren():\n\
+            \x20       faces = len(c.getMeshData().getFlatVerticesAsBytes()) // 36\n\
+            \x20       print('part', c.getName(), c.getSettings()['extruder_nr'].value, faces)\n";
+        let out = std::process::Command::new(python)
+            .args(["-c", script])
+            .arg(&package)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8(out.stdout).unwrap();
+        let expected = format!(
+            "group muscle_fibers 2\npart muscle 0 {}\npart fibers 1 {}\n",
+            model.muscle.len(),
+            model.fibers.len()
+        );
+        assert_eq!(text, expected);
+    }
 }
