@@ -492,12 +492,7 @@ pub(crate) mod tests {
             match reader.read_event().unwrap() {
                 Event::Eof => break,
                 Event::Start(e) | Event::Empty(e) => {
-                    let attr = |k: &str| {
-                        e.attributes()
-                            .flatten()
-                            .find(|a| a.key.as_ref() == k.as_bytes())
-                            .map(|a| String::from_utf8(a.value.to_vec()).unwrap())
-                    };
+                    let attr = |k: &str| attribute(&e, k);
                     match e.name().as_ref() {
                         b"model" => unit = attr("unit").unwrap(),
                         b"base" => {
@@ -555,6 +550,14 @@ pub(crate) mod tests {
         }
     }
 
+    /// The value of the attribute `key` of an XML element.
+    fn attribute(e: &quick_xml::events::BytesStart, key: &str) -> Option<String> {
+        e.attributes()
+            .flatten()
+            .find(|a| a.key.as_ref() == key.as_bytes())
+            .map(|a| String::from_utf8(a.value.to_vec()).unwrap())
+    }
+
     /// The volumes of PrusaSlicer's model config, `(firstid, lastid, extruder)`.
     fn prusa_volumes(zip: &mut zip::ZipArchive<Cursor<&[u8]>>) -> Vec<(usize, usize, u32)> {
         let Ok(mut f) = zip.by_name(PRUSA_CONFIG) else {
@@ -568,12 +571,7 @@ pub(crate) mod tests {
             match reader.read_event().unwrap() {
                 Event::Eof => break,
                 Event::Start(e) | Event::Empty(e) => {
-                    let attr = |k: &str| {
-                        e.attributes()
-                            .flatten()
-                            .find(|a| a.key.as_ref() == k.as_bytes())
-                            .map(|a| String::from_utf8(a.value.to_vec()).unwrap())
-                    };
+                    let attr = |k: &str| attribute(&e, k);
                     match e.name().as_ref() {
                         b"volume" => out.push((
                             attr("firstid").unwrap().parse().unwrap(),

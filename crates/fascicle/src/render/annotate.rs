@@ -52,6 +52,15 @@ fn swatches_width(entries: &[Entry], s: u32) -> u32 {
 }
 
 impl Legend {
+    /// The colour scale of the lines' values (a unit one for categorical colours, which have
+    /// none).
+    pub fn scale(&self) -> ColorScale {
+        match &self.colours {
+            Colours::Bar(scale) => *scale,
+            Colours::Categories(_) => ColorScale::new(0.0, 1.0),
+        }
+    }
+
     /// The column's width at `s` pixels per font pixel.
     pub fn width(&self, s: u32) -> u32 {
         let colours = match &self.colours {

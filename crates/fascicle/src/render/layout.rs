@@ -125,11 +125,11 @@ pub fn line_height(s: u32) -> u32 {
 pub fn layout(
     scene: &Scene,
     options: &RenderOptions,
-    scale: ColorScale,
     legend: &Legend,
     caption: &[String],
 ) -> Result<Layout> {
     options.validate()?;
+    let scale = legend.scale();
     let height = options.size.map_or(AUTO_HEIGHT, |s| s[1]);
     let s = ((height as f64 / 400.0).round() as u32).max(1);
     let title_height = if options.title.is_some() {

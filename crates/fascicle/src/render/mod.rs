@@ -385,17 +385,14 @@ fn paint(
 /// Draws `scene` headlessly. Errors: a picture size outside 16..=16384, no view or more than
 /// [`MAX_VIEWS`], `Pennation` without line values, or line values of the wrong count.
 pub fn render(scene: &Scene, options: &RenderOptions) -> Result<image::RgbaImage> {
-    options.validate()?;
-    let values = line_point_values(scene, options.color_by)?;
-    let labels = surface_labels(scene);
-    let regions = match (scene.surface, labels) {
-        (Some(s), Some(l)) => Some(Regions::of_surface(s, l)),
-        _ => None,
-    };
-    let drawn = drawn_lines(scene.fascicles, options);
-    let paint = paint(scene, options, regions.as_ref(), &drawn, &values);
-    let caption = scene.caption.map(Caption::lines).unwrap_or_default();
-    let layout = layout_with(scene, options, &paint.legend, &caption)?;
+    let Plan {
+        values,
+        regions,
+        drawn,
+        paint,
+        caption,
+        layout,
+    } = Plan::new(scene, options)?;
     let (bg, fg) = options.background.colors();
     let (w, h) = (layout.width as usize, layout.height as usize);
     let mut canvas = Canvas::new(w, h, bg);
@@ -456,10 +453,7 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<image::RgbaImage
         bands,
     );
     let tri_bins = bin_by_band(triangles.iter().map(|t| t.bounds()), bands);
-    let scale = match &paint.legend.colours {
-        Colours::Bar(scale) => *scale,
-        Colours::Categories(_) => ColorScale::new(0.0, 1.0),
-    };
+    let scale = layout.scale;
     canvas.for_each_band(|band| {
         let b = band.y0 / BAND_ROWS;
         for &i in &seg_bins[b] {
@@ -509,31 +503,43 @@ pub fn write_png(path: &Path, image: &image::RgbaImage) -> Result<()> {
     write_bytes_atomic(path, &bytes)
 }
 
-fn layout_with(
-    scene: &Scene,
-    options: &RenderOptions,
-    legend: &Legend,
-    caption: &[String],
-) -> Result<Layout> {
-    let scale = match &legend.colours {
-        Colours::Bar(scale) => *scale,
-        Colours::Categories(_) => ColorScale::new(0.0, 1.0),
-    };
-    layout::layout(scene, options, scale, legend, caption)
+/// What a picture draws, worked out before drawing: the lines' values, the attachment
+/// regions, the lines drawn, their colours and legend, the caption's lines and the layout.
+struct Plan {
+    values: Vec<Vec<f64>>,
+    regions: Option<Regions>,
+    drawn: Vec<usize>,
+    paint: LinePaint,
+    caption: Vec<String>,
+    layout: Layout,
+}
+
+impl Plan {
+    fn new(scene: &Scene, options: &RenderOptions) -> Result<Plan> {
+        options.validate()?;
+        let values = line_point_values(scene, options.color_by)?;
+        let regions = match (scene.surface, surface_labels(scene)) {
+            (Some(s), Some(l)) => Some(Regions::of_surface(s, l)),
+            _ => None,
+        };
+        let drawn = drawn_lines(scene.fascicles, options);
+        let paint = paint(scene, options, regions.as_ref(), &drawn, &values);
+        let caption = scene.caption.map(Caption::lines).unwrap_or_default();
+        let layout = layout::layout(scene, options, &paint.legend, &caption)?;
+        Ok(Plan {
+            values,
+            regions,
+            drawn,
+            paint,
+            caption,
+            layout,
+        })
+    }
 }
 
 /// The picture layout for `scene` (panels, legend, title, footer), as [`render`] uses it.
 pub fn layout(scene: &Scene, options: &RenderOptions) -> Result<Layout> {
-    options.validate()?;
-    let values = line_point_values(scene, options.color_by)?;
-    let regions = match (scene.surface, surface_labels(scene)) {
-        (Some(s), Some(l)) => Some(Regions::of_surface(s, l)),
-        _ => None,
-    };
-    let drawn = drawn_lines(scene.fascicles, options);
-    let paint = paint(scene, options, regions.as_ref(), &drawn, &values);
-    let caption = scene.caption.map(Caption::lines).unwrap_or_default();
-    layout_with(scene, options, &paint.legend, &caption)
+    Ok(Plan::new(scene, options)?.layout)
 }
 
 /// The box the cameras frame: the surface's (finite vertices), which holds the fascicles, or
@@ -805,7 +811,7 @@ fn bin_by_band(boxes: impl Iterator<Item = [f64; 4]>, bands: usize) -> Vec<Vec<u
 mod tests {
     use super::colormap::distance_to_colormap;
     use super::*;
-    use crate::test_support::{capped_cylinder, fascicle};
+    use crate::test_support::{cap_labels, capped_cylinder, fascicle};
     use crate::trace::Termination;
     use std::f64::consts::PI;
 
@@ -1122,17 +1128,7 @@ mod tests {
     /// legend's key shows the colour beside its name.
     fn check_painted_cap(label: Label, is_colour: fn(&image::Rgba<u8>) -> bool) {
         let surface = capped_cylinder(5.0, 30.0, 48, 6);
-        let labels: Vec<Label> = surface
-            .face_groups
-            .iter()
-            .map(|&g| {
-                if surface.groups[g as usize] == "top" {
-                    label
-                } else {
-                    Label::Free
-                }
-            })
-            .collect();
+        let labels = cap_labels(&surface, label, Label::Free);
         let empty = Fascicles::default();
         let scene = Scene {
             surface: Some(&surface),
@@ -1329,15 +1325,7 @@ mod tests {
             v.x += 20.0;
         }
         s.append(&b);
-        let labels: Vec<Label> = s
-            .face_groups
-            .iter()
-            .map(|&g| match s.groups[g as usize].as_str() {
-                "top" => Label::Origin,
-                "bottom" => Label::Insertion,
-                _ => Label::Free,
-            })
-            .collect();
+        let labels = cap_labels(&s, Label::Origin, Label::Insertion);
         let line = |x: f64, t: Termination| {
             fascicle(
                 (0..20)
@@ -1366,9 +1354,14 @@ mod tests {
             line_width: 3.0,
             ..small(View::Front)
         };
+        // Pixels of colour `c` in the middle third of the rows: the lines' own, away from the
+        // caps' outlines (drawn in the same shades at the ends).
         let has = |img: &image::RgbaImage, c: [f32; 3]| {
             let rgb = c.map(|v| (v * 255.0).round() as u8);
-            img.pixels().filter(|p| p.0[..3] == rgb).count()
+            let rows = img.height() / 3..2 * img.height() / 3;
+            img.enumerate_pixels()
+                .filter(|(_, y, p)| rows.contains(y) && p.0[..3] == rgb)
+                .count()
         };
         let by_head = render(&scene, &options(ColorBy::Head)).unwrap();
         assert!(has(&by_head, regions::ORIGIN_SHADES[0]) > 30);
@@ -1384,15 +1377,7 @@ mod tests {
     fn caps_seen_edge_on_show_as_their_colours_along_the_ends_and_nowhere_else() {
         // The cylinder phantom's caps from the side: the origin on top, the insertion below.
         let surface = capped_cylinder(5.0, 30.0, 48, 6);
-        let labels: Vec<Label> = surface
-            .face_groups
-            .iter()
-            .map(|&g| match surface.groups[g as usize].as_str() {
-                "top" => Label::Origin,
-                "bottom" => Label::Insertion,
-                _ => Label::Free,
-            })
-            .collect();
+        let labels = cap_labels(&surface, Label::Origin, Label::Insertion);
         let empty = Fascicles::default();
         let scene = Scene {
             surface: Some(&surface),

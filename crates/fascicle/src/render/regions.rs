@@ -199,7 +199,7 @@ impl Regions {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_support::{capped_cylinder, fascicle};
+    use crate::test_support::{cap_labels, capped_cylinder, fascicle};
     use crate::trace::Termination;
 
     /// Two cylinders side by side, their tops origins (one larger), their bottoms insertions.
@@ -209,18 +209,8 @@ mod tests {
         for v in &mut b.vertices {
             v.x += 20.0;
         }
-        let label = |m: &TriMesh| -> Vec<Label> {
-            m.face_groups
-                .iter()
-                .map(|&g| match m.groups[g as usize].as_str() {
-                    "top" => Label::Origin,
-                    "bottom" => Label::Insertion,
-                    _ => Label::Free,
-                })
-                .collect()
-        };
-        let mut labels = label(&a);
-        labels.extend(label(&b));
+        let mut labels = cap_labels(&a, Label::Origin, Label::Insertion);
+        labels.extend(cap_labels(&b, Label::Origin, Label::Insertion));
         a.append(&b);
         (a, labels)
     }
@@ -294,17 +284,7 @@ mod tests {
     #[test]
     fn one_patch_per_label_is_named_plainly_and_slivers_are_not_named() {
         let s = capped_cylinder(5.0, 30.0, 24, 30);
-        let mut labels: Vec<Label> = s
-            .face_groups
-            .iter()
-            .map(|&g| {
-                if s.groups[g as usize] == "top" {
-                    Label::Origin
-                } else {
-                    Label::Free
-                }
-            })
-            .collect();
+        let mut labels = cap_labels(&s, Label::Origin, Label::Free);
         let names = |labels: &[Label]| -> Vec<String> {
             Regions::of_surface(&s, labels)
                 .key()

@@ -5,7 +5,7 @@ use std::f64::consts::TAU;
 
 use glam::DVec3;
 
-use crate::surface::TriMesh;
+use crate::surface::{Label, TriMesh};
 
 /// A unit cube `[0, 1]³`, 12 outward triangles, vertex `i` at `(i & 1, i >> 1 & 1, i >> 2 & 1)`.
 pub(crate) fn unit_cube() -> TriMesh {
@@ -146,6 +146,20 @@ pub(crate) fn capped_cylinder(radius: f64, length: f64, segments: usize, rings: 
         DVec3::new(radius * a.cos(), radius * a.sin(), z)
     };
     capped_rings(segments, rings, length, point, ["side", "top", "bottom"])
+}
+
+/// Per triangle of `surface`, `top` on its `top` group, `bottom` on its `bottom` group and
+/// free elsewhere (the attachments of a [`capped_cylinder`]).
+pub(crate) fn cap_labels(surface: &TriMesh, top: Label, bottom: Label) -> Vec<Label> {
+    surface
+        .face_groups
+        .iter()
+        .map(|&g| match surface.groups[g as usize].as_str() {
+            "top" => top,
+            "bottom" => bottom,
+            _ => Label::Free,
+        })
+        .collect()
 }
 
 /// A biceps-like spindle along z: `length` long, `width` at its widest (tapering to a quarter
