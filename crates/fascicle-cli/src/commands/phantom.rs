@@ -14,7 +14,8 @@ use super::Context;
 #[derive(Debug, Args)]
 #[command(after_help = "\
 Shapes (millimetres; caps flat, stored as face groups `origin` and `insertion` in OBJ and PLY):
-  cylinder   radius 20, length 100 along z; origin the top cap, insertion the bottom
+  cylinder   radius 20, length 100 along z, an exact prism (planar side facets); origin the
+             top cap, insertion the bottom: the potential is exactly linear
   spindle    a fusiform belly narrowing to two small caps
   lbend      an L-shaped bent tube (the paper's figure 3)
   biceps     two heads with separate proximal caps merging into one belly and a distal cap

@@ -263,19 +263,26 @@ fn phantom_fascicles_reach_the_insertion() {
 #[test]
 fn cylinder_potential_is_linear_and_its_fascicles_straight_at_the_default_size() {
     // The exact solution is u = z / 100 and every fascicle an axial line 100 mm long. The
-    // attachment-conforming boundary puts every Dirichlet node on its cap plane, so what is
-    // left is the faceting of the side wall.
+    // attachment-conforming boundary puts every Dirichlet node on its cap plane, and the
+    // side's facets (the phantom is an exact prism) are planar facets the boundary follows:
+    // every wall face lies in one facet's vertical plane, so P1 holds u = z / 100 exactly.
     let (surface, _) = input_of(PhantomKind::Cylinder, PhantomOptions::default().resolution);
     let config = RunConfig::default();
     let (labelled, _) = label_surface_with(&surface, &[], &[], &config.attach).unwrap();
     let (tets, mesh_report) = mesh(&labelled, &config.mesh_options(), &Silent).unwrap();
     assert_eq!(mesh_report.conform.unresolved_edges, 0);
+    assert_eq!(mesh_report.conform.faces_by_centroid, 0);
     assert!(mesh_report.min_dihedral_deg > 10.0, "{mesh_report:?}");
     for (f, label) in tets.faces.iter().zip(&tets.face_label) {
         let plane = match label {
             Label::Origin => 100.0,
             Label::Insertion => 0.0,
-            Label::Free => continue,
+            Label::Free => {
+                let [a, b, c] = f.map(|n| tets.nodes[n as usize]);
+                let normal = crate::geom::triangle::unit_normal(a, b, c);
+                assert!(normal.z.abs() < 1e-9, "a wall face leans: {normal}");
+                continue;
+            }
         };
         for &n in f {
             let z = tets.nodes[n as usize].z;
@@ -290,33 +297,29 @@ fn cylinder_potential_is_linear_and_its_fascicles_straight_at_the_default_size()
         .zip(&field.potential)
         .map(|(p, u)| (u - p.z / 100.0).abs())
         .fold(0.0, f64::max);
-    assert!(worst < 1e-4, "max |u - z/100| = {worst}");
+    // Measured 6e-10 (the solver's tolerance); 9e-5 with staggered facets and chords.
+    assert!(worst < 1e-6, "max |u - z/100| = {worst}");
     let mut options = config.trace_options();
     options.seeds = 200;
     let (lines, report) = trace(&field, &options, &Silent).unwrap();
     assert_eq!(report.terminations.reached_insertion, 200);
-    let mut drifts = Vec::new();
     for line in &lines.lines {
         let length = *line.arc_length.last().unwrap();
-        assert!((length - 100.0).abs() < 1e-3, "length {length}");
+        assert!((length - 100.0).abs() < 1e-6, "length {length}");
         let start = line.points[0];
         let drift = line
             .points
             .iter()
             .map(|p| (p.truncate() - start.truncate()).length())
             .fold(0.0, f64::max);
-        // No line starts on the faceted wall (seeds keep a tenth of an edge from the rim):
-        // measured 0.0127 mm at most over 1000 lines (0.038 before, when lines started at
-        // the rim and slid inward along the wall's chords), all within 0.5 mm of the wall.
-        assert!(drift < 0.02, "lateral drift {drift} from {start}");
-        drifts.push(drift);
+        // Measured 1.4e-7 mm at most over 1000 lines (0.0127 mm before the facets were
+        // followed): the solver's tolerance.
+        assert!(drift < 1e-5, "lateral drift {drift} from {start}");
     }
-    drifts.sort_by(f64::total_cmp);
-    assert!(drifts[drifts.len() * 99 / 100] < 0.01, "{drifts:?}");
     let metrics = fascicle_metrics(&lines, &field, &config.metrics).unwrap();
     let curvature = metrics.curvature_per_mm.unwrap();
-    // Measured 0.0020 per mm at most (0.008 before the rim inset).
-    assert!(curvature.max < 4e-3, "{curvature:?}");
+    // Measured 0 (0.0020 per mm before).
+    assert!(curvature.max < 1e-6, "{curvature:?}");
 }
 
 /// The volume of `{inside a closed outward surface} ∩ {z >= z0 when up, z <= z0 otherwise} ∩

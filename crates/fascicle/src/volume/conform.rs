@@ -3,8 +3,11 @@
 //! input patch it lies on (after Doran 2013, "feature matching").
 //!
 //! 1. *Patches* of the input: its triangles split along *feature edges* — edges between two
-//!    labels (an attachment's border) or where the normal turns by more than
-//!    [`CREASE_DEGREES`] (a cut's rim). Each patch has one label.
+//!    labels (an attachment's border), where the normal turns by more than
+//!    [`CREASE_DEGREES`] (a cut's rim), or around a *planar facet*: connected triangles in one
+//!    plane, together wider than the mesh's cells and a sizeable part of the surface (a prism's
+//!    side, a flat cut), whose border the mesh can follow however gently it turns. Each patch
+//!    has one label.
 //! 2. Every boundary node of the tet mesh lies on the input surface; it starts in the patch of
 //!    its closest triangle.
 //! 3. A boundary edge whose ends lie in different patches crosses a feature curve. Its
@@ -13,7 +16,9 @@
 //!    patches meet), and then belongs to both; otherwise the edge is split where it meets
 //!    the curve. A move or split that would flatten a tet (quality below
 //!    [`SNAP_FLOOR_DEG`], in the last rounds [`LAST_SNAP_FLOOR_DEG`]) is refused and the
-//!    other end is tried; an edge that nothing resolves is left and counted.
+//!    other end is tried; an edge that nothing resolves is left and counted. A boundary face
+//!    whose nodes share a patch two by two but not all three holds a corner: its node nearest
+//!    to the corner moves onto it, under the same floors.
 //! 4. Poor tets are smoothed ([`super::improve`]): inside vertices move freely, boundary
 //!    nodes slide within their patch or along their curve, corners stay.
 //! 5. A boundary face takes the label of the patch all its nodes share (a face along a curve
@@ -50,6 +55,15 @@ pub const SMOOTH_AFTER_DEG: f64 = 15.0;
 pub const MIN_PATCH_FRACTION: f64 = 0.01;
 /// Rounds of snapping.
 const ROUNDS: usize = 6;
+/// Neighbouring input triangles whose normals differ by less than this angle (radians) from
+/// their region's first lie in one plane: well above the rounding of single-precision files.
+const COPLANAR_RADIANS: f64 = 1e-4;
+/// A planar facet is at least this many boundary cells wide: a narrower one leaves no room
+/// between its two borders for tets that do not flatten.
+const FACET_WIDTH_CELLS: f64 = 1.25;
+/// A border between planar regions that turns by less than this many times
+/// [`COPLANAR_RADIANS`] is no facet border (a region grown up to its tolerance).
+const FACET_BORDER_FACTOR: f64 = 10.0;
 
 /// What conforming did.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
@@ -84,8 +98,71 @@ struct Features {
     corners: Vec<(DVec3, Vec<u32>)>,
 }
 
+/// Connected regions of coplanar triangles: each triangle's region, and for each region
+/// whether it is a *facet*: [`FACET_WIDTH_CELLS`] times wider than `cell` (twice its area over
+/// its perimeter, the width of a long strip) and holding at least [`MIN_PATCH_FRACTION`] of the surface's area, as a crease
+/// patch must (a coarse scan's single triangles, a voxel surface's terraces are neither).
+/// `adjacent` holds every interior edge's two triangles and length.
+fn planar_facets(
+    normals: &[DVec3],
+    areas: &[f64],
+    adjacent: &[(u32, u32, f64)],
+    boundary_length: &[f64],
+    cell: f64,
+) -> (Vec<u32>, Vec<bool>) {
+    let cos_coplanar = COPLANAR_RADIANS.cos();
+    let n = normals.len();
+    let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for &(f, g, _) in adjacent {
+        neighbours[f as usize].push(g);
+        neighbours[g as usize].push(f);
+    }
+    let mut region = vec![u32::MAX; n];
+    let mut count = 0u32;
+    let mut stack = Vec::new();
+    for seed in 0..n {
+        if region[seed] != u32::MAX {
+            continue;
+        }
+        let normal = normals[seed];
+        region[seed] = count;
+        stack.push(seed as u32);
+        while let Some(f) = stack.pop() {
+            for &g in &neighbours[f as usize] {
+                if region[g as usize] == u32::MAX && normals[g as usize].dot(normal) >= cos_coplanar
+                {
+                    region[g as usize] = count;
+                    stack.push(g);
+                }
+            }
+        }
+        count += 1;
+    }
+    let mut area = vec![0.0; count as usize];
+    let mut perimeter = vec![0.0; count as usize];
+    for t in 0..n {
+        area[region[t] as usize] += areas[t];
+        perimeter[region[t] as usize] += boundary_length[t];
+    }
+    for &(f, g, length) in adjacent {
+        let (p, q) = (region[f as usize], region[g as usize]);
+        if p != q {
+            perimeter[p as usize] += length;
+            perimeter[q as usize] += length;
+        }
+    }
+    let least = MIN_PATCH_FRACTION * area.iter().sum::<f64>();
+    let facet = area
+        .iter()
+        .zip(&perimeter)
+        .map(|(&a, &l)| a >= least && l > 0.0 && 2.0 * a / l >= FACET_WIDTH_CELLS * cell)
+        .collect();
+    (region, facet)
+}
+
 impl Features {
-    fn new(surface: &LabelledSurface) -> Self {
+    /// The features of `surface` for a mesh whose boundary cells are about `cell` across.
+    fn new(surface: &LabelledSurface, cell: f64) -> Self {
         let mesh = &surface.mesh;
         let normals: Vec<DVec3> = (0..mesh.len())
             .map(|t| {
@@ -106,7 +183,35 @@ impl Features {
             })
             .collect();
         edges.par_sort_unstable();
+        let length =
+            |(a, b): (u32, u32)| mesh.vertices[a as usize].distance(mesh.vertices[b as usize]);
+        let mut adjacent = Vec::new();
+        let mut boundary_length = vec![0.0; mesh.len()];
+        let mut i = 0;
+        while i < edges.len() {
+            let mut j = i + 1;
+            while j < edges.len() && edges[j].0 == edges[i].0 {
+                j += 1;
+            }
+            if j - i == 2 {
+                adjacent.push((edges[i].1, edges[i + 1].1, length(edges[i].0)));
+            } else {
+                for e in &edges[i..j] {
+                    boundary_length[e.1 as usize] += length(e.0);
+                }
+            }
+            i = j;
+        }
+        let areas: Vec<f64> = (0..mesh.len())
+            .map(|t| {
+                let [a, b, c] = mesh.corners(t);
+                0.5 * (b - a).cross(c - a).length()
+            })
+            .collect();
+        let (region, facet) = planar_facets(&normals, &areas, &adjacent, &boundary_length, cell);
         let cos_crease = CREASE_DEGREES.to_radians().cos();
+        let cos_border = (FACET_BORDER_FACTOR * COPLANAR_RADIANS).cos();
+        // (edge, faces, kept whatever the patches' size)
         let mut feature = Vec::new();
         let mut smooth_pairs = Vec::new();
         let mut i = 0;
@@ -117,9 +222,12 @@ impl Features {
             }
             if j - i == 2 {
                 let (f, g) = (edges[i].1 as usize, edges[i + 1].1 as usize);
-                let sharp = normals[f].dot(normals[g]) < cos_crease;
-                if sharp || surface.labels[f] != surface.labels[g] {
-                    feature.push((edges[i].0, f as u32, g as u32));
+                let turn = normals[f].dot(normals[g]);
+                let sharp = turn < cos_crease;
+                let (p, q) = (region[f] as usize, region[g] as usize);
+                let facet_border = p != q && (facet[p] || facet[q]) && turn < cos_border;
+                if sharp || facet_border || surface.labels[f] != surface.labels[g] {
+                    feature.push((edges[i].0, f as u32, g as u32, facet_border));
                 } else {
                     smooth_pairs.push((f as u32, g as u32));
                 }
@@ -132,20 +240,21 @@ impl Features {
         let (first, first_labels) = flood_patches(mesh.len(), &smooth_pairs, &surface.labels);
         let mut area = vec![0.0; first_labels.len()];
         for (t, &p) in first.iter().enumerate() {
-            let [a, b, c] = mesh.corners(t);
-            area[p as usize] += 0.5 * (b - a).cross(c - a).length();
+            area[p as usize] += areas[t];
         }
         let small_below = MIN_PATCH_FRACTION * area.iter().sum::<f64>();
-        let (joined, feature): (Vec<_>, Vec<_>) = feature.into_iter().partition(|&(_, f, g)| {
-            let (p, q) = (first[f as usize] as usize, first[g as usize] as usize);
-            surface.labels[f as usize] == surface.labels[g as usize]
-                && (area[p] < small_below || area[q] < small_below)
-        });
-        smooth_pairs.extend(joined.iter().map(|&(_, f, g)| (f, g)));
+        let (joined, feature): (Vec<_>, Vec<_>) =
+            feature.into_iter().partition(|&(_, f, g, facet_border)| {
+                let (p, q) = (first[f as usize] as usize, first[g as usize] as usize);
+                !facet_border
+                    && surface.labels[f as usize] == surface.labels[g as usize]
+                    && (area[p] < small_below || area[q] < small_below)
+            });
+        smooth_pairs.extend(joined.iter().map(|&(_, f, g, _)| (f, g)));
         let (patch, patch_label) = flood_patches(mesh.len(), &smooth_pairs, &surface.labels);
         let mut segments = Vec::new();
         let mut vertex_patches: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
-        for &((a, b), f, g) in &feature {
+        for &((a, b), f, g, _) in &feature {
             let (p, q) = (patch[f as usize], patch[g as usize]);
             if p == q {
                 continue; // a crease inside one patch (it wraps around): not a border
@@ -259,7 +368,7 @@ pub fn conform_boundary(
     surface: &LabelledSurface,
     index: &SurfaceIndex,
 ) -> (Vec<Label>, ConformReport) {
-    let features = Features::new(surface);
+    let features = Features::new(surface, median_edge_length(nodes, faces));
     let mut report = ConformReport {
         patches: features.patch_label.len(),
         feature_edges: features.segments.len(),
@@ -288,7 +397,7 @@ pub fn conform_boundary(
                 .into_iter()
                 .filter(|&(u, v)| disjoint(&sets[&u], &sets[&v]))
                 .collect();
-            if crossing.is_empty() {
+            if crossing.is_empty() && mesh.corner_faces(&sets).is_empty() {
                 break;
             }
             let mut any = false;
@@ -300,6 +409,19 @@ pub fn conform_boundary(
                     any = true;
                     report.split_edges += usize::from(mesh.nodes.len() > moved.len());
                     moved.resize(mesh.nodes.len(), true);
+                }
+            }
+            for face in mesh.corner_faces(&sets) {
+                let f = mesh.faces[face as usize];
+                if holds_corner(&sets, f)
+                    && snap_to_corner(&mut mesh, &features, &mut sets, f, floor)
+                {
+                    any = true;
+                    let split = mesh.nodes.len() > moved.len();
+                    report.split_edges += usize::from(split);
+                    moved.resize(mesh.nodes.len(), true);
+                    f.iter()
+                        .for_each(|&n| moved[n as usize] |= sets[&n].len() >= 3);
                 }
             }
             if !any {
@@ -371,15 +493,9 @@ fn resolve_crossing(
         .collect();
     ends.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let floor = quality_at(floor_deg);
-    let add = |sets: &mut BTreeMap<u32, PatchSet>, n: u32, set: &[u32]| {
-        let e = sets.entry(n).or_default();
-        e.extend_from_slice(set);
-        e.sort_unstable();
-        e.dedup();
-    };
     if let Some((d, n, q, set)) = ends.first() {
         if *d <= SNAP_FRACTION * length && mesh.try_move(*n, *q, floor) {
-            add(sets, *n, set);
+            join_patches(sets, *n, set);
             moved[*n as usize] = true;
             return true;
         }
@@ -400,19 +516,106 @@ fn resolve_crossing(
         .min_by(|a, b| a.0.total_cmp(&b.0));
     if let Some((_, q, pair)) = split_at {
         if let Some(w) = mesh.try_split(u, v, q, floor) {
-            add(sets, w, &pair);
+            join_patches(sets, w, &pair);
             return true;
         }
     }
     // A far end whose move keeps the tets good (the near one may be pinned by its tets).
     for (_, n, q, set) in ends.iter().skip(1) {
         if mesh.try_move(*n, *q, floor) {
-            add(sets, *n, set);
+            join_patches(sets, *n, set);
             moved[*n as usize] = true;
             return true;
         }
     }
     false
+}
+
+/// Adds the patches `set` to node `n`'s.
+fn join_patches(sets: &mut BTreeMap<u32, PatchSet>, n: u32, set: &[u32]) {
+    let e = sets.entry(n).or_default();
+    e.extend_from_slice(set);
+    e.sort_unstable();
+    e.dedup();
+}
+
+/// Whether the boundary face `f` holds a corner: its nodes share a patch two by two, but
+/// no patch is common to all three.
+fn holds_corner(sets: &BTreeMap<u32, PatchSet>, f: [u32; 3]) -> bool {
+    let [a, b, c] = f.map(|n| sets[&n].as_slice());
+    let pairwise = !disjoint(a, b) && !disjoint(b, c) && !disjoint(c, a);
+    pairwise && !a.iter().any(|p| b.contains(p) && c.contains(p))
+}
+
+/// Moves the node of face `f` nearest to the corner inside it onto that corner (the corner
+/// joining a patch of each node, nearest to the face's centroid), the next nearest when that
+/// would flatten a tet below `floor_deg`; nodes already on a corner stay. Returns whether one
+/// moved.
+fn snap_to_corner(
+    mesh: &mut Editable,
+    features: &Features,
+    sets: &mut BTreeMap<u32, PatchSet>,
+    f: [u32; 3],
+    floor_deg: f64,
+) -> bool {
+    let centroid = f.iter().map(|&n| mesh.nodes[n as usize]).sum::<DVec3>() / 3.0;
+    let corner = features
+        .corners
+        .iter()
+        .filter(|(_, ps)| f.iter().all(|n| !disjoint(&sets[n], ps)))
+        .min_by(|x, y| {
+            (x.0 - centroid)
+                .length_squared()
+                .total_cmp(&(y.0 - centroid).length_squared())
+        });
+    let Some((c, patches)) = corner else {
+        return false;
+    };
+    let mut order: Vec<(f64, u32)> = f
+        .iter()
+        .filter(|&&n| sets[&n].len() < 3)
+        .map(|&n| ((mesh.nodes[n as usize] - *c).length(), n))
+        .collect();
+    order.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let floor = quality_at(floor_deg);
+    for (_, n) in order {
+        if mesh.try_move(n, *c, floor) {
+            join_patches(sets, n, patches);
+            return true;
+        }
+    }
+    // No node can move that far: split the edge passing nearest to the corner at it.
+    let mut edges: Vec<(f64, u32, u32)> = (0..3)
+        .map(|k| {
+            let (u, v) = (f[k].min(f[(k + 1) % 3]), f[k].max(f[(k + 1) % 3]));
+            let (a, b) = (mesh.nodes[u as usize], mesh.nodes[v as usize]);
+            let t = ((*c - a).dot(b - a) / (b - a).length_squared().max(f64::MIN_POSITIVE))
+                .clamp(0.0, 1.0);
+            ((a + t * (b - a) - *c).length(), u, v)
+        })
+        .collect();
+    edges.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
+    for (_, u, v) in edges {
+        if let Some(w) = mesh.try_split(u, v, *c, floor) {
+            join_patches(sets, w, patches);
+            return true;
+        }
+    }
+    false
+}
+
+/// The median length of the boundary faces' edges: the cell size the features are judged by.
+fn median_edge_length(nodes: &[DVec3], faces: &[[u32; 3]]) -> f64 {
+    let mut lengths: Vec<f64> = faces
+        .iter()
+        .flat_map(|f| (0..3).map(move |k| (f[k], f[(k + 1) % 3])))
+        .map(|(a, b)| nodes[a as usize].distance(nodes[b as usize]))
+        .collect();
+    if lengths.is_empty() {
+        return 0.0;
+    }
+    let mid = lengths.len() / 2;
+    *lengths.select_nth_unstable_by(mid, f64::total_cmp).1
 }
 
 /// The tet mesh being conformed: tets and boundary faces around each node, for local moves
@@ -469,6 +672,13 @@ impl Editable {
         edges.par_sort_unstable();
         edges.dedup();
         edges
+    }
+
+    /// The boundary faces that hold a corner ([`holds_corner`]).
+    fn corner_faces(&self, sets: &BTreeMap<u32, PatchSet>) -> Vec<u32> {
+        (0..self.faces.len() as u32)
+            .filter(|&f| holds_corner(sets, self.faces[f as usize]))
+            .collect()
     }
 
     fn has_boundary_edge(&self, u: u32, v: u32) -> bool {
@@ -656,4 +866,93 @@ fn dihedral_range(nodes: &[DVec3], tets: &[[u32; 4]]) -> (f64, f64) {
             || (f64::INFINITY, f64::NEG_INFINITY),
             |x, y| (x.0.min(y.0), x.1.max(y.1)),
         )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::surface::phantom::tube::{z_tube, Rings};
+    use crate::surface::{label_surface, AttachmentSpec};
+
+    fn tube(rings: Rings, h: f64) -> LabelledSurface {
+        let mesh = z_tube(100.0, |_| (20.0, 20.0), h, rings).unwrap();
+        let auto = [AttachmentSpec::Auto];
+        label_surface(&mesh, &auto, &auto).unwrap().0
+    }
+
+    #[test]
+    fn a_prisms_wide_facets_are_patches_and_a_staggered_tubes_triangles_are_not() {
+        // 2.5 mm edges: 50 facets 2.5 mm wide, each 1.7% of the area, against 1.8 mm cells.
+        let prism = Features::new(&tube(Rings::Aligned, 2.5), 1.8);
+        assert_eq!(prism.patch_label.len(), 52);
+        // The caps' rims (two 50-gons) and the 50 vertical creases, one corner per crease end.
+        assert_eq!(prism.corners.len(), 100);
+        // Cells wider than the facets: the side is one patch again.
+        assert_eq!(
+            Features::new(&tube(Rings::Aligned, 2.5), 3.0)
+                .patch_label
+                .len(),
+            3
+        );
+        // Finer facets (1% of the area each is the floor): one patch.
+        assert_eq!(
+            Features::new(&tube(Rings::Aligned, 1.0), 0.5)
+                .patch_label
+                .len(),
+            3
+        );
+        // Staggered rings: every triangle leans its own way; the side stays one patch.
+        assert_eq!(
+            Features::new(&tube(Rings::Staggered, 2.5), 1.8)
+                .patch_label
+                .len(),
+            3
+        );
+    }
+
+    #[test]
+    fn planar_regions_are_facets_when_wide_and_large() {
+        // Four unit triangles: two coplanar (a 1 x 1 square), two turned by 1 degree and by
+        // 1e-5 radians from the first.
+        let up = DVec3::Z;
+        let tilt = |a: f64| DVec3::new(a.sin(), 0.0, a.cos());
+        let normals = [up, up, tilt(1f64.to_radians()), tilt(1e-5)];
+        let areas = [0.5, 0.5, 0.5, 0.5];
+        // 0-1 share the diagonal, 1-2 and 0-3 an edge each.
+        let adjacent = [(0, 1, 1.4), (1, 2, 1.0), (0, 3, 1.0)];
+        let boundary = [1.0, 1.0, 2.4, 2.4];
+        let (region, facet) = planar_facets(&normals, &areas, &adjacent, &boundary, 0.4);
+        assert_eq!(region[0], region[1]);
+        assert_eq!(region[0], region[3], "within the coplanar tolerance");
+        assert_ne!(region[0], region[2]);
+        // The square plus triangle 3: area 1.5 of 2 over a perimeter of 5.4 (its boundary
+        // edges, 4.4, and the edge to triangle 2): 0.556 wide, 1.25 cells of 0.44.
+        assert!(facet[region[0] as usize]);
+        assert!(
+            !facet[region[2] as usize],
+            "one triangle of 0.5 over 3.4: 0.29 wide"
+        );
+        let (_, facet) = planar_facets(&normals, &areas, &adjacent, &boundary, 0.45);
+        assert!(!facet[region[0] as usize], "narrower than the cells");
+    }
+
+    #[test]
+    fn a_face_holds_a_corner_when_its_nodes_share_patches_only_two_by_two() {
+        let sets: BTreeMap<u32, PatchSet> = [
+            (0, vec![0, 1]),
+            (1, vec![1, 2]),
+            (2, vec![0, 2]),
+            (3, vec![0, 1, 2]),
+            (4, vec![0]),
+        ]
+        .into_iter()
+        .collect();
+        assert!(holds_corner(&sets, [0, 1, 2]));
+        assert!(!holds_corner(&sets, [0, 1, 3]), "node 3 is the corner");
+        assert!(!holds_corner(&sets, [0, 2, 4]), "patch 0 is common");
+        assert!(
+            !holds_corner(&sets, [1, 4, 0]),
+            "1 and 4 share none: an edge crossing"
+        );
+    }
 }

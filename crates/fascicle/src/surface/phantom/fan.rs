@@ -8,7 +8,7 @@
 
 use glam::DVec3;
 
-use super::tube::z_tube;
+use super::tube::{z_tube, Rings};
 use super::{AttachmentPlane, PhantomInfo, PhantomKind, ReferenceVolume};
 use crate::error::Result;
 use crate::surface::TriMesh;
@@ -63,5 +63,10 @@ pub fn info() -> PhantomInfo {
 
 /// The fan with target edge length `h` (mm).
 pub fn build(h: f64) -> Result<TriMesh> {
-    z_tube(LENGTH, |s| (half_width(s), half_thickness(s)), h)
+    z_tube(
+        LENGTH,
+        |s| (half_width(s), half_thickness(s)),
+        h,
+        Rings::Staggered,
+    )
 }

@@ -8,7 +8,7 @@ use std::f64::consts::FRAC_PI_2;
 
 use glam::DVec3;
 
-use super::tube::{stations, swept_tube, Section};
+use super::tube::{stations, swept_tube, Rings, Section};
 use super::{AttachmentPlane, PhantomInfo, PhantomKind, ReferenceVolume};
 use crate::error::Result;
 use crate::surface::{Label, TriMesh};
@@ -93,5 +93,5 @@ pub fn build(h: f64) -> Result<TriMesh> {
     };
     let [origin, insertion] = attachments();
     let st = stations(&section, h * 0.87);
-    swept_tube(section, &st, &insertion, &origin, h)
+    swept_tube(section, &st, &insertion, &origin, h, Rings::Staggered)
 }

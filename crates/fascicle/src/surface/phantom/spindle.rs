@@ -6,7 +6,7 @@
 
 use glam::DVec3;
 
-use super::tube::z_tube;
+use super::tube::{z_tube, Rings};
 use super::{AttachmentPlane, PhantomInfo, PhantomKind, ReferenceVolume};
 use crate::error::Result;
 use crate::surface::TriMesh;
@@ -44,5 +44,10 @@ pub fn info() -> PhantomInfo {
 
 /// The spindle with target edge length `h` (mm).
 pub fn build(h: f64) -> Result<TriMesh> {
-    z_tube(LENGTH, |s| (radius(s * LENGTH), radius(s * LENGTH)), h)
+    z_tube(
+        LENGTH,
+        |s| (radius(s * LENGTH), radius(s * LENGTH)),
+        h,
+        Rings::Staggered,
+    )
 }

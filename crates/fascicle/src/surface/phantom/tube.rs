@@ -5,7 +5,9 @@
 //! one point per target edge length; consecutive rings are joined by a "zipper" that advances on
 //! whichever ring's next point comes first in the normalised arc-length parameter, so rings of
 //! different sizes join with well-shaped triangles. Alternate rings are staggered by half a step
-//! so the strips are close to equilateral. The end rings are filled by [`super::cap`].
+//! so the strips are close to equilateral ([`Rings::Staggered`]), or aligned so that rings of
+//! one size join in planar quads ([`Rings::Aligned`]: a cylinder becomes an exact prism). The end
+//! rings are filled by [`super::cap`].
 //! O(n) for n triangles.
 
 use glam::DVec3;
@@ -29,6 +31,17 @@ pub struct Section {
     pub a: f64,
     /// Semi-axis along `e2`, mm.
     pub b: f64,
+}
+
+/// How consecutive rings' points sit against each other.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rings {
+    /// Alternate rings turned by half a step: near-equilateral strips, whose triangles lean
+    /// in and out by the sagitta of a step over the station spacing.
+    Staggered,
+    /// Every ring starts at the same angle: equal rings join in planar quads (split in two
+    /// coplanar triangles), so a constant section sweeps an exact prism.
+    Aligned,
 }
 
 /// Samples per ellipse used to space ring points by arc length.
@@ -88,8 +101,14 @@ impl Section {
 
 /// A straight tube along z from `z = 0` to `z = length`: at `z = s length` the ellipse of
 /// half-axes `half_axes(s) = (a, b)` along x and y, stations about `0.87 h` apart, closed by the
-/// caps of [`AttachmentPlane::z_caps`] (origin on top). The cylinder, spindle and fan phantoms.
-pub fn z_tube(length: f64, half_axes: impl Fn(f64) -> (f64, f64), h: f64) -> Result<TriMesh> {
+/// caps of [`AttachmentPlane::z_caps`] (origin on top), with `rings` placed as given. The
+/// cylinder, spindle and fan phantoms.
+pub fn z_tube(
+    length: f64,
+    half_axes: impl Fn(f64) -> (f64, f64),
+    h: f64,
+    rings: Rings,
+) -> Result<TriMesh> {
     let section = |s: f64| {
         let (a, b) = half_axes(s);
         Section {
@@ -102,7 +121,7 @@ pub fn z_tube(length: f64, half_axes: impl Fn(f64) -> (f64, f64), h: f64) -> Res
     };
     let [origin, insertion] = AttachmentPlane::z_caps(length);
     let st = stations(&section, h * 0.87);
-    swept_tube(section, &st, &insertion, &origin, h)
+    swept_tube(section, &st, &insertion, &origin, h, rings)
 }
 
 /// Station parameters in `[0, 1]` (first exactly 0, last exactly 1) spaced so that the
@@ -164,20 +183,25 @@ fn zip(a: &[u32], fa: &[f64], b: &[u32], fb: &[f64], out: &mut Vec<[u32; 3]>) {
 
 /// Builds the closed tube through `section(s)` at the given stations, with the first ring
 /// filled as the `start` cap and the last as the `end` cap (their points are put exactly on the
-/// caps' planes). `h` is the target edge length (mm).
+/// caps' planes). `h` is the target edge length (mm); `rings` staggered or aligned.
 pub fn swept_tube(
     section: impl Fn(f64) -> Section,
     stations: &[f64],
     start: &AttachmentPlane,
     end: &AttachmentPlane,
     h: f64,
+    rings_placed: Rings,
 ) -> Result<TriMesh> {
     let mut mesh = empty_phantom_mesh();
     let mut rings: Vec<(Vec<u32>, Vec<f64>)> = Vec::with_capacity(stations.len());
     for (j, &s) in stations.iter().enumerate() {
         let q = section(s);
         let n = ((q.perimeter() / h).round() as usize).max(8);
-        let offset = if j % 2 == 1 { 0.5 } else { 0.0 };
+        let offset = if j % 2 == 1 && rings_placed == Rings::Staggered {
+            0.5
+        } else {
+            0.0
+        };
         let (mut points, fractions) = q.ring(n, offset);
         let plane = if j == 0 {
             Some(start)
