@@ -14,16 +14,46 @@ fn sorted(f: [u32; 3]) -> [u32; 3] {
     s
 }
 
-/// Face records `(sorted corners, tet, local face)` sorted by corners, in parallel.
-fn sorted_face_records(tets: &[[u32; 4]]) -> Vec<([u32; 3], u32, u8)> {
-    let mut rec: Vec<([u32; 3], u32, u8)> = tets
+/// A face record: sorted corners, tet, local face.
+type FaceRecord = ([u32; 3], u32, u8);
+
+/// Face records `(sorted corners, tet, local face)` in sorted order, by bucketing on the
+/// smallest corner (a counting sort: O(n)) and sorting each small bucket, in parallel: the
+/// same order as one comparison sort of all records, several times faster.
+fn sorted_face_records(tets: &[[u32; 4]]) -> Vec<FaceRecord> {
+    let records = |(t, &tet): (usize, &[u32; 4])| {
+        (0..4).map(move |i| (sorted(opposite_face(tet, i)), t as u32, i as u8))
+    };
+    let nodes = tets
         .par_iter()
-        .enumerate()
-        .flat_map_iter(|(t, &tet)| {
-            (0..4).map(move |i| (sorted(opposite_face(tet, i)), t as u32, i as u8))
-        })
-        .collect();
-    rec.par_sort_unstable();
+        .flatten()
+        .max()
+        .map_or(0, |&m| m as usize + 1);
+    let mut start = vec![0usize; nodes + 1];
+    for (face, _, _) in tets.iter().enumerate().flat_map(records) {
+        start[face[0] as usize + 1] += 1;
+    }
+    for v in 0..nodes {
+        start[v + 1] += start[v];
+    }
+    let mut next = start.clone();
+    let mut rec: Vec<FaceRecord> = vec![([0; 3], 0, 0); 4 * tets.len()];
+    for r in tets.iter().enumerate().flat_map(records) {
+        let slot = &mut next[r.0[0] as usize];
+        rec[*slot] = r;
+        *slot += 1;
+    }
+    let mut buckets = Vec::with_capacity(nodes);
+    let mut rest = rec.as_mut_slice();
+    for v in 0..nodes {
+        let (bucket, tail) = rest.split_at_mut(start[v + 1] - start[v]);
+        buckets.push(bucket);
+        rest = tail;
+    }
+    buckets
+        .into_par_iter()
+        .with_min_len(1024)
+        .for_each(|b| b.sort_unstable());
     rec
 }
 
@@ -92,6 +122,36 @@ mod tests {
         assert_eq!(nb[1][0], 0);
         assert_eq!(nb[0].iter().filter(|&&x| x == NO_NEIGHBOR).count(), 3);
         assert_eq!(boundary_faces(&tets).len(), 6);
+    }
+
+    #[test]
+    fn bucketed_records_are_in_the_order_of_one_sort() {
+        // A scrambled 4 x 4 x 4 block of cubes, five tets each, with shuffled corners.
+        let mut tets = Vec::new();
+        let id = |x: u32, y: u32, z: u32| (x * 31 + y * 7 + z * 13) % 125 + 3 * (x + y + z);
+        for x in 0..4 {
+            for y in 0..4 {
+                for z in 0..4 {
+                    let c = |i: u32, j: u32, k: u32| id(x + i, y + j, z + k);
+                    let (a, b, d, e) = (c(0, 0, 0), c(1, 1, 0), c(1, 0, 1), c(0, 1, 1));
+                    tets.push([a, b, d, e]);
+                    tets.push([c(1, 0, 0), d, b, a]);
+                    tets.push([e, c(0, 1, 0), a, b]);
+                    tets.push([d, e, c(0, 0, 1), a]);
+                    tets.push([c(1, 1, 1), b, e, d]);
+                }
+            }
+        }
+        let mut expected: Vec<FaceRecord> = tets
+            .iter()
+            .enumerate()
+            .flat_map(|(t, &tet)| {
+                (0..4).map(move |i| (sorted(opposite_face(tet, i)), t as u32, i as u8))
+            })
+            .collect();
+        expected.sort_unstable();
+        assert_eq!(sorted_face_records(&tets), expected);
+        assert!(sorted_face_records(&[]).is_empty());
     }
 
     #[test]
