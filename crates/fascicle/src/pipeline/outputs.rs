@@ -64,8 +64,112 @@ pub const CORE_FILES: [&str; 8] = [
     "fascicles.csv",
 ];
 
+/// One independent piece of the outputs.
+#[derive(Debug, Clone, Copy)]
+enum Task {
+    /// One of [`CORE_FILES`].
+    Core(&'static str),
+    /// fibers.stl.
+    Tubes,
+    /// render.png.
+    Render,
+    /// fibers.glb.
+    Glb,
+    /// print/.
+    Print,
+}
+
+/// What a [`Task`] did; the outer errors stop the run, the inner ones become warnings.
+enum Outcome {
+    Core(Result<()>),
+    /// Whether fibers.stl was written (no tube made: not), and the tubes' report.
+    Tubes(Result<Result<(bool, TubeReport)>>),
+    Render(Result<Result<()>>),
+    Glb(Result<()>),
+    Print(Result<Box<(Vec<String>, PrintSummary)>>),
+}
+
+impl Task {
+    /// The name the task is timed under.
+    fn timing_name(self) -> String {
+        match self {
+            Task::Core(name) => format!("write:{name}"),
+            Task::Tubes => "tubes".into(),
+            Task::Render => "render".into(),
+            Task::Glb => "write:fibers.glb".into(),
+            Task::Print => "print".into(),
+        }
+    }
+
+    fn run(
+        self,
+        dir: &StagedDir,
+        results: &Results,
+        options: &OutputOptions,
+        progress: &dyn Progress,
+    ) -> Outcome {
+        if let Err(e) = check_cancelled(progress) {
+            return match self {
+                Task::Core(_) => Outcome::Core(Err(e)),
+                Task::Tubes => Outcome::Tubes(Err(e)),
+                Task::Render => Outcome::Render(Err(e)),
+                Task::Glb => Outcome::Glb(Err(e)),
+                Task::Print => Outcome::Print(Err(e)),
+            };
+        }
+        match self {
+            Task::Core(name) => {
+                Outcome::Core(write_core_file(name, &dir.file(name), results, options))
+            }
+            Task::Tubes => Outcome::Tubes(write_tubes(dir, results, options, progress)),
+            Task::Render => Outcome::Render(options.render.as_ref().map_or(Ok(Ok(())), |o| {
+                optional(render_picture(&dir.file("render.png"), results, o))
+            })),
+            Task::Glb => Outcome::Glb(write_glb(
+                &dir.file("fibers.glb"),
+                &GltfScene::new(Some(results.surface), results.fascicles),
+            )),
+            Task::Print => Outcome::Print(match &options.print {
+                Some(tubes) => write_print_set(dir, results, tubes, progress).map(Box::new),
+                None => Err(Error::input("no printing set was asked for")),
+            }),
+        }
+    }
+}
+
+/// fibers.stl: the fascicles as tubes, unless none could be made.
+fn write_tubes(
+    dir: &StagedDir,
+    results: &Results,
+    options: &OutputOptions,
+    progress: &dyn Progress,
+) -> Result<Result<(bool, TubeReport)>> {
+    let Some(tube_options) = &options.tubes else {
+        return Err(Error::input("no tubes were asked for"));
+    };
+    let made = optional(tubes(
+        results.fascicles,
+        Some(results.surface),
+        tube_options,
+        progress,
+    ))?;
+    Ok(match made {
+        Ok((mesh, report)) => {
+            if !mesh.is_empty() {
+                write_surface(&dir.file("fibers.stl"), &mesh)?;
+            }
+            Ok((!mesh.is_empty(), report))
+        }
+        Err(e) => Err(e),
+    })
+}
+
 /// Writes every output of `results` selected by `options` into `dir`, timing each under
-/// `write:NAME` (tubes, render and print under their own names).
+/// `write:NAME` (tubes, render and print under their own names). The outputs are
+/// independent: all are made concurrently (the times overlap; `outputs` in the run's timings
+/// is the wall time of all), and gathered in a fixed order (the core files, fibers.stl,
+/// render.png, fibers.glb, print/), so what is written and reported does not depend on the
+/// threads. The first error in that order stops the run.
 pub(crate) fn write_all(
     dir: &StagedDir,
     results: &Results,
@@ -75,95 +179,77 @@ pub(crate) fn write_all(
 ) -> Result<Written> {
     let mut written = Written::default();
     check_cancelled(progress)?;
-    // The core files are independent: written concurrently, each timed on its own (the
-    // times overlap; `outputs` in the run's timings is the wall time of all outputs).
-    let selected: Vec<&str> = CORE_FILES
+    let mut tasks: Vec<Task> = CORE_FILES
         .into_iter()
         .filter(|name| options.files.iter().any(|f| f == name))
+        .map(Task::Core)
         .collect();
-    let done: Vec<(f64, Result<()>)> = selected
+    let optional_tasks = [
+        (options.tubes.is_some(), Task::Tubes),
+        (options.render.is_some(), Task::Render),
+        (options.glb, Task::Glb),
+        (options.print.is_some(), Task::Print),
+    ];
+    tasks.extend(optional_tasks.iter().filter(|x| x.0).map(|x| x.1));
+    let done: Vec<(f64, Outcome)> = tasks
         .par_iter()
-        .map(|&name| {
+        .map(|&task| {
             let start = Instant::now();
-            let result = write_core_file(name, &dir.file(name), results, options);
-            (start.elapsed().as_secs_f64(), result)
+            let outcome = task.run(dir, results, options, progress);
+            (start.elapsed().as_secs_f64(), outcome)
         })
         .collect();
-    for (name, (seconds, result)) in selected.into_iter().zip(done) {
-        result?;
-        timer.record(&format!("write:{name}"), seconds);
-        written.files.push(name.to_string());
-    }
-    if let Some(tube_options) = &options.tubes {
-        check_cancelled(progress)?;
-        let made = timer.time("tubes", || {
-            optional(tubes(
-                results.fascicles,
-                Some(results.surface),
-                tube_options,
-                progress,
-            ))
-        })?;
-        match made {
-            Ok((mesh, report)) => {
-                if mesh.is_empty() {
-                    written.warnings.push((
-                        "tubes".into(),
-                        vec![
-                            "no fascicle could be made into a tube: fibers.stl not written".into(),
-                        ],
-                    ));
-                } else {
-                    write_surface(&dir.file("fibers.stl"), &mesh)?;
-                    written.files.push("fibers.stl".into());
+    for (task, (seconds, outcome)) in tasks.into_iter().zip(done) {
+        match outcome {
+            Outcome::Core(result) => {
+                result?;
+                if let Task::Core(name) = task {
+                    written.files.push(name.to_string());
                 }
+            }
+            Outcome::Tubes(result) => match result? {
+                Ok((wrote, report)) => {
+                    if wrote {
+                        written.files.push("fibers.stl".into());
+                    } else {
+                        written.warnings.push((
+                            "tubes".into(),
+                            vec![
+                                "no fascicle could be made into a tube: fibers.stl not written"
+                                    .into(),
+                            ],
+                        ));
+                    }
+                    written
+                        .warnings
+                        .push(("tubes".into(), report.warnings.clone()));
+                    written.tubes = Some(report);
+                }
+                Err(e) => written
+                    .warnings
+                    .push(("tubes".into(), vec![format!("fibers.stl not written: {e}")])),
+            },
+            Outcome::Render(result) => match result? {
+                Ok(()) => written.files.push("render.png".into()),
+                Err(e) => written.warnings.push((
+                    "render".into(),
+                    vec![format!("render.png not written: {e}")],
+                )),
+            },
+            Outcome::Glb(result) => {
+                result?;
+                written.files.push("fibers.glb".into());
+            }
+            Outcome::Print(result) => {
+                let (files, summary) = *result?;
                 written
                     .warnings
-                    .push(("tubes".into(), report.warnings.clone()));
-                written.tubes = Some(report);
+                    .push(("print".into(), summary.tubes.warnings.clone()));
+                written.files.extend(files);
+                written.print = Some(summary);
             }
-            Err(e) => written
-                .warnings
-                .push(("tubes".into(), vec![format!("fibers.stl not written: {e}")])),
         }
-    }
-    if let Some(render_options) = &options.render {
-        check_cancelled(progress)?;
-        let drawn = timer.time("render", || {
-            optional(render_picture(
-                &dir.file("render.png"),
-                results,
-                render_options,
-            ))
-        })?;
-        match drawn {
-            Ok(()) => written.files.push("render.png".into()),
-            Err(e) => written.warnings.push((
-                "render".into(),
-                vec![format!("render.png not written: {e}")],
-            )),
-        }
-    }
-    if options.glb {
-        check_cancelled(progress)?;
-        timer.time("write:fibers.glb", || {
-            write_glb(
-                &dir.file("fibers.glb"),
-                &GltfScene::new(Some(results.surface), results.fascicles),
-            )
-        })?;
-        written.files.push("fibers.glb".into());
-    }
-    if let Some(print_tubes) = &options.print {
-        check_cancelled(progress)?;
-        let (files, summary) = timer.time("print", || {
-            write_print_set(dir, results, print_tubes, progress)
-        })?;
-        written
-            .warnings
-            .push(("print".into(), summary.tubes.warnings.clone()));
-        written.files.extend(files);
-        written.print = Some(summary);
+        timer.record(&task.timing_name(), seconds);
     }
     Ok(written)
 }
