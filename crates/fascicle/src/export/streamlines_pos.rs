@@ -5,23 +5,38 @@
 use std::io::{self, Write};
 use std::path::Path;
 
-use super::pos::{element_text, view_header, PosElement, VIEW_FOOTER};
+use super::pos::{view_header, VIEW_FOOTER};
 use crate::error::Result;
-use crate::io::text::write_items;
+use crate::io::text::{write_items, Text};
 use crate::io::write_atomic;
 use crate::trace::Fascicles;
 
 /// Writes the view `streamlines` of `fascicles` (see the module documentation), fascicles
-/// formatted in parallel and written in order ([`write_items`]).
+/// formatted in parallel and written in order ([`write_items`]). Every point and value is
+/// formatted once, though each inner one ends a segment and starts the next: the text of
+/// [`element_text`](super::pos::element_text)'s `SL` elements, at half the formatting.
 pub fn write_streamlines_pos(w: &mut dyn Write, fascicles: &Fascicles) -> io::Result<()> {
     w.write_all(view_header("streamlines").as_bytes())?;
     write_items(w, &fascicles.lines, |t, _, l| {
-        for (p, u) in l.points.windows(2).zip(l.potential.windows(2)) {
-            let e = PosElement::ScalarLine {
-                ends: [p[0], p[1]],
-                values: [u[0], u[1]],
-            };
-            element_text(t, &e);
+        let n = l.points.len().min(l.potential.len());
+        let mut numbers = Text::new();
+        let mut ends = Vec::with_capacity(2 * n + 1);
+        ends.push(0);
+        for i in 0..n {
+            numbers.point(l.points[i], ",");
+            ends.push(numbers.bytes.len());
+            numbers.f64(l.potential[i]);
+            ends.push(numbers.bytes.len());
+        }
+        let point = |i: usize| &numbers.bytes[ends[2 * i]..ends[2 * i + 1]];
+        let value = |i: usize| &numbers.bytes[ends[2 * i + 1]..ends[2 * i + 2]];
+        for i in 1..n {
+            t.str("SL(").raw(point(i - 1)).str(",").raw(point(i));
+            t.str("){")
+                .raw(value(i - 1))
+                .str(",")
+                .raw(value(i))
+                .str("};\n");
         }
     })?;
     w.write_all(VIEW_FOOTER.as_bytes())
@@ -36,6 +51,27 @@ pub fn write_streamlines_pos_file(path: &Path, fascicles: &Fascicles) -> Result<
 mod tests {
     use super::*;
     use crate::export::streamlines_geo::tests::sample;
+
+    #[test]
+    fn each_segment_is_the_text_of_its_scalar_line_element() {
+        use crate::export::pos::{element_text, PosElement};
+        let f = sample();
+        let mut out = Vec::new();
+        write_streamlines_pos(&mut out, &f).unwrap();
+        let mut expected = Text::new();
+        expected.str(&view_header("streamlines"));
+        for l in &f.lines {
+            for (p, u) in l.points.windows(2).zip(l.potential.windows(2)) {
+                let e = PosElement::ScalarLine {
+                    ends: [p[0], p[1]],
+                    values: [u[0], u[1]],
+                };
+                element_text(&mut expected, &e);
+            }
+        }
+        expected.str(VIEW_FOOTER);
+        assert_eq!(out, expected.bytes);
+    }
 
     #[test]
     fn view_has_one_scalar_line_per_segment() {

@@ -35,6 +35,7 @@ use crate::io::vtk_xml::{
     VTK_TETRA, VTK_TRIANGLE,
 };
 use crate::surface::Label;
+use crate::volume::incidence::NodeTets;
 use crate::volume::quality::mean_ratio;
 use crate::volume::topology::boundary_faces;
 use crate::volume::{PhysicalGroup, TetMesh};
@@ -54,6 +55,20 @@ fn sorted(f: [u32; 3]) -> [u32; 3] {
     s
 }
 
+/// The one tet holding face `f` (its corners among the tets around its first corner), or
+/// `None` when no tet or two do (a face inside the mesh) or a corner is no node.
+fn only_tet_of_face(incidence: &NodeTets, tets: &[[u32; 4]], f: [u32; 3]) -> Option<usize> {
+    if f.iter().any(|&c| c as usize >= incidence.node_count()) {
+        return None;
+    }
+    let mut holding = incidence
+        .of(f[0] as usize)
+        .iter()
+        .filter(|&&t| f.iter().all(|c| tets[t as usize].contains(c)));
+    let first = *holding.next()?;
+    holding.next().is_none().then_some(first as usize)
+}
+
 fn group_tag(mesh: &TetMesh, g: u32) -> i32 {
     mesh.groups.get(g as usize).map(|g| g.tag).unwrap_or(0)
 }
@@ -62,14 +77,11 @@ fn group_tag(mesh: &TetMesh, g: u32) -> i32 {
 pub fn field_dataset(field: &Field) -> Dataset {
     let mesh = &field.mesh;
     let nt = mesh.tets.len();
-    let tet_of_face: HashMap<[u32; 3], u32, FixedState> = boundary_faces(&mesh.tets)
-        .into_iter()
-        .map(|(f, t)| (sorted(f), t))
-        .collect();
+    let incidence = NodeTets::new(mesh.nodes.len(), &mesh.tets);
     let face_tet: Vec<Option<usize>> = mesh
         .faces
         .par_iter()
-        .map(|f| tet_of_face.get(&sorted(*f)).map(|&t| t as usize))
+        .map(|f| only_tet_of_face(&incidence, &mesh.tets, *f))
         .collect();
     let tet_fiber: Vec<DVec3> = (0..nt)
         .into_par_iter()

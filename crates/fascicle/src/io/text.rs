@@ -41,6 +41,12 @@ impl Text {
         self
     }
 
+    /// Appends `bytes` as they are.
+    pub fn raw(&mut self, bytes: &[u8]) -> &mut Self {
+        self.bytes.extend_from_slice(bytes);
+        self
+    }
+
     /// Appends `n` in decimal.
     pub fn uint(&mut self, n: usize) -> &mut Self {
         let mut b = itoa::Buffer::new();
