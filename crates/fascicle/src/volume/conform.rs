@@ -100,9 +100,10 @@ struct Features {
 
 /// Connected regions of coplanar triangles: each triangle's region, and for each region
 /// whether it is a *facet*: [`FACET_WIDTH_CELLS`] times wider than `cell` (twice its area over
-/// its perimeter, the width of a long strip) and holding at least [`MIN_PATCH_FRACTION`] of the surface's area, as a crease
-/// patch must (a coarse scan's single triangles, a voxel surface's terraces are neither).
-/// `adjacent` holds every interior edge's two triangles and length.
+/// its perimeter, the width of a long strip) and holding at least [`MIN_PATCH_FRACTION`] of
+/// the surface's area, as a crease patch must (a coarse scan's single triangles and a voxel
+/// surface's terraces are neither). `adjacent` holds every interior edge's two triangles and
+/// length, `boundary_length` every triangle's length of open edges. O(n).
 fn planar_facets(
     normals: &[DVec3],
     areas: &[f64],
@@ -211,7 +212,8 @@ impl Features {
         let (region, facet) = planar_facets(&normals, &areas, &adjacent, &boundary_length, cell);
         let cos_crease = CREASE_DEGREES.to_radians().cos();
         let cos_border = (FACET_BORDER_FACTOR * COPLANAR_RADIANS).cos();
-        // (edge, faces, kept whatever the patches' size)
+        // (edge, its two faces, whether it borders a facet: then kept whatever the size of
+        // the patches on its sides)
         let mut feature = Vec::new();
         let mut smooth_pairs = Vec::new();
         let mut i = 0;
