@@ -12,11 +12,12 @@
 
 Prints markdown tables. Usage (from the repo root, after `cargo build --release -p fascicle-cli`):
 
-    python3 benches/side_by_side.py [--only anchor|250k] [--venv target/anchor-venv]
+    python3 benches/side_by_side.py [--only anchor|250k] [--pairs N] [--venv target/anchor-venv]
 """
 import argparse
 import json
 import os
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -48,35 +49,48 @@ def tets_at(binary, surface, resolution, workdir):
     return json.loads(text)["tets"]
 
 
-def anchor(binary, venv, workdir):
+def anchor(binary, venv, workdir, pairs=1):
+    """`pairs` back-to-back pairs (pipeline, then fascicle); a row per pair and the ratio of the
+    median wall times, as this machine's speed drifts by a third within a day."""
     python = os.path.join(venv, "bin", "python")
     if not os.path.exists(python):
         print(f"anchor: skipped ({python} missing: bash ../shared/anchor/setup.sh {venv})\n")
         return
     surface = os.path.join(ANCHOR, "biceps-anchor.stl")
     run_dir = os.path.join(workdir, "anchor-run")
-    p_wall, p_rss, _ = timed([python, os.path.join(ANCHOR, "pipeline.py"), surface]
-                             + PIPELINE_ARGS + ["--out", run_dir], stderr=subprocess.DEVNULL)
-    with open(os.path.join(run_dir, "timings.json")) as f:
-        info = json.load(f)
-    tets, seeds = info["tets"], info["inside_seeds"]
-    resolution = 40
-    while tets_at(binary, surface, resolution, workdir) < tets:
-        resolution += 4
-    out = os.path.join(workdir, "fascicle-run")
-    f_wall, f_rss, _ = timed([binary, "-q", "--force", "run", surface, "--origin", "top",
-                              "--insertion", "bottom", "--resolution", str(resolution),
-                              "--seeds", str(seeds), "-o", out])
-    with open(os.path.join(out, "report.json")) as f:
-        report = json.load(f)
+    resolution = None
+    rows = []
+    for _ in range(pairs):
+        p_wall, p_rss, _ = timed([python, os.path.join(ANCHOR, "pipeline.py"), surface]
+                                 + PIPELINE_ARGS + ["--out", run_dir], stderr=subprocess.DEVNULL)
+        with open(os.path.join(run_dir, "timings.json")) as f:
+            info = json.load(f)
+        tets, seeds = info["tets"], info["inside_seeds"]
+        if resolution is None:
+            resolution = 40
+            while tets_at(binary, surface, resolution, workdir) < tets:
+                resolution += 4
+        out = os.path.join(workdir, "fascicle-run")
+        f_wall, f_rss, _ = timed([binary, "-q", "--force", "run", surface, "--origin", "top",
+                                  "--insertion", "bottom", "--resolution", str(resolution),
+                                  "--seeds", str(seeds), "-o", out])
+        with open(os.path.join(out, "report.json")) as f:
+            report = json.load(f)
+        rows.append((tets, seeds, p_wall, p_rss, report, f_wall, f_rss, info))
     print(f"biceps-anchor.stl, {time.strftime('%Y-%m-%d')}, back to back\n")
-    print("| chain | tets | fascicles | wall s | peak MiB |")
-    print("|---|---|---|---|---|")
-    print(f"| Gmsh + GetDP pipeline | {tets:,} | {seeds:,} | {p_wall:.1f} | {p_rss:.0f} |")
-    print(f"| fascicle run --resolution {resolution} | {report['mesh']['tets']:,} | "
-          f"{report['fascicles']['seeded']:,} | {f_wall:.2f} | {f_rss:.0f} |")
-    print(f"\nfascicle is {p_wall / f_wall:.1f} times faster "
-          f"(pipeline seconds: {json.dumps(info.get('seconds', {}))})\n")
+    print("| pair | chain | tets | fascicles | wall s | peak MiB |")
+    print("|---|---|---|---|---|---|")
+    for k, (tets, seeds, p_wall, p_rss, report, f_wall, f_rss, _) in enumerate(rows, 1):
+        print(f"| {k} | Gmsh + GetDP pipeline | {tets:,} | {seeds:,} | {p_wall:.1f} | "
+              f"{p_rss:.0f} |")
+        print(f"| {k} | fascicle run --resolution {resolution} | {report['mesh']['tets']:,} | "
+              f"{report['fascicles']['seeded']:,} | {f_wall:.2f} | {f_rss:.0f} |")
+    p_median = statistics.median(r[2] for r in rows)
+    f_median = statistics.median(r[5] for r in rows)
+    ratios = ", ".join(f"{r[2] / r[5]:.1f}" for r in rows)
+    print(f"\nfascicle is {p_median / f_median:.1f} times faster (medians {p_median:.1f} s and "
+          f"{f_median:.2f} s; per pair {ratios}; last pipeline's seconds: "
+          f"{json.dumps(rows[-1][7].get('seconds', {}))})\n")
 
 
 def many(binary, workdir, seeds=250000):
@@ -101,10 +115,12 @@ def main():
     parser.add_argument("--binary", default=os.path.join(ROOT, "target", "release", "fascicle"))
     parser.add_argument("--venv", default=os.path.join(ROOT, "target", "anchor-venv"))
     parser.add_argument("--only", choices=["anchor", "250k"])
+    parser.add_argument("--pairs", type=int, default=1,
+                        help="back-to-back pairs of the side-by-side run (medians compared)")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as workdir:
         if args.only in (None, "anchor"):
-            anchor(args.binary, args.venv, workdir)
+            anchor(args.binary, args.venv, workdir, max(args.pairs, 1))
         if args.only in (None, "250k"):
             many(args.binary, workdir)
 
