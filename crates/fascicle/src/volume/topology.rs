@@ -19,7 +19,9 @@ type FaceRecord = ([u32; 3], u32, u8);
 
 /// Face records `(sorted corners, tet, local face)` in sorted order, by bucketing on the
 /// smallest corner (a counting sort: O(n)) and sorting each small bucket, in parallel: the
-/// same order as one comparison sort of all records, several times faster.
+/// same order as one comparison sort of all records, several times faster. Corner indices far
+/// beyond the number of corners (a file's sparse or corrupt numbering) take that one sort
+/// instead, so the buckets never outnumber the records.
 fn sorted_face_records(tets: &[[u32; 4]]) -> Vec<FaceRecord> {
     let records = |(t, &tet): (usize, &[u32; 4])| {
         (0..4).map(move |i| (sorted(opposite_face(tet, i)), t as u32, i as u8))
@@ -29,6 +31,11 @@ fn sorted_face_records(tets: &[[u32; 4]]) -> Vec<FaceRecord> {
         .flatten()
         .max()
         .map_or(0, |&m| m as usize + 1);
+    if nodes > 4 * tets.len() {
+        let mut rec: Vec<FaceRecord> = tets.par_iter().enumerate().flat_map_iter(records).collect();
+        rec.par_sort_unstable();
+        return rec;
+    }
     let mut start = vec![0usize; nodes + 1];
     for (face, _, _) in tets.iter().enumerate().flat_map(records) {
         start[face[0] as usize + 1] += 1;
@@ -152,6 +159,17 @@ mod tests {
         expected.sort_unstable();
         assert_eq!(sorted_face_records(&tets), expected);
         assert!(sorted_face_records(&[]).is_empty());
+        // Sparse corner numbers (here up to u32::MAX) take the one sort: same records.
+        let sparse = [[0, 1, 2, u32::MAX], [u32::MAX, 2, 1, 7]];
+        let mut expected: Vec<FaceRecord> = sparse
+            .iter()
+            .enumerate()
+            .flat_map(|(t, &tet)| {
+                (0..4).map(move |i| (sorted(opposite_face(tet, i)), t as u32, i as u8))
+            })
+            .collect();
+        expected.sort_unstable();
+        assert_eq!(sorted_face_records(&sparse), expected);
     }
 
     #[test]
