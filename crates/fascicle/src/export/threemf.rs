@@ -762,6 +762,20 @@ pub(crate) mod tests {
         out
     }
 
+    /// The two-material package of a 10 mm x 20 mm cylinder with fitted tubes, written in
+    /// `dir` in `form`, and its model.
+    fn fitted_cylinder_package(
+        dir: &std::path::Path,
+        form: Form,
+    ) -> (std::path::PathBuf, TwoMaterialModel) {
+        let surface = capped_cylinder(5.0, 20.0, 48, 10);
+        let (t, of) = fitted_tubes(&surface);
+        let model = two_material_model(&surface, &t, &of).unwrap();
+        let package = dir.join(two_material_file_name(form));
+        write_two_material_3mf(&package, &model, form).unwrap();
+        (package, model)
+    }
+
     #[test]
     fn prusaslicer_slices_the_package_with_the_fibres_on_the_second_extruder() {
         let slicer = "prusa-slicer";
@@ -775,12 +789,8 @@ pub(crate) mod tests {
             );
             return;
         }
-        let surface = capped_cylinder(5.0, 20.0, 48, 10);
-        let (t, of) = fitted_tubes(&surface);
-        let model = two_material_model(&surface, &t, &of).unwrap();
         let dir = tempfile::tempdir().unwrap();
-        let package = dir.path().join(two_material_file_name(Form::OneObject));
-        write_two_material_3mf(&package, &model, Form::OneObject).unwrap();
+        let (package, _) = fitted_cylinder_package(dir.path(), Form::OneObject);
         let gcode = dir.path().join("two.gcode");
         // A printer with two extruders (the length of the per-extruder lists).
         let run = std::process::Command::new(slicer)
@@ -846,12 +856,8 @@ pub(crate) mod tests {
             );
             return;
         }
-        let surface = capped_cylinder(5.0, 20.0, 48, 10);
-        let (t, of) = fitted_tubes(&surface);
-        let model = two_material_model(&surface, &t, &of).unwrap();
         let dir = tempfile::tempdir().unwrap();
-        let package = dir.path().join(two_material_file_name(Form::Group));
-        write_two_material_3mf(&package, &model, Form::Group).unwrap();
+        let (package, model) = fitted_cylinder_package(dir.path(), Form::Group);
         let script = "import sys, zipfile, Savitar\n\
             z = zipfile.ZipFile(sys.argv[1])\n\
             scene = Savitar.ThreeMFParser().parse(z.open('3D/3dmodel.model').read())\n\

@@ -98,6 +98,14 @@ struct Features {
     corners: Vec<(DVec3, Vec<u32>)>,
 }
 
+/// An input edge between exactly two triangles.
+struct InteriorEdge {
+    /// Its vertices, smaller first.
+    ends: (u32, u32),
+    faces: [u32; 2],
+    length: f64,
+}
+
 /// Connected regions of coplanar triangles: each triangle's region, and for each region
 /// whether it is a *facet*: [`FACET_WIDTH_CELLS`] times wider than `cell` (twice its area over
 /// its perimeter, the width of a long strip) and holding at least [`MIN_PATCH_FRACTION`] of
@@ -107,14 +115,14 @@ struct Features {
 fn planar_facets(
     normals: &[DVec3],
     areas: &[f64],
-    adjacent: &[(u32, u32, f64)],
+    adjacent: &[InteriorEdge],
     boundary_length: &[f64],
     cell: f64,
 ) -> (Vec<u32>, Vec<bool>) {
     let cos_coplanar = COPLANAR_RADIANS.cos();
     let n = normals.len();
     let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for &(f, g, _) in adjacent {
+    for &InteriorEdge { faces: [f, g], .. } in adjacent {
         neighbours[f as usize].push(g);
         neighbours[g as usize].push(f);
     }
@@ -145,7 +153,12 @@ fn planar_facets(
         area[region[t] as usize] += areas[t];
         perimeter[region[t] as usize] += boundary_length[t];
     }
-    for &(f, g, length) in adjacent {
+    for &InteriorEdge {
+        faces: [f, g],
+        length,
+        ..
+    } in adjacent
+    {
         let (p, q) = (region[f as usize], region[g as usize]);
         if p != q {
             perimeter[p as usize] += length;
@@ -195,7 +208,11 @@ impl Features {
                 j += 1;
             }
             if j - i == 2 {
-                adjacent.push((edges[i].1, edges[i + 1].1, length(edges[i].0)));
+                adjacent.push(InteriorEdge {
+                    ends: edges[i].0,
+                    faces: [edges[i].1, edges[i + 1].1],
+                    length: length(edges[i].0),
+                });
             } else {
                 for e in &edges[i..j] {
                     boundary_length[e.1 as usize] += length(e.0);
@@ -216,25 +233,17 @@ impl Features {
         // the patches on its sides)
         let mut feature = Vec::new();
         let mut smooth_pairs = Vec::new();
-        let mut i = 0;
-        while i < edges.len() {
-            let mut j = i + 1;
-            while j < edges.len() && edges[j].0 == edges[i].0 {
-                j += 1;
+        for edge in &adjacent {
+            let [f, g] = edge.faces.map(|x| x as usize);
+            let turn = normals[f].dot(normals[g]);
+            let sharp = turn < cos_crease;
+            let (p, q) = (region[f] as usize, region[g] as usize);
+            let facet_border = p != q && (facet[p] || facet[q]) && turn < cos_border;
+            if sharp || facet_border || surface.labels[f] != surface.labels[g] {
+                feature.push((edge.ends, f as u32, g as u32, facet_border));
+            } else {
+                smooth_pairs.push((f as u32, g as u32));
             }
-            if j - i == 2 {
-                let (f, g) = (edges[i].1 as usize, edges[i + 1].1 as usize);
-                let turn = normals[f].dot(normals[g]);
-                let sharp = turn < cos_crease;
-                let (p, q) = (region[f] as usize, region[g] as usize);
-                let facet_border = p != q && (facet[p] || facet[q]) && turn < cos_border;
-                if sharp || facet_border || surface.labels[f] != surface.labels[g] {
-                    feature.push((edges[i].0, f as u32, g as u32, facet_border));
-                } else {
-                    smooth_pairs.push((f as u32, g as u32));
-                }
-            }
-            i = j;
         }
         // Patches: faces joined across smooth edges. A crease patch of the same label that is
         // small (noise on a scanned surface turns single triangles by more than the crease
@@ -921,7 +930,11 @@ mod tests {
         let normals = [up, up, tilt(1f64.to_radians()), tilt(1e-5)];
         let areas = [0.5, 0.5, 0.5, 0.5];
         // 0-1 share the diagonal, 1-2 and 0-3 an edge each.
-        let adjacent = [(0, 1, 1.4), (1, 2, 1.0), (0, 3, 1.0)];
+        let adjacent = [(0, 1, 1.4), (1, 2, 1.0), (0, 3, 1.0)].map(|(f, g, length)| InteriorEdge {
+            ends: (0, 0),
+            faces: [f, g],
+            length,
+        });
         let boundary = [1.0, 1.0, 2.4, 2.4];
         let (region, facet) = planar_facets(&normals, &areas, &adjacent, &boundary, 0.4);
         assert_eq!(region[0], region[1]);

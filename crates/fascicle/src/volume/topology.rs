@@ -131,6 +131,19 @@ mod tests {
         assert_eq!(boundary_faces(&tets).len(), 6);
     }
 
+    /// The reference: every record, one serial comparison sort.
+    fn one_sort(tets: &[[u32; 4]]) -> Vec<FaceRecord> {
+        let mut records: Vec<FaceRecord> = tets
+            .iter()
+            .enumerate()
+            .flat_map(|(t, &tet)| {
+                (0..4).map(move |i| (sorted(opposite_face(tet, i)), t as u32, i as u8))
+            })
+            .collect();
+        records.sort_unstable();
+        records
+    }
+
     #[test]
     fn bucketed_records_are_in_the_order_of_one_sort() {
         // A scrambled 4 x 4 x 4 block of cubes, five tets each, with shuffled corners.
@@ -149,27 +162,11 @@ mod tests {
                 }
             }
         }
-        let mut expected: Vec<FaceRecord> = tets
-            .iter()
-            .enumerate()
-            .flat_map(|(t, &tet)| {
-                (0..4).map(move |i| (sorted(opposite_face(tet, i)), t as u32, i as u8))
-            })
-            .collect();
-        expected.sort_unstable();
-        assert_eq!(sorted_face_records(&tets), expected);
+        assert_eq!(sorted_face_records(&tets), one_sort(&tets));
         assert!(sorted_face_records(&[]).is_empty());
         // Sparse corner numbers (here up to u32::MAX) take the one sort: same records.
         let sparse = [[0, 1, 2, u32::MAX], [u32::MAX, 2, 1, 7]];
-        let mut expected: Vec<FaceRecord> = sparse
-            .iter()
-            .enumerate()
-            .flat_map(|(t, &tet)| {
-                (0..4).map(move |i| (sorted(opposite_face(tet, i)), t as u32, i as u8))
-            })
-            .collect();
-        expected.sort_unstable();
-        assert_eq!(sorted_face_records(&sparse), expected);
+        assert_eq!(sorted_face_records(&sparse), one_sort(&sparse));
     }
 
     #[test]
