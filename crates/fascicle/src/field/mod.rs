@@ -23,7 +23,7 @@ pub(crate) mod tests;
 
 pub use conductivity::RegionKey;
 pub use gradient::Recovery;
-pub use solve::{solve, BoundaryCondition, SolveOptions, SolveReport};
+pub use solve::{solve, solve_beside, BoundaryCondition, SolveOptions, SolveReport};
 pub use solver::Solver;
 pub use vtu::{read_field_vtu, write_field_vtu};
 

@@ -313,6 +313,56 @@ pub fn solve(
     options: &SolveOptions,
     progress: &dyn Progress,
 ) -> Result<(Field, SolveReport)> {
+    let (field, report, ()) = solve_beside(mesh, options, progress, |_| ())?;
+    Ok((field, report))
+}
+
+/// [`solve`], running `beside` on the mesh at the same time (on the cores the solver's serial
+/// parts leave idle): the pipeline builds the tracer's point location there. Returns the
+/// field, the report and what `beside` returned; errors: those of [`solve`].
+pub fn solve_beside<T: Send>(
+    mesh: TetMesh,
+    options: &SolveOptions,
+    progress: &dyn Progress,
+    beside: impl FnOnce(&TetMesh) -> T + Send,
+) -> Result<(Field, SolveReport, T)> {
+    // `beside` gets a thread of its own: in a rayon join the solver's thread could pick up a
+    // piece of it while waiting on its own parallel loops, and then wait for that piece
+    // rather than the other way round. Its parallel loops go to the pool.
+    let (solved, extra) = if rayon::current_num_threads() > 1 {
+        std::thread::scope(|scope| {
+            let side = scope.spawn(|| beside(&mesh));
+            let solved = solve_mesh(&mesh, options, progress);
+            let extra = side
+                .join()
+                .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+            (solved, extra)
+        })
+    } else {
+        (solve_mesh(&mesh, options, progress), beside(&mesh))
+    };
+    let (values, report) = solved?;
+    let (potential, gradient, cell_gradient) = values;
+    Ok((
+        Field {
+            mesh,
+            potential,
+            gradient,
+            cell_gradient,
+        },
+        report,
+        extra,
+    ))
+}
+
+/// The potential, node gradients and tet gradients of [`solve`].
+type Values = (Vec<f64>, Vec<DVec3>, Vec<DVec3>);
+
+fn solve_mesh(
+    mesh: &TetMesh,
+    options: &SolveOptions,
+    progress: &dyn Progress,
+) -> Result<(Values, SolveReport)> {
     options.validate()?;
     mesh.validate()
         .map_err(|m| Error::input(format!("the tet mesh is invalid: {m}")))?;
@@ -322,8 +372,8 @@ pub fn solve(
     progress.begin("solve", 3);
     let t0 = std::time::Instant::now();
     let comps = mesh_components(&mesh.nodes, &mesh.tets);
-    let sigma = tet_conductivity(&mesh, &options.conductivity)?;
-    let cond = conditions(&mesh, &comps, options)?;
+    let sigma = tet_conductivity(mesh, &options.conductivity)?;
+    let cond = conditions(mesh, &comps, options)?;
     let incidence = NodeTets::new(mesh.nodes.len(), &mesh.tets);
     let system = assemble(&AssemblyInput {
         nodes: &mesh.nodes,
@@ -354,7 +404,7 @@ pub fn solve(
     let mut potential = system.expand(&x, &cond.fixed, options.insertion_potential);
     let flux = match &cond.flux {
         Some(loads) => Some(normalise_flux(
-            &mesh,
+            mesh,
             &comps,
             loads,
             &mut potential,
@@ -399,13 +449,5 @@ pub fn solve(
         flux,
         warnings: cond.warnings,
     };
-    Ok((
-        Field {
-            mesh,
-            potential,
-            gradient,
-            cell_gradient,
-        },
-        report,
-    ))
+    Ok(((potential, gradient, cell_gradient), report))
 }

@@ -185,6 +185,29 @@ fn cylinder_with_flat_caps_has_potential_linear_in_z() {
     }
 }
 
+#[test]
+fn solving_beside_other_work_gives_the_same_field_and_hands_that_work_the_mesh() {
+    let (alone, alone_report) = solve(cylinder(5), &options(Solver::Amg), &Silent).unwrap();
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let (field, report, tets) = pool
+            .install(|| {
+                solve_beside(cylinder(5), &options(Solver::Amg), &Silent, |m| {
+                    m.tets.len()
+                })
+            })
+            .unwrap();
+        assert_eq!(tets, alone.mesh.tets.len());
+        assert_eq!(field.potential, alone.potential);
+        assert_eq!(field.gradient, alone.gradient);
+        assert_eq!(field.cell_gradient, alone.cell_gradient);
+        assert_eq!(report.iterations, alone_report.iterations);
+    }
+}
+
 /// The harmonic u = sin(x) sinh(y) + x^2 - z^2 + xyz and its gradient.
 fn harmonic(p: DVec3) -> f64 {
     p.x.sin() * p.y.sinh() + p.x * p.x - p.z * p.z + p.x * p.y * p.z

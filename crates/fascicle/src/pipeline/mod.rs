@@ -22,15 +22,16 @@ pub use config::{
 pub use report::{InputInfo, PrintSummary, RunReport, SurfaceSummary};
 
 use crate::error::Result;
-use crate::field::solve::solve;
+use crate::field::solve::solve_beside;
 use crate::field::Field;
 use crate::io::StagedDir;
 use crate::progress::{check_cancelled, Progress};
 use crate::surface::{
     inspect_without_auto, label_surface_with, prepare_surface, PrepareReport, TriMesh,
 };
+use crate::trace::locate::LocatorIndex;
 use crate::trace::metrics::fascicle_metrics;
-use crate::trace::{trace, Fascicles};
+use crate::trace::{trace_indexed, Fascicles};
 use crate::volume::mesh;
 
 /// Seconds per stage, in the order they ran.
@@ -112,12 +113,19 @@ pub fn compute(
     stage_warnings(&mut warnings, "mesh", &mesh_report.warnings);
     check_cancelled(progress)?;
 
-    let (field, solve_report) = timer.time("solve", || solve(tets, &config.solve, progress))?;
+    // The tracer's point location needs only the mesh: it is built while the solver's serial
+    // parts leave a core idle (on a mesh the solver accepts; else the tracer reports).
+    let locator_index =
+        |m: &crate::volume::TetMesh| m.validate().ok().and_then(|()| LocatorIndex::new(m).ok());
+    let (field, solve_report, index) = timer.time("solve", || {
+        solve_beside(tets, &config.solve, progress, locator_index)
+    })?;
     stage_warnings(&mut warnings, "solve", &solve_report.warnings);
     check_cancelled(progress)?;
 
-    let (fascicles, trace_report) =
-        timer.time("trace", || trace(&field, &config.trace_options(), progress))?;
+    let (fascicles, trace_report) = timer.time("trace", || {
+        trace_indexed(&field, index, &config.trace_options(), progress)
+    })?;
     stage_warnings(&mut warnings, "trace", &trace_report.warnings);
     let metrics = timer.time("metrics", || {
         fascicle_metrics(&fascicles, &field, &config.metrics)

@@ -6,10 +6,12 @@ use glam::DVec3;
 
 use super::*;
 use crate::export::read_fascicles_vtp;
+use crate::field::solve::solve;
 use crate::field::vtu::read_field_vtu;
 use crate::surface::cut::HalfSpace;
 use crate::surface::phantom::{phantom, PhantomKind, PhantomOptions};
 use crate::surface::{inspect, read_surface, AttachmentSpec, Label};
+use crate::trace::trace;
 use crate::volume::msh::read_msh_file;
 use crate::Silent;
 

@@ -6,6 +6,7 @@
 //! interleaved. O(bits) per key.
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 use crate::geom::Aabb;
 
@@ -68,12 +69,13 @@ pub fn hilbert_key(p: DVec3, bounds: &Aabb) -> u64 {
 pub fn hilbert_order(points: &[DVec3]) -> Vec<u32> {
     let bounds = Aabb::from_points(points);
     let mut keyed: Vec<(u64, u32)> = points
-        .iter()
+        .par_iter()
         .enumerate()
         .map(|(i, &p)| (hilbert_key(p, &bounds), i as u32))
         .collect();
-    keyed.sort_unstable();
-    keyed.into_iter().map(|(_, i)| i).collect()
+    // The pairs are distinct, so any sort gives the one order.
+    keyed.par_sort_unstable();
+    keyed.into_par_iter().map(|(_, i)| i).collect()
 }
 
 #[cfg(test)]

@@ -117,15 +117,27 @@ pub struct Locator<'a> {
     pub edge_length: f64,
 }
 
+/// What a [`Locator`] precomputes from its mesh, owned: built from the mesh alone (the
+/// pipeline builds it while the potential is solved), then joined to the mesh by
+/// [`Locator::with_index`].
+#[derive(Debug, Clone)]
+pub struct LocatorIndex {
+    bvh: Bvh,
+    adjacency: Vec<[u32; 4]>,
+    maps: Vec<BaryMap>,
+    face_tet: Vec<u32>,
+    edge_length: f64,
+}
+
 fn sorted3(mut f: [u32; 3]) -> [u32; 3] {
     f.sort_unstable();
     f
 }
 
-impl<'a> Locator<'a> {
-    /// Builds the locator. Errors when the mesh is empty, has more than 2^31 tets, or a face
-    /// is shared by more than two tets. O(n log n).
-    pub fn new(mesh: &'a TetMesh) -> Result<Self> {
+impl LocatorIndex {
+    /// Builds the index of `mesh`. Errors when the mesh is empty, has more than 2^31 tets, or
+    /// a face is shared by more than two tets. O(n log n).
+    pub fn new(mesh: &TetMesh) -> Result<Self> {
         if mesh.tets.is_empty() {
             return Err(Error::input("the mesh has no tetrahedra"));
         }
@@ -146,7 +158,7 @@ impl<'a> Locator<'a> {
         }
         let mut adjacency = face_neighbors(&mesh.tets)
             .map_err(|e| Error::input(format!("invalid tet mesh: {e}")))?;
-        let face_index = Self::face_lookup(mesh);
+        let face_index = face_lookup(mesh);
         let mut face_tet = vec![u32::MAX; mesh.faces.len()];
         for (t, adj) in adjacency.iter_mut().enumerate() {
             for (i, a) in adj.iter_mut().enumerate() {
@@ -172,6 +184,51 @@ impl<'a> Locator<'a> {
             .collect();
         let bvh = Bvh::build(&boxes);
         let edge_length = mean_edge_length(mesh);
+        Ok(LocatorIndex {
+            bvh,
+            adjacency,
+            maps,
+            face_tet,
+            edge_length,
+        })
+    }
+}
+
+/// Boundary faces by sorted corners; the first of duplicated faces wins.
+fn face_lookup(mesh: &TetMesh) -> HashMap<[u32; 3], u32> {
+    let mut map = HashMap::with_capacity(mesh.faces.len());
+    for (i, &f) in mesh.faces.iter().enumerate() {
+        map.entry(sorted3(f)).or_insert(i as u32);
+    }
+    map
+}
+
+impl<'a> Locator<'a> {
+    /// Builds the locator (its [`LocatorIndex`], then joined to `mesh`). Errors: those of
+    /// [`LocatorIndex::new`]. O(n log n).
+    pub fn new(mesh: &'a TetMesh) -> Result<Self> {
+        Self::with_index(mesh, LocatorIndex::new(mesh)?)
+    }
+
+    /// The locator of `mesh` from an index built of it. Errors when the index's tet or face
+    /// count is not the mesh's (an index of another mesh).
+    pub fn with_index(mesh: &'a TetMesh, index: LocatorIndex) -> Result<Self> {
+        if index.adjacency.len() != mesh.tets.len() || index.face_tet.len() != mesh.faces.len() {
+            return Err(Error::input(format!(
+                "the point-location index was built for {} tets and {} faces, not this mesh's {} and {}",
+                index.adjacency.len(),
+                index.face_tet.len(),
+                mesh.tets.len(),
+                mesh.faces.len()
+            )));
+        }
+        let LocatorIndex {
+            bvh,
+            adjacency,
+            maps,
+            face_tet,
+            edge_length,
+        } = index;
         Ok(Locator {
             mesh,
             bvh,
@@ -180,15 +237,6 @@ impl<'a> Locator<'a> {
             face_tet,
             edge_length,
         })
-    }
-
-    /// Boundary faces by sorted corners; the first of duplicated faces wins.
-    fn face_lookup(mesh: &TetMesh) -> HashMap<[u32; 3], u32> {
-        let mut map = HashMap::with_capacity(mesh.faces.len());
-        for (i, &f) in mesh.faces.iter().enumerate() {
-            map.entry(sorted3(f)).or_insert(i as u32);
-        }
-        map
     }
 
     /// Barycentric coordinates of `p` in tet `t` (corner order of `mesh.tets[t]`).

@@ -24,7 +24,7 @@ use serde::Serialize;
 
 pub use metrics::{fascicle_metrics, FascicleMetrics, MetricsOptions};
 pub use options::{parse_grid, SeedingMethod, TraceOptions};
-pub use tracer::{trace, trace_in_batches, Batch, TraceReport, PILOT_LINES};
+pub use tracer::{trace, trace_in_batches, trace_indexed, Batch, TraceReport, PILOT_LINES};
 
 /// Why the tracing of a fascicle stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]

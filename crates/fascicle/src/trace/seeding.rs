@@ -24,6 +24,7 @@
 //! ([`super::random`]), Hilbert orders with index tie-breaks.
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 use super::hilbert::hilbert_order;
 use super::locate::Locator;
@@ -346,9 +347,13 @@ fn barycentric_2d(t: &[DVec3; 3], q: DVec3) -> Option<[f64; 3]> {
 /// tet. The mesh must be valid ([`TetMesh::validate`]). O(n + tets log tets).
 pub fn volume_samples(mesh: &TetMesh, n: usize, stream: u64) -> Vec<(DVec3, u32)> {
     let centroids: Vec<DVec3> = (0..mesh.tets.len())
+        .into_par_iter()
         .map(|t| mesh.corners(t).iter().sum::<DVec3>() / 4.0)
         .collect();
-    let volumes: Vec<f64> = (0..mesh.tets.len()).map(|t| mesh.tet_volume(t)).collect();
+    let volumes: Vec<f64> = (0..mesh.tets.len())
+        .into_par_iter()
+        .map(|t| mesh.tet_volume(t))
+        .collect();
     let order = hilbert_order(&centroids);
     stratified_allocation(&volumes, &order, n, stream)
         .iter()

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::integrate::{Direction, Integrator, StepControl, StepStats, Streamline};
-use super::locate::Locator;
+use super::locate::{Locator, LocatorIndex};
 use super::options::{SeedingMethod, TraceOptions};
 use super::seeding::{area_seeds, flux_seeds, grid_seeds, volume_seeds, Seed};
 use super::{Fascicle, Fascicles, Termination, TerminationCounts};
@@ -269,13 +269,26 @@ pub fn trace(
     options: &TraceOptions,
     progress: &dyn Progress,
 ) -> Result<(Fascicles, TraceReport)> {
+    trace_indexed(field, None, options, progress)
+}
+
+/// [`trace`] with the point-location index of `field.mesh` already built (the pipeline builds
+/// it while the potential is solved), or `None` to build it here. The same fascicles and
+/// report. Errors: those of [`trace`], and an index of another mesh.
+pub fn trace_indexed(
+    field: &Field,
+    index: Option<LocatorIndex>,
+    options: &TraceOptions,
+    progress: &dyn Progress,
+) -> Result<(Fascicles, TraceReport)> {
     let mut lines = Vec::new();
-    let report = trace_in_batches(field, options, progress, usize::MAX, &mut |batch| {
+    let mut sink = |batch| {
         if let Batch::Lines(batch) = batch {
             lines.extend(batch);
         }
         Ok(())
-    })?;
+    };
+    let report = trace_batches(field, index, options, progress, usize::MAX, &mut sink)?;
     Ok((Fascicles { lines }, report))
 }
 
@@ -306,9 +319,24 @@ pub fn trace_in_batches(
     batch: usize,
     sink: &mut (dyn FnMut(Batch) -> Result<()> + Send),
 ) -> Result<TraceReport> {
+    trace_batches(field, None, options, progress, batch, sink)
+}
+
+/// [`trace_in_batches`] with the mesh's point-location index, if built already.
+fn trace_batches(
+    field: &Field,
+    index: Option<LocatorIndex>,
+    options: &TraceOptions,
+    progress: &dyn Progress,
+    batch: usize,
+    sink: &mut (dyn FnMut(Batch) -> Result<()> + Send),
+) -> Result<TraceReport> {
     options.validate()?;
     check_field(field)?;
-    let locator = Locator::new(&field.mesh)?;
+    let locator = match index {
+        Some(index) => Locator::with_index(&field.mesh, index)?,
+        None => Locator::new(&field.mesh)?,
+    };
     let diagonal = Aabb::from_points(&field.mesh.nodes).diagonal();
     let control = step_control(options, locator.edge_length, diagonal)?;
     let n = requested_seeds(options, &control, diagonal)?;
@@ -470,6 +498,24 @@ mod tests {
         for w in l.points[1..n - 1].windows(2) {
             assert!((w[0].distance(w[1]) - first).abs() < 1e-9);
         }
+    }
+
+    #[test]
+    fn a_prebuilt_index_traces_the_same_fascicles_and_one_of_another_mesh_is_refused() {
+        use super::super::locate::LocatorIndex;
+        let field = bent_sector([40.0, 60.0], 1.5, 10.0, [4, 40, 2]);
+        let opts = options(SeedingMethod::Area, 120);
+        let (plain, plain_report) = trace(&field, &opts, &Silent).unwrap();
+        let index = LocatorIndex::new(&field.mesh).unwrap();
+        let (indexed, indexed_report) = trace_indexed(&field, Some(index), &opts, &Silent).unwrap();
+        assert_eq!(plain, indexed);
+        assert_eq!(plain_report.terminations, indexed_report.terminations);
+        assert_eq!(plain_report.max_segment_mm, indexed_report.max_segment_mm);
+
+        let other = linear_box(DVec3::new(20.0, 20.0, 100.0), [4, 4, 20]);
+        let foreign = LocatorIndex::new(&other.mesh).unwrap();
+        let err = trace_indexed(&field, Some(foreign), &opts, &Silent).unwrap_err();
+        assert!(err.to_string().contains("point-location index"), "{err}");
     }
 
     #[test]

@@ -254,11 +254,11 @@ pub fn grading_report(
 /// Counts `tets` per cell size of `sizes` (coarsest first), by the size nearest (log scale) to
 /// `1.07` times each tet's longest edge (between the two lattice edge lengths `s` and `√3/2 s`).
 pub fn tets_per_size(nodes: &[DVec3], tets: &[[u32; 4]], sizes: &[f64]) -> Vec<(f64, usize)> {
-    let mut counts = vec![0usize; sizes.len()];
     if sizes.is_empty() {
         return Vec::new();
     }
-    for t in tets {
+    let log_sizes: Vec<f64> = sizes.iter().map(|s| s.ln()).collect();
+    let nearest = |t: &[u32; 4]| {
         let p = t.map(|n| nodes[n as usize]);
         let mut longest: f64 = 0.0;
         for i in 0..4 {
@@ -266,16 +266,28 @@ pub fn tets_per_size(nodes: &[DVec3], tets: &[[u32; 4]], sizes: &[f64]) -> Vec<(
                 longest = longest.max(p[i].distance(p[j]));
             }
         }
-        let size = 1.07 * longest;
-        let nearest = (0..sizes.len())
+        let log_size = (1.07 * longest).ln();
+        (0..sizes.len())
             .min_by(|&a, &b| {
-                let da = (size / sizes[a]).ln().abs();
-                let db = (size / sizes[b]).ln().abs();
+                let da = (log_size - log_sizes[a]).abs();
+                let db = (log_size - log_sizes[b]).abs();
                 da.total_cmp(&db)
             })
-            .unwrap_or(0);
-        counts[nearest] += 1;
-    }
+            .unwrap_or(0)
+    };
+    let counts = tets
+        .par_iter()
+        .fold(
+            || vec![0usize; sizes.len()],
+            |mut counts, t| {
+                counts[nearest(t)] += 1;
+                counts
+            },
+        )
+        .reduce(
+            || vec![0usize; sizes.len()],
+            |a, b| a.iter().zip(&b).map(|(x, y)| x + y).collect(),
+        );
     sizes.iter().copied().zip(counts).collect()
 }
 
