@@ -861,22 +861,26 @@ fn face_label(
     }
 }
 
-/// The smallest and largest dihedral angles of the mesh, in degrees.
+/// The smallest and largest dihedral angles of the mesh, in degrees (from the largest and
+/// smallest cosines: one arccosine each, not six per tet).
 fn dihedral_range(nodes: &[DVec3], tets: &[[u32; 4]]) -> (f64, f64) {
-    tets.par_iter()
+    let (min_cos, max_cos) = tets
+        .par_iter()
         .with_min_len(4096)
         .map(|t| {
             let [a, b, c, d] = t.map(|n| nodes[n as usize]);
-            let angles = super::quality::dihedral_angles_deg(a, b, c, d);
+            let cosines = super::quality::dihedral_cosines(a, b, c, d);
             (
-                angles.iter().copied().fold(f64::INFINITY, f64::min),
-                angles.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+                cosines.iter().copied().fold(f64::INFINITY, f64::min),
+                cosines.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             )
         })
         .reduce(
             || (f64::INFINITY, f64::NEG_INFINITY),
             |x, y| (x.0.min(y.0), x.1.max(y.1)),
-        )
+        );
+    let degrees = |cos: f64| cos.clamp(-1.0, 1.0).acos().to_degrees();
+    (degrees(max_cos), degrees(min_cos))
 }
 
 #[cfg(test)]

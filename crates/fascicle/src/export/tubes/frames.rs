@@ -91,7 +91,7 @@ fn truncate_self_approach(points: &mut Vec<DVec3>, radius: f64) {
 fn first_bend_back(points: &[DVec3], radius: f64) -> Option<usize> {
     use std::collections::HashMap;
     let cell = SELF_GAP * radius;
-    if !(cell > 0.0 && cell.is_finite()) {
+    if !(cell > 0.0 && cell.is_finite()) || within_bent_cone(points) {
         return None;
     }
     let key = |p: DVec3| {
@@ -129,6 +129,25 @@ fn first_bend_back(points: &[DVec3], radius: f64) -> Option<usize> {
         grid.entry((x, y, z)).or_default().push(i);
     }
     None
+}
+
+/// Whether every segment of `points` leans less than `acos(1 / BENT)` (33.6 degrees) from the
+/// chord from the first point to the last: then between any two points the arc is at most
+/// `BENT` times the distance (the distance is at least the arc's projection on the chord,
+/// which is at least the arc times the smallest cosine), so no point bends back. O(n), and
+/// true of nearly every fascicle, which then skip the grid.
+fn within_bent_cone(points: &[DVec3]) -> bool {
+    let (Some(&first), Some(&last)) = (points.first(), points.last()) else {
+        return true;
+    };
+    let chord = (last - first).normalize_or_zero();
+    // A margin over 1 / BENT for the rounding of the arc lengths compared above.
+    let min_cos = 1.0 / BENT + 1e-9;
+    chord != DVec3::ZERO
+        && points.windows(2).all(|w| {
+            let seg = w[1] - w[0];
+            seg.dot(chord) >= min_cos * seg.length()
+        })
 }
 
 /// Removes interior points until every segment satisfies the ring condition.
@@ -362,6 +381,38 @@ mod tests {
             "{thick:?}"
         );
         assert_closed_outward(&tube_shell(&thick, 2.5, 6), "thick U tube, cut");
+    }
+
+    #[test]
+    fn lines_within_the_cone_skip_the_grid_and_never_bend_back() {
+        // An arc turning 60 degrees in all leans 30 degrees from its chord at the ends: within
+        // the cone, and no pair of points has an arc over BENT times their distance.
+        let arc = |turn: f64, n: usize| -> Vec<DVec3> {
+            (0..=n)
+                .map(|k| {
+                    let a = turn * k as f64 / n as f64;
+                    DVec3::new(10.0 * (1.0 - a.cos()), 0.0, 10.0 * a.sin())
+                })
+                .collect()
+        };
+        let gentle = arc(60f64.to_radians(), 200);
+        assert!(within_bent_cone(&gentle));
+        for i in 0..gentle.len() {
+            for j in 0..i {
+                let arc_length = 10.0 * 60f64.to_radians() * (i - j) as f64 / 200.0;
+                assert!(arc_length <= BENT * gentle[i].distance(gentle[j]) + 1e-12);
+            }
+        }
+        assert!(first_bend_back(&gentle, 0.5).is_none());
+        // Turning 90 degrees leans 45 at the ends: the grid decides (and finds no bend back
+        // at this radius); a U-turn leaves the cone and bends back.
+        let quarter = arc(90f64.to_radians(), 200);
+        assert!(!within_bent_cone(&quarter));
+        assert!(first_bend_back(&quarter, 0.5).is_none());
+        let u_turn = arc(180f64.to_radians(), 200);
+        assert!(!within_bent_cone(&u_turn));
+        assert!(first_bend_back(&u_turn, 10.0).is_some());
+        assert!(within_bent_cone(&[DVec3::ZERO, DVec3::X]));
     }
 
     #[test]
