@@ -49,6 +49,17 @@ def tets_at(binary, surface, resolution, workdir):
     return json.loads(text)["tets"]
 
 
+def smallest_resolution(binary, surface, tets, workdir):
+    """The smallest --resolution whose mesh has at least `tets` tets: steps of 4 up from 40,
+    then back one at a time while the count stays at or above it."""
+    resolution = 40
+    while tets_at(binary, surface, resolution, workdir) < tets:
+        resolution += 4
+    while resolution > 40 and tets_at(binary, surface, resolution - 1, workdir) >= tets:
+        resolution -= 1
+    return resolution
+
+
 def anchor(binary, venv, workdir, pairs=1):
     """`pairs` back-to-back pairs (pipeline, then fascicle); a row per pair and the ratio of the
     median wall times, as this machine's speed drifts by a third within a day."""
@@ -67,9 +78,7 @@ def anchor(binary, venv, workdir, pairs=1):
             info = json.load(f)
         tets, seeds = info["tets"], info["inside_seeds"]
         if resolution is None:
-            resolution = 40
-            while tets_at(binary, surface, resolution, workdir) < tets:
-                resolution += 4
+            resolution = smallest_resolution(binary, surface, tets, workdir)
         out = os.path.join(workdir, "fascicle-run")
         f_wall, f_rss, _ = timed([binary, "-q", "--force", "run", surface, "--origin", "top",
                                   "--insertion", "bottom", "--resolution", str(resolution),

@@ -403,11 +403,7 @@ pub fn conform_boundary(
         // Rounds at the strict floor until they stop helping, then at the last floor.
         let mut floor = SNAP_FLOOR_DEG;
         for _ in 0..ROUNDS {
-            let crossing: Vec<(u32, u32)> = mesh
-                .boundary_edges()
-                .into_iter()
-                .filter(|&(u, v)| disjoint(&sets[&u], &sets[&v]))
-                .collect();
+            let crossing = crossing_edges(&mesh, &sets);
             if crossing.is_empty() && mesh.corner_faces(&sets).is_empty() {
                 break;
             }
@@ -442,11 +438,7 @@ pub fn conform_boundary(
                 floor = LAST_SNAP_FLOOR_DEG;
             }
         }
-        report.unresolved_edges = mesh
-            .boundary_edges()
-            .into_iter()
-            .filter(|&(u, v)| disjoint(&sets[&u], &sets[&v]))
-            .count();
+        report.unresolved_edges = crossing_edges(&mesh, &sets).len();
         mesh.finish(nodes, tets, faces);
     }
     report.snapped_nodes = moved.iter().filter(|&&m| m).count() - report.split_edges;
@@ -475,6 +467,14 @@ pub fn conform_boundary(
     report.min_dihedral_deg = lo;
     report.max_dihedral_deg = hi;
     (labels.into_iter().map(|x| x.0).collect(), report)
+}
+
+/// The boundary edges whose ends share no patch, in order. O(e log e), in parallel.
+fn crossing_edges(mesh: &Editable, sets: &BTreeMap<u32, PatchSet>) -> Vec<(u32, u32)> {
+    mesh.boundary_edges()
+        .into_par_iter()
+        .filter(|&(u, v)| disjoint(&sets[&u], &sets[&v]))
+        .collect()
 }
 
 /// A crossing edge whose nearer end is within this fraction of its length from the feature
@@ -675,8 +675,8 @@ impl Editable {
     fn boundary_edges(&self) -> Vec<(u32, u32)> {
         let mut edges: Vec<(u32, u32)> = self
             .faces
-            .iter()
-            .flat_map(|f| {
+            .par_iter()
+            .flat_map_iter(|f| {
                 [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])].map(|(a, b)| (a.min(b), a.max(b)))
             })
             .collect();
@@ -688,6 +688,7 @@ impl Editable {
     /// The boundary faces that hold a corner ([`holds_corner`]).
     fn corner_faces(&self, sets: &BTreeMap<u32, PatchSet>) -> Vec<u32> {
         (0..self.faces.len() as u32)
+            .into_par_iter()
             .filter(|&f| holds_corner(sets, self.faces[f as usize]))
             .collect()
     }
