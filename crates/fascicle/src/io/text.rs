@@ -103,12 +103,22 @@ where
     F: Fn(&mut Text, usize, &T) + Sync,
 {
     let batch = CHUNK_ITEMS * CHUNKS_IN_FLIGHT;
+    // Bytes per item (the first item's, then the slab before's), so that a chunk's buffer
+    // rarely grows and copies itself.
+    let mut per_item = items.first().map_or(0, |first| {
+        let mut probe = Text::new();
+        render(&mut probe, 0, first);
+        probe.bytes.len()
+    });
     for (b, slab) in items.chunks(batch).enumerate() {
         let texts: Vec<Text> = slab
             .par_chunks(CHUNK_ITEMS)
             .enumerate()
             .map(|(c, chunk)| {
-                let mut text = Text::new();
+                let expected = per_item * chunk.len();
+                let mut text = Text {
+                    bytes: Vec::with_capacity(expected + expected / 8),
+                };
                 for (i, item) in chunk.iter().enumerate() {
                     render(&mut text, b * batch + c * CHUNK_ITEMS + i, item);
                 }
@@ -118,6 +128,7 @@ where
         for t in &texts {
             w.write_all(&t.bytes)?;
         }
+        per_item = texts.iter().map(|t| t.bytes.len()).sum::<usize>() / slab.len();
     }
     Ok(())
 }

@@ -6,6 +6,7 @@ use std::path::Path;
 
 use super::{MSH_TETRA, MSH_TRIANGLE};
 use crate::error::Result;
+use crate::io::text::write_items;
 use crate::io::write_atomic;
 use crate::volume::TetMesh;
 
@@ -188,17 +189,23 @@ impl Out<'_> {
         self.sep()?;
         self.size(n)?;
         self.end_line()?;
-        for &t in &mesh.node_tags {
-            self.size(t)?;
-            self.end_line()?;
-        }
-        for p in &mesh.nodes {
-            self.real(p.x)?;
-            self.sep()?;
-            self.real(p.y)?;
-            self.sep()?;
-            self.real(p.z)?;
-            self.end_line()?;
+        if self.binary {
+            for &t in &mesh.node_tags {
+                self.size(t)?;
+            }
+            for p in &mesh.nodes {
+                self.real(p.x)?;
+                self.real(p.y)?;
+                self.real(p.z)?;
+            }
+        } else {
+            // The bulk of the text, formatted in parallel chunks (see `crate::io::text`).
+            write_items(self.w, &mesh.node_tags, |t, _, &tag| {
+                t.uint(tag as usize).str("\n");
+            })?;
+            write_items(self.w, &mesh.nodes, |t, _, &p| {
+                t.point(p, " ").str("\n");
+            })?;
         }
         if self.binary {
             writeln!(self.w)?;
@@ -238,34 +245,49 @@ impl Out<'_> {
                 .filter(|&f| mesh.face_group[f] as usize == g)
                 .collect();
             self.block_header(2, e, MSH_TRIANGLE, members.len())?;
-            for f in members {
-                self.size(face_tag)?;
-                face_tag += 1;
-                for &n in &mesh.faces[f] {
-                    self.sep()?;
-                    self.size(node_tag(n))?;
-                }
-                self.end_line()?;
-            }
+            let tags = |f: usize| mesh.faces[f].map(node_tag);
+            let first = face_tag;
+            self.element_block(&members, |i, _| first + i as u64, &tags)?;
+            face_tag += members.len() as u64;
         }
         for &(g, e) in &layout.volumes {
             let members: Vec<usize> = (0..mesh.tets.len())
                 .filter(|&t| mesh.tet_group[t] as usize == g)
                 .collect();
             self.block_header(3, e, MSH_TETRA, members.len())?;
-            for t in members {
-                self.size(mesh.tet_tags[t])?;
-                for &n in &mesh.tets[t] {
-                    self.sep()?;
-                    self.size(node_tag(n))?;
-                }
-                self.end_line()?;
-            }
+            let tags = |t: usize| mesh.tets[t].map(node_tag);
+            self.element_block(&members, |_, t| mesh.tet_tags[t], &tags)?;
         }
         if self.binary {
             writeln!(self.w)?;
         }
         writeln!(self.w, "$EndElements")
+    }
+
+    /// The lines of one element block: element `members[i]` with the tag `tag(i, members[i])`,
+    /// then its node tags.
+    fn element_block<const N: usize>(
+        &mut self,
+        members: &[usize],
+        tag: impl Fn(usize, usize) -> u64 + Sync,
+        node_tags: &(dyn Fn(usize) -> [u64; N] + Sync),
+    ) -> io::Result<()> {
+        if self.binary {
+            for (i, &m) in members.iter().enumerate() {
+                self.size(tag(i, m))?;
+                for n in node_tags(m) {
+                    self.size(n)?;
+                }
+            }
+            return Ok(());
+        }
+        write_items(self.w, members, |t, i, &m| {
+            t.uint(tag(i, m) as usize);
+            for n in node_tags(m) {
+                t.str(" ").uint(n as usize);
+            }
+            t.str("\n");
+        })
     }
 
     fn block_header(&mut self, dim: i32, entity: i32, kind: i32, n: usize) -> io::Result<()> {
