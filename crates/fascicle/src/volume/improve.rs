@@ -112,6 +112,29 @@ pub fn tet_quality(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
     worst.clamp(-1.0, 1.0).acos() / std::f64::consts::FRAC_PI_2
 }
 
+/// Whether `tet_quality(a, b, c, d) < threshold`, for a `threshold` in `(0, 1]`: the same
+/// answer, without the arccosine when the worst dihedral cosine is clearly on one side of the
+/// threshold's (nearly every tet of a mesh, in the passes over all of them).
+pub fn quality_below(a: DVec3, b: DVec3, c: DVec3, d: DVec3, threshold: f64) -> bool {
+    let v = tet_signed_volume(a, b, c, d);
+    if !(v > 0.0 && threshold > 0.0 && threshold <= 1.0) {
+        return tet_quality(a, b, c, d) < threshold;
+    }
+    // quality = acos(worst) / (pi / 2) falls as `worst` rises; far above the rounding of
+    // acos and cos, a margin decides without either.
+    const MARGIN: f64 = 1e-9;
+    let at_threshold = (threshold * std::f64::consts::FRAC_PI_2).cos();
+    let cos = dihedral_cosines(a, b, c, d);
+    let worst = cos.iter().fold(f64::NEG_INFINITY, |m, &x| m.max(x).max(-x));
+    if worst < at_threshold - MARGIN {
+        false
+    } else if worst > at_threshold + MARGIN {
+        true
+    } else {
+        tet_quality(a, b, c, d) < threshold
+    }
+}
+
 /// The quality of a tet whose smallest and largest dihedral angles are `threshold_deg` and
 /// `180 − threshold_deg`.
 pub fn quality_at(threshold_deg: f64) -> f64 {
@@ -136,7 +159,10 @@ pub fn smooth_poor_tets(
         (0..tets.len() as u32)
             .into_par_iter()
             .with_min_len(4096)
-            .filter(|&t| quality_of(nodes, &tets[t as usize]) < threshold)
+            .filter(|&t| {
+                let [a, b, c, d] = tets[t as usize].map(|n| nodes[n as usize]);
+                quality_below(a, b, c, d, threshold)
+            })
             .collect()
     };
     let inverted = |nodes: &[DVec3], list: &[u32]| {
@@ -300,6 +326,28 @@ fn best_position(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quality_below_agrees_with_the_quality_everywhere_and_at_the_threshold() {
+        let mut rng = crate::random::SplitMix64::new(7);
+        let mut point = || DVec3::new(rng.next_f64(), rng.next_f64(), rng.next_f64());
+        let thresholds = [quality_at(5.0), quality_at(15.0), quality_at(30.0), 1.0];
+        for _ in 0..20_000 {
+            let [a, b, c, d] = [point(), point(), point(), point()];
+            for &q in &thresholds {
+                let exact = tet_quality(a, b, c, d) < q;
+                assert_eq!(quality_below(a, b, c, d, q), exact);
+                assert_eq!(quality_below(b, a, c, d, q), tet_quality(b, a, c, d) < q);
+            }
+        }
+        // A tet exactly at a threshold (its own quality) and the degenerate ones.
+        let (a, b, c, d) = (DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::new(0.3, 0.2, 0.05));
+        let q = tet_quality(a, b, c, d);
+        assert!(!quality_below(a, b, c, d, q));
+        assert!(quality_below(a, b, c, d, q + 1e-15));
+        assert!(quality_below(a, a, c, d, 0.1));
+        assert!(quality_below(DVec3::NAN, b, c, d, 0.1));
+    }
 
     #[test]
     fn quality_orders_regular_sliver_and_inverted_tets() {

@@ -34,7 +34,7 @@ use serde::Serialize;
 
 use super::bcc::BccLattice;
 use super::improve::{
-    quality_at, smooth_poor_tets, tet_quality, Freedom, Projection, SmoothReport,
+    quality_at, quality_below, smooth_poor_tets, Freedom, Projection, SmoothReport,
 };
 use super::lattice::Lattice;
 use super::tet_signed_volume;
@@ -237,7 +237,7 @@ pub fn stuff_lattice<L: Lattice>(
             .with_min_len(4096)
             .filter(|t| {
                 let [a, b, c, d] = t.map(|n| nodes[n as usize]);
-                tet_quality(a, b, c, d) < floor
+                quality_below(a, b, c, d, floor)
             })
             .flat_map_iter(|t| t.map(|n| source[n as usize]))
             .filter(|&s| (s as usize) < nv && state[s as usize] == ZERO)
