@@ -185,6 +185,88 @@ pub fn touching_leaves(
     touching
 }
 
+/// Which leaves the lattice keeps: every leaf touching the surface, and the others whose centre
+/// is inside (`inside`, the winding-number test). With `closed` (the surface is closed and
+/// consistently oriented, so its winding number is constant off it), a leaf that touches
+/// nothing lies wholly on one side, as does every leaf face-connected to it through such
+/// leaves: one test per connected set, at its first leaf's centre, answers for all of it.
+/// Otherwise every such leaf is tested. O(leaves log leaves).
+pub fn kept_leaves(
+    octree: &Octree,
+    leaves: &[Cube],
+    touching: &[bool],
+    closed: bool,
+    inside: impl Fn(DVec3) -> bool + Sync,
+) -> Vec<bool> {
+    if !closed {
+        return leaves
+            .par_iter()
+            .zip(touching)
+            .map(|(&leaf, &touches)| touches || inside(octree.centre(leaf)))
+            .collect();
+    }
+    let pairs: Vec<(u32, u32)> = (0..leaves.len())
+        .into_par_iter()
+        .with_min_len(1024)
+        .filter(|&i| !touching[i])
+        .flat_map_iter(|i| {
+            free_neighbours(octree, leaves, leaves[i])
+                .filter(|&j| !touching[j])
+                .map(move |j| (i as u32, j as u32))
+        })
+        .collect();
+    let mut sets = crate::union_find::UnionFind::new(leaves.len());
+    for (a, b) in pairs {
+        sets.union(a, b);
+    }
+    // The root of a set is its smallest leaf: test the roots, then answer for the rest.
+    let root: Vec<u32> = (0..leaves.len() as u32).map(|i| sets.find(i)).collect();
+    let roots: Vec<u32> = (0..leaves.len() as u32)
+        .filter(|&i| !touching[i as usize] && root[i as usize] == i)
+        .collect();
+    let root_inside: Vec<bool> = roots
+        .par_iter()
+        .map(|&r| inside(octree.centre(leaves[r as usize])))
+        .collect();
+    let mut inside_root = vec![false; leaves.len()];
+    for (&r, &i) in roots.iter().zip(&root_inside) {
+        inside_root[r as usize] = i;
+    }
+    (0..leaves.len())
+        .map(|i| touching[i] || inside_root[root[i] as usize])
+        .collect()
+}
+
+/// The leaves sharing a face with `leaf` that are as large or larger (a smaller neighbour
+/// finds `leaf` from its side), as indices into the sorted `leaves`.
+fn free_neighbours<'a>(
+    octree: &'a Octree,
+    leaves: &'a [Cube],
+    leaf: Cube,
+) -> impl Iterator<Item = usize> + 'a {
+    (0..3).flat_map(move |axis| {
+        [-1i64, 1].into_iter().filter_map(move |side| {
+            let (mut level, mut c) = (leaf.level, leaf.c.map(|x| x as i64));
+            c[axis] += side;
+            loop {
+                match octree.node(level, c) {
+                    super::octree::Node::Leaf => break,
+                    super::octree::Node::Coarser if level > 0 => {
+                        level -= 1;
+                        c = c.map(|x| x >> 1);
+                    }
+                    _ => return None,
+                }
+            }
+            let cube = Cube {
+                level,
+                c: c.map(|x| x as u32),
+            };
+            leaves.binary_search(&cube).ok()
+        })
+    })
+}
+
 /// The report of a grading: sizes, leaves per size, the thinnest part and the area left
 /// under-resolved (thinner than two of the finest cells).
 pub fn grading_report(
@@ -369,5 +451,40 @@ mod tests {
             .map(|l| l.level)
             .min();
         assert_eq!(far, Some(0));
+    }
+
+    #[test]
+    fn kept_leaves_of_a_closed_surface_take_one_test_per_connected_set() {
+        // A graded cylinder (thin and thick parts): the tests per set give what a test per
+        // leaf gives, with far fewer tests.
+        use crate::geom::winding_number::FastWindingNumber;
+        use std::sync::atomic::{AtomicUsize, Ordering};
+        let c = capped_cylinder(6.0, 30.0, 48, 12);
+        let index = SurfaceIndex::new(&c);
+        let fwn = FastWindingNumber::new(&index, 2.0);
+        let t = local_thickness(&index);
+        let mut tree = Octree::new(DVec3::new(-8.0, -8.0, -2.0), 2.0, [8, 8, 17], 3).unwrap();
+        refine_by_thickness(&mut tree, &index, &t, 4.0);
+        let leaves = tree.leaves();
+        let touching = touching_leaves(&tree, &leaves, &index, &[]);
+        let tests = AtomicUsize::new(0);
+        let inside = |p: DVec3| {
+            tests.fetch_add(1, Ordering::Relaxed);
+            fwn.is_inside(p)
+        };
+        let each = kept_leaves(&tree, &leaves, &touching, false, inside);
+        let per_leaf = tests.swap(0, Ordering::Relaxed);
+        let sets = kept_leaves(&tree, &leaves, &touching, true, inside);
+        let per_set = tests.load(Ordering::Relaxed);
+        assert_eq!(each, sets);
+        assert_eq!(per_leaf, touching.iter().filter(|&&t| !t).count());
+        assert!(
+            per_set >= 2 && per_set * 20 < per_leaf,
+            "{per_set} of {per_leaf}"
+        );
+        let kept_inside = (0..leaves.len())
+            .filter(|&i| sets[i] && !touching[i])
+            .count();
+        assert!(kept_inside > 0);
     }
 }

@@ -18,6 +18,7 @@ use serde::Serialize;
 use super::boundary_labels::{ensure_labels_present, max_boundary_distance};
 use super::conform::{conform_boundary, ConformReport};
 use super::graded_lattice::GradedLattice;
+use super::grading::kept_leaves;
 use super::grading::GradingReport;
 use super::grading::{grading_report, local_thickness, refine_by_thickness, touching_leaves};
 use super::octree::Octree;
@@ -440,11 +441,9 @@ fn graded_lattice(
     let report = grading_report(&octree, &leaves, index, &thickness, options.cells_across);
     timings.insert("band".to_string(), clock.elapsed().as_secs_f64());
     let clock = Instant::now();
-    let keep: Vec<bool> = leaves
-        .par_iter()
-        .zip(&touching)
-        .map(|(&leaf, &touches)| touches || fwn.is_inside(octree.centre(leaf)))
-        .collect();
+    let counts = crate::surface::topology::EdgeMap::new(&index.mesh.triangles).counts();
+    let closed = counts.boundary == 0 && counts.non_manifold == 0 && counts.inconsistent == 0;
+    let keep = kept_leaves(&octree, &leaves, &touching, closed, |p| fwn.is_inside(p));
     let lattice = GradedLattice::new(&octree, &leaves, &touching, &keep);
     timings.insert("lattice".to_string(), clock.elapsed().as_secs_f64());
     Ok((lattice, report))
