@@ -326,10 +326,16 @@ pub fn solve_beside<T: Send>(
     progress: &dyn Progress,
     beside: impl FnOnce(&TetMesh) -> T + Send,
 ) -> Result<(Field, SolveReport, T)> {
-    // `beside` gets a thread of its own: in a rayon join the solver's thread could pick up a
-    // piece of it while waiting on its own parallel loops, and then wait for that piece
-    // rather than the other way round. Its parallel loops go to the pool.
-    let (solved, extra) = if rayon::current_num_threads() > 1 {
+    // Called from outside a rayon pool (the command line's main thread), `beside` gets a
+    // thread of its own, its parallel loops going to the global pool as the solver's do: in
+    // a rayon join the solver's thread could pick up a piece of it while waiting on its own
+    // loops, and then wait for that piece (measured slower). Inside a pool (a caller's
+    // `install`), a join keeps both in that pool.
+    let (solved, extra) = if rayon::current_num_threads() == 1 {
+        (solve_mesh(&mesh, options, progress), beside(&mesh))
+    } else if rayon::current_thread_index().is_some() {
+        rayon::join(|| solve_mesh(&mesh, options, progress), || beside(&mesh))
+    } else {
         std::thread::scope(|scope| {
             let side = scope.spawn(|| beside(&mesh));
             let solved = solve_mesh(&mesh, options, progress);
@@ -338,8 +344,6 @@ pub fn solve_beside<T: Send>(
                 .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
             (solved, extra)
         })
-    } else {
-        (solve_mesh(&mesh, options, progress), beside(&mesh))
     };
     let (values, report) = solved?;
     let (potential, gradient, cell_gradient) = values;

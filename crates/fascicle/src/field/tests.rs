@@ -188,18 +188,22 @@ fn cylinder_with_flat_caps_has_potential_linear_in_z() {
 #[test]
 fn solving_beside_other_work_gives_the_same_field_and_hands_that_work_the_mesh() {
     let (alone, alone_report) = solve(cylinder(5), &options(Solver::Amg), &Silent).unwrap();
-    for threads in [1, 2] {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap();
-        let (field, report, tets) = pool
-            .install(|| {
-                solve_beside(cylinder(5), &options(Solver::Amg), &Silent, |m| {
-                    m.tets.len()
-                })
-            })
-            .unwrap();
+    let beside = || {
+        solve_beside(cylinder(5), &options(Solver::Amg), &Silent, |m| {
+            m.tets.len()
+        })
+    };
+    // In pools of one and two threads (sequential, a join) and from outside any (a thread).
+    for threads in [Some(1), Some(2), None] {
+        let (field, report, tets) = match threads {
+            Some(n) => rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .unwrap()
+                .install(beside),
+            None => beside(),
+        }
+        .unwrap();
         assert_eq!(tets, alone.mesh.tets.len());
         assert_eq!(field.potential, alone.potential);
         assert_eq!(field.gradient, alone.gradient);
