@@ -561,7 +561,7 @@ impl<'a> Integrator<'a> {
         n: DVec3,
         reach: f64,
     ) -> Option<(DVec3, u32)> {
-        let nudge = n * (1e-6 * self.locator.edge_length);
+        let nudge = n * (1e-6 * self.locator.edge_length());
         let rest = end - exit;
         let mut tangential = rest - n * rest.dot(n);
         let len = tangential.length();
@@ -607,7 +607,7 @@ impl<'a> Integrator<'a> {
             return None;
         }
         let (n2, _) = self.locator.face_plane(tet, local_face);
-        let inward = -(n + n2).normalize_or_zero() * (1e-6 * self.locator.edge_length);
+        let inward = -(n + n2).normalize_or_zero() * (1e-6 * self.locator.edge_length());
         let corner = exit + tangential * t;
         let rest = tangential * (1.0 - t);
         let onward = corner + (rest - n2 * rest.dot(n2));
@@ -673,7 +673,7 @@ impl<'a> Integrator<'a> {
     fn landing_point(&self, p: DVec3, dir: Direction) -> Option<(DVec3, f64)> {
         let side = Self::target_side(dir);
         let level = self.attachment_levels[side]?;
-        let reach = LANDING_EDGES * self.locator.edge_length;
+        let reach = LANDING_EDGES * self.locator.edge_length();
         let q = self.landings[side].closest_within(p, reach)?;
         Some((q, level))
     }
@@ -687,7 +687,7 @@ impl<'a> Integrator<'a> {
         let Some((mut k1, _, _)) = self.velocity(x, tet, sign) else {
             return self.finish(out, x, tet, Termination::Stalled, stats);
         };
-        let mut h = (0.5 * self.locator.edge_length).clamp(c.min_step, c.max_step);
+        let mut h = (0.5 * self.locator.edge_length()).clamp(c.min_step, c.max_step);
         let mut attempts = 0usize;
         let mut idle = 0u32;
         let mut checkpoint = f64::NAN;
@@ -708,7 +708,7 @@ impl<'a> Integrator<'a> {
                 let u = self.potential_at(x, tet);
                 let near = self.landing_point(x, dir).is_some();
                 let crawling = attempts >= CRAWL_WINDOWS * PROGRESS_WINDOW
-                    && s - s_windows[0] < self.locator.edge_length;
+                    && s - s_windows[0] < self.locator.edge_length();
                 s_windows.rotate_left(1);
                 s_windows[CRAWL_WINDOWS - 1] = s;
                 if attempts > 0

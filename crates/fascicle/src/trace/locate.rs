@@ -102,19 +102,12 @@ pub enum SegmentEnd {
     },
 }
 
-/// Point location structure over a tet mesh (see the module documentation).
+/// Point location structure over a tet mesh (see the module documentation): the mesh and
+/// the [`LocatorIndex`] built of it.
 #[derive(Debug, Clone)]
 pub struct Locator<'a> {
     pub mesh: &'a TetMesh,
-    /// BVH over the boxes of the tets.
-    pub bvh: Bvh,
-    /// Per tet and local face (opposite corner `i`): neighbour tet or `BOUNDARY | face`.
-    adjacency: Vec<[u32; 4]>,
-    maps: Vec<BaryMap>,
-    /// For every face of `mesh.faces`, the tet it bounds (`u32::MAX` when none matched).
-    face_tet: Vec<u32>,
-    /// The mesh's mean edge length: the length scale of walks and of the tracer's defaults.
-    pub edge_length: f64,
+    index: LocatorIndex,
 }
 
 /// What a [`Locator`] precomputes from its mesh, owned: built from the mesh alone (the
@@ -122,10 +115,14 @@ pub struct Locator<'a> {
 /// [`Locator::with_index`].
 #[derive(Debug, Clone)]
 pub struct LocatorIndex {
+    /// BVH over the boxes of the tets.
     bvh: Bvh,
+    /// Per tet and local face (opposite corner `i`): neighbour tet or `BOUNDARY | face`.
     adjacency: Vec<[u32; 4]>,
     maps: Vec<BaryMap>,
+    /// For every face of `mesh.faces`, the tet it bounds (`u32::MAX` when none matched).
     face_tet: Vec<u32>,
+    /// The mesh's mean edge length: the length scale of walks and of the tracer's defaults.
     edge_length: f64,
 }
 
@@ -222,33 +219,24 @@ impl<'a> Locator<'a> {
                 mesh.faces.len()
             )));
         }
-        let LocatorIndex {
-            bvh,
-            adjacency,
-            maps,
-            face_tet,
-            edge_length,
-        } = index;
-        Ok(Locator {
-            mesh,
-            bvh,
-            adjacency,
-            maps,
-            face_tet,
-            edge_length,
-        })
+        Ok(Locator { mesh, index })
+    }
+
+    /// The mesh's mean edge length: the length scale of walks and of the tracer's defaults.
+    pub fn edge_length(&self) -> f64 {
+        self.index.edge_length
     }
 
     /// Barycentric coordinates of `p` in tet `t` (corner order of `mesh.tets[t]`).
     #[inline]
     pub fn barycentric(&self, t: u32, p: DVec3) -> [f64; 4] {
-        self.maps[t as usize].apply(p)
+        self.index.maps[t as usize].apply(p)
     }
 
     /// What lies across local face `i` (opposite corner `i`) of tet `t`.
     #[inline]
     pub fn across(&self, t: u32, i: usize) -> Across {
-        match self.adjacency[t as usize][i] {
+        match self.index.adjacency[t as usize][i] {
             UNMATCHED => Across::Boundary(None),
             a if a & BOUNDARY != 0 => Across::Boundary(Some(a & !BOUNDARY)),
             a => Across::Tet(a),
@@ -273,7 +261,11 @@ impl<'a> Locator<'a> {
 
     /// The tet bounded by face `f` of `mesh.faces`, if the face matches a tet face.
     pub fn face_tet(&self, f: usize) -> Option<u32> {
-        self.face_tet.get(f).copied().filter(|&t| t != u32::MAX)
+        self.index
+            .face_tet
+            .get(f)
+            .copied()
+            .filter(|&t| t != u32::MAX)
     }
 
     /// The tet containing `p` found with the BVH alone: among the tets whose box holds `p`,
@@ -282,7 +274,7 @@ impl<'a> Locator<'a> {
     pub fn locate_bvh(&self, p: DVec3) -> Option<Hit> {
         let q = Aabb { min: p, max: p };
         let mut best: Option<(f64, u32, [f64; 4])> = None;
-        self.bvh.for_each_overlapping(&q, |t| {
+        self.index.bvh.for_each_overlapping(&q, |t| {
             let b = self.barycentric(t, p);
             let depth = b.iter().copied().fold(f64::INFINITY, f64::min);
             if depth >= -INSIDE_TOLERANCE {
@@ -306,7 +298,7 @@ impl<'a> Locator<'a> {
     /// Returns the containing tet, or, for a point outside the mesh, the boundary tet where
     /// the walk stopped with `inside == false`.
     pub fn locate(&self, p: DVec3, hint: u32) -> Hit {
-        let mut t = hint.min(self.maps.len() as u32 - 1);
+        let mut t = hint.min(self.index.maps.len() as u32 - 1);
         let mut previous = u32::MAX;
         for _ in 0..MAX_WALK {
             let b = self.barycentric(t, p);
@@ -350,7 +342,7 @@ impl<'a> Locator<'a> {
     /// rounding), tet by tet (see [`SegmentEnd`]). Bounded to [`MAX_WALK`] tets; past that it
     /// decides with the BVH whether `b` is inside.
     pub fn walk_segment(&self, start: u32, a: DVec3, b: DVec3) -> SegmentEnd {
-        let mut t = start.min(self.maps.len() as u32 - 1);
+        let mut t = start.min(self.index.maps.len() as u32 - 1);
         let mut previous = u32::MAX;
         let mut t_done = 0.0f64;
         for _ in 0..MAX_WALK {
@@ -560,7 +552,7 @@ mod tests {
             let b = loc.barycentric(t, c);
             assert!(b.iter().all(|&x| x >= -1e-12));
         }
-        assert!((loc.edge_length - mean_edge_length(&mesh)).abs() < 1e-15);
+        assert!((loc.edge_length() - mean_edge_length(&mesh)).abs() < 1e-15);
     }
 
     #[test]

@@ -204,7 +204,7 @@ fn weighted_surface_seeds(
         .map(|f| f.corners.iter().sum::<DVec3>() / 3.0)
         .collect();
     let order = hilbert_order(&centroids);
-    let inset = RIM_INSET * locator.edge_length;
+    let inset = RIM_INSET * locator.edge_length();
     stratified_allocation(weights, &order, n, stream)
         .iter()
         .enumerate()

@@ -338,7 +338,7 @@ fn trace_batches(
         None => Locator::new(&field.mesh)?,
     };
     let diagonal = Aabb::from_points(&field.mesh.nodes).diagonal();
-    let control = step_control(options, locator.edge_length, diagonal)?;
+    let control = step_control(options, locator.edge_length(), diagonal)?;
     let n = requested_seeds(options, &control, diagonal)?;
     let mut warnings = Vec::new();
     let seeds = place_seeds(field, &locator, options, n, &mut warnings)?;
@@ -414,7 +414,7 @@ fn trace_batches(
         max_segment_mm: control.max_segment,
         max_step_mm: control.max_step,
         max_length_mm: control.max_length,
-        mean_edge_mm: locator.edge_length,
+        mean_edge_mm: locator.edge_length(),
         steps,
         points,
         warnings,

@@ -106,10 +106,13 @@ pub fn tet_quality(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
             -1.0 + relative
         };
     }
-    // min(θ_min, π − θ_max) = acos(max(cos θ_min, −cos θ_max)).
+    worst_dihedral_cosine(a, b, c, d).clamp(-1.0, 1.0).acos() / std::f64::consts::FRAC_PI_2
+}
+
+/// The largest absolute dihedral cosine of tet `abcd`: min(θ_min, π − θ_max) is its arccosine.
+fn worst_dihedral_cosine(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
     let cos = dihedral_cosines(a, b, c, d);
-    let worst = cos.iter().fold(f64::NEG_INFINITY, |m, &x| m.max(x).max(-x));
-    worst.clamp(-1.0, 1.0).acos() / std::f64::consts::FRAC_PI_2
+    cos.iter().fold(f64::NEG_INFINITY, |m, &x| m.max(x).max(-x))
 }
 
 /// Whether `tet_quality(a, b, c, d) < threshold`, for a `threshold` in `(0, 1]`: the same
@@ -124,8 +127,7 @@ pub fn quality_below(a: DVec3, b: DVec3, c: DVec3, d: DVec3, threshold: f64) -> 
     // acos and cos, a margin decides without either.
     const MARGIN: f64 = 1e-9;
     let at_threshold = (threshold * std::f64::consts::FRAC_PI_2).cos();
-    let cos = dihedral_cosines(a, b, c, d);
-    let worst = cos.iter().fold(f64::NEG_INFINITY, |m, &x| m.max(x).max(-x));
+    let worst = worst_dihedral_cosine(a, b, c, d);
     if worst < at_threshold - MARGIN {
         false
     } else if worst > at_threshold + MARGIN {
