@@ -94,10 +94,28 @@ impl StagedDir {
         }
         self.committed = true;
         if had_old {
-            let _ = fs::remove_dir_all(&old);
+            remove_earlier(&old);
         }
         Ok(self.target.clone())
     }
+}
+
+/// Removes the earlier results moved aside by a commit, its files in parallel (freeing a large
+/// file's blocks takes milliseconds). Best effort: what cannot be removed stays.
+fn remove_earlier(old: &Path) {
+    use rayon::prelude::*;
+    let entries: Vec<PathBuf> = match fs::read_dir(old) {
+        Ok(dir) => dir.filter_map(|e| e.ok().map(|e| e.path())).collect(),
+        Err(_) => return,
+    };
+    entries.par_iter().with_max_len(1).for_each(|path| {
+        let _ = if path.is_dir() {
+            fs::remove_dir_all(path)
+        } else {
+            fs::remove_file(path)
+        };
+    });
+    let _ = fs::remove_dir_all(old);
 }
 
 impl Drop for StagedDir {
@@ -129,6 +147,8 @@ mod tests {
         let out = dir.path().join("out");
         fs::create_dir(&out).unwrap();
         fs::write(out.join("old.txt"), b"old").unwrap();
+        fs::create_dir(out.join("sub")).unwrap();
+        fs::write(out.join("sub").join("deep.txt"), b"deep").unwrap();
         let msg = StagedDir::create(&out, false).unwrap_err().to_string();
         assert!(msg.contains("`force`"), "{msg}");
         {
@@ -147,7 +167,13 @@ mod tests {
         fs::write(s.file("new.txt"), b"new").unwrap();
         s.commit().unwrap();
         assert!(!out.join("old.txt").exists());
+        assert!(!out.join("sub").exists());
         assert_eq!(fs::read(out.join("new.txt")).unwrap(), b"new");
+        assert_eq!(
+            fs::read_dir(dir.path()).unwrap().count(),
+            1,
+            "the earlier results, files and folders, removed"
+        );
     }
 
     #[test]

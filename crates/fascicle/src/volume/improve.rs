@@ -234,6 +234,9 @@ pub fn smooth_poor_tets(
     report
 }
 
+/// Worst qualities this close are the same to the search, which then compares the sums.
+const HAIR: f64 = 1e-12;
+
 /// The qualities of a vertex's tets, as compared by the search.
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Score {
@@ -245,8 +248,7 @@ impl Score {
     /// Whether `self` beats `other` by at least [`MIN_GAIN`]: in the worst quality, or with
     /// the same worst (within a hair), in the clipped sum.
     fn beats(&self, other: &Score) -> bool {
-        let hair = 1e-12;
-        if (self.worst - other.worst).abs() > hair {
+        if (self.worst - other.worst).abs() > HAIR {
             self.worst > other.worst + MIN_GAIN
         } else {
             self.sum > other.sum + MIN_GAIN
@@ -267,15 +269,20 @@ fn best_position(
     project: &dyn Fn(DVec3) -> Option<DVec3>,
 ) -> Option<DVec3> {
     let start = nodes[v as usize];
-    let worst_at = |p: DVec3| {
+    // The score at `p`, or `None` as soon as one tet falls below `floor` (a position whose
+    // worst is lower cannot beat the best so far: the rest of its star need not be computed).
+    let score_above = |p: DVec3, floor: f64| {
         let (mut worst, mut sum) = (f64::INFINITY, 0.0);
         for &t in star {
             let [a, b, c, d] = tets[t as usize].map(|n| if n == v { p } else { nodes[n as usize] });
             let q = tet_quality(a, b, c, d);
+            if q < floor {
+                return None;
+            }
             worst = worst.min(q);
             sum += q.min(threshold);
         }
-        Score { worst, sum }
+        Some(Score { worst, sum })
     };
     let mut neighbours: Vec<u32> = star
         .iter()
@@ -296,7 +303,7 @@ fn best_position(
         / neighbours.len() as f64;
     let mut step = 0.25 * reach;
     let floor = 1e-4 * reach;
-    let (mut p, mut best) = (start, worst_at(start));
+    let (mut p, mut best) = (start, score_above(start, f64::NEG_INFINITY)?);
     for _ in 0..SEARCH_STEPS {
         let to_centroid = (centroid - p).normalize_or_zero();
         let mut improved = false;
@@ -307,7 +314,9 @@ fn best_position(
             let Some(q) = project(p + step * d) else {
                 continue;
             };
-            let value = worst_at(q);
+            let Some(value) = score_above(q, best.worst - HAIR) else {
+                continue;
+            };
             if value.beats(&best) {
                 p = q;
                 best = value;
