@@ -33,8 +33,9 @@ pub struct RenderArgs {
     /// The colour of the fascicles.
     #[arg(long, value_parser = choice::<ColorBy>(), default_value = "potential")]
     pub color_by: ColorBy,
-    /// Draw at most N fascicles, well spread over their seeds (0: every one). More lines
-    /// read as a flat band.
+    /// Draw at most N fascicles, well spread over their seeds (0: every one); those that did
+    /// not reach the insertion come first, up to a quarter of N. More lines read as a flat
+    /// band.
     #[arg(long, value_name = "N", default_value_t = DEFAULT_MAX_LINES)]
     pub max_lines: usize,
 }

@@ -206,32 +206,47 @@ pub const DEFAULT_MAX_LINES: usize = 300;
 
 /// The indices of the fascicles `options` draws, in order: all of them, or at most
 /// `max_lines` well spread over their seeds (lines without a finite first point are never
-/// picked while others remain).
+/// picked while others remain). The lines that did not reach the insertion are what a reader
+/// must check, so they are drawn first, up to a quarter of the budget (spread over their
+/// seeds when there are more), and the rest of it is spread over the other lines.
 pub fn drawn_lines(fascicles: &Fascicles, options: &RenderOptions) -> Vec<usize> {
-    let n = fascicles.lines.len();
-    match options.max_lines {
-        Some(k) if k < n => {
-            let candidates: Vec<usize> = (0..n)
-                .filter(|&i| {
-                    fascicles.lines[i]
-                        .points
-                        .first()
-                        .is_some_and(|p| p.is_finite())
-                })
-                .collect();
-            let seeds: Vec<DVec3> = candidates
-                .iter()
-                .map(|&i| fascicles.lines[i].points[0])
-                .collect();
-            let mut picked: Vec<usize> = farthest_point_selection(&seeds, k)
-                .into_iter()
-                .map(|j| candidates[j])
-                .collect();
-            picked.sort_unstable();
-            picked
-        }
-        _ => (0..n).collect(),
-    }
+    let lines = &fascicles.lines;
+    let n = lines.len();
+    let k = match options.max_lines {
+        Some(k) if k < n => k,
+        _ => return (0..n).collect(),
+    };
+    let has_seed = |i: &usize| lines[*i].points.first().is_some_and(|p| p.is_finite());
+    let (failed, reached): (Vec<usize>, Vec<usize>) = (0..n)
+        .filter(has_seed)
+        .partition(|&i| lines[i].termination != Termination::ReachedInsertion);
+    let mut picked = spread(fascicles, &failed, (k / 4).min(failed.len()));
+    let rest: Vec<usize> = if picked.len() == failed.len() {
+        reached
+    } else {
+        // More failures than a quarter: the others may still fill the budget.
+        let mut chosen = vec![false; n];
+        picked.iter().for_each(|&i| chosen[i] = true);
+        let mut others = reached;
+        others.extend(failed.iter().filter(|&&i| !chosen[i]));
+        others.sort_unstable();
+        others
+    };
+    picked.extend(spread(fascicles, &rest, k - picked.len()));
+    picked.sort_unstable();
+    picked
+}
+
+/// `k` of the `candidates` (line indices) well spread over their seeds.
+fn spread(fascicles: &Fascicles, candidates: &[usize], k: usize) -> Vec<usize> {
+    let seeds: Vec<DVec3> = candidates
+        .iter()
+        .map(|&i| fascicles.lines[i].points[0])
+        .collect();
+    farthest_point_selection(&seeds, k)
+        .into_iter()
+        .map(|j| candidates[j])
+        .collect()
 }
 
 /// Largest picture side accepted.
@@ -351,12 +366,17 @@ fn paint(
     if options.color_by == ColorBy::Head {
         key.retain(|e| !e.name.starts_with("ORIGIN"));
     }
-    let failed = drawn
-        .iter()
-        .filter(|&&i| scene.fascicles.lines[i].termination != Termination::ReachedInsertion)
-        .count();
+    let lines = &scene.fascicles.lines;
+    let not_reached = |i: &usize| lines[*i].termination != Termination::ReachedInsertion;
+    let failed = drawn.iter().filter(|i| not_reached(i)).count();
+    let all_failed = (0..lines.len()).filter(not_reached).count();
     if failed > 0 {
-        key.push(Entry::new(format!("NOT REACHED ({failed})"), WARNING_COLOR));
+        let count = if failed < all_failed {
+            format!("{failed} OF {all_failed}")
+        } else {
+            failed.to_string()
+        };
+        key.push(Entry::new(format!("NOT REACHED ({count})"), WARNING_COLOR));
     }
     let name = options.color_by.label().to_string();
     if options.color_by.is_categorical() {
@@ -846,6 +866,42 @@ mod tests {
 
     fn is_background(p: &image::Rgba<u8>) -> bool {
         p.0 == [255, 255, 255, 255]
+    }
+
+    #[test]
+    fn lines_that_did_not_reach_are_drawn_first_up_to_a_quarter_of_the_budget() {
+        let (_, mut f) = scene_parts();
+        let with = |max_lines| RenderOptions {
+            max_lines: Some(max_lines),
+            ..small(View::Front)
+        };
+        let failed = |f: &Fascicles, drawn: &[usize]| {
+            drawn
+                .iter()
+                .filter(|&&i| f.lines[i].termination != Termination::ReachedInsertion)
+                .count()
+        };
+        // Three neighbouring seeds fail: spreading alone would draw at most one of them.
+        for i in [5, 6, 7] {
+            f.lines[i].termination = Termination::LeftVolume;
+        }
+        let drawn = drawn_lines(&f, &with(12));
+        assert_eq!(drawn.len(), 12);
+        assert!(drawn.windows(2).all(|w| w[0] < w[1]));
+        assert!([5, 6, 7].iter().all(|i| drawn.contains(i)), "{drawn:?}");
+        // More failures than a quarter of the budget: a quarter of it, the rest spread.
+        for line in &mut f.lines[..12] {
+            line.termination = Termination::Stalled;
+        }
+        let drawn = drawn_lines(&f, &with(8));
+        assert_eq!(drawn.len(), 8);
+        assert!(failed(&f, &drawn) >= 2, "{drawn:?}");
+        // All failed: the budget is still filled.
+        for line in &mut f.lines {
+            line.termination = Termination::TooLong;
+        }
+        let drawn = drawn_lines(&f, &with(8));
+        assert_eq!((drawn.len(), failed(&f, &drawn)), (8, 8));
     }
 
     #[test]
