@@ -79,8 +79,9 @@ pub struct TraceOptions {
     /// (the zero-flux condition the exact field satisfies; see
     /// [`super::boundary_gradient`]). On by default: where a head tapers into a wedge thinner
     /// than the cells (the whole triceps' second head), the recovered gradient points out of
-    /// the wall and lines left the volume there (6 of 1000; none with it, and no input where
-    /// it loses a line). Off traces the recovered gradient as it is.
+    /// the wall and lines leave the volume there (6 of 1000 lines off, none on; 39 and 18 of
+    /// 5000), and no input measured loses a line with it. Off traces the recovered gradient
+    /// as it is.
     pub tangential_boundary: bool,
     /// Seed of the deterministic jitter of the seeding.
     pub random_seed: u64,
