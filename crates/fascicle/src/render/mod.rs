@@ -217,21 +217,14 @@ pub fn drawn_lines(fascicles: &Fascicles, options: &RenderOptions) -> Vec<usize>
         _ => return (0..n).collect(),
     };
     let has_seed = |i: &usize| lines[*i].points.first().is_some_and(|p| p.is_finite());
-    let (failed, reached): (Vec<usize>, Vec<usize>) = (0..n)
-        .filter(has_seed)
-        .partition(|&i| lines[i].termination != Termination::ReachedInsertion);
+    let failed: Vec<usize> = (0..n)
+        .filter(|&i| has_seed(&i) && lines[i].termination != Termination::ReachedInsertion)
+        .collect();
     let mut picked = spread(fascicles, &failed, (k / 4).min(failed.len()));
-    let rest: Vec<usize> = if picked.len() == failed.len() {
-        reached
-    } else {
-        // More failures than a quarter: the others may still fill the budget.
-        let mut chosen = vec![false; n];
-        picked.iter().for_each(|&i| chosen[i] = true);
-        let mut others = reached;
-        others.extend(failed.iter().filter(|&&i| !chosen[i]));
-        others.sort_unstable();
-        others
-    };
+    // The rest of the budget goes to every other line, failures beyond the quarter included.
+    let mut chosen = vec![false; n];
+    picked.iter().for_each(|&i| chosen[i] = true);
+    let rest: Vec<usize> = (0..n).filter(|&i| has_seed(&i) && !chosen[i]).collect();
     picked.extend(spread(fascicles, &rest, k - picked.len()));
     picked.sort_unstable();
     picked
@@ -895,7 +888,11 @@ mod tests {
         }
         let drawn = drawn_lines(&f, &with(8));
         assert_eq!(drawn.len(), 8);
-        assert!(failed(&f, &drawn) >= 2, "{drawn:?}");
+        let n = failed(&f, &drawn);
+        assert!(
+            (2..8).contains(&n),
+            "{n} failed of {drawn:?}: not only failures"
+        );
         // All failed: the budget is still filled.
         for line in &mut f.lines {
             line.termination = Termination::TooLong;

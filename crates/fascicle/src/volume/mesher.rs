@@ -18,9 +18,10 @@ use serde::Serialize;
 use super::boundary_labels::{ensure_labels_present, max_boundary_distance};
 use super::conform::{conform_boundary, ConformReport};
 use super::graded_lattice::GradedLattice;
-use super::grading::kept_leaves;
-use super::grading::GradingReport;
-use super::grading::{grading_report, local_thickness, refine_by_thickness, touching_leaves};
+use super::grading::{
+    grading_report, kept_leaves, local_thickness, refine_by_thickness, touching_leaves,
+    GradingReport,
+};
 use super::octree::Octree;
 use super::quality::{summarize, QualitySummary};
 use super::refine::{refine, RefineReport};
