@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use clap::{Args, Parser, Subcommand};
+use clap::{Args, CommandFactory, Parser, Subcommand};
 
 use crate::commands;
 
@@ -35,6 +35,22 @@ Examples:
 Every option can also be set in a TOML file given with --config (keys are the long option \
 names; a [SUBCOMMAND] table applies to one subcommand); options on the command line win.
 Exit codes: 0 success, 1 the input could not be processed, 2 usage error.";
+
+/// The `fascicle` command line as clap parses it: [`Cli`] with negative numbers taken as values
+/// wherever an option takes one (`--origin-potential -1`, `--trace-tolerance -1`, so that the
+/// value reaches the check that names the option).
+pub fn command() -> clap::Command {
+    fn allow_negative(arg: clap::Arg) -> clap::Arg {
+        if arg.get_action().takes_values() {
+            arg.allow_negative_numbers(true)
+        } else {
+            arg
+        }
+    }
+    Cli::command()
+        .mut_args(allow_negative)
+        .mut_subcommands(|sub| sub.mut_args(allow_negative))
+}
 
 /// The `fascicle` command line.
 #[derive(Debug, Parser)]

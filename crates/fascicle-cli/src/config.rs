@@ -5,7 +5,8 @@
 //! subcommand that has that option; a table named after a subcommand (`[mesh]`, `[trace]`)
 //! applies to it alone and must only hold that subcommand's options. The config is applied by
 //! inserting `--key value` arguments in front of the user's own, for every key whose flag the
-//! user did not give, so parsing, validation and help stay those of clap.
+//! user did not give (as `--key=value`, so that a negative number is a value), so parsing,
+//! validation and help stay those of clap.
 
 use std::ffi::OsString;
 use std::path::Path;
@@ -127,22 +128,10 @@ fn push_option(
             (false, toml::Value::Boolean(true)) => out.push(format!("--{flag}").into()),
             (false, toml::Value::Boolean(false)) => {}
             (false, _) => bail!("{}: `{key}` is a switch: use true or false", path.display()),
-            (true, toml::Value::String(s)) => {
-                out.push(format!("--{flag}").into());
-                out.push(s.into());
-            }
-            (true, toml::Value::Integer(i)) => {
-                out.push(format!("--{flag}").into());
-                out.push(i.to_string().into());
-            }
-            (true, toml::Value::Float(f)) => {
-                out.push(format!("--{flag}").into());
-                out.push(f.to_string().into());
-            }
-            (true, toml::Value::Boolean(b)) => {
-                out.push(format!("--{flag}").into());
-                out.push(b.to_string().into());
-            }
+            (true, toml::Value::String(s)) => out.push(format!("--{flag}={s}").into()),
+            (true, toml::Value::Integer(i)) => out.push(format!("--{flag}={i}").into()),
+            (true, toml::Value::Float(f)) => out.push(format!("--{flag}={f}").into()),
+            (true, toml::Value::Boolean(b)) => out.push(format!("--{flag}={b}").into()),
             (true, _) => bail!(
                 "{}: `{key}` must be a string, number or boolean",
                 path.display()

@@ -5,12 +5,12 @@ use fascicle_cli::{cli, commands, config, progress};
 
 use std::process::ExitCode;
 
-use clap::{CommandFactory, FromArgMatches};
+use clap::FromArgMatches;
 
 use cli::Cli;
 
 fn main() -> ExitCode {
-    let mut command = Cli::command();
+    let mut command = cli::command();
     command.build();
     let args = match config::apply_config(&command, std::env::args_os().collect()) {
         Ok(a) => a,

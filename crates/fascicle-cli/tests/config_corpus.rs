@@ -6,8 +6,6 @@ use std::ffi::OsString;
 use std::fs;
 use std::path::Path;
 
-use clap::CommandFactory;
-
 #[test]
 fn config_corpus_replays_without_panics() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fuzz");
@@ -19,7 +17,7 @@ fn config_corpus_replays_without_panics() {
     }
     files.sort();
     assert!(files.len() >= 4, "the config corpus is missing");
-    let mut cmd = fascicle_cli::cli::Cli::command();
+    let mut cmd = fascicle_cli::cli::command();
     cmd.build();
     let mut applied = 0;
     for f in &files {

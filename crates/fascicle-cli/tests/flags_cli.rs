@@ -9,8 +9,8 @@ use std::fs;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
-use clap::{CommandFactory, FromArgMatches};
-use fascicle_cli::cli::Cli;
+use clap::FromArgMatches;
+use fascicle_cli::cli::{self, Cli};
 use fascicle_cli::commands::{self, error_message, Context};
 
 /// The `--name`s a message mentions.
@@ -33,7 +33,7 @@ fn flags_named(text: &str) -> Vec<String> {
 /// The message `fascicle ARGS` prints when it fails (`None` when clap refuses the arguments,
 /// whose messages name clap's own flags, or when the command succeeds).
 fn error_of(args: &[String]) -> Option<(String, String)> {
-    let matches = Cli::command().try_get_matches_from(args).ok()?;
+    let matches = cli::command().try_get_matches_from(args).ok()?;
     let cli = Cli::from_arg_matches(&matches).ok()?;
     let name = cli.command.name();
     let ctx = Context::new(&cli.global, name, Arc::new(AtomicBool::new(false)));
@@ -105,7 +105,7 @@ fn every_flag_an_error_names_exists_on_the_command_that_prints_it() {
         &["--origin-potential", "1", "--insertion-potential", "1"],
         &["--conductivity", "Body"],
     ];
-    let mut cli = Cli::command();
+    let mut cli = cli::command();
     cli.build();
     let mut checked = 0;
     let mut problems = Vec::new();
@@ -175,6 +175,19 @@ fn the_binary_names_the_flag_it_was_given() {
         (
             vec!["run", &missing, "--trace-tolerance=-1"],
             "error: --trace-tolerance must be a positive length in mm, not -1",
+        ),
+        (
+            // A negative number is a value, given with `=` or without.
+            vec!["run", &missing, "--trace-tolerance", "-1"],
+            "error: --trace-tolerance must be a positive length in mm, not -1",
+        ),
+        (
+            vec!["trace", &missing, "--tolerance", "-0.001"],
+            "error: --tolerance must be a positive length in mm, not -0.001",
+        ),
+        (
+            vec!["mesh", &missing, "--cell-size", "-2"],
+            "error: --cell-size must be a positive length, not -2",
         ),
         (
             vec!["trace", &missing, "--tolerance=-1"],

@@ -558,3 +558,45 @@ fn outputs_chooses_the_files_and_the_timings_cover_the_run() {
     );
     assert_eq!(clash.code, 2, "{}", clash.stderr);
 }
+
+#[test]
+fn an_origin_below_the_insertion_gives_the_defaults_fascicles() {
+    // `--origin-potential -1 --insertion-potential 1`: negative numbers are values, and the
+    // fascicles still run from the origin to the insertion, the default's lines to rounding,
+    // their potentials the field's own (-1 at the origin, 1 at the insertion).
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let base = [
+        "--phantom",
+        "cylinder",
+        "--outputs",
+        "fascicles.csv",
+        "-q",
+        "-o",
+    ];
+    ok(d, &run_args(&[&base[..], &["default"]].concat()));
+    let flipped = ["--origin-potential", "-1", "--insertion-potential", "1"];
+    ok(
+        d,
+        &run_args(&[&base[..], &["flipped"], &flipped[..]].concat()),
+    );
+    let rows = |name: &str| -> Vec<Vec<f64>> {
+        fs::read_to_string(d.join(name).join("fascicles.csv"))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect()
+    };
+    let (a, b) = (rows("default"), rows("flipped"));
+    assert_eq!(a.len(), b.len());
+    assert!(a.len() > 100, "{}", a.len());
+    for (x, y) in a.iter().zip(&b) {
+        assert_eq!(x[..2], y[..2], "fascicle and point numbers");
+        for k in [2, 3, 4, 6] {
+            assert!((x[k] - y[k]).abs() < 1e-6, "{x:?} {y:?}");
+        }
+        // The potential maps affinely: 1 -> -1, 0 -> 1.
+        assert!((y[5] - (1.0 - 2.0 * x[5])).abs() < 1e-6, "{x:?} {y:?}");
+    }
+}

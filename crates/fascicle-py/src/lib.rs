@@ -4,13 +4,14 @@
 //! - Arrays cross as little-endian bytes (float64 points, int64 indices); the Python half
 //!   (`python/fascicle/__init__.py`) turns them into numpy arrays, so the wheel needs numpy only
 //!   at run time and one abi3 wheel serves every CPython from 3.9.
-//! - Options are the command line's flags: the Python half turns keyword arguments into
-//!   `--flag value` words and [`RunArgs`] parses and checks them exactly as `fascicle run` does,
-//!   so names, defaults and error messages are the CLI's.
+//! - Options are the library's settings ([`fascicle::settings`]): the Python half passes its
+//!   keyword arguments as a JSON object, deserialised into the settings of the stage, so the
+//!   names and defaults are those of the command line's flags and TOML keys, and errors name
+//!   the keyword ([`fascicle::settings::keyword`]).
 //! - Long work runs on a worker thread while the calling thread, without the GIL, waits in
 //!   short slices: between them it checks for signals (Ctrl-C raises `KeyboardInterrupt` and
 //!   cancels the work) and calls the progress callback. Errors become `FascicleError` (a
-//!   `ValueError`) with the message the CLI prints.
+//!   `ValueError`) with the library's message, options named as Python's keywords.
 
 use std::collections::HashMap;
 use std::fmt::Display;
@@ -19,9 +20,12 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Mutex;
 use std::time::Duration;
 
-use clap::Parser;
 use fascicle::field::solve as solve_field;
 use fascicle::pipeline::{self, Computed, InputInfo};
+use fascicle::settings::{
+    from_json_object, keyword, name_options, AttachSettings, MeshSettings, RepairSettings,
+    RunSettings, SolveSettings, TraceSettings,
+};
 use fascicle::surface::attach::{AttachOptions, AttachmentSpec};
 use fascicle::surface::label_surface_with;
 use fascicle::surface::phantom::{phantom as make_phantom, PhantomKind, PhantomOptions};
@@ -33,17 +37,12 @@ use fascicle::volume::mesh as volume_mesh;
 use fascicle::volume::msh::{read_msh_file, relabel};
 use fascicle::volume::topology::boundary_faces;
 use fascicle::{Fascicles, Field, Progress, TetMesh, TriMesh};
-use fascicle_cli::commands::mesh::MeshSizeArgs;
-use fascicle_cli::commands::repair::RepairArgs;
-use fascicle_cli::commands::run::RunArgs;
-use fascicle_cli::commands::solve::SolveArgs;
-use fascicle_cli::commands::trace::TraceArgs;
-use fascicle_cli::commands::{error_message, AttachArgs};
 use glam::DVec3;
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
+use serde::{Deserialize, Serialize};
 
 create_exception!(
     _native,
@@ -57,33 +56,19 @@ fn fail(e: impl Display) -> PyErr {
     FascicleError::new_err(format!("{e:#}"))
 }
 
-/// A library or option error as a `FascicleError` with the message `fascicle COMMAND` prints
-/// (option keys shown as that command's flags).
-fn cli_fail(command: &'static str) -> impl Fn(anyhow::Error) -> PyErr {
-    move |e| FascicleError::new_err(error_message(command, &e))
+/// A library error as a `FascicleError`: its message with every option named as the Python
+/// keyword that sets it.
+fn lib_fail(e: fascicle::Error) -> PyErr {
+    let text = name_options(&e.to_string(), |o| keyword(o).map(str::to_string));
+    FascicleError::new_err(text)
 }
 
-/// Options of a subcommand parsed from the words the Python half made of keyword arguments.
-#[derive(Parser)]
-#[command(name = "fascicle", no_binary_name = true)]
-struct RunWords {
-    #[command(flatten)]
-    args: RunArgs,
-}
-
-#[derive(Parser)]
-#[command(name = "fascicle", no_binary_name = true)]
-struct RepairWords {
-    #[command(flatten)]
-    args: RepairArgs,
-}
-
-fn parse<P: Parser>(words: Vec<String>) -> PyResult<P> {
-    P::try_parse_from(words).map_err(|e| {
-        let text = e.render().to_string();
-        let first = text.lines().next().unwrap_or("").trim();
-        FascicleError::new_err(first.trim_start_matches("error: ").to_string())
-    })
+/// The settings `T` from the keyword arguments the Python half passed as a JSON object.
+fn settings<T>(options: &str) -> PyResult<T>
+where
+    T: Default + Serialize + for<'de> Deserialize<'de>,
+{
+    from_json_object(options).map_err(lib_fail)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -149,9 +134,7 @@ fn mesh_arrays<'py>(py: Python<'py>, mesh: &TetMesh) -> Arrays<'py, 4> {
 
 /// Potential and gradient per node, the tet gradients and fibre directions (unit `-grad u`).
 fn field_arrays<'py>(py: Python<'py>, field: &Field) -> Arrays<'py, 4> {
-    let fibers: Vec<DVec3> = (0..field.mesh.tets.len())
-        .map(|t| field.cell_fiber(t))
-        .collect();
+    let fibers = field.cell_fibers();
     [
         float_bytes(py, field.potential.iter().copied()),
         points_bytes(py, &field.gradient),
@@ -221,13 +204,11 @@ impl Progress for Shared {
 /// How often the calling thread looks at signals and progress.
 const POLL: Duration = Duration::from_millis(20);
 
-/// Runs `work` (a part of `fascicle COMMAND`, whose message its errors get) on a worker thread
-/// without the GIL; meanwhile the calling thread checks for
+/// Runs `work` on a worker thread without the GIL; meanwhile the calling thread checks for
 /// signals (a pending `KeyboardInterrupt` cancels the work and is raised once it has stopped)
 /// and calls `callback(stage, done, total)` when the progress changed.
 fn interruptible<T: Send>(
     py: Python<'_>,
-    command: &'static str,
     callback: Option<&Bound<'_, PyAny>>,
     work: impl FnOnce(&dyn Progress) -> fascicle::Result<T> + Send,
 ) -> PyResult<T> {
@@ -273,7 +254,7 @@ fn interruptible<T: Send>(
         if let Some(e) = raised {
             return Err(e);
         }
-        result.map_err(|e| cli_fail(command)(e.into()))
+        result.map_err(lib_fail)
     })
 }
 
@@ -380,16 +361,18 @@ impl NativeSurface {
     /// The `inspect --json` report as JSON text.
     fn inspect_json(&self, py: Python<'_>) -> PyResult<String> {
         let mesh = &self.mesh;
-        let report = interruptible(py, "inspect", None, |p| inspect_surface(mesh, p))?;
+        let report = interruptible(py, None, |p| inspect_surface(mesh, p))?;
         serde_json::to_string(&report).map_err(fail)
     }
 
-    /// The repaired surface (options as `fascicle repair` flags) and the repair report as JSON.
-    fn repair(&self, py: Python<'_>, words: Vec<String>) -> PyResult<(NativeSurface, String)> {
-        let args = parse::<RepairWords>(words)?.args;
-        let (options, cuts) = args.options().map_err(cli_fail("repair"))?;
+    /// The repaired surface (the repair settings as a JSON object) and the repair report as
+    /// JSON.
+    fn repair(&self, py: Python<'_>, options: &str) -> PyResult<(NativeSurface, String)> {
+        let (options, cuts) = settings::<RepairSettings>(options)?
+            .options()
+            .map_err(lib_fail)?;
         let mesh = &self.mesh;
-        let (repaired, report) = interruptible(py, "repair", None, |p| {
+        let (repaired, report) = interruptible(py, None, |p| {
             prepare_surface(mesh, Some(&options), &cuts, p)
         })?;
         let json = serde_json::to_string(&report).map_err(fail)?;
@@ -408,9 +391,7 @@ impl NativeSurface {
 #[pyfunction]
 fn read_surface(py: Python<'_>, path: PathBuf) -> PyResult<NativeSurface> {
     let p = path.clone();
-    let mesh = interruptible(py, "inspect", None, move |_| {
-        fascicle::surface::read_surface(&p)
-    })?;
+    let mesh = interruptible(py, None, move |_| fascicle::surface::read_surface(&p))?;
     Ok(NativeSurface {
         mesh,
         source: path.display().to_string(),
@@ -438,27 +419,14 @@ fn phantom(name: &str, resolution: Option<usize>) -> PyResult<NativeSurface> {
 // ---------------------------------------------------------------------------------------------
 // The stages one by one
 
-#[derive(Parser)]
-#[command(name = "fascicle", no_binary_name = true)]
-struct MeshWords {
-    #[command(flatten)]
-    attach: AttachArgs,
-    #[command(flatten)]
-    size: MeshSizeArgs,
-}
-
-#[derive(Parser)]
-#[command(name = "fascicle", no_binary_name = true)]
-struct SolveWords {
-    #[command(flatten)]
-    solve: SolveArgs,
-}
-
-#[derive(Parser)]
-#[command(name = "fascicle", no_binary_name = true)]
-struct TraceWords {
-    #[command(flatten)]
-    trace: TraceArgs,
+/// The settings of `mesh`: where the attachments are, and the mesh size.
+#[derive(Debug, Default, Serialize, Deserialize)]
+#[serde(default)]
+struct MeshCall {
+    #[serde(flatten)]
+    attach: AttachSettings,
+    #[serde(flatten)]
+    mesh: MeshSettings,
 }
 
 /// A tetrahedral mesh with labelled boundary faces (the Python `Mesh` of the stages).
@@ -480,20 +448,20 @@ impl NativeMesh {
     }
 }
 
-/// Meshes a surface between its attachments (`fascicle mesh` options as words).
+/// Meshes a surface between its attachments (attachment and mesh settings as a JSON object).
 #[pyfunction]
-#[pyo3(signature = (surface, words, progress=None))]
+#[pyo3(signature = (surface, options, progress=None))]
 fn mesh(
     py: Python<'_>,
     surface: &NativeSurface,
-    words: Vec<String>,
+    options: &str,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<NativeMesh> {
-    let args = parse::<MeshWords>(words)?;
-    let (origin, insertion) = args.attach.specs().map_err(cli_fail("mesh"))?;
-    let options = args.size.options().map_err(cli_fail("mesh"))?;
+    let call = settings::<MeshCall>(options)?;
+    let (origin, insertion) = call.attach.specs().map_err(lib_fail)?;
+    let options = call.mesh.options().map_err(lib_fail)?;
     let surface = &surface.mesh;
-    let (mesh, report) = interruptible(py, "mesh", progress, |p| {
+    let (mesh, report) = interruptible(py, progress, |p| {
         let (labelled, _) =
             label_surface_with(surface, &origin, &insertion, &AttachOptions::default())?;
         volume_mesh(&labelled, &options, p)
@@ -520,7 +488,7 @@ fn read_mesh(
             .collect()
     };
     let (origin, insertion) = (specs(&origin)?, specs(&insertion)?);
-    let mesh = interruptible(py, "solve", None, move |_| {
+    let mesh = interruptible(py, None, move |_| {
         let (mut mesh, _) = read_msh_file(&path)?;
         if !origin.is_empty() || !insertion.is_empty() {
             relabel(&mut mesh, &origin, &insertion)?;
@@ -642,23 +610,20 @@ impl NativeField {
     }
 }
 
-/// Solves Laplace's equation on a mesh (`fascicle solve` options as words).
+/// Solves Laplace's equation on a mesh (solve settings as a JSON object).
 #[pyfunction]
-#[pyo3(signature = (mesh, words, progress=None))]
+#[pyo3(signature = (mesh, options, progress=None))]
 fn solve(
     py: Python<'_>,
     mesh: &NativeMesh,
-    words: Vec<String>,
+    options: &str,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<NativeField> {
-    let options = parse::<SolveWords>(words)?
-        .solve
+    let options = settings::<SolveSettings>(options)?
         .options()
-        .map_err(cli_fail("solve"))?;
+        .map_err(lib_fail)?;
     let tets = mesh.mesh.clone();
-    let (field, report) = interruptible(py, "solve", progress, move |p| {
-        solve_field(tets, &options, p)
-    })?;
+    let (field, report) = interruptible(py, progress, move |p| solve_field(tets, &options, p))?;
     Ok(NativeField {
         field,
         report: serde_json::to_string(&report).map_err(fail)?,
@@ -688,21 +653,20 @@ impl NativeTraced {
     }
 }
 
-/// Traces the fascicles of a field and measures them (`fascicle trace` options as words).
+/// Traces the fascicles of a field and measures them (trace settings as a JSON object).
 #[pyfunction]
-#[pyo3(signature = (field, words, progress=None))]
+#[pyo3(signature = (field, options, progress=None))]
 fn trace(
     py: Python<'_>,
     field: &NativeField,
-    words: Vec<String>,
+    options: &str,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<NativeTraced> {
-    let options = parse::<TraceWords>(words)?
-        .trace
+    let options = settings::<TraceSettings>(options)?
         .options()
-        .map_err(cli_fail("trace"))?;
+        .map_err(lib_fail)?;
     let field = &field.field;
-    let (fascicles, report, metrics) = interruptible(py, "trace", progress, |p| {
+    let (fascicles, report, metrics) = interruptible(py, progress, |p| {
         let (fascicles, report) = trace_field(field, &options, p)?;
         let metrics = fascicle_metrics(&fascicles, field, &MetricsOptions::default())?;
         Ok((fascicles, report, metrics))
@@ -755,62 +719,57 @@ impl NativeResult {
     #[pyo3(signature = (outdir, force=false))]
     fn write(&self, py: Python<'_>, outdir: PathBuf, force: bool) -> PyResult<String> {
         let computed = &self.computed;
-        let (report, _) = interruptible(py, "run", None, |p| {
-            pipeline::write(computed, &outdir, force, p)
-        })?;
+        let (report, _) =
+            interruptible(py, None, |p| pipeline::write(computed, &outdir, force, p))?;
         Ok(report.to_json())
     }
 }
 
-/// Runs the chain on a surface (or, when `surface` is None, on the input the words name) with
-/// the options of `fascicle run` given as command-line words.
+/// Runs the chain on a surface (or, when `surface` is None, on the surface file at `path`) with
+/// the run settings given as a JSON object; `call` is the Python call, as report.json's
+/// command line.
 #[pyfunction]
-#[pyo3(signature = (surface, words, progress=None))]
+#[pyo3(signature = (surface, path, options, call, progress=None))]
 fn run(
     py: Python<'_>,
     surface: Option<&NativeSurface>,
-    words: Vec<String>,
+    path: Option<PathBuf>,
+    options: &str,
+    call: String,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<NativeResult> {
-    let command_line: Vec<String> = ["python: fascicle.run".to_string()]
-        .into_iter()
-        .chain(words.iter().cloned())
-        .collect();
-    let args = parse::<RunWords>(words)?.args;
-    let config = args.config().map_err(cli_fail("run"))?;
-    let (mesh, info) = match surface {
-        Some(s) => {
+    let run_settings = settings::<RunSettings>(options)?;
+    let config = run_settings.config().map_err(lib_fail)?;
+    let scale = run_settings.scale().map_err(lib_fail)?;
+    let command_line = vec![call];
+    let (mesh, info) = match (surface, path) {
+        (Some(s), _) => {
             let mut mesh = s.mesh.clone();
-            let scale = args.scale.unwrap_or(1.0);
-            if !(scale.is_finite() && scale > 0.0) {
-                return Err(fail(format!(
-                    "--scale must be a positive number, not {scale}"
-                )));
-            }
             if scale != 1.0 {
                 mesh.scale(scale);
             }
-            let info = InputInfo {
-                source: s.source.clone(),
-                format: s.format.clone(),
-                vertices: mesh.vertices.len(),
-                triangles: mesh.len(),
+            let info = InputInfo::of(
+                &mesh,
+                s.source.clone(),
+                s.format.clone(),
                 scale,
-                command_line: command_line.clone(),
-                read_seconds: 0.0,
-            };
+                command_line,
+            );
             (mesh, info)
         }
-        None => {
-            let (mesh, mut info) = py.detach(|| args.input()).map_err(cli_fail("run"))?;
-            info.command_line = command_line;
-            (mesh, info)
-        }
+        (None, Some(path)) => interruptible(py, None, move |_| {
+            pipeline::read_input(&path, scale, command_line)
+        })?,
+        (None, None) => return Err(fail("run: give a surface or a path")),
     };
-    let computed = interruptible(py, "run", progress, |p| {
-        pipeline::compute(&mesh, info, &config, p)
-    })?;
+    let computed = interruptible(py, progress, |p| pipeline::compute(&mesh, info, &config, p))?;
     Ok(NativeResult { computed })
+}
+
+/// The default settings of `run` as a JSON object (what each keyword means when not given).
+#[pyfunction]
+fn run_defaults() -> PyResult<String> {
+    serde_json::to_string(&RunSettings::default()).map_err(fail)
 }
 
 /// The library's version.
@@ -827,6 +786,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(read_surface, m)?)?;
     m.add_function(wrap_pyfunction!(phantom, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(run_defaults, m)?)?;
     m.add_class::<NativeMesh>()?;
     m.add_class::<NativeField>()?;
     m.add_class::<NativeTraced>()?;

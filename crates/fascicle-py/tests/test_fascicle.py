@@ -129,7 +129,8 @@ def test_bad_input_raises_fascicle_error_with_the_command_lines_message(tmp_path
     bad[0, 0] = len(v) + 5
     with pytest.raises(fascicle.FascicleError, match="refers to vertex"):
         fascicle.Surface(p.vertices, bad)
-    with pytest.raises(fascicle.FascicleError, match="unexpected argument"):
+    # Options are Python's own keyword parameters: a misspelt one is Python's TypeError.
+    with pytest.raises(TypeError, match="no_such_option"):
         fascicle.run(p, no_such_option=3)
     # An attachment that selects nothing: the CLI's message, word for word.
     stl = tmp_path / "c.stl"
@@ -150,7 +151,8 @@ def test_bad_input_raises_fascicle_error_with_the_command_lines_message(tmp_path
         with pytest.raises(fascicle.FascicleError) as from_file:
             fascicle.run(obj, origin="group:nothing")
         assert subprocess_message == "error: " + str(from_file.value)
-        # A message that names an option names the CLI's flag, as the CLI prints it.
+        # A message that names an option names it as the caller wrote it: the keyword here,
+        # the flag on the command line; otherwise the same words.
         done = subprocess.run(
             [cli(), "run", str(obj), "--seeds", "0", "-o", str(tmp_path / "o")],
             capture_output=True,
@@ -158,8 +160,8 @@ def test_bad_input_raises_fascicle_error_with_the_command_lines_message(tmp_path
         )
         with pytest.raises(fascicle.FascicleError) as bad_option:
             fascicle.run(obj, seeds=0)
-        assert "--seeds" in str(bad_option.value)
-        assert done.stderr.strip().splitlines()[-1] == "error: " + str(bad_option.value)
+        assert str(bad_option.value) == "seeds must ask for at least 1 fascicle"
+        assert done.stderr.strip().splitlines()[-1] == "error: --seeds must ask for at least 1 fascicle"
     # An unreadable file.
     stl.write_bytes(b"\x00garbage" * 3)
     with pytest.raises(fascicle.FascicleError):
@@ -289,3 +291,50 @@ def test_to_pyvista_where_installed():
     assert np.array_equal(grid.point_data["potential"], result.potential)
     assert lines.n_lines == len(result.fascicles)
     assert lines.n_points == len(result.fascicles.points)
+
+
+def test_keywords_are_typed_values_with_the_command_lines_defaults():
+    import inspect
+
+    defaults = json.loads(fascicle._native.run_defaults())
+    parameters = inspect.signature(fascicle.run).parameters
+    for name, value in defaults.items():
+        assert name in parameters, name
+        default = parameters[name].default
+        if name in ("origin", "insertion"):
+            assert default == "auto"
+        elif isinstance(value, list):
+            assert list(default) == value, name
+        else:
+            assert default == value, (name, default, value)
+    assert "seeds" in fascicle.run.__doc__ and "cell_size" in fascicle.run.__doc__
+
+
+def test_negative_false_and_bad_values_mean_what_they_say():
+    cylinder = fascicle.phantom("cylinder", resolution=10)
+    default = fascicle.run(cylinder, seeds=30, no_tubes=True, no_render=True)
+    # An origin below the insertion: the same fascicles, the field's own potentials.
+    flipped = fascicle.run(
+        cylinder, seeds=30, origin_potential=-1, insertion_potential=1, no_tubes=True,
+        no_render=True,
+    )
+    assert np.abs(flipped.fascicles.points - default.fascicles.points).max() < 1e-6
+    assert np.abs(flipped.potential - (1 - 2 * default.potential)).max() < 1e-9
+    assert np.allclose(flipped.fiber, default.fiber, atol=1e-9)
+    # grading=False is the uniform lattice, as grading="off".
+    off = fascicle.mesh(cylinder, grading="off")
+    assert len(fascicle.mesh(cylinder, grading=False).tets) == len(off.tets)
+    assert len(fascicle.mesh(cylinder).tets) != len(off.tets)
+    # A value of the wrong kind names its keyword.
+    with pytest.raises(fascicle.FascicleError, match="^seeds: expected a whole number"):
+        fascicle.run(cylinder, seeds=-5)
+    with pytest.raises(fascicle.FascicleError, match="^trace_tolerance must be a positive length"):
+        fascicle.run(cylinder, trace_tolerance=-1)
+    with pytest.raises(fascicle.FascicleError, match="^solver: .*amg"):
+        fascicle.solve(fascicle.mesh(cylinder), solver="fastest")
+    # report.json's command line is the Python call.
+    line = flipped.report["input"]["command_line"]
+    assert line == [
+        f"fascicle.run({cylinder!r}, seeds=30, origin_potential=-1, insertion_potential=1, "
+        "no_tubes=True, no_render=True)"
+    ]

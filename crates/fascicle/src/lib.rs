@@ -18,6 +18,7 @@ pub mod pipeline;
 pub mod progress;
 pub mod random;
 pub mod render;
+pub mod settings;
 pub mod surface;
 #[cfg(test)]
 pub(crate) mod test_support;

@@ -8,6 +8,8 @@ use clap::Args;
 use fascicle::surface::attach::label_surface;
 use fascicle::volume::{mesh, msh, vtu, Grading, MeshOptions, MeshReport, MesherKind};
 
+use fascicle::settings::MeshSettings;
+
 use super::{choice, AttachArgs, Context, SurfaceInput};
 
 /// Mesh size and refinement options, shared by `mesh` and `run`.
@@ -39,9 +41,9 @@ pub struct MeshSizeArgs {
 }
 
 impl MeshSizeArgs {
-    /// The library's options, checked ([`MeshOptions::validate`]).
-    pub fn options(&self) -> Result<MeshOptions> {
-        let options = MeshOptions {
+    /// The flags as the library's settings.
+    pub fn settings(&self) -> MeshSettings {
+        MeshSettings {
             cell_size: self.cell_size,
             grading: self.grading,
             min_cell_size: self.min_cell_size,
@@ -49,10 +51,12 @@ impl MeshSizeArgs {
             resolution: self.resolution,
             refine: self.refine,
             mesher: self.mesher,
-            ..MeshOptions::default()
-        };
-        options.validate()?;
-        Ok(options)
+        }
+    }
+
+    /// The library's options, checked ([`MeshOptions::validate`]).
+    pub fn options(&self) -> Result<MeshOptions> {
+        Ok(self.settings().options()?)
     }
 }
 

@@ -185,6 +185,14 @@ pub struct AttachArgs {
 }
 
 impl AttachArgs {
+    /// The flags as the library's settings.
+    pub fn settings(&self) -> fascicle::settings::AttachSettings {
+        fascicle::settings::AttachSettings {
+            origin: self.origin.clone(),
+            insertion: self.insertion.clone(),
+        }
+    }
+
     /// The parsed specs (empty lists mean `auto`).
     pub fn specs(
         &self,
@@ -192,8 +200,7 @@ impl AttachArgs {
         Vec<fascicle::surface::attach::AttachmentSpec>,
         Vec<fascicle::surface::attach::AttachmentSpec>,
     )> {
-        let parse = |v: &[String]| -> Result<Vec<_>> { v.iter().map(|s| Ok(s.parse()?)).collect() };
-        Ok((parse(&self.origin)?, parse(&self.insertion)?))
+        Ok(self.settings().specs()?)
     }
 }
 

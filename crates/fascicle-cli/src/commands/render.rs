@@ -9,9 +9,9 @@ use fascicle::export::read_fascicles_vtp;
 use fascicle::field::vtu::read_field_vtu;
 use fascicle::geom::DVec3;
 use fascicle::render::{
-    drawn_lines, render, write_png, Caption, ColorBy, RenderOptions, Scene, View,
-    DEFAULT_MAX_LINES, DEFAULT_VIEWS, MAX_SIDE,
+    drawn_lines, render, write_png, Caption, ColorBy, RenderOptions, Scene, View, DEFAULT_MAX_LINES,
 };
+use fascicle::settings::RenderSettings;
 use fascicle::surface::io::read_surface;
 use fascicle::trace::metrics::{estimated_line_of_action, line_of_action, line_pennations_deg};
 use fascicle::Fascicles;
@@ -52,37 +52,20 @@ impl Default for RenderArgs {
 }
 
 impl RenderArgs {
+    /// The flags as the library's settings.
+    pub fn settings(&self) -> RenderSettings {
+        RenderSettings {
+            view: self.view.clone(),
+            size: self.size.clone(),
+            color_by: self.color_by,
+            max_lines: self.max_lines,
+        }
+    }
+
     /// The library's options, checked ([`RenderOptions::validate`]).
     pub fn options(&self) -> Result<RenderOptions> {
-        let size = self.size.as_deref().map(parse_size).transpose()?;
-        let views = if self.view.is_empty() {
-            DEFAULT_VIEWS.to_vec()
-        } else {
-            self.view.clone()
-        };
-        let options = RenderOptions {
-            views,
-            size,
-            color_by: self.color_by,
-            max_lines: (self.max_lines > 0).then_some(self.max_lines),
-            ..RenderOptions::default()
-        };
-        options.validate()?;
-        Ok(options)
+        Ok(self.settings().options()?)
     }
-}
-
-/// Parses `WxH` (e.g. `800x600`); the library checks the sides ([`RenderOptions::validate`]).
-pub fn parse_size(spec: &str) -> Result<[u32; 2]> {
-    let bad = || {
-        anyhow::anyhow!(
-            "--size {spec:?}: expected WIDTHxHEIGHT in pixels, each 16 to {MAX_SIDE}, e.g. 800x600"
-        )
-    };
-    let (w, h) = spec.trim().split_once(['x', 'X']).ok_or_else(bad)?;
-    let w: u32 = w.trim().parse().map_err(|_| bad())?;
-    let h: u32 = h.trim().parse().map_err(|_| bad())?;
-    Ok([w, h])
 }
 
 /// The line of action the pennation colours use: the metrics' line of action of the run

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use clap::Args;
+use fascicle::settings::RepairSettings;
 use fascicle::surface::cut::{cut_group, CutReport, HalfSpace};
 use fascicle::surface::inspect::inspect;
 use fascicle::surface::io::{read_surface, write_surface};
@@ -36,23 +37,19 @@ pub struct RepairArgs {
 }
 
 impl RepairArgs {
-    /// The library's repair options, checked ([`RepairOptions::validate`]), and the parsed
-    /// cuts, in the order given.
-    pub fn options(&self) -> Result<(RepairOptions, Vec<HalfSpace>)> {
-        let cuts = self
-            .cut
-            .iter()
-            .map(|c| HalfSpace::parse(c).map_err(|e| anyhow::anyhow!("--cut {c:?}: {e}")))
-            .collect::<Result<Vec<_>>>()?;
-        let mut options = RepairOptions {
+    /// The flags as the library's settings.
+    pub fn settings(&self) -> RepairSettings {
+        RepairSettings {
+            cut: self.cut.clone(),
+            smooth: self.smooth,
             components: self.components,
-            fill_holes: !self.no_fill,
-            require_closed: !self.no_fill,
-            ..RepairOptions::default()
-        };
-        options.smooth.iterations = self.smooth;
-        options.validate()?;
-        Ok((options, cuts))
+            no_fill: self.no_fill,
+        }
+    }
+
+    /// The library's repair options, checked, and the parsed cuts, in the order given.
+    pub fn options(&self) -> Result<(RepairOptions, Vec<HalfSpace>)> {
+        Ok(self.settings().options()?)
     }
 }
 

@@ -4,10 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Result};
 use clap::Args;
-use fascicle::pipeline::{
-    default_print_tubes, default_tubes, parse_memory, run, InputInfo, RunConfig, RunReport,
-};
-use fascicle::surface::io::detect_format;
+use fascicle::pipeline::{read_input, run, InputInfo, RunConfig, RunReport};
 use fascicle::surface::phantom::{phantom, PhantomKind, PhantomOptions, DEFAULT_RESOLUTION};
 use fascicle::TriMesh;
 
@@ -18,6 +15,7 @@ use super::solve::SolveArgs;
 use super::trace::{metrics_table, TraceArgs, VtpArgs};
 use super::tubes::TubeArgs;
 use super::{AttachArgs, Context};
+use fascicle::settings::{RunSettings, VtpSettings};
 
 /// Arguments of `fascicle run`.
 #[derive(Debug, Args)]
@@ -124,88 +122,62 @@ pub struct RunArgs {
 }
 
 impl RunArgs {
+    /// The flags as the library's settings.
+    pub fn settings(&self) -> RunSettings {
+        RunSettings {
+            scale: self.scale,
+            no_repair: self.no_repair,
+            repair: self.repair.settings(),
+            attach: self.attach.settings(),
+            mesh: self.size.settings(),
+            solve: self.solve.settings(),
+            trace: self.trace.settings(),
+            tubes: self.tubes.settings(),
+            render: self.render.settings(),
+            vtp: VtpSettings {
+                precision: self.vtp.precision,
+                compress: self.vtp.compress,
+            },
+            binary: self.binary,
+            pos_volume: self.pos_volume,
+            no_tubes: self.no_tubes,
+            no_render: self.no_render,
+            no_glb: self.no_glb,
+            print: self.print,
+            outputs: self.outputs.clone(),
+            max_memory: self.max_memory.clone(),
+        }
+    }
+
     /// The library's configuration, checked ([`RunConfig::validate`]).
     pub fn config(&self) -> Result<RunConfig> {
-        let (repair, cuts) = self.repair.options()?;
-        let (origin, insertion) = self.attach.specs()?;
-        let mut tubes = self.tubes.options()?;
-        if self.tubes.max_fibers.is_none() {
-            tubes.max_fibers = default_tubes().max_fibers;
-        }
-        let mut config = RunConfig {
-            repair: (!self.no_repair).then_some(repair),
-            cuts,
-            origin,
-            insertion,
-            mesh: self.size.options()?,
-            solve: self.solve.options()?,
-            trace: self.trace.options()?,
-            ..RunConfig::default()
-        };
-        config.outputs.binary_msh = self.binary;
-        config.outputs.potential_pos_volume = self.pos_volume;
-        config.outputs.tubes = (!self.no_tubes).then_some(tubes);
-        config.outputs.render = if self.no_render {
-            None
-        } else {
-            Some(self.render.options()?)
-        };
-        config.outputs.glb = !self.no_glb;
-        config.outputs.print = self.print.then(default_print_tubes);
-        config.outputs.vtp = self.vtp.options();
-        if let Some(names) = &self.outputs {
-            config.outputs.select(names)?;
-        }
-        if let Some(m) = &self.max_memory {
-            config.max_memory_bytes = parse_memory(m).ok_or_else(|| {
-                anyhow::anyhow!("--max-memory {m:?}: expected a size such as 8G, 512M or 1000000")
-            })?;
-        }
-        config.validate()?;
-        Ok(config)
+        Ok(self.settings().config()?)
     }
 
     /// The input surface and what it is.
     pub fn input(&self) -> Result<(TriMesh, InputInfo)> {
-        let start = std::time::Instant::now();
-        let (mut mesh, source, format) = match (&self.phantom, &self.input) {
+        let scale = self.settings().scale()?;
+        let command_line = std::env::args().collect();
+        match (&self.phantom, &self.input) {
             (Some(name), _) => {
+                let start = std::time::Instant::now();
                 let kind: PhantomKind = name.parse()?;
                 let options = PhantomOptions {
                     resolution: self.phantom_resolution,
                     ..PhantomOptions::default()
                 };
-                (
-                    phantom(kind, &options)?,
-                    format!("phantom:{}", kind.name()),
-                    "phantom".to_string(),
-                )
+                let mut mesh = phantom(kind, &options)?;
+                if scale != 1.0 {
+                    mesh.scale(scale);
+                }
+                let source = format!("phantom:{}", kind.name());
+                let mut info = InputInfo::of(&mesh, source, "phantom", scale, command_line);
+                info.read_seconds = start.elapsed().as_secs_f64();
+                Ok((mesh, info))
             }
-            (None, Some(path)) => {
-                let bytes = fascicle::io::read_file(path)?;
-                let format = detect_format(&bytes, path)?;
-                let mesh = fascicle::surface::io::read_surface_bytes(&bytes, path)?;
-                (mesh, path.display().to_string(), format!("{format:?}"))
-            }
+            (None, Some(path)) => Ok(read_input(path, scale, command_line)?),
             (None, None) => bail!("give a SURFACE file or --phantom NAME"),
-        };
-        let scale = self.scale.unwrap_or(1.0);
-        if !(scale.is_finite() && scale > 0.0) {
-            bail!("--scale must be a positive number, not {scale}");
         }
-        if scale != 1.0 {
-            mesh.scale(scale);
-        }
-        let info = InputInfo {
-            source,
-            format,
-            vertices: mesh.vertices.len(),
-            triangles: mesh.len(),
-            scale,
-            command_line: std::env::args().collect(),
-            read_seconds: start.elapsed().as_secs_f64(),
-        };
-        Ok((mesh, info))
     }
 }
 

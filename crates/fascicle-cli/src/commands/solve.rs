@@ -2,12 +2,13 @@
 
 use std::path::PathBuf;
 
-use anyhow::{Context as _, Result};
+use anyhow::Result;
 use clap::Args;
-use fascicle::field::conductivity::RegionKey;
 use fascicle::field::solve::{solve, BoundaryCondition, SolveOptions};
 use fascicle::field::solver::Solver;
 use fascicle::volume::msh::{read_msh_file, relabel};
+
+use fascicle::settings::SolveSettings;
 
 use super::{choice, AttachArgs, Context};
 
@@ -35,35 +36,21 @@ pub struct SolveArgs {
 }
 
 impl SolveArgs {
-    /// The library's options, checked ([`SolveOptions::validate`]).
-    pub fn options(&self) -> Result<SolveOptions> {
-        let mut conductivity = Vec::new();
-        for c in &self.conductivity {
-            let (k, v) = c
-                .split_once('=')
-                .with_context(|| format!("--conductivity {c:?}: expected GROUP=VALUE"))?;
-            let value: f64 = v
-                .trim()
-                .parse()
-                .ok()
-                .with_context(|| format!("--conductivity {c:?}: the value must be a number"))?;
-            let key = match k.trim().parse::<i32>() {
-                Ok(tag) => RegionKey::Tag(tag),
-                Err(_) => RegionKey::Name(k.trim().to_string()),
-            };
-            conductivity.push((key, value));
-        }
-        let options = SolveOptions {
+    /// The flags as the library's settings.
+    pub fn settings(&self) -> SolveSettings {
+        SolveSettings {
             solver: self.solver,
             tolerance: self.tolerance,
             bc: self.bc,
             origin_potential: self.origin_potential,
             insertion_potential: self.insertion_potential,
-            conductivity,
-            ..SolveOptions::default()
-        };
-        options.validate()?;
-        Ok(options)
+            conductivity: self.conductivity.clone(),
+        }
+    }
+
+    /// The library's options, checked ([`SolveOptions::validate`]).
+    pub fn options(&self) -> Result<SolveOptions> {
+        Ok(self.settings().options()?)
     }
 }
 

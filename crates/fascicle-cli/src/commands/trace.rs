@@ -5,17 +5,18 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::{bail, Context as _, Result};
+use anyhow::{Context as _, Result};
 use clap::Args;
 use fascicle::export::{
     write_fascicles_csv_file, write_fascicles_vtp, write_streamlines_geo_file,
     write_streamlines_pos_file, GeoOptions, Precision, VtpOptions, VtpStream,
 };
 use fascicle::field::vtu::read_field_vtu;
+use fascicle::settings::{TraceSettings, VtpSettings};
 use fascicle::trace::metrics::{
     fascicle_metrics, FascicleMetrics, MetricsAccumulator, MetricsOptions,
 };
-use fascicle::trace::options::{parse_grid, SeedingMethod, TraceOptions};
+use fascicle::trace::options::{SeedingMethod, TraceOptions};
 use fascicle::trace::{trace, trace_in_batches, Batch, TraceReport};
 use serde::Serialize;
 
@@ -47,32 +48,21 @@ pub struct TraceArgs {
 }
 
 impl TraceArgs {
+    /// The flags as the library's settings.
+    pub fn settings(&self) -> TraceSettings {
+        TraceSettings {
+            seeds: self.seeds,
+            grid: self.grid.clone(),
+            seeding: self.seeding,
+            trace_tolerance: self.trace_tolerance,
+            max_length: self.max_length,
+            random_seed: self.random_seed,
+        }
+    }
+
     /// The library's options, checked ([`TraceOptions::validate`]).
     pub fn options(&self) -> Result<TraceOptions> {
-        let mut o = TraceOptions {
-            random_seed: self.random_seed,
-            ..TraceOptions::default()
-        };
-        if let Some(g) = &self.grid {
-            o.grid = parse_grid(g)?;
-            o.seeding = SeedingMethod::Grid;
-        }
-        if let Some(s) = self.seeding {
-            o.seeding = s;
-        }
-        if self.grid.is_some() && o.seeding != SeedingMethod::Grid {
-            bail!(
-                "--grid places seeds on a grid: it cannot be combined with --seeding {}",
-                o.seeding
-            );
-        }
-        if let Some(n) = self.seeds {
-            o.seeds = n;
-        }
-        o.tolerance_mm = self.trace_tolerance;
-        o.max_length_mm = self.max_length;
-        o.validate()?;
-        Ok(o)
+        Ok(self.settings().options()?)
     }
 }
 
@@ -137,10 +127,11 @@ pub struct VtpArgs {
 impl VtpArgs {
     /// The library's options.
     pub fn options(&self) -> VtpOptions {
-        VtpOptions {
+        VtpSettings {
             precision: self.precision,
             compress: self.compress,
         }
+        .options()
     }
 }
 

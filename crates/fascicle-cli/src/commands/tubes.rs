@@ -6,7 +6,8 @@ use std::path::PathBuf;
 use anyhow::{bail, Result};
 use clap::Args;
 use fascicle::export::read_fascicles_vtp;
-use fascicle::export::tubes::{tubes, FitMode, TubeGroups, TubeOptions, TubeReport};
+use fascicle::export::tubes::{tubes, FitMode, TubeOptions, TubeReport};
+use fascicle::settings::TubeSettings;
 use fascicle::surface::io::write_surface;
 use serde::Serialize;
 
@@ -46,19 +47,21 @@ impl Default for TubeArgs {
 }
 
 impl TubeArgs {
+    /// The flags as the library's settings.
+    pub fn settings(&self) -> TubeSettings {
+        TubeSettings {
+            tube_radius: self.tube_radius,
+            tube_sides: self.tube_sides,
+            max_fibers: self.max_fibers,
+            fit: self.fit,
+            fit_mode: self.fit_mode,
+        }
+    }
+
     /// The library's options (tubes in one face group `fibers`), checked
     /// ([`TubeOptions::validate`]).
     pub fn options(&self) -> Result<TubeOptions> {
-        let options = TubeOptions {
-            radius: self.tube_radius,
-            sides: self.tube_sides,
-            max_fibers: self.max_fibers,
-            fit: self.fit.then_some(self.fit_mode),
-            groups: TubeGroups::Single,
-            ..TubeOptions::default()
-        };
-        options.validate()?;
-        Ok(options)
+        Ok(self.settings().options()?)
     }
 }
 

@@ -10,15 +10,17 @@ surface), and streamlines of the gradient are traced: those are the fascicles.
     points = result.fascicles[0]           # (k, 3) float64, one fascicle
     result.write("out")                    # the files of `fascicle run -o out`
 
-Options are the command line's flags as keyword arguments (``cell_size=1.5`` for
+Options are typed keyword arguments named as the command line's flags (``cell_size=1.5`` for
 ``--cell-size 1.5``, ``no_tubes=True`` for ``--no-tubes``, a list for a repeatable flag);
-``fascicle run --help`` lists them all. Errors raise :class:`FascicleError` (a ``ValueError``)
-with the message the command line prints; Ctrl-C interrupts a long run with
+``help(fascicle.run)`` lists them with their defaults, ``fascicle run --help`` explains them.
+``None`` is the default (automatic) value, ``grading=False`` turns grading off. Errors raise
+:class:`FascicleError` (a ``ValueError``) naming the keyword; Ctrl-C interrupts a long run with
 ``KeyboardInterrupt`` and writes nothing.
 """
 
 from __future__ import annotations
 
+import inspect
 import json
 import os
 from functools import cached_property
@@ -63,21 +65,54 @@ def _ints(data: bytes, columns: int = 0) -> np.ndarray:
     return a.reshape(-1, columns) if columns else a
 
 
-def _words(options: Dict[str, Any]) -> List[str]:
-    """Keyword options as command-line words: ``cell_size=2`` -> ``--cell-size 2``."""
-    words: List[str] = []
-    for key, value in options.items():
-        if value is None or value is False:
+Specs = Union[str, Sequence[str]]
+
+
+def _plain(value: Any) -> Any:
+    """A value json can write: numpy scalars and arrays as numbers and lists, paths as text."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, os.PathLike):
+        return os.fspath(value)
+    raise FascicleError(f"cannot pass {value!r} ({type(value).__name__}) as an option")
+
+
+def _specs(value: Specs) -> List[str]:
+    """Attachment specs as a list; ``"auto"`` is the empty list."""
+    values = [value] if isinstance(value, str) else list(value)
+    return [] if values == ["auto"] else values
+
+
+def _options(function: Callable[..., Any], given: Dict[str, Any]) -> Dict[str, Any]:
+    """The keyword arguments of ``function`` in ``given`` that differ from its defaults (what
+    the library is told, and what report.json's command line shows)."""
+    out: Dict[str, Any] = {}
+    for name, parameter in inspect.signature(function).parameters.items():
+        if parameter.kind is not inspect.Parameter.KEYWORD_ONLY or name not in given:
             continue
-        flag = "--" + key.replace("_", "-")
-        if value is True:
-            words.append(flag)
-        elif isinstance(value, (list, tuple)):
-            for item in value:
-                words += [flag, str(item)]
-        else:
-            words += [flag, str(value)]
-    return words
+        if name in ("progress", "output", "force"):
+            continue
+        value = given[name]
+        if isinstance(value, tuple):
+            value = list(value)
+        default = parameter.default
+        if value is None or (type(value) is type(default) and value == default):
+            continue
+        out[name] = value
+    return out
+
+
+def _json(options: Dict[str, Any]) -> str:
+    return json.dumps(options, default=_plain)
+
+
+def _call(name: str, first: Optional[str], options: Dict[str, Any]) -> str:
+    """``fascicle.run('scan.stl', seeds=2000)``: the call as report.json records it."""
+    words = [first] if first is not None else []
+    words += [f"{k}={v!r}" for k, v in options.items()]
+    return f"fascicle.{name}({', '.join(words)})"
 
 
 class Surface:
@@ -137,11 +172,21 @@ class Surface:
         holes, non-manifold edges, volume, principal axes, what ``auto`` would choose, ...)."""
         return json.loads(self._native.inspect_json())
 
-    def repair(self, **options: Any) -> "Surface":
+    def repair(
+        self,
+        *,
+        cut: Specs = (),
+        smooth: int = 0,
+        components: str = "largest",
+        no_fill: bool = False,
+    ) -> "Surface":
         """The surface repaired as ``fascicle repair`` does (weld, drop bad triangles, orient
-        outward, fill holes; ``cut=["z<=240"]``, ``smooth=N``, ``components="all"``,
-        ``no_fill=True``). The repair report is the new surface's ``repair_report`` dict."""
-        native, report = self._native.repair(_words(options))
+        outward, fill holes). ``cut``: half-space cuts such as ``"z<=240"`` (a list for
+        several); ``smooth``: Taubin smoothing iterations; ``components``: which connected
+        components to keep (``largest``, ``all``, ...); ``no_fill``: leave holes open. The
+        repair report is the new surface's ``repair_report`` dict."""
+        options = _options(Surface.repair, locals())
+        native, report = self._native.repair(_json(options))
         s = Surface._wrap(native)
         s.repair_report = json.loads(report)
         return s
@@ -373,56 +418,108 @@ class Result:
         )
 
 
-def _specs(flag: str, value: Union[str, Sequence[str]]) -> List[str]:
-    values = [value] if isinstance(value, str) else list(value)
-    if values == ["auto"]:
-        return []
-    words: List[str] = []
-    for v in values:
-        words += [flag, v]
-    return words
-
-
 def run(
     surface: Union[Surface, PathLike],
-    origin: Union[str, Sequence[str]] = "auto",
-    insertion: Union[str, Sequence[str]] = "auto",
+    origin: Specs = "auto",
+    insertion: Specs = "auto",
     *,
     progress: Optional[Progress] = None,
     output: Optional[PathLike] = None,
     force: bool = False,
-    **options: Any,
+    scale: Optional[float] = None,
+    no_repair: bool = False,
+    cut: Specs = (),
+    smooth: int = 0,
+    components: str = "largest",
+    no_fill: bool = False,
+    cell_size: Optional[float] = None,
+    resolution: Optional[int] = None,
+    grading: Union[bool, str] = "on",
+    min_cell_size: Optional[float] = None,
+    cells_across: float = 2.5,
+    refine: int = 0,
+    mesher: str = "stuffing",
+    solver: str = "amg",
+    tolerance: float = 1e-10,
+    bc: str = "dirichlet",
+    origin_potential: float = 1.0,
+    insertion_potential: float = 0.0,
+    conductivity: Specs = (),
+    seeds: Optional[int] = None,
+    grid: Optional[str] = None,
+    seeding: Optional[str] = None,
+    trace_tolerance: Optional[float] = None,
+    max_length: Optional[float] = None,
+    random_seed: int = 0,
+    tube_radius: float = 0.5,
+    tube_sides: int = 6,
+    max_fibers: Optional[int] = None,
+    fit: bool = False,
+    fit_mode: str = "per-fascicle",
+    view: Specs = (),
+    size: Optional[str] = None,
+    color_by: str = "potential",
+    max_lines: int = 300,
+    precision: str = "f32",
+    compress: bool = False,
+    binary: bool = False,
+    pos_volume: bool = False,
+    no_tubes: bool = False,
+    no_render: bool = False,
+    no_glb: bool = False,
+    print: bool = False,
+    outputs: Optional[Specs] = None,
+    max_memory: Optional[str] = None,
 ) -> Result:
     """Runs the whole chain of ``fascicle run`` on a surface (a :class:`Surface` or a file
     path): repair, attach, mesh, solve, trace and measure. Returns a :class:`Result`.
 
     ``origin``/``insertion`` are attachment specs as on the command line (``"auto"``,
     ``"top"``, ``"group:NAME"``, ``"cut:1"``, ``"tip:2"``, ``"file:bone.stl"``, ...; a list
-    for several regions). Other options are the flags of ``fascicle run --help`` as keyword
-    arguments: ``seeds=2000``, ``cell_size=1.5``, ``resolution=40``, ``grading="off"``,
-    ``scale=1000``, ``outputs=["fascicles.vtp", "field.vtu"]``, ...
+    for several regions). The other keywords are the flags of ``fascicle run --help`` (which
+    explains each), with their defaults; ``None`` is automatic:
+
+    - input and repair: ``scale`` (e.g. 1000 for metres), ``no_repair``, ``cut`` (``"z<=240"``
+      or a list), ``smooth``, ``components``, ``no_fill``;
+    - mesh: ``cell_size`` or ``resolution``, ``grading`` (``"on"``/``True``,
+      ``"off"``/``False``), ``min_cell_size``, ``cells_across``, ``refine``, ``mesher``;
+    - solve: ``solver``, ``tolerance``, ``bc``, ``origin_potential``, ``insertion_potential``,
+      ``conductivity`` (``"GROUP=VALUE"`` or a list);
+    - trace: ``seeds``, ``grid`` (``"20x30"``), ``seeding``, ``trace_tolerance``,
+      ``max_length``, ``random_seed``;
+    - outputs: ``tube_radius``, ``tube_sides``, ``max_fibers``, ``fit``, ``fit_mode``, ``view``,
+      ``size`` (``"800x600"``), ``color_by``, ``max_lines``, ``precision``, ``compress``,
+      ``binary``, ``pos_volume``, ``no_tubes``, ``no_render``, ``no_glb``, ``print``,
+      ``outputs`` (names of the files to write), ``max_memory`` (``"8G"``).
 
     ``progress(stage, done, total)`` is called from the calling thread as the work advances.
     With ``output``, the files of ``fascicle run -o OUTPUT`` are written too (``force=True`` to
     replace an existing folder). The work runs without the GIL; Ctrl-C raises
-    ``KeyboardInterrupt`` and leaves nothing written. Errors raise :class:`FascicleError`.
+    ``KeyboardInterrupt`` and leaves nothing written. Errors raise :class:`FascicleError`
+    naming the keyword (``seeds: expected a whole number ≥ 0, not -5``).
     """
-    words: List[str] = []
+    options = _options(run, locals())
+    options.pop("origin", None)
+    options.pop("insertion", None)
     native_surface = None
+    path = None
     if isinstance(surface, Surface):
         native_surface = surface._native
-        words.append("<arrays>")
+        first = repr(surface)
     else:
-        words.append(os.fspath(surface))
-    words += ["-o", os.fspath(output) if output is not None else "<memory>"]
-    words += _specs("--origin", origin) + _specs("--insertion", insertion)
-    words += _words(options)
+        path = os.fspath(surface)
+        first = repr(path)
+    shown = {"origin": origin, "insertion": insertion}
+    shown = {k: v for k, v in shown.items() if _specs(v)}
+    call = _call("run", first, {**shown, **options})
+    options["origin"] = _specs(origin)
+    options["insertion"] = _specs(insertion)
     if output is not None and os.path.exists(output) and not force:
         raise FascicleError(
             f"{os.fspath(output)} already exists; use force=True to replace it (it is kept "
             "until the new results are complete)"
         )
-    result = Result(_native.run(native_surface, words, progress))
+    result = Result(_native.run(native_surface, path, _json(options), call, progress))
     if output is not None:
         result.write(output, force=force)
     return result
@@ -444,19 +541,29 @@ class Traced:
 
 def mesh(
     surface: Surface,
-    origin: Union[str, Sequence[str]] = "auto",
-    insertion: Union[str, Sequence[str]] = "auto",
+    origin: Specs = "auto",
+    insertion: Specs = "auto",
     *,
     progress: Optional[Progress] = None,
-    **options: Any,
+    cell_size: Optional[float] = None,
+    resolution: Optional[int] = None,
+    grading: Union[bool, str] = "on",
+    min_cell_size: Optional[float] = None,
+    cells_across: float = 2.5,
+    refine: int = 0,
+    mesher: str = "stuffing",
 ) -> Mesh:
     """Fills a closed surface with tetrahedra whose boundary faces are labelled origin,
     insertion or free, as ``fascicle mesh`` does (repair the surface first with
-    :meth:`Surface.repair` if it has holes). Options are ``fascicle mesh`` flags:
-    ``cell_size``, ``resolution``, ``refine``, ``grading``, ``min_cell_size``, ...
+    :meth:`Surface.repair` if it has holes). The keywords are its flags: ``cell_size`` or
+    ``resolution`` (cells along the longest extent; ``None`` chooses), ``grading``
+    (``"on"``/``True`` or ``"off"``/``False``), ``min_cell_size``, ``cells_across``,
+    ``refine`` (levels of 1-to-8 refinement) and ``mesher``.
     """
-    words = _specs("--origin", origin) + _specs("--insertion", insertion) + _words(options)
-    return Mesh._wrap(_native.mesh(surface._native, words, progress))
+    options = _options(mesh, locals())
+    options["origin"] = _specs(origin)
+    options["insertion"] = _specs(insertion)
+    return Mesh._wrap(_native.mesh(surface._native, _json(options), progress))
 
 
 def read_mesh(
@@ -474,15 +581,43 @@ def read_mesh(
     return Mesh._wrap(_native.read_mesh(os.fspath(path), specs(origin), specs(insertion)))
 
 
-def solve(mesh: Mesh, *, progress: Optional[Progress] = None, **options: Any) -> Field:
-    """Solves Laplace's equation on a mesh: potential 1 on the origin, 0 on the insertion, no
-    flux through the free surface, as ``fascicle solve`` does. Options are its flags
-    (``solver="cg"``, ``tolerance=1e-10``, ``bc="flux"``, ``conductivity=[...]``, ...)."""
-    return Field(_native.solve(mesh._native, _words(options), progress))
+def solve(
+    mesh: Mesh,
+    *,
+    progress: Optional[Progress] = None,
+    solver: str = "amg",
+    tolerance: float = 1e-10,
+    bc: str = "dirichlet",
+    origin_potential: float = 1.0,
+    insertion_potential: float = 0.0,
+    conductivity: Specs = (),
+) -> Field:
+    """Solves Laplace's equation on a mesh: potential ``origin_potential`` on the origin,
+    ``insertion_potential`` on the insertion, no flux through the free surface, as ``fascicle
+    solve`` does. ``solver`` (``amg``, ``cg``, ``jacobi``, ``cholesky``), ``tolerance`` (the
+    relative residual of the iterative solvers), ``bc`` (``dirichlet`` or ``flux``) and
+    ``conductivity`` (``"GROUP=VALUE"`` or a list) are its flags."""
+    options = _options(solve, locals())
+    return Field(_native.solve(mesh._native, _json(options), progress))
 
 
-def trace(field: Field, *, progress: Optional[Progress] = None, **options: Any) -> Traced:
+def trace(
+    field: Field,
+    *,
+    progress: Optional[Progress] = None,
+    seeds: Optional[int] = None,
+    grid: Optional[str] = None,
+    seeding: Optional[str] = None,
+    tolerance: Optional[float] = None,
+    max_length: Optional[float] = None,
+    random_seed: int = 0,
+) -> Traced:
     """Traces the fascicles of a solved field from the origin to the insertion and measures
-    them, as ``fascicle trace`` does. Options are its flags (``seeds=5000``,
-    ``seeding="area"``, ``random_seed=7``, ...)."""
-    return Traced(_native.trace(field._native, _words(options), progress))
+    them, as ``fascicle trace`` does: ``seeds`` (how many), ``grid`` (``"20x30"``: the paper's
+    grid seeding), ``seeding`` (``area``, ``flux``, ``grid``, ``volume``), ``tolerance`` (the
+    local error of a step, mm), ``max_length`` (mm) and ``random_seed``; ``None`` is
+    automatic."""
+    options = _options(trace, locals())
+    if "tolerance" in options:
+        options["trace_tolerance"] = options.pop("tolerance")
+    return Traced(_native.trace(field._native, _json(options), progress))

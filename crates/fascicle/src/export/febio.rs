@@ -125,7 +125,7 @@ mod tests {
             ));
             assert!((a.length() - 1.0).abs() < 1e-12 && (d.length() - 1.0).abs() < 1e-12);
             assert!(a.dot(d).abs() < 1e-12);
-            assert_eq!(a, f.cell_fiber(k));
+            assert_eq!(a, f.cell_fiber(k, 1.0));
         }
         // Well-formed XML: every event parses and the tags balance.
         let mut reader = quick_xml::Reader::from_str(&text);

@@ -33,9 +33,10 @@ pub fn orthonormal_to(f: DVec3) -> DVec3 {
 /// The unit fiber of every tet (global x where undefined) and the count of undefined ones.
 pub fn element_fibers(field: &Field) -> (Vec<DVec3>, usize) {
     let mut undefined = 0;
-    let fibers = (0..field.mesh.tets.len())
-        .map(|t| {
-            let f = field.cell_fiber(t);
+    let fibers = field
+        .cell_fibers()
+        .into_iter()
+        .map(|f| {
             if f == DVec3::ZERO {
                 undefined += 1;
                 DVec3::X
@@ -50,11 +51,12 @@ pub fn element_fibers(field: &Field) -> (Vec<DVec3>, usize) {
 /// The unit fiber at every node from the recovered gradient (global x where undefined).
 pub fn node_fibers(field: &Field) -> (Vec<DVec3>, usize) {
     let mut undefined = 0;
+    let sign = field.fiber_sign();
     let fibers = field
         .gradient
         .iter()
         .map(|g| {
-            let f = (-*g).normalize_or_zero();
+            let f = (-sign * *g).normalize_or_zero();
             if f == DVec3::ZERO {
                 undefined += 1;
                 DVec3::X

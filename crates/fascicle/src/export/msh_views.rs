@@ -12,8 +12,6 @@
 
 use std::io::{self, Write};
 
-use glam::DVec3;
-
 use crate::field::Field;
 
 /// Writes one data section (`NodeData` or `ElementData`) with `components` values per entity.
@@ -63,7 +61,7 @@ pub fn write_msh_views(w: &mut dyn Write, field: &Field) -> io::Result<()> {
             .zip(&field.gradient)
             .map(|(&t, g)| (t, g.to_array())),
     )?;
-    let fibers: Vec<DVec3> = (0..mesh.tets.len()).map(|t| field.cell_fiber(t)).collect();
+    let fibers = field.cell_fibers();
     write_section(
         w,
         "ElementData",
@@ -88,6 +86,8 @@ pub fn write_field_msh_file(path: &std::path::Path, field: &Field) -> crate::Res
 
 #[cfg(test)]
 mod tests {
+    use glam::DVec3;
+
     use super::*;
     use crate::field::vtu::tests::solved_box;
 
@@ -125,7 +125,7 @@ mod tests {
             .map(|x| x.parse().unwrap())
             .collect();
         assert!(lines[fiber_start + 9].starts_with("1000 "));
-        assert_eq!(DVec3::from_slice(&first), f.cell_fiber(0));
+        assert_eq!(DVec3::from_slice(&first), f.cell_fiber(0, 1.0));
         assert_eq!(*lines.last().unwrap(), "$EndElementData");
     }
 }

@@ -145,7 +145,7 @@ fn assert_linear_in_z(f: &Field) {
         );
     }
     for t in 0..f.mesh.tets.len() {
-        assert!((f.cell_fiber(t) - DVec3::NEG_Z).length() < 1e-9);
+        assert!((f.cell_fiber(t, 1.0) - DVec3::NEG_Z).length() < 1e-9);
     }
 }
 
@@ -497,7 +497,7 @@ fn flux_condition_is_compatible_and_its_fibers_match_dirichlet_on_a_straight_box
         assert!((flux.components[0].origin_flux_density - 1.0 / L).abs() < 1e-9);
         assert!(max_difference(&f.potential, &d.potential) < 1e-9);
         for t in 0..m.tets.len() {
-            assert!((f.cell_fiber(t) - d.cell_fiber(t)).length() < 1e-8);
+            assert!((f.cell_fiber(t, 1.0) - d.cell_fiber(t, 1.0)).length() < 1e-8);
         }
     }
 }

@@ -83,9 +83,10 @@ pub fn field_dataset(field: &Field) -> Dataset {
         .par_iter()
         .map(|f| only_tet_of_face(&incidence, &mesh.tets, *f))
         .collect();
+    let sign = field.fiber_sign();
     let tet_fiber: Vec<DVec3> = (0..nt)
         .into_par_iter()
-        .map(|t| field.cell_fiber(t))
+        .map(|t| field.cell_fiber(t, sign))
         .collect();
     let tet_quality: Vec<f64> = (0..nt)
         .into_par_iter()

@@ -19,7 +19,7 @@ pub use config::{
     default_memory_limit, default_print_tubes, default_tubes, parse_memory, OutputOptions,
     RunConfig, BYTES_PER_TET,
 };
-pub use report::{InputInfo, PrintSummary, RunReport, SurfaceSummary};
+pub use report::{read_input, InputInfo, PrintSummary, RunReport, SurfaceSummary};
 
 use crate::error::Result;
 use crate::field::solve::solve_beside;

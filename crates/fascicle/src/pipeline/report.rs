@@ -34,6 +34,53 @@ pub struct InputInfo {
     pub read_seconds: f64,
 }
 
+impl InputInfo {
+    /// What `mesh` is: read from `source` in `format` and multiplied by `scale`, asked for by
+    /// `command_line`.
+    pub fn of(
+        mesh: &crate::TriMesh,
+        source: impl Into<String>,
+        format: impl Into<String>,
+        scale: f64,
+        command_line: Vec<String>,
+    ) -> Self {
+        InputInfo {
+            source: source.into(),
+            format: format.into(),
+            vertices: mesh.vertices.len(),
+            triangles: mesh.len(),
+            scale,
+            command_line,
+            read_seconds: 0.0,
+        }
+    }
+}
+
+/// The surface in the file at `path` (any surface format, detected from its content), its
+/// coordinates multiplied by `scale`, and what it is; `read_seconds` is the time it took.
+pub fn read_input(
+    path: &std::path::Path,
+    scale: f64,
+    command_line: Vec<String>,
+) -> crate::Result<(crate::TriMesh, InputInfo)> {
+    let start = std::time::Instant::now();
+    let bytes = crate::io::read_file(path)?;
+    let format = crate::surface::io::detect_format(&bytes, path)?;
+    let mut mesh = crate::surface::io::read_surface_bytes(&bytes, path)?;
+    if scale != 1.0 {
+        mesh.scale(scale);
+    }
+    let mut info = InputInfo::of(
+        &mesh,
+        path.display().to_string(),
+        format!("{format:?}"),
+        scale,
+        command_line,
+    );
+    info.read_seconds = start.elapsed().as_secs_f64();
+    Ok((mesh, info))
+}
+
 /// The prepared surface (after repair and cuts), as `surface.stl` holds it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SurfaceSummary {

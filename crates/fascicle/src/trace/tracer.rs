@@ -322,7 +322,11 @@ pub fn trace_in_batches(
     trace_batches(field, None, options, progress, batch, sink)
 }
 
-/// [`trace_in_batches`] with the mesh's point-location index, if built already.
+/// [`trace_in_batches`] with the mesh's point-location index, if built already. A field whose
+/// potential rises from the origin to the insertion (an origin potential set below the
+/// insertion's) is traced as its negation, which falls, and the lines' potentials are given
+/// back in the field's own values: the fibers run from the origin to the insertion whatever the
+/// two potentials.
 fn trace_batches(
     field: &Field,
     index: Option<LocatorIndex>,
@@ -333,6 +337,29 @@ fn trace_batches(
 ) -> Result<TraceReport> {
     options.validate()?;
     check_field(field)?;
+    if field.fiber_sign() < 0.0 {
+        let falling = field.negated();
+        let mut restore = |mut b: Batch| {
+            let (Batch::Pilot(lines) | Batch::Lines(lines)) = &mut b;
+            for line in lines {
+                line.potential.iter_mut().for_each(|u| *u = -*u);
+            }
+            sink(b)
+        };
+        return trace_falling(&falling, index, options, progress, batch, &mut restore);
+    }
+    trace_falling(field, index, options, progress, batch, sink)
+}
+
+/// [`trace_batches`] on a field whose potential falls from the origin to the insertion.
+fn trace_falling(
+    field: &Field,
+    index: Option<LocatorIndex>,
+    options: &TraceOptions,
+    progress: &dyn Progress,
+    batch: usize,
+    sink: &mut (dyn FnMut(Batch) -> Result<()> + Send),
+) -> Result<TraceReport> {
     let locator = match index {
         Some(index) => Locator::with_index(&field.mesh, index)?,
         None => Locator::new(&field.mesh)?,
@@ -671,6 +698,27 @@ mod tests {
         let field = linear_box(DVec3::new(10.0, 10.0, 10.0), [2, 2, 2]);
         let r = trace(&field, &TraceOptions::default(), &Stop);
         assert!(matches!(r, Err(Error::Cancelled)));
+    }
+
+    #[test]
+    fn an_origin_below_the_insertion_gives_the_same_fibers() {
+        // The potential rising from the origin to the insertion (an origin potential set below
+        // the insertion's): the lines run from the origin as on the falling field, and carry
+        // the field's own potentials.
+        let falling = linear_box(DVec3::new(10.0, 10.0, 20.0), [2, 2, 4]);
+        let rising = falling.negated();
+        assert_eq!((falling.fiber_sign(), rising.fiber_sign()), (1.0, -1.0));
+        assert_eq!(rising.cell_fibers(), falling.cell_fibers());
+        let o = options(SeedingMethod::Flux, 30);
+        let (a, ra) = trace(&falling, &o, &Silent).unwrap();
+        let (b, rb) = trace(&rising, &o, &Silent).unwrap();
+        assert_eq!(ra.terminations.reached_insertion, 30);
+        assert_eq!(rb.terminations.reached_insertion, 30);
+        assert_eq!(a.lines.len(), b.lines.len());
+        for (x, y) in a.lines.iter().zip(&b.lines) {
+            assert_eq!(x.points, y.points);
+            assert!(x.potential.iter().zip(&y.potential).all(|(u, v)| *u == -*v));
+        }
     }
 
     #[test]
