@@ -320,7 +320,7 @@ def test_negative_false_and_bad_values_mean_what_they_say():
     )
     assert np.abs(flipped.fascicles.points - default.fascicles.points).max() < 1e-6
     assert np.abs(flipped.potential - (1 - 2 * default.potential)).max() < 1e-9
-    assert np.allclose(flipped.fiber, default.fiber, atol=1e-9)
+    assert np.abs(flipped.fiber - default.fiber).max() < 1e-6  # the solver stops at 1e-10
     # grading=False is the uniform lattice, as grading="off".
     off = fascicle.mesh(cylinder, grading="off")
     assert len(fascicle.mesh(cylinder, grading=False).tets) == len(off.tets)
@@ -332,9 +332,9 @@ def test_negative_false_and_bad_values_mean_what_they_say():
         fascicle.run(cylinder, trace_tolerance=-1)
     with pytest.raises(fascicle.FascicleError, match="^solver: .*amg"):
         fascicle.solve(fascicle.mesh(cylinder), solver="fastest")
-    # report.json's command line is the Python call.
+    # report.json's command line is the Python call (keywords in the signature's order).
     line = flipped.report["input"]["command_line"]
     assert line == [
-        f"fascicle.run({cylinder!r}, seeds=30, origin_potential=-1, insertion_potential=1, "
+        f"fascicle.run({cylinder!r}, origin_potential=-1, insertion_potential=1, seeds=30, "
         "no_tubes=True, no_render=True)"
     ]

@@ -95,9 +95,11 @@ def _options(function: Callable[..., Any], given: Dict[str, Any]) -> Dict[str, A
         if name in ("progress", "output", "force"):
             continue
         value = given[name]
+        default = parameter.default
         if isinstance(value, tuple):
             value = list(value)
-        default = parameter.default
+        if isinstance(default, tuple):
+            default = list(default)
         if value is None or (type(value) is type(default) and value == default):
             continue
         out[name] = value
