@@ -123,7 +123,13 @@ fn default_size_gives_the_biceps_100k_to_300k_tets_within_the_dihedral_bounds() 
 
 #[test]
 fn biceps_at_resolution_16_refines_three_times() {
-    let b = build(PhantomKind::Biceps, 0, false, 0.0);
+    // The coordinates as an STL file holds them (single precision), as `fascicle mesh
+    // biceps.stl --resolution 16 --refine 3` reads them: the flat caps then flattened tets
+    // to slivers whose children were inverted (8 tets).
+    let mut b = build(PhantomKind::Biceps, 0, false, 0.0);
+    for v in &mut b.vertices {
+        *v = v.as_vec3().as_dvec3();
+    }
     let (l, _) = label_surface(&b, &[AttachmentSpec::Auto], &[AttachmentSpec::Auto]).unwrap();
     let base = MeshOptions {
         resolution: Some(16),

@@ -3,8 +3,9 @@
 //!
 //! New nodes are edge midpoints. Midpoints of boundary edges are projected onto the input
 //! surface (closest point) so the refined boundary follows the surface instead of the coarse
-//! facets; a projection that would invert a tet is undone for that midpoint (counted in the
-//! report). Boundary faces split into four and keep their label and group; tets keep their
+//! facets; a projection that would invert a tet, or flatten it below
+//! [`MIN_PROJECTED_VOLUME`] of its volume before projection, is undone for that midpoint
+//! (counted in the report). Boundary faces split into four and keep their label and group; tets keep their
 //! group. O(n log n) per level (edges by sorting), parallel.
 
 use glam::DVec3;
@@ -17,13 +18,21 @@ use crate::geom::SurfaceIndex;
 use crate::options::OptionName;
 use crate::progress::{check_cancelled, Progress};
 
+/// The smallest fraction of its unprojected volume a tet may keep when boundary midpoints are
+/// projected onto the surface. A tet whose four nodes come to lie on one flat part of the
+/// surface (a cut cap) is flattened to a sliver of positive but rounding-sized volume, and the
+/// next level's children of such a sliver come out inverted (the biceps phantom read from STL,
+/// `--resolution 16 --refine 3`: 8 tets); keeping a thousandth of the volume keeps the children
+/// well clear of rounding.
+pub const MIN_PROJECTED_VOLUME: f64 = 1e-3;
+
 /// What refinement did.
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct RefineReport {
     pub levels: usize,
     /// Boundary midpoints moved onto the surface, over all levels.
     pub projected_midpoints: usize,
-    /// Boundary midpoints left unprojected because projecting would invert a tet.
+    /// Boundary midpoints left unprojected because projecting would invert (or flatten) a tet.
     pub unprojected_midpoints: usize,
 }
 
@@ -207,25 +216,29 @@ fn children(t: [u32; 4], edge_id: &impl Fn(u32, u32) -> u32, reference: &[DVec3]
 }
 
 /// Moves projected midpoints back to their reference position where a tet containing them
-/// has non-positive volume, until no tet does; returns how many were moved back.
+/// has a volume of at most [`MIN_PROJECTED_VOLUME`] of its reference volume, until no tet
+/// has; returns how many were moved back.
 fn undo_inverting_projections(
     nodes: &mut [DVec3],
     reference: &[DVec3],
     tets: &[[u32; 4]],
     boundary: &[u32],
 ) -> usize {
+    let volume = |at: &[DVec3], t: &[u32; 4]| {
+        tet_signed_volume(
+            at[t[0] as usize],
+            at[t[1] as usize],
+            at[t[2] as usize],
+            at[t[3] as usize],
+        )
+    };
     let mut undone = 0;
     loop {
         let bad: Vec<u32> = tets
             .par_iter()
             .filter(|t| {
-                let v = tet_signed_volume(
-                    nodes[t[0] as usize],
-                    nodes[t[1] as usize],
-                    nodes[t[2] as usize],
-                    nodes[t[3] as usize],
-                );
-                v.is_nan() || v <= 0.0
+                let v = volume(nodes, t);
+                v.is_nan() || v <= MIN_PROJECTED_VOLUME * volume(reference, t).max(0.0)
             })
             .flat_map_iter(|t| t.iter().copied())
             .filter(|n| boundary.binary_search(n).is_ok())
