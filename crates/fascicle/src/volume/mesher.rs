@@ -15,7 +15,7 @@ use rayon::prelude::*;
 
 use serde::Serialize;
 
-use super::boundary_labels::{ensure_labels_present, max_boundary_distance};
+use super::boundary_labels::{drop_stray_patches, ensure_labels_present, max_boundary_distance};
 use super::conform::{conform_boundary, ConformReport};
 use super::graded_lattice::GradedLattice;
 use super::grading::{
@@ -321,6 +321,7 @@ pub fn mesh(
         ));
     }
     warnings.extend(ensure_labels_present(&nodes, &faces, &mut labels, surface));
+    drop_stray_patches(&nodes, &faces, &mut labels, surface);
     timings.insert("labels".to_string(), clock.elapsed().as_secs_f64());
     check_labels(surface, &labels, h)?;
     let mut tet_mesh = TetMesh::with_labels(nodes, tets, faces, labels);
@@ -339,7 +340,7 @@ pub fn mesh(
         if r.unprojected_midpoints > 0 {
             warnings.push(format!(
                 "{} boundary midpoints were left off the surface: projecting them would have \
-                 inverted a tet",
+                 inverted or flattened a tet",
                 r.unprojected_midpoints
             ));
         }
