@@ -120,18 +120,7 @@ pub fn flag(command: &str, option: OptionName) -> Option<&'static str> {
 /// `message` as `command` prints it: every option key in backticks replaced by the command's
 /// flag for it, or by the option's description where the command has none.
 pub fn render(command: &str, message: &str) -> String {
-    if !message.contains('`') {
-        return message.to_string();
-    }
-    let mut out = message.to_string();
-    for &option in OptionName::ALL {
-        let key = option.to_string();
-        if out.contains(&key) {
-            let name = flag(command, option).unwrap_or(option.description());
-            out = out.replace(&key, name);
-        }
-    }
-    out
+    fascicle::settings::name_options(message, |option| flag(command, option).map(str::to_string))
 }
 
 #[cfg(test)]

@@ -269,7 +269,25 @@ fn summary_text(r: &RunReport, target: &std::path::Path, verbose: bool) -> Strin
 
 #[cfg(test)]
 mod tests {
-    use super::three_digits;
+    use clap::Parser;
+
+    use super::{three_digits, RunArgs};
+    use fascicle::settings::RunSettings;
+
+    #[derive(Parser)]
+    struct Words {
+        #[command(flatten)]
+        args: RunArgs,
+    }
+
+    #[test]
+    fn the_flags_defaults_are_the_librarys() {
+        // One default per option: the flags of `run` (and so of `mesh`, `solve`, `trace`,
+        // `tubes`, `render`, which share their groups) given nothing are the settings'
+        // defaults, which the stages' own options give.
+        let w = Words::try_parse_from(["run", "--phantom", "cylinder", "-o", "out"]).unwrap();
+        assert_eq!(w.args.settings(), RunSettings::default());
+    }
 
     #[test]
     fn radii_print_with_three_significant_digits() {
