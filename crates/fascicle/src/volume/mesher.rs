@@ -200,22 +200,8 @@ pub fn mesh(
     options: &MeshOptions,
     progress: &dyn Progress,
 ) -> Result<(TetMesh, MeshReport)> {
+    check_input(surface)?;
     let input = &surface.mesh;
-    if input.is_empty() {
-        return Err(Error::input(
-            "the surface has no triangles: nothing to mesh",
-        ));
-    }
-    input
-        .validate()
-        .map_err(|e| Error::input(format!("invalid surface: {e}")))?;
-    if surface.labels.len() != input.len() {
-        return Err(Error::input(format!(
-            "{} labels for {} triangles",
-            surface.labels.len(),
-            input.len()
-        )));
-    }
     let mut timings = BTreeMap::new();
     let mut warnings = Vec::new();
     let surface_volume = input.signed_volume();
@@ -228,53 +214,13 @@ pub fn mesh(
     timings.insert("index".to_string(), clock.elapsed().as_secs_f64());
 
     let clock = Instant::now();
-    let mut grading = None;
-    let mut grading_mode = options.grading;
-    if grading_mode == Grading::On && options.mesher == MesherKind::Stuffing {
-        // The thickness is measured by rays, which leave through holes: grade only a closed
-        // surface.
-        let holes = open_loop_boxes(index.mesh).len();
-        if holes > 0 {
-            warnings.push(format!(
-                "the surface is not closed ({holes} open edge loops): meshed with a uniform \
-                 lattice, as its thickness cannot be measured; repair it first for a graded one"
-            ));
-            grading_mode = Grading::Off;
-        }
-    }
-    let (nodes, tets, faces, stuffing) = match (options.mesher, grading_mode) {
-        (MesherKind::Stuffing, Grading::Off) => {
-            let s = stuff(&fwn, h, progress)?;
-            (s.nodes, s.tets, s.faces, Some(s.stats))
-        }
-        (MesherKind::Stuffing, Grading::On) => {
-            let h_min = options.min_cell_size.unwrap_or(h / 8.0);
-            let (lattice, g) = graded_lattice(&fwn, h, h_min, options, &mut timings)?;
-            let clock = Instant::now();
-            let s = stuff_lattice(&fwn, &lattice, progress)?;
-            timings.insert("stuffing".to_string(), clock.elapsed().as_secs_f64());
-            if g.under_resolved_fraction > UNDER_RESOLVED_WARNING {
-                warnings.push(format!(
-                    "{:.1}% of the surface ({:.4} square units) is thinner than two cells of the \
-                     finest size {:.4} (the thinnest 0.5% is {:.4} across, at ({:.2}, {:.2}, \
-                     {:.2})); use a smaller {MinCellSize} to resolve it",
-                    100.0 * g.under_resolved_fraction,
-                    g.under_resolved_area,
-                    g.finest_cell,
-                    g.thinnest,
-                    g.thinnest_at[0],
-                    g.thinnest_at[1],
-                    g.thinnest_at[2]
-                ));
-            }
-            grading = Some(g);
-            (s.nodes, s.tets, s.faces, Some(s.stats))
-        }
-        (MesherKind::Gmsh, _) => {
-            let m = super::gmsh_external::mesh_with_gmsh(input, h, progress)?;
-            (m.nodes, m.tets, m.faces, None)
-        }
-    };
+    let Filled {
+        nodes,
+        tets,
+        faces,
+        stuffing,
+        mut grading,
+    } = fill(&fwn, h, options, progress, &mut timings, &mut warnings)?;
     timings.insert("tets".to_string(), clock.elapsed().as_secs_f64());
     if let Some(g) = &mut grading {
         let sizes: Vec<f64> = g.leaves_per_size.iter().map(|(s, _)| *s).collect();
@@ -287,66 +233,21 @@ pub fn mesh(
         )));
     }
     if let Some(s) = &stuffing {
-        if s.dropped_components > 0 {
-            warnings.push(format!(
-                "dropped {} small disconnected pieces ({} lattice tets) outside the main volume",
-                s.dropped_components, s.dropped_tets
-            ));
-        }
-        if s.removed_for_manifold > 0 {
-            warnings.push(format!(
-                "removed {} tets where a feature thinner than the cells made tets touch along an \
-                 edge only; use a smaller {CellSize} to keep it",
-                s.removed_for_manifold
-            ));
-        }
-        if s.bisected_cut_points > 0 {
-            warnings.push(format!(
-                "{} cut points lie across holes of the surface (no triangle there)",
-                s.bisected_cut_points
-            ));
-        }
+        warnings.extend(stuffing_warnings(s));
     }
 
     let clock = Instant::now();
-    let (mut nodes, mut tets, mut faces) = (nodes, tets, faces);
-    let (mut labels, conform) =
-        conform_boundary(&mut nodes, &mut tets, &mut faces, surface, &index);
-    let stuffed_distance = max_boundary_distance(&nodes, &faces, &index);
-    if conform.unresolved_edges > 0 {
-        warnings.push(format!(
-            "{} boundary edges still cross an attachment border or crease (their ends could not \
-             move onto it without flattening a tet); use a smaller {CellSize}",
-            conform.unresolved_edges
-        ));
-    }
-    warnings.extend(ensure_labels_present(&nodes, &faces, &mut labels, surface));
-    drop_stray_patches(&nodes, &faces, &mut labels, surface);
+    let (tet_mesh, conform, stuffed_distance) =
+        labelled_mesh((nodes, tets, faces), surface, &index, h, &mut warnings)?;
     timings.insert("labels".to_string(), clock.elapsed().as_secs_f64());
-    check_labels(surface, &labels, h)?;
-    let mut tet_mesh = TetMesh::with_labels(nodes, tets, faces, labels);
-
-    let mut refine_report = None;
-    if options.refine > 0 {
-        let clock = Instant::now();
-        let (refined, r) = refine(
-            &tet_mesh,
-            options.refine,
-            Some(&index),
-            options.max_tets,
-            progress,
-        )?;
-        timings.insert("refine".to_string(), clock.elapsed().as_secs_f64());
-        if r.unprojected_midpoints > 0 {
-            warnings.push(format!(
-                "{} boundary midpoints were left off the surface: projecting them would have \
-                 inverted or flattened a tet",
-                r.unprojected_midpoints
-            ));
-        }
-        tet_mesh = refined;
-        refine_report = Some(r);
-    }
+    let (tet_mesh, refine_report) = refine_if_asked(
+        tet_mesh,
+        options,
+        &index,
+        progress,
+        &mut timings,
+        &mut warnings,
+    )?;
 
     let clock = Instant::now();
     let quality = summarize(&tet_mesh);
@@ -402,6 +303,194 @@ pub fn mesh(
         warnings,
     };
     Ok((tet_mesh, report))
+}
+
+/// What the stuffing dropped or removed, as warnings.
+fn stuffing_warnings(s: &StuffingStats) -> Vec<String> {
+    let mut warnings = Vec::new();
+    if s.dropped_components > 0 {
+        warnings.push(format!(
+            "dropped {} small disconnected pieces ({} lattice tets) outside the main volume",
+            s.dropped_components, s.dropped_tets
+        ));
+    }
+    if s.removed_for_manifold > 0 {
+        warnings.push(format!(
+            "removed {} tets where a feature thinner than the cells made tets touch along an \
+             edge only; use a smaller {CellSize} to keep it",
+            s.removed_for_manifold
+        ));
+    }
+    if s.bisected_cut_points > 0 {
+        warnings.push(format!(
+            "{} cut points lie across holes of the surface (no triangle there)",
+            s.bisected_cut_points
+        ));
+    }
+    warnings
+}
+
+/// Refuses a surface the mesher cannot take: no triangles, invalid indices or coordinates, or
+/// a label count that is not the triangle count.
+fn check_input(surface: &LabelledSurface) -> Result<()> {
+    let input = &surface.mesh;
+    if input.is_empty() {
+        return Err(Error::input(
+            "the surface has no triangles: nothing to mesh",
+        ));
+    }
+    input
+        .validate()
+        .map_err(|e| Error::input(format!("invalid surface: {e}")))?;
+    if surface.labels.len() != input.len() {
+        return Err(Error::input(format!(
+            "{} labels for {} triangles",
+            surface.labels.len(),
+            input.len()
+        )));
+    }
+    Ok(())
+}
+
+/// The tets that fill `fwn`'s surface at cell size `h`, before the boundary is labelled: the
+/// uniform or graded lattice stuffed, or gmsh's mesh. A surface with open edge loops is meshed
+/// on the uniform lattice (its thickness cannot be measured).
+fn fill(
+    fwn: &FastWindingNumber,
+    h: f64,
+    options: &MeshOptions,
+    progress: &dyn Progress,
+    timings: &mut BTreeMap<String, f64>,
+    warnings: &mut Vec<String>,
+) -> Result<Filled> {
+    let index = fwn.index;
+    let input = index.mesh;
+    let mut grading = None;
+    let mut grading_mode = options.grading;
+    if grading_mode == Grading::On && options.mesher == MesherKind::Stuffing {
+        // The thickness is measured by rays, which leave through holes: grade only a closed
+        // surface.
+        let holes = open_loop_boxes(index.mesh).len();
+        if holes > 0 {
+            warnings.push(format!(
+                "the surface is not closed ({holes} open edge loops): meshed with a uniform \
+                 lattice, as its thickness cannot be measured; repair it first for a graded one"
+            ));
+            grading_mode = Grading::Off;
+        }
+    }
+    let (nodes, tets, faces, stuffing) = match (options.mesher, grading_mode) {
+        (MesherKind::Stuffing, Grading::Off) => {
+            let s = stuff(fwn, h, progress)?;
+            (s.nodes, s.tets, s.faces, Some(s.stats))
+        }
+        (MesherKind::Stuffing, Grading::On) => {
+            let h_min = options.min_cell_size.unwrap_or(h / 8.0);
+            let (lattice, g) = graded_lattice(fwn, h, h_min, options, timings)?;
+            let clock = Instant::now();
+            let s = stuff_lattice(fwn, &lattice, progress)?;
+            timings.insert("stuffing".to_string(), clock.elapsed().as_secs_f64());
+            if g.under_resolved_fraction > UNDER_RESOLVED_WARNING {
+                warnings.push(format!(
+                    "{:.1}% of the surface ({:.4} square units) is thinner than two cells of the \
+                     finest size {:.4} (the thinnest 0.5% is {:.4} across, at ({:.2}, {:.2}, \
+                     {:.2})); use a smaller {MinCellSize} to resolve it",
+                    100.0 * g.under_resolved_fraction,
+                    g.under_resolved_area,
+                    g.finest_cell,
+                    g.thinnest,
+                    g.thinnest_at[0],
+                    g.thinnest_at[1],
+                    g.thinnest_at[2]
+                ));
+            }
+            grading = Some(g);
+            (s.nodes, s.tets, s.faces, Some(s.stats))
+        }
+        (MesherKind::Gmsh, _) => {
+            let m = super::gmsh_external::mesh_with_gmsh(input, h, progress)?;
+            (m.nodes, m.tets, m.faces, None)
+        }
+    };
+    Ok(Filled {
+        nodes,
+        tets,
+        faces,
+        stuffing,
+        grading,
+    })
+}
+
+/// The tets [`fill`] made, with the reports of the stuffing and grading that made them.
+struct Filled {
+    nodes: Vec<glam::DVec3>,
+    tets: Vec<[u32; 4]>,
+    faces: Vec<[u32; 3]>,
+    stuffing: Option<StuffingStats>,
+    grading: Option<GradingReport>,
+}
+
+/// The tet mesh of the filled volume with its boundary conformed to the attachment borders and
+/// labelled from `surface`, the conforming's report and the boundary's largest distance from
+/// the surface. Errors when an attachment asked for received no boundary face.
+fn labelled_mesh(
+    filled: (Vec<glam::DVec3>, Vec<[u32; 4]>, Vec<[u32; 3]>),
+    surface: &LabelledSurface,
+    index: &SurfaceIndex,
+    h: f64,
+    warnings: &mut Vec<String>,
+) -> Result<(TetMesh, ConformReport, f64)> {
+    let (mut nodes, mut tets, mut faces) = filled;
+    let (mut labels, conform) = conform_boundary(&mut nodes, &mut tets, &mut faces, surface, index);
+    let stuffed_distance = max_boundary_distance(&nodes, &faces, index);
+    if conform.unresolved_edges > 0 {
+        warnings.push(format!(
+            "{} boundary edges still cross an attachment border or crease (their ends could not \
+             move onto it without flattening a tet); use a smaller {CellSize}",
+            conform.unresolved_edges
+        ));
+    }
+    warnings.extend(ensure_labels_present(&nodes, &faces, &mut labels, surface));
+    drop_stray_patches(&nodes, &faces, &mut labels, surface);
+    check_labels(surface, &labels, h)?;
+    let tet_mesh = TetMesh::with_labels(nodes, tets, faces, labels);
+    Ok((tet_mesh, conform, stuffed_distance))
+}
+
+/// `tet_mesh` refined `options.refine` times, its boundary midpoints projected onto `index`'s
+/// surface, and the refinement's report (`None` without refinement).
+fn refine_if_asked(
+    tet_mesh: TetMesh,
+    options: &MeshOptions,
+    index: &SurfaceIndex,
+    progress: &dyn Progress,
+    timings: &mut BTreeMap<String, f64>,
+    warnings: &mut Vec<String>,
+) -> Result<(TetMesh, Option<RefineReport>)> {
+    let mut tet_mesh = tet_mesh;
+    let mut refine_report = None;
+    if options.refine > 0 {
+        let clock = Instant::now();
+        let (refined, r) = refine(
+            &tet_mesh,
+            options.refine,
+            Some(index),
+            options.max_tets,
+            progress,
+        )?;
+        timings.insert("refine".to_string(), clock.elapsed().as_secs_f64());
+        if r.unprojected_midpoints > 0 {
+            warnings.push(format!(
+                "{} boundary midpoints were left off the surface: projecting them would have \
+                 inverted or flattened a tet",
+                r.unprojected_midpoints
+            ));
+        }
+        tet_mesh = refined;
+        refine_report = Some(r);
+    }
+
+    Ok((tet_mesh, refine_report))
 }
 
 /// The graded lattice over `index`'s surface: top cells of size `h`, refined by the local
