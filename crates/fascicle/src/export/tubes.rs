@@ -181,31 +181,8 @@ pub fn tubes(
     let r = options.radius;
     progress.begin("tubes", fascicles.lines.len() as u64);
     // 1. Filter and clean every line (parallel, order kept).
-    let cleaned: Vec<Candidate> = fascicles
-        .lines
-        .par_iter()
-        .map(|line| {
-            if options.complete_only && line.termination != Termination::ReachedInsertion {
-                return Candidate::Incomplete;
-            }
-            if line.points.iter().any(|p| !p.is_finite()) {
-                return Candidate::Degenerate;
-            }
-            match clean_polyline(&line.points, r, 0.5 * r) {
-                Some(p) => Candidate::Line(p),
-                None => Candidate::Degenerate,
-            }
-        })
-        .collect();
+    let mut kept = cleaned_lines(fascicles, options, &mut report);
     check_cancelled(progress)?;
-    let mut kept: Lines = Vec::new();
-    for (i, c) in cleaned.into_iter().enumerate() {
-        match c {
-            Candidate::Incomplete => report.dropped_incomplete += 1,
-            Candidate::Degenerate => report.dropped_degenerate += 1,
-            Candidate::Line(p) => kept.push((i, p)),
-        }
-    }
     // 2. Inside the surface, and a well-spread selection over the seeds.
     let inside = |points: &[DVec3]| match (&signed, surface) {
         (Some(sd), Some(s)) => polyline_inside(points, sd, 1e-6 * s.bounding_box().diagonal()),
@@ -286,6 +263,38 @@ pub fn tubes(
     progress.advance(fascicles.lines.len() as u64);
     progress.end();
     Ok((mesh, report))
+}
+
+/// The lines of `fascicles` that can be made into tubes (those that reached the insertion, with
+/// `complete_only`), cleaned for a tube of `options.radius`, with their fascicle numbers; the
+/// others are counted in `report`.
+fn cleaned_lines(fascicles: &Fascicles, options: &TubeOptions, report: &mut TubeReport) -> Lines {
+    let r = options.radius;
+    let cleaned: Vec<Candidate> = fascicles
+        .lines
+        .par_iter()
+        .map(|line| {
+            if options.complete_only && line.termination != Termination::ReachedInsertion {
+                return Candidate::Incomplete;
+            }
+            if line.points.iter().any(|p| !p.is_finite()) {
+                return Candidate::Degenerate;
+            }
+            match clean_polyline(&line.points, r, 0.5 * r) {
+                Some(p) => Candidate::Line(p),
+                None => Candidate::Degenerate,
+            }
+        })
+        .collect();
+    let mut kept: Lines = Vec::new();
+    for (i, c) in cleaned.into_iter().enumerate() {
+        match c {
+            Candidate::Incomplete => report.dropped_incomplete += 1,
+            Candidate::Degenerate => report.dropped_degenerate += 1,
+            Candidate::Line(p) => kept.push((i, p)),
+        }
+    }
+    kept
 }
 
 /// True when no point of `points` lies outside the surface by more than `tol`.

@@ -176,7 +176,7 @@ fn assemble_row(input: &AssemblyInput, node_to_free: &[u32], v: usize) -> Row {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::surface::Label;
+    use crate::geom::Label;
     use crate::volume::structured::box_mesh;
 
     #[test]

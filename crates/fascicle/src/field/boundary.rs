@@ -14,8 +14,8 @@ use serde::Serialize;
 
 use super::components::{Components, NO_COMPONENT};
 use crate::error::{Error, Result};
+use crate::geom::Label;
 use crate::options::OptionName;
-use crate::surface::Label;
 use crate::volume::TetMesh;
 
 /// Area of the boundary triangle `f`.

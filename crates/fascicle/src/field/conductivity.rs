@@ -76,7 +76,7 @@ pub fn tet_conductivity(mesh: &TetMesh, map: &[(RegionKey, f64)]) -> Result<Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::surface::Label;
+    use crate::geom::Label;
     use crate::volume::structured::box_mesh;
     use crate::volume::PhysicalGroup;
     use glam::DVec3;

@@ -262,7 +262,7 @@ pub fn recover_gradient(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::surface::Label;
+    use crate::geom::Label;
     use crate::volume::structured::box_mesh;
 
     #[test]

@@ -29,7 +29,7 @@ pub use vtu::{read_field_vtu, write_field_vtu};
 
 use glam::DVec3;
 
-use crate::surface::Label;
+use crate::geom::Label;
 use crate::volume::TetMesh;
 
 /// The solved potential on a tet mesh and its gradient.

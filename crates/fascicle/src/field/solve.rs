@@ -23,9 +23,9 @@ use super::ordering::Ordering;
 use super::solver::{solve_system, LinearOptions, LinearReport, Solver};
 use super::Field;
 use crate::error::{Error, Result};
+use crate::geom::Label;
 use crate::options::{Choice, OptionName};
 use crate::progress::{check_cancelled, Progress};
-use crate::surface::Label;
 use crate::volume::TetMesh;
 
 /// Which boundary condition drives the field.

@@ -9,7 +9,7 @@ use super::gradient::{boundary_nodes, cell_gradients, recover_gradient, Recovery
 use super::incidence::NodeTets;
 use super::solver::{solve_system, LinearOptions};
 use super::*;
-use crate::surface::Label;
+use crate::geom::Label;
 use crate::volume::structured::box_mesh;
 use crate::volume::topology::boundary_faces;
 use crate::volume::{tet_signed_volume, TetMesh};

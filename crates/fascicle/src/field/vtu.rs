@@ -30,11 +30,11 @@ use rayon::prelude::*;
 use super::gradient::cell_gradients;
 use super::Field;
 use crate::error::{Error, Result};
+use crate::geom::Label;
 use crate::io::vtk_xml::{
     read_dataset_file, write_dataset_file, Cells, DataArray, Dataset, DatasetKind, Values,
     VTK_TETRA, VTK_TRIANGLE,
 };
-use crate::surface::Label;
 use crate::volume::incidence::NodeTets;
 use crate::volume::quality::mean_ratio;
 use crate::volume::topology::boundary_faces;

@@ -44,10 +44,11 @@ use regions::Regions;
 
 use crate::error::{Error, Result};
 use crate::geom::farthest_point::farthest_point_selection;
+use crate::geom::Label;
 use crate::geom::{triangle, Aabb};
 use crate::io::write_bytes_atomic;
 use crate::options::OptionName;
-use crate::surface::{Label, TriMesh};
+use crate::surface::TriMesh;
 use crate::trace::{Fascicles, Termination};
 
 /// What the lines are coloured by.

@@ -11,9 +11,10 @@
 use glam::DVec3;
 
 use crate::geom::bvh::Bvh;
+use crate::geom::Label;
 use crate::geom::{triangle, Aabb};
 use crate::surface::topology::{connected_components, EdgeMap, HalfEdge};
-use crate::surface::{Label, TriMesh};
+use crate::surface::TriMesh;
 use crate::trace::Fascicles;
 
 /// Shades of the origin, one per head (orange, brown, amber; none near the warning red): the

@@ -5,7 +5,8 @@ use std::f64::consts::TAU;
 
 use glam::DVec3;
 
-use crate::surface::{Label, TriMesh};
+use crate::geom::Label;
+use crate::surface::TriMesh;
 
 /// A unit cube `[0, 1]³`, 12 outward triangles, vertex `i` at `(i & 1, i >> 1 & 1, i >> 2 & 1)`.
 pub(crate) fn unit_cube() -> TriMesh {

@@ -17,7 +17,7 @@
 use glam::DVec3;
 
 use crate::field::Field;
-use crate::surface::Label;
+use crate::geom::Label;
 use crate::volume::structured::box_mesh;
 use crate::volume::TetMesh;
 

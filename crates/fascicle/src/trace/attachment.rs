@@ -5,8 +5,8 @@
 
 use glam::DVec3;
 
+use crate::geom::Label;
 use crate::geom::{triangle, Aabb, Bvh};
-use crate::surface::Label;
 use crate::volume::TetMesh;
 
 /// The faces of one attachment, with their area vectors and a BVH.

@@ -13,7 +13,7 @@
 use glam::DVec3;
 
 use crate::geom::triangle;
-use crate::surface::Label;
+use crate::geom::Label;
 use crate::volume::TetMesh;
 
 /// Angle-weighted vertex normals of the boundary faces whose label `pick` accepts.

@@ -43,7 +43,7 @@ use super::locate::{Locator, SegmentEnd};
 use super::Termination;
 use crate::error::{Error, Result};
 use crate::field::Field;
-use crate::surface::Label;
+use crate::geom::Label;
 use crate::volume::topology::opposite_face;
 use crate::volume::TetMesh;
 

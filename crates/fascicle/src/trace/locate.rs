@@ -20,8 +20,8 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::error::{Error, Result};
+use crate::geom::Label;
 use crate::geom::{Aabb, Bvh};
-use crate::surface::Label;
 use crate::volume::topology::{face_neighbors, opposite_face, NO_NEIGHBOR};
 use crate::volume::TetMesh;
 

@@ -41,9 +41,9 @@ use super::seeding::volume_samples;
 use super::{Fascicle, Fascicles, Termination, TerminationCounts};
 use crate::error::{Error, Result};
 use crate::field::Field;
+use crate::geom::Label;
 use crate::geom::{Aabb, Bvh};
 use crate::options::OptionName;
-use crate::surface::Label;
 use crate::volume::TetMesh;
 
 /// Options of [`fascicle_metrics`]; `None` lengths default to multiples of the mesh's mean

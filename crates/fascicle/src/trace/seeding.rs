@@ -33,9 +33,9 @@ use super::stratified::{
 };
 use crate::error::{Error, Result};
 use crate::field::Field;
+use crate::geom::Label;
 use crate::geom::{Aabb, Bvh};
 use crate::options::OptionName;
-use crate::surface::Label;
 use crate::volume::TetMesh;
 
 /// Where a fascicle starts.

@@ -19,9 +19,9 @@ use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::geom::polyline::arc_lengths;
 use crate::geom::Aabb;
+use crate::geom::Label;
 use crate::options::OptionName;
 use crate::progress::Progress;
-use crate::surface::Label;
 
 /// Seeds traced per parallel task (and per progress update).
 const CHUNK: usize = 64;

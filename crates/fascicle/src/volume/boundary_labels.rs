@@ -5,8 +5,8 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
+use crate::geom::Label;
 use crate::geom::SurfaceIndex;
-use crate::surface::Label;
 
 /// Where the input asks for an attachment label that no boundary face received (a cap smaller
 /// than the cells), gives it to the boundary faces nearest to that label's input triangles

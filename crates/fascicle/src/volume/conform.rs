@@ -36,8 +36,9 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::improve::{quality_at, smooth_poor_tets, tet_quality, Freedom, Projection};
+use crate::geom::Label;
 use crate::geom::{Aabb, Bvh, SurfaceIndex};
-use crate::surface::{Label, LabelledSurface};
+use crate::surface::LabelledSurface;
 
 /// Neighbouring input triangles whose normals differ by more than this meet at a crease.
 pub const CREASE_DEGREES: f64 = 60.0;

@@ -169,8 +169,9 @@ pub fn gmsh_available() -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geom::Label;
     use crate::progress::Silent;
-    use crate::surface::{label_surface, Label};
+    use crate::surface::label_surface;
     use crate::test_support::capped_cylinder;
     use crate::volume::{mesh, MeshOptions, MesherKind};
 
@@ -210,7 +211,7 @@ mod tests {
 #[cfg(test)]
 mod gmsh_files {
     use super::*;
-    use crate::surface::Label;
+    use crate::geom::Label;
     use crate::volume::msh::read_msh_file;
 
     /// Files written by Gmsh itself (2.2 ASCII and 4.1 binary, physical surfaces on two faces of

@@ -28,10 +28,11 @@ use super::refine::{refine, RefineReport};
 use super::stuffing::{make_lattice, open_loop_boxes, stuff, stuff_lattice, StuffingStats};
 use super::TetMesh;
 use crate::error::{Error, Result};
+use crate::geom::Label;
 use crate::geom::{winding_number::DEFAULT_BETA, FastWindingNumber, SurfaceIndex};
 use crate::options::OptionName::{self, CellSize, CellsAcross, MinCellSize, Refine, Resolution};
 use crate::progress::Progress;
-use crate::surface::{Label, LabelledSurface};
+use crate::surface::LabelledSurface;
 
 /// Cells a graded lattice puts across the thinnest part by default: at least two keep every
 /// part in the mesh; three would double the tets of a 1.5 mm tendon (the finest level halves

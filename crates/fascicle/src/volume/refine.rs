@@ -260,8 +260,8 @@ fn undo_inverting_projections(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geom::Label;
     use crate::progress::Silent;
-    use crate::surface::Label;
     use crate::volume::structured::box_mesh;
 
     #[test]

@@ -6,7 +6,7 @@ use glam::DVec3;
 use super::tetmesh::TetMesh;
 use super::topology::boundary_faces;
 use crate::geom::kuhn::kuhn_lattice;
-use crate::surface::Label;
+use crate::geom::Label;
 
 /// A box `[min, max]` split into `n[0] x n[1] x n[2]` cubes of six tets each (the ground
 /// layer's [`kuhn_lattice`]), boundary faces labelled by `label(face centroid)`.

@@ -3,7 +3,7 @@
 
 use glam::DVec3;
 
-use crate::surface::Label;
+use crate::geom::Label;
 
 /// A Gmsh physical group: a dimension (2 for boundary faces, 3 for tets), a tag and a name.
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -10,10 +10,10 @@ use std::path::Path;
 use super::quality::radius_ratios;
 use super::TetMesh;
 use crate::error::Result;
+use crate::geom::Label;
 use crate::io::vtk_xml::{
     write_dataset_file, Cells, DataArray, Dataset, DatasetKind, Values, VTK_TETRA, VTK_TRIANGLE,
 };
-use crate::surface::Label;
 
 /// The `label` code of a boundary face.
 pub fn label_code(l: Label) -> i32 {

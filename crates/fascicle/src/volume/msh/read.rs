@@ -7,9 +7,9 @@ use serde::Serialize;
 
 use super::relabel::label_of_group;
 use crate::error::{Error, Result};
+use crate::geom::Label;
 use crate::io::msh::{parse, NodeIndex, Raw};
 use crate::io::read_file;
-use crate::surface::Label;
 use crate::volume::topology::boundary_faces;
 use crate::volume::{tet_signed_volume, PhysicalGroup, TetMesh};
 

@@ -2,7 +2,8 @@
 //! Insertion/Ground), or chosen again from `group:NAME` / `group:NUMBER` specs.
 
 use crate::error::{Error, Result};
-use crate::surface::{AttachmentSpec, Label};
+use crate::geom::Label;
+use crate::surface::AttachmentSpec;
 use crate::volume::TetMesh;
 
 /// The label a group name implies: Origin/Electrode, Insertion/Ground, else Free.

@@ -1,9 +1,10 @@
 //! MSH round trips and hand-written fixtures that follow the Gmsh manual's format chapter.
 
 use super::*;
+use crate::geom::Label;
 use crate::progress::Silent;
+use crate::surface::AttachmentSpec;
 use crate::surface::{label_surface, LabelledSurface};
-use crate::surface::{AttachmentSpec, Label};
 use crate::test_support::capped_cylinder;
 use crate::volume::TetMesh;
 use crate::volume::{mesh, MeshOptions};

@@ -205,16 +205,7 @@ pub fn stuff_lattice<L: Lattice>(
         phase("boundary", &mut stats);
         let (mut nodes, tets, faces, source) =
             compact(lattice, &state, &warped, &cuts, tets, faces);
-        let freedom: Vec<Freedom> = source
-            .iter()
-            .map(|&s| {
-                if (s as usize) < nv && state[s as usize] == PLUS {
-                    Freedom::Free
-                } else {
-                    Freedom::OnSurface
-                }
-            })
-            .collect();
+        let freedom = node_freedom(&source, &state);
         stats.smoothing = smooth_poor_tets(
             &mut nodes,
             &tets,
@@ -224,20 +215,7 @@ pub fn stuff_lattice<L: Lattice>(
         );
         phase("smoothing", &mut stats);
         stats.warped_vertices = warped.len();
-        // Warped vertices of tets still inverted or nearly flat.
-        let floor = quality_at(UNWARP_BELOW_DEG);
-        let mut culprits: Vec<u32> = tets
-            .par_iter()
-            .with_min_len(4096)
-            .filter(|t| {
-                let [a, b, c, d] = t.map(|n| nodes[n as usize]);
-                quality_below(a, b, c, d, floor)
-            })
-            .flat_map_iter(|t| t.map(|n| source[n as usize]))
-            .filter(|&s| (s as usize) < nv && state[s as usize] == ZERO)
-            .collect();
-        culprits.par_sort_unstable();
-        culprits.dedup();
+        let culprits = warped_culprits(&nodes, &tets, &source, &state);
         if culprits.is_empty() || round == MAX_UNWARP_ROUNDS {
             break (nodes, tets, faces);
         }
@@ -247,24 +225,58 @@ pub fn stuff_lattice<L: Lattice>(
         round += 1;
     };
     stats.unwarped_vertices = still.iter().filter(|&&s| s).count();
-    stats.inverted_tets = tets
-        .par_iter()
-        .filter(|t| {
-            let v = tet_signed_volume(
-                nodes[t[0] as usize],
-                nodes[t[1] as usize],
-                nodes[t[2] as usize],
-                nodes[t[3] as usize],
-            );
-            v.is_nan() || v <= 0.0
-        })
-        .count();
+    stats.inverted_tets = inverted_tets(&nodes, &tets);
     Ok(Stuffed {
         nodes,
         tets,
         faces,
         stats,
     })
+}
+
+/// Which output nodes smoothing may move: inside lattice vertices freely, the rest (warped
+/// vertices and cut points, `source` at or past the lattice's vertex count) on the surface.
+fn node_freedom(source: &[u32], state: &[i8]) -> Vec<Freedom> {
+    source
+        .iter()
+        .map(|&s| {
+            if state.get(s as usize) == Some(&PLUS) {
+                Freedom::Free
+            } else {
+                Freedom::OnSurface
+            }
+        })
+        .collect()
+}
+
+/// The warped lattice vertices (sorted, distinct) of the output tets still inverted or nearly
+/// flat (quality below [`UNWARP_BELOW_DEG`]).
+fn warped_culprits(nodes: &[DVec3], tets: &[[u32; 4]], source: &[u32], state: &[i8]) -> Vec<u32> {
+    let floor = quality_at(UNWARP_BELOW_DEG);
+    let mut culprits: Vec<u32> = tets
+        .par_iter()
+        .with_min_len(4096)
+        .filter(|t| {
+            let [a, b, c, d] = t.map(|n| nodes[n as usize]);
+            quality_below(a, b, c, d, floor)
+        })
+        .flat_map_iter(|t| t.map(|n| source[n as usize]))
+        .filter(|&s| state.get(s as usize) == Some(&ZERO))
+        .collect();
+    culprits.par_sort_unstable();
+    culprits.dedup();
+    culprits
+}
+
+/// The tets of non-positive (or NaN) volume.
+fn inverted_tets(nodes: &[DVec3], tets: &[[u32; 4]]) -> usize {
+    tets.par_iter()
+        .filter(|t| {
+            let [a, b, c, d] = t.map(|n| nodes[n as usize]);
+            let v = tet_signed_volume(a, b, c, d);
+            v.is_nan() || v <= 0.0
+        })
+        .count()
 }
 
 /// The lattice over the box with two cells of margin, its origin shifted by an irrational-ish
