@@ -313,18 +313,8 @@ fn check_consistent(d: &Dataset) -> Result<()> {
     Ok(())
 }
 
-/// Rebuilds a [`Field`] from a dataset (see [`read_field_vtu`]).
-pub fn field_from_dataset(d: &Dataset) -> Result<Field> {
-    if d.kind != DatasetKind::UnstructuredGrid {
-        return Err(bad("a field file must be a VTK UnstructuredGrid (.vtu)"));
-    }
-    check_consistent(d)?;
-    let n = d.points.len();
-    if u32::try_from(n).is_err() {
-        return Err(bad(format!(
-            "{n} points are more than fascicle supports (2^32)"
-        )));
-    }
+/// The point data `potential` and `gradient` of a field file, both finite.
+fn potential_and_gradient(d: &Dataset) -> Result<(Vec<f64>, Vec<DVec3>)> {
     let potential = point_array(d, "potential", 1)?
         .ok_or_else(|| bad("there is no point data \"potential\" (not a field file?)"))?
         .values
@@ -339,6 +329,35 @@ pub fn field_from_dataset(d: &Dataset) -> Result<Field> {
     if let Some(i) = gradient.iter().position(|g| !g.is_finite()) {
         return Err(bad(format!("gradient at point {i} is not finite")));
     }
+    Ok((potential, gradient))
+}
+
+/// The label of triangle cell `c` from its `boundary_label` (0 or none free, 1 origin, 2
+/// insertion).
+fn triangle_label(boundary_label: Option<i64>, c: usize) -> Result<Label> {
+    match boundary_label {
+        Some(1) => Ok(Label::Origin),
+        Some(2) => Ok(Label::Insertion),
+        Some(0) | None => Ok(Label::Free),
+        Some(x) => Err(bad(format!(
+            "cell {c}: boundary_label {x} of a triangle is not 0, 1 or 2"
+        ))),
+    }
+}
+
+/// Rebuilds a [`Field`] from a dataset (see [`read_field_vtu`]).
+pub fn field_from_dataset(d: &Dataset) -> Result<Field> {
+    if d.kind != DatasetKind::UnstructuredGrid {
+        return Err(bad("a field file must be a VTK UnstructuredGrid (.vtu)"));
+    }
+    check_consistent(d)?;
+    let n = d.points.len();
+    if u32::try_from(n).is_err() {
+        return Err(bad(format!(
+            "{n} points are more than fascicle supports (2^32)"
+        )));
+    }
+    let (potential, gradient) = potential_and_gradient(d)?;
     let node_tags: Vec<u64> = match point_array(d, "node_tag", 1)? {
         Some(a) => a
             .values
@@ -364,16 +383,7 @@ pub fn field_from_dataset(d: &Dataset) -> Result<Field> {
                 tet_cells.push(c);
             }
             Some(VTK_TRIANGLE) if ids.len() == 3 => {
-                let label = match boundary_label.as_ref().map(|b| b[c]) {
-                    Some(1) => Label::Origin,
-                    Some(2) => Label::Insertion,
-                    Some(0) | None => Label::Free,
-                    Some(x) => {
-                        return Err(bad(format!(
-                            "cell {c}: boundary_label {x} of a triangle is not 0, 1 or 2"
-                        )))
-                    }
-                };
+                let label = triangle_label(boundary_label.as_ref().map(|b| b[c]), c)?;
                 let tag = region
                     .as_ref()
                     .map(|r| i32::try_from(r[c]).unwrap_or(i32::MAX));
