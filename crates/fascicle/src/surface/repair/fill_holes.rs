@@ -243,14 +243,14 @@ fn describe(l: &BoundaryLoop, positions: &[DVec3]) -> String {
     )
 }
 
-/// Builds the patch of one loop, or says why it cannot be closed.
-fn fill_one(
-    mesh: &TriMesh,
+/// The vertices of a hole's loop in the order the surface traverses its edges, and the apex
+/// (the third corner of the surface triangle) of each loop edge; an error when the loop is not
+/// a simple closed chain of boundary edges or is inconsistently oriented.
+fn oriented_loop(
     context: &SurfaceContext,
     l: &BoundaryLoop,
-    options: &HoleOptions,
-) -> std::result::Result<Filled, String> {
-    let positions = &mesh.vertices;
+    positions: &[DVec3],
+) -> std::result::Result<(Vec<u32>, Vec<DVec3>), String> {
     let mut vertices = l.vertices.clone();
     let distinct: HashSet<u32> = vertices.iter().copied().collect();
     if !l.closed || distinct.len() != vertices.len() || vertices.len() < 3 {
@@ -276,6 +276,19 @@ fn fill_one(
         };
         apex.push(positions[w as usize]);
     }
+    Ok((vertices, apex))
+}
+
+/// Per loop vertex, its surface neighbours (other loop vertices by loop index, the rest fixed
+/// positions) and its mean distance to them; and the pairs of loop vertices that the surface
+/// already joins (bridges a patch must not duplicate).
+#[allow(clippy::type_complexity)]
+fn loop_neighbourhood(
+    context: &SurfaceContext,
+    vertices: &[u32],
+    positions: &[DVec3],
+) -> (Vec<Vec<Neighbour>>, Vec<f64>, HashSet<(u32, u32)>) {
+    let n = vertices.len();
     let local: HashMap<u32, u32> = vertices
         .iter()
         .enumerate()
@@ -307,6 +320,20 @@ fn fill_one(
                 .collect(),
         );
     }
+    (surface, sigma, bridges)
+}
+
+/// Builds the patch of one loop, or says why it cannot be closed.
+fn fill_one(
+    mesh: &TriMesh,
+    context: &SurfaceContext,
+    l: &BoundaryLoop,
+    options: &HoleOptions,
+) -> std::result::Result<Filled, String> {
+    let positions = &mesh.vertices;
+    let (vertices, apex) = oriented_loop(context, l, positions)?;
+    let n = vertices.len();
+    let (surface, sigma, bridges) = loop_neighbourhood(context, &vertices, positions);
     let forbidden = |a: u32, b: u32| bridges.contains(&(a.min(b), a.max(b)));
     let loop_points: Vec<DVec3> = vertices.iter().map(|&v| positions[v as usize]).collect();
     let (mut patch, method) = if n <= options.max_mwt_vertices {
