@@ -308,6 +308,20 @@ def test_keywords_are_typed_values_with_the_command_lines_defaults():
         else:
             assert default == value, (name, default, value)
     assert "seeds" in fascicle.run.__doc__ and "cell_size" in fascicle.run.__doc__
+    # The stages one by one and the repair repeat run's keywords: the same defaults (their
+    # names are the settings' fields, but trace's step tolerance, `tolerance`, is run's
+    # `trace_tolerance`).
+    stage_functions = [fascicle.mesh, fascicle.solve, fascicle.trace, fascicle.Surface.repair]
+    checked = 0
+    for function in stage_functions:
+        for name, p in inspect.signature(function).parameters.items():
+            if p.kind is not inspect.Parameter.KEYWORD_ONLY or name == "progress":
+                continue
+            run_name = "trace_tolerance" if function is fascicle.trace and name == "tolerance" else name
+            assert run_name in defaults, (function.__name__, name)
+            assert p.default == parameters[run_name].default, (function.__name__, name)
+            checked += 1
+    assert checked == 7 + 6 + 6 + 4, checked
 
 
 def test_negative_false_and_bad_values_mean_what_they_say():
