@@ -113,6 +113,9 @@ pub enum Command {
     /// One CSV row per run folder (attachments, tets, residual, terminations, metrics,
     /// warnings): a cohort's table.
     Summarize(commands::summarize::SummarizeArgs),
+    /// Score a run's fibre field against measured DTI tracts (.tck, .trk, .mat, .vtk,
+    /// .vtp): angles, lengths, pennation, by region.
+    Compare(commands::compare::CompareArgs),
 }
 
 impl Command {
@@ -131,6 +134,7 @@ impl Command {
             Command::Print(_) => "print",
             Command::Export(_) => "export",
             Command::Summarize(_) => "summarize",
+            Command::Compare(_) => "compare",
         }
     }
 }

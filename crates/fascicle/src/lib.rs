@@ -8,6 +8,7 @@
 //! `surface` (read, prepare) → `volume` (mesh) → `field` (solve) → `trace` → `export`/`render`.
 //! Every stage is a plain function from one typed value to the next.
 
+pub mod compare;
 pub mod error;
 pub mod export;
 pub mod field;
@@ -22,6 +23,7 @@ pub mod settings;
 pub mod surface;
 #[cfg(test)]
 pub(crate) mod test_support;
+pub mod tracts;
 /// The former name of [`test_support`], which the mesher's tests (`volume/mesher.rs`,
 /// `volume/stuffing.rs`) still use while that work is on another branch.
 #[cfg(test)]

@@ -1,5 +1,6 @@
 //! One module per subcommand; each turns its arguments into library calls and prints a summary.
 
+pub mod compare;
 pub mod export;
 pub mod inspect;
 pub mod mesh;
@@ -143,6 +144,7 @@ pub fn run(command: Command, ctx: &Context) -> Result<()> {
         Command::Render(a) => render::run(a, ctx),
         Command::Print(a) => print::run(a, ctx),
         Command::Summarize(a) => summarize::run(a, ctx),
+        Command::Compare(a) => compare::run(a, ctx),
     }
 }
 

@@ -55,8 +55,12 @@ impl Aabb {
                 (self.min[a] - origin[a]) * inv_dir[a],
                 (self.max[a] - origin[a]) * inv_dir[a],
             );
+            // NaN: a zero direction component with the origin on the slab's plane, so the
+            // ray runs in the (closed) slab: the slab keeps the interval.
+            if lo.is_nan() || hi.is_nan() {
+                continue;
+            }
             let (lo, hi) = if lo <= hi { (lo, hi) } else { (hi, lo) };
-            // NaN (a zero direction component on the slab's plane) keeps the interval.
             if lo > t0 {
                 t0 = lo;
             }
@@ -148,5 +152,18 @@ mod tests {
         assert_eq!(b.distance_squared(DVec3::new(0.5, 0.5, 0.5)), 0.0);
         assert!((b.distance_squared(DVec3::new(2.0, 0.5, 3.0)) - 5.0).abs() < 1e-12);
         assert_eq!(b.longest_axis(), 0);
+    }
+
+    #[test]
+    fn a_ray_along_a_face_of_the_box_meets_it() {
+        // Direction 0 in y with the origin on the plane y = 0 (min) or y = 1 (max): the
+        // products 0 * inf are NaN and must not close the interval.
+        let b = Aabb::from_points(&[DVec3::ZERO, DVec3::ONE]);
+        let dir = DVec3::new(1.0, 0.0, 0.5);
+        for y in [0.0, 1.0] {
+            let origin = DVec3::new(-1.0, y, 0.0);
+            let (t0, t1) = b.ray_interval(origin, DVec3::ONE / dir, 10.0).unwrap();
+            assert_eq!((t0, t1), (1.0, 2.0), "y = {y}");
+        }
     }
 }

@@ -4,7 +4,8 @@
 //! `polygon.rs`) and `TRIANGLE_STRIPS` (split with alternating winding), in both the
 //! classic layout (`POLYGONS cells size` then `n i j k ...`) and the layout of file version 5.1
 //! (`POLYGONS offsets connectivity` then `OFFSETS type` and `CONNECTIVITY type` arrays).
-//! `VERTICES` and `LINES` are read past. In `CELL_DATA`, a one-component integer `SCALARS` or
+//! `VERTICES` and `LINES` are read past for surfaces ([`read_vtk_legacy_lines`] gives the
+//! lines, for tracts). In `CELL_DATA`, a one-component integer `SCALARS` or
 //! `FIELD` array becomes the face groups, named by value (an array named like one of
 //! [`super::ply::LABEL_PROPERTIES`] is preferred). Other attributes and `METADATA` blocks are
 //! skipped by their sizes. Other datasets are refused with what to do (an `UNSTRUCTURED_GRID`
@@ -22,6 +23,25 @@ use crate::surface::{TriMesh, UNNAMED_GROUP};
 
 /// Reads a VTK legacy POLYDATA file (see the module documentation).
 pub fn read_vtk_legacy(bytes: &[u8]) -> Result<TriMesh> {
+    read_polydata(bytes)?.into_mesh()
+}
+
+/// The points and `LINES` cells (polylines, as lists of point indices, each checked against
+/// the points) of a VTK legacy POLYDATA file: tractography saved from VTK tools.
+pub fn read_vtk_legacy_lines(bytes: &[u8]) -> Result<(Vec<DVec3>, Vec<Vec<u32>>)> {
+    let data = read_polydata(bytes)?;
+    let n = data.points.len();
+    let lines: Vec<Vec<u32>> = data.lines.iter().map(<[u32]>::to_vec).collect();
+    if let Some(v) = lines.iter().flatten().find(|&&v| v as usize >= n) {
+        return Err(Error::format(
+            None,
+            format!("LINES refers to point {v} but there are {n} points"),
+        ));
+    }
+    Ok((data.points, lines))
+}
+
+fn read_polydata(bytes: &[u8]) -> Result<PolyData> {
     let mut tokens = Tokens::new(bytes, 0, 1);
     let first = tokens.rest_of_line();
     if !starts_with_ignore_case(first, b"# vtk DataFile Version") {
@@ -53,8 +73,7 @@ pub fn read_vtk_legacy(bytes: &[u8]) -> Result<TriMesh> {
     if !dataset.eq_ignore_ascii_case(b"POLYDATA") {
         return Err(reader.error(dataset_advice(dataset)));
     }
-    let data = reader.polydata()?;
-    data.into_mesh()
+    reader.polydata()
 }
 
 fn dataset_advice(dataset: &[u8]) -> String {
@@ -163,6 +182,7 @@ struct PolyData {
     points: Vec<DVec3>,
     /// Number of VERTICES and LINES cells (they precede polygons in cell numbering).
     leading_cells: usize,
+    lines: Cells,
     polygons: Cells,
     strips: Cells,
     /// One-component integer CELL_DATA arrays: (name, values).
@@ -303,9 +323,13 @@ impl<'a> VtkReader<'a> {
             let k = keyword.to_ascii_uppercase();
             match k.as_slice() {
                 b"POINTS" => data.points = self.points()?,
-                b"VERTICES" | b"LINES" => {
-                    let cells = self.cells(&String::from_utf8_lossy(&k))?;
+                b"VERTICES" => {
+                    data.leading_cells += self.cells("VERTICES")?.ends.len();
+                }
+                b"LINES" => {
+                    let cells = self.cells("LINES")?;
                     data.leading_cells += cells.ends.len();
+                    data.lines = cells;
                 }
                 b"POLYGONS" => data.polygons = self.cells("POLYGONS")?,
                 b"TRIANGLE_STRIPS" => data.strips = self.cells("TRIANGLE_STRIPS")?,

@@ -1,0 +1,447 @@
+//! How close a fibre field is to measured fibres: DTI tracts against a [`Field`].
+//!
+//! Definitions (as Bolsterlee et al. 2018 and Handsfield et al. 2017 report them):
+//! - at every tract point with a neighbour on both sides, the tract's tangent is the central
+//!   difference; its angle to the `fiber` of the tet holding the point (the field's constant
+//!   direction there), folded to 0-90 degrees, is one score. Points outside the mesh are
+//!   counted (`inside_share`) but not scored.
+//! - the baseline is the same angle to the long axis: the eigenvector of the largest
+//!   eigenvalue of the covariance of the muscle's volume (its exact second moment). A field no closer to
+//!   the tracts than the baseline has found nothing about the muscle's architecture.
+//! - regions: thirds of the mesh's extent along the long axis (from its low end), and
+//!   superficial or deep (a point's distance to the surface below or above the median of the
+//!   scored points).
+//! - lengths: each tract extended at both ends along its end tangent (the last segment) to
+//!   the surface, against the total length of the fascicles that reached the insertion.
+//! - pennation: at each end, 90 minus the angle between the line's end direction and the
+//!   normal of the nearest surface face; for the tracts at their extended ends.
+//!
+//! Cost: O(n log n) to index the mesh, O(points log n) to score; tracts in parallel, the
+//! results in tract order (the same for any thread count).
+
+pub mod ends;
+pub mod stats;
+
+use std::path::Path;
+
+use glam::DVec3;
+use rayon::prelude::*;
+use serde::Serialize;
+
+pub use ends::{end_direction, folded_angle_deg, Boundary};
+pub use stats::{AngleSummary, Spread};
+
+use crate::error::{Error, Result};
+use crate::field::Field;
+use crate::geom::symmetric_eigen::symmetric_eigen;
+use crate::io::write_atomic;
+use crate::trace::locate::Locator;
+use crate::trace::{Fascicles, Termination};
+use crate::tracts::{FilterReport, TractFilter, Tracts};
+use crate::volume::TetMesh;
+
+/// Options of [`compare`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CompareOptions {
+    pub filter: TractFilter,
+    /// Fewer tract points than this share (0-1) inside the mesh is an error: the tracts are
+    /// in another frame.
+    pub min_inside_share: f64,
+}
+
+impl Default for CompareOptions {
+    fn default() -> Self {
+        CompareOptions {
+            filter: TractFilter::default(),
+            min_inside_share: 0.5,
+        }
+    }
+}
+
+/// One scored tract point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointScore {
+    /// Tract (0-based, among the tracts kept by the filter) and point within it.
+    pub tract: usize,
+    pub point: usize,
+    pub position: DVec3,
+    pub inside: bool,
+    /// Angle to the field's fibre and to the long axis (degrees, 0-90; NaN outside).
+    pub field_deg: f64,
+    pub axis_deg: f64,
+    /// Distance to the surface (mm; NaN outside).
+    pub depth_mm: f64,
+    /// Position along the long axis, 0 at the mesh's low end, 1 at its high end.
+    pub along_axis: f64,
+}
+
+/// The angles of one region.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RegionAngles {
+    pub region: String,
+    pub field: Option<AngleSummary>,
+    pub long_axis: Option<AngleSummary>,
+}
+
+/// Lengths of the tracts and of the fascicles (mm).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Lengths {
+    /// The tracts as given.
+    pub tracts: Option<Spread>,
+    /// The tracts extended at both ends to the surface.
+    pub tracts_extended: Option<Spread>,
+    /// Tracts whose ends could not be extended (no crossing found): left out above.
+    pub tracts_not_extended: usize,
+    /// The total length of the fascicles that reached the insertion.
+    pub fascicles: Option<Spread>,
+    /// Mean fascicle length over the mean extended tract length.
+    pub ratio: Option<f64>,
+}
+
+/// Pennation at the line ends (degrees).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Pennation {
+    pub tracts: Option<Spread>,
+    pub fascicles: Option<Spread>,
+}
+
+/// What [`compare`] measured.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Comparison {
+    pub tracts_given: usize,
+    pub filter: FilterReport,
+    pub options: CompareOptions,
+    /// Tract points with a neighbour on both sides, and the share of them inside the mesh.
+    pub points: usize,
+    pub inside_share: f64,
+    pub field: AngleSummary,
+    pub long_axis: AngleSummary,
+    pub long_axis_direction: [f64; 3],
+    pub regions: Vec<RegionAngles>,
+    pub length_mm: Lengths,
+    pub pennation_deg: Pennation,
+}
+
+/// The comparison and its per-point scores.
+#[derive(Debug, Clone)]
+pub struct Compared {
+    pub comparison: Comparison,
+    pub scores: Vec<PointScore>,
+}
+
+/// The long axis of a tet mesh (see the module documentation), with its largest component
+/// positive. The covariance is the volume's exact second moment (each tet integrated:
+/// `V/20 (sum v v^T + (sum v)(sum v)^T)`), so it does not depend on how the volume is cut
+/// into tets.
+pub fn long_axis(mesh: &TetMesh) -> DVec3 {
+    let mut volume = 0.0;
+    let mut first = DVec3::ZERO;
+    let mut second = [[0.0; 3]; 3];
+    for t in 0..mesh.tets.len() {
+        let c = mesh.corners(t);
+        let v = mesh.tet_volume(t).abs();
+        let sum: DVec3 = c.iter().sum();
+        volume += v;
+        first += v * sum / 4.0;
+        for (i, row) in second.iter_mut().enumerate() {
+            for (j, e) in row.iter_mut().enumerate() {
+                let corners: f64 = c.iter().map(|p| p[i] * p[j]).sum();
+                *e += v / 20.0 * (corners + sum[i] * sum[j]);
+            }
+        }
+    }
+    if volume <= 0.0 {
+        return DVec3::Z;
+    }
+    let mean = first / volume;
+    let covariance =
+        std::array::from_fn(|i| std::array::from_fn(|j| second[i][j] / volume - mean[i] * mean[j]));
+    symmetric_eigen(covariance).vectors[0]
+}
+
+/// What one tract gives.
+struct TractResult {
+    scores: Vec<PointScore>,
+    extended: Option<f64>,
+    pennation: Vec<f64>,
+}
+
+struct Context<'a> {
+    field: &'a Field,
+    locator: Locator<'a>,
+    boundary: Boundary<'a>,
+    sign: f64,
+    axis: DVec3,
+    axis_range: (f64, f64),
+}
+
+impl Context<'_> {
+    fn score_tract(&self, k: usize, points: &[DVec3]) -> TractResult {
+        let mut scores = Vec::with_capacity(points.len().saturating_sub(2));
+        let mut hint = None;
+        for i in 1..points.len().saturating_sub(1) {
+            let p = points[i];
+            let tangent = points[i + 1] - points[i - 1];
+            let hit = match hint {
+                Some(h) => Some(self.locator.locate(p, h)).filter(|h| h.inside),
+                None => self.locator.locate_bvh(p),
+            };
+            let (lo, hi) = self.axis_range;
+            let along = ((p.dot(self.axis) - lo) / (hi - lo).max(1e-300)).clamp(0.0, 1.0);
+            let mut score = PointScore {
+                tract: k,
+                point: i,
+                position: p,
+                inside: hit.is_some(),
+                field_deg: f64::NAN,
+                axis_deg: f64::NAN,
+                depth_mm: f64::NAN,
+                along_axis: along,
+            };
+            if let Some(h) = hit {
+                hint = Some(h.tet);
+                let fiber = self.field.cell_fiber(h.tet as usize, self.sign);
+                score.field_deg = folded_angle_deg(tangent, fiber);
+                score.axis_deg = folded_angle_deg(tangent, self.axis);
+                score.depth_mm = self.boundary.depth(p);
+            }
+            scores.push(score);
+        }
+        let (extended, pennation) = self.extend(points);
+        TractResult {
+            scores,
+            extended,
+            pennation,
+        }
+    }
+
+    /// The tract's length extended to the surface at both ends, and the pennation at the
+    /// two extended ends.
+    fn extend(&self, points: &[DVec3]) -> (Option<f64>, Vec<f64>) {
+        let mut length = crate::tracts::polyline_length(points);
+        let mut pennation = Vec::new();
+        for at_start in [true, false] {
+            let end = if at_start {
+                points[0]
+            } else {
+                points[points.len() - 1]
+            };
+            let d = end_direction(points, at_start);
+            match self.boundary.extension(&self.locator, end, d) {
+                Some((t, landing)) => {
+                    length += t;
+                    pennation.push(self.boundary.pennation_deg(landing, d));
+                }
+                None => return (None, pennation),
+            }
+        }
+        (Some(length), pennation)
+    }
+}
+
+/// The extent of the mesh's nodes along `axis`.
+fn range_along(mesh: &TetMesh, axis: DVec3) -> (f64, f64) {
+    mesh.nodes
+        .iter()
+        .map(|p| p.dot(axis))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
+            (lo.min(s), hi.max(s))
+        })
+}
+
+/// Scores `tracts` against `field`, and when given the fascicles' lengths and pennation
+/// against the tracts' (see the module documentation). Errors when no tract is left after
+/// the filter, or when fewer than `min_inside_share` of the tract points lie inside the mesh
+/// (with the two bounding boxes, to see the frame's difference).
+pub fn compare(
+    field: &Field,
+    tracts: &Tracts,
+    fascicles: Option<&Fascicles>,
+    options: &CompareOptions,
+) -> Result<Compared> {
+    let (kept, filter) = tracts.filtered(&options.filter);
+    if kept.is_empty() {
+        return Err(Error::input(format!(
+            "no tract is left to compare: of {} tracts, {} are shorter than {} mm and {} turn \
+             more than {} degrees per mm",
+            tracts.len(),
+            filter.too_short,
+            options.filter.min_length_mm,
+            filter.too_curved,
+            options.filter.max_turn_deg_per_mm
+        )));
+    }
+    let (surface, _) = field.mesh.boundary_surface();
+    let axis = long_axis(&field.mesh);
+    let context = Context {
+        field,
+        locator: Locator::new(&field.mesh)?,
+        boundary: Boundary::new(&surface),
+        sign: field.fiber_sign(),
+        axis,
+        axis_range: range_along(&field.mesh, axis),
+    };
+    let results: Vec<TractResult> = (0..kept.len())
+        .into_par_iter()
+        .map(|k| context.score_tract(k, kept.tract(k)))
+        .collect();
+    let scores: Vec<PointScore> = results.iter().flat_map(|r| r.scores.clone()).collect();
+    let inside = scores.iter().filter(|s| s.inside).count();
+    let inside_share = inside as f64 / scores.len().max(1) as f64;
+    if inside_share < options.min_inside_share {
+        return Err(frame_error(&kept, &surface, inside_share));
+    }
+    let summary = |pick: fn(&PointScore) -> f64, keep: &dyn Fn(&PointScore) -> bool| {
+        AngleSummary::of(scores.iter().filter(|s| keep(s)).map(pick))
+    };
+    let field_angles = summary(|s| s.field_deg, &|_| true);
+    let axis_angles = summary(|s| s.axis_deg, &|_| true);
+    let (Some(field_angles), Some(axis_angles)) = (field_angles, axis_angles) else {
+        return Err(Error::input(
+            "no tract point inside the mesh has a neighbour on both sides to score",
+        ));
+    };
+    let comparison = Comparison {
+        tracts_given: tracts.len(),
+        filter,
+        options: *options,
+        points: scores.len(),
+        inside_share,
+        field: field_angles,
+        long_axis: axis_angles,
+        long_axis_direction: axis.to_array(),
+        regions: regions(&scores),
+        length_mm: lengths(&kept, &results, fascicles),
+        pennation_deg: Pennation {
+            tracts: Spread::of(results.iter().flat_map(|r| r.pennation.clone())),
+            fascicles: fascicles.and_then(|f| fascicle_pennation(f, &context.boundary)),
+        },
+    };
+    Ok(Compared { comparison, scores })
+}
+
+fn frame_error(tracts: &Tracts, surface: &crate::geom::TriMesh, share: f64) -> Error {
+    let t = crate::geom::Aabb::from_points(&tracts.points);
+    let m = surface.bounding_box();
+    let show = |v: DVec3| format!("({:.1}, {:.1}, {:.1})", v.x, v.y, v.z);
+    Error::input(format!(
+        "only {:.0}% of the tract points lie inside the muscle: the tracts are in another \
+         frame (tracts span {} to {}, the muscle {} to {}); give --scale or --transform",
+        100.0 * share,
+        show(t.min),
+        show(t.max),
+        show(m.min),
+        show(m.max)
+    ))
+}
+
+fn regions(scores: &[PointScore]) -> Vec<RegionAngles> {
+    let mut depths: Vec<f64> = scores
+        .iter()
+        .filter(|s| s.inside)
+        .map(|s| s.depth_mm)
+        .collect();
+    depths.sort_by(f64::total_cmp);
+    let median_depth = stats::median_of_sorted(&depths);
+    let third = |s: &PointScore| ((s.along_axis * 3.0) as usize).min(2);
+    let mut out = Vec::new();
+    let names = [
+        "long axis, low third",
+        "long axis, middle third",
+        "long axis, high third",
+    ];
+    for (k, name) in names.iter().enumerate() {
+        out.push(region(name, scores, |s| third(s) == k));
+    }
+    out.push(region("superficial", scores, |s| {
+        s.depth_mm <= median_depth
+    }));
+    out.push(region("deep", scores, |s| s.depth_mm > median_depth));
+    out
+}
+
+fn region(name: &str, scores: &[PointScore], keep: impl Fn(&PointScore) -> bool) -> RegionAngles {
+    let chosen: Vec<&PointScore> = scores.iter().filter(|s| s.inside && keep(s)).collect();
+    RegionAngles {
+        region: name.to_string(),
+        field: AngleSummary::of(chosen.iter().map(|s| s.field_deg)),
+        long_axis: AngleSummary::of(chosen.iter().map(|s| s.axis_deg)),
+    }
+}
+
+fn lengths(tracts: &Tracts, results: &[TractResult], fascicles: Option<&Fascicles>) -> Lengths {
+    let tract_lengths = Spread::of(tracts.lengths());
+    let extended = Spread::of(results.iter().filter_map(|r| r.extended));
+    let fascicle_lengths = fascicles.and_then(|f| {
+        Spread::of(
+            f.lines
+                .iter()
+                .filter(|l| l.termination == Termination::ReachedInsertion)
+                .map(|l| l.length()),
+        )
+    });
+    Lengths {
+        tracts: tract_lengths,
+        tracts_extended: extended,
+        tracts_not_extended: results.iter().filter(|r| r.extended.is_none()).count(),
+        fascicles: fascicle_lengths,
+        ratio: match (fascicle_lengths, extended) {
+            (Some(f), Some(t)) if t.mean > 0.0 => Some(f.mean / t.mean),
+            _ => None,
+        },
+    }
+}
+
+fn fascicle_pennation(fascicles: &Fascicles, boundary: &Boundary) -> Option<Spread> {
+    let values: Vec<f64> = fascicles
+        .lines
+        .par_iter()
+        .filter(|l| l.termination == Termination::ReachedInsertion && l.points.len() >= 2)
+        .flat_map_iter(|l| {
+            let (first, last) = (l.points[0], l.points[l.points.len() - 1]);
+            [
+                boundary.pennation_deg(first, end_direction(&l.points, true)),
+                boundary.pennation_deg(last, end_direction(&l.points, false)),
+            ]
+        })
+        .collect();
+    Spread::of(values)
+}
+
+/// Writes the per-point scores as CSV (one row per scored tract point; angles and depth
+/// empty outside the mesh).
+pub fn write_scores_csv(path: &Path, scores: &[PointScore]) -> Result<()> {
+    write_atomic(path, |w| {
+        writeln!(
+            w,
+            "tract,point,x,y,z,inside,field_angle_deg,long_axis_angle_deg,depth_mm,along_axis"
+        )?;
+        let show = |v: f64| {
+            if v.is_nan() {
+                String::new()
+            } else {
+                format!("{v:.4}")
+            }
+        };
+        for s in scores {
+            writeln!(
+                w,
+                "{},{},{:.4},{:.4},{:.4},{},{},{},{},{:.4}",
+                s.tract + 1,
+                s.point,
+                s.position.x,
+                s.position.y,
+                s.position.z,
+                u8::from(s.inside),
+                show(s.field_deg),
+                show(s.axis_deg),
+                show(s.depth_mm),
+                s.along_axis
+            )?;
+        }
+        Ok(())
+    })
+}
+
+#[cfg(test)]
+mod tests;
