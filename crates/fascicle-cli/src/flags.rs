@@ -22,6 +22,7 @@ const ALL_COMMANDS: &[&str] = &[
     "print",
     "export",
     "summarize",
+    "compare",
 ];
 
 /// One option's flag on some commands.

@@ -796,5 +796,113 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve, m)?)?;
     m.add_function(wrap_pyfunction!(trace, m)?)?;
     m.add_function(wrap_pyfunction!(version, m)?)?;
+    m.add_function(wrap_pyfunction!(read_tracts, m)?)?;
+    m.add_function(wrap_pyfunction!(compare, m)?)?;
     Ok(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// Tracts and comparison
+
+/// Reads a tract file (.tck, .trk, .mat, .vtk, .vtp): (points as f64 bytes, each tract's end
+/// index as u64 bytes).
+#[pyfunction]
+fn read_tracts<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+) -> PyResult<(Bound<'py, PyBytes>, Bound<'py, PyBytes>)> {
+    let tracts = fascicle::tracts::read_tracts(&path).map_err(lib_fail)?;
+    Ok((
+        points_bytes(py, &tracts.points),
+        index_bytes(py, tracts.ends.iter().map(|&e| e as u64)),
+    ))
+}
+
+/// The field (and fascicles, when there are) of what `compare` is given: a run's result, a
+/// solved field, a run folder or a field.vtu.
+fn compared_source(source: &Bound<'_, PyAny>) -> PyResult<(Field, Option<Fascicles>)> {
+    if let Ok(r) = source.cast::<NativeResult>() {
+        let c = &r.get().computed;
+        return Ok((c.field.clone(), Some(c.fascicles.clone())));
+    }
+    if let Ok(f) = source.cast::<NativeField>() {
+        return Ok((f.get().field.clone(), None));
+    }
+    let path: PathBuf = source.extract().map_err(|_| {
+        fail("compare takes a Result, a Field, a run folder or the path of a field.vtu")
+    })?;
+    if path.is_dir() {
+        let field = fascicle::field::read_field_vtu(&path.join("field.vtu")).map_err(lib_fail)?;
+        let lines = path.join("fascicles.vtp");
+        let fascicles = lines
+            .is_file()
+            .then(|| fascicle::export::read_fascicles_vtp(&lines))
+            .transpose()
+            .map_err(lib_fail)?;
+        Ok((field, fascicles))
+    } else {
+        Ok((
+            fascicle::field::read_field_vtu(&path).map_err(lib_fail)?,
+            None,
+        ))
+    }
+}
+
+/// Scores tracts (points as f64 bytes, end indices as u64 bytes) against a field: the
+/// comparison as JSON, and per scored point nine f64 (tract, point, x, y, z, inside,
+/// field angle, long-axis angle, depth).
+#[pyfunction]
+#[pyo3(signature = (source, points, ends, min_tract_length, max_tract_turn))]
+fn compare<'py>(
+    py: Python<'py>,
+    source: &Bound<'py, PyAny>,
+    points: &[u8],
+    ends: &[u8],
+    min_tract_length: f64,
+    max_tract_turn: f64,
+) -> PyResult<(String, Bound<'py, PyBytes>)> {
+    let xyz = f64s(points);
+    let ends: Vec<usize> = i64s(ends).iter().map(|&e| e.max(0) as usize).collect();
+    if xyz.len() % 3 != 0
+        || ends.windows(2).any(|w| w[1] < w[0])
+        || ends.last() != Some(&(xyz.len() / 3))
+    {
+        return Err(fail("tracts: the points and the tract ends do not match"));
+    }
+    let tracts = fascicle::tracts::Tracts {
+        points: xyz
+            .chunks_exact(3)
+            .map(|c| DVec3::new(c[0], c[1], c[2]))
+            .collect(),
+        ends,
+    };
+    tracts.check().map_err(lib_fail)?;
+    let (field, fascicles) = compared_source(source)?;
+    let options = fascicle::compare::CompareOptions {
+        filter: fascicle::tracts::TractFilter {
+            min_length_mm: min_tract_length,
+            max_turn_deg_per_mm: max_tract_turn,
+        },
+        ..Default::default()
+    };
+    let compared = py
+        .detach(|| fascicle::compare::compare(&field, &tracts, fascicles.as_ref(), &options))
+        .map_err(lib_fail)?;
+    let rows = compared.scores.iter().flat_map(|s| {
+        [
+            s.tract as f64,
+            s.point as f64,
+            s.position.x,
+            s.position.y,
+            s.position.z,
+            f64::from(u8::from(s.inside)),
+            s.field_deg,
+            s.axis_deg,
+            s.depth_mm,
+        ]
+    });
+    Ok((
+        serde_json::to_string(&compared.comparison).map_err(fail)?,
+        float_bytes(py, rows),
+    ))
 }

@@ -352,3 +352,74 @@ def test_negative_false_and_bad_values_mean_what_they_say():
         f"fascicle.run({cylinder!r}, origin_potential=-1, insertion_potential=1, seeds=30, "
         "no_tubes=True, no_render=True)"
     ]
+
+
+def _tracts_along(result, tilt_deg, count=12):
+    """Straight tracts through the middle of the cylinder phantom, tilted from its axis (z)
+    by `tilt_deg` about x, 1-mm steps."""
+    nodes = result.mesh.nodes
+    low, high = nodes.min(axis=0), nodes.max(axis=0)
+    centre = 0.5 * (low + high)
+    radius = 0.25 * (high[0] - low[0])
+    t = np.radians(tilt_deg)
+    d = np.array([0.0, np.sin(t), np.cos(t)])
+    length = 0.5 * (high[2] - low[2])
+    lines = []
+    for k in range(count):
+        a = 2 * np.pi * k / count
+        start = centre + radius * np.array([np.cos(a), np.sin(a), 0.0]) - 0.5 * length * d
+        steps = np.arange(0.0, length, 1.0)
+        lines.append(start + steps[:, None] * d)
+    return lines
+
+
+def test_compare_scores_tracts_along_the_field_at_zero_and_tilted_ones_at_their_tilt():
+    result = fascicle.run(fascicle.phantom("cylinder"), seeds=200, no_tubes=True)
+    exact = fascicle.compare(result, _tracts_along(result, 0.0))
+    assert exact["inside_share"] == 1.0
+    assert exact["field"]["mean_deg"] < 1e-6
+    assert exact["long_axis"]["mean_deg"] < 1e-6
+    tilted = fascicle.compare(result, _tracts_along(result, 20.0))
+    assert abs(tilted["field"]["mean_deg"] - 20.0) < 1e-6
+    assert tilted["field"]["within_20"] == 1.0 and tilted["field"]["within_10"] == 0.0
+    scores = tilted["scores"]
+    assert scores["position"].shape == (tilted["points"], 3)
+    assert np.all(np.abs(scores["field_deg"] - 20.0) < 1e-6)
+    # The fascicles (the run's) run the cylinder's length.
+    height = np.ptp(result.mesh.nodes[:, 2])
+    assert abs(tilted["length_mm"]["fascicles"]["mean"] - height) < 1e-6 * height
+
+
+def test_compare_refuses_tracts_in_another_frame():
+    result = fascicle.run(fascicle.phantom("cylinder"), seeds=50, no_tubes=True)
+    far = [t + 1000.0 for t in _tracts_along(result, 0.0)]
+    with pytest.raises(fascicle.FascicleError, match="another frame"):
+        fascicle.compare(result, far)
+
+
+def test_a_trk_with_an_oblique_affine_reads_as_nibabel_reads_it(tmp_path):
+    nib = pytest.importorskip("nibabel")
+    rng = np.random.default_rng(7)
+    # An oblique affine: rotated 20 degrees about z and 10 about x, anisotropic voxels,
+    # an offset origin.
+    rz, rx = np.radians(20.0), np.radians(10.0)
+    rot_z = np.array([[np.cos(rz), -np.sin(rz), 0], [np.sin(rz), np.cos(rz), 0], [0, 0, 1]])
+    rot_x = np.array([[1, 0, 0], [0, np.cos(rx), -np.sin(rx)], [0, np.sin(rx), np.cos(rx)]])
+    affine = np.eye(4)
+    affine[:3, :3] = rot_z @ rot_x @ np.diag([1.5, 1.2, 4.0])
+    affine[:3, 3] = [-39.0, 12.5, -7.25]
+    lines = [rng.uniform(-20, 40, size=(int(rng.integers(5, 30)), 3)) for _ in range(25)]
+    header = {
+        nib.streamlines.Field.VOXEL_TO_RASMM: affine,
+        nib.streamlines.Field.VOXEL_SIZES: (1.5, 1.2, 4.0),
+        nib.streamlines.Field.DIMENSIONS: (60, 70, 30),
+    }
+    tractogram = nib.streamlines.Tractogram(lines, affine_to_rasmm=np.eye(4))
+    path = tmp_path / "oblique.trk"
+    nib.streamlines.save(tractogram, str(path), header=header)
+    want = list(nib.streamlines.load(str(path)).streamlines)
+    got = fascicle.read_tracts(path)
+    assert len(got) == len(want)
+    for g, w in zip(got, want):
+        assert g.shape == w.shape
+        assert np.max(np.abs(g - w)) < 1e-4

@@ -4,10 +4,12 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Result};
 use clap::Args;
+use fascicle::compare::picture::render_compare;
 use fascicle::compare::{compare, write_scores_csv, AngleSummary, CompareOptions, Comparison};
 use fascicle::export::read_fascicles_vtp;
 use fascicle::field::read_field_vtu;
 use fascicle::io::write_atomic;
+use fascicle::render::write_png;
 use fascicle::tracts::{parse_affine, read_tracts, TractFilter};
 use glam::DMat4;
 
@@ -17,6 +19,8 @@ use super::Context;
 pub const COMPARE_JSON: &str = "compare.json";
 /// Its per-point scores.
 pub const COMPARE_CSV: &str = "compare_points.csv";
+/// Its picture.
+pub const COMPARE_PNG: &str = "compare.png";
 
 /// Arguments of `fascicle compare`.
 #[derive(Debug, Args)]
@@ -36,7 +40,9 @@ and extended at both ends along their end tangent to the surface, against the le
 fascicles that reached the insertion; pennation at the line ends (90 minus the angle to the
 surface normal).
 
-Writes compare.json (what --json prints) and compare_points.csv (one row per tract point)
+Writes compare.json (what --json prints), compare_points.csv (one row per tract point:
+tract, point, x, y, z, inside, field_angle_deg, long_axis_angle_deg, depth_mm, along_axis)
+and compare.png (the tracts over the muscle, each coloured by its mean angle to the field)
 into the run folder (or --output); `fascicle summarize` adds compare.json's numbers to its
 table.
 
@@ -154,11 +160,12 @@ fn options(args: &CompareArgs) -> Result<CompareOptions> {
 /// Runs `fascicle compare`.
 pub fn run(args: CompareArgs, ctx: &Context) -> Result<()> {
     let inputs = inputs(&args)?;
-    let (json_path, csv_path) = (
+    let (json_path, csv_path, png_path) = (
         inputs.output.join(COMPARE_JSON),
         inputs.output.join(COMPARE_CSV),
+        inputs.output.join(COMPARE_PNG),
     );
-    for p in [&json_path, &csv_path] {
+    for p in [&json_path, &csv_path, &png_path] {
         ctx.check_output(p)?;
     }
     let options = options(&args)?;
@@ -172,13 +179,15 @@ pub fn run(args: CompareArgs, ctx: &Context) -> Result<()> {
     let compared = compare(&field, &tracts, fascicles.as_ref(), &options)?;
     std::fs::create_dir_all(&inputs.output)
         .map_err(|e| fascicle::Error::io(&inputs.output, "create", e))?;
+    let picture = render_compare(&field, &compared)?;
     write_scores_csv(&csv_path, &compared.scores)?;
+    write_png(&png_path, &picture)?;
     let c = &compared.comparison;
     write_atomic(&json_path, |w| {
         serde_json::to_writer_pretty(&mut *w, c)?;
         writeln!(w)
     })?;
-    ctx.print_summary(c, || text(c, &inputs, &[&json_path, &csv_path]))
+    ctx.print_summary(c, || text(c, &inputs, &[&json_path, &csv_path, &png_path]))
 }
 
 fn row(name: &str, a: &AngleSummary) -> String {

@@ -178,7 +178,9 @@ impl SurfaceInput {
 pub struct AttachArgs {
     /// Origin attachment (potential 1): auto (groups named origin, else the flat caps or the
     /// tendon tips `inspect` lists), top, bottom, plane:z>=V, group:NAME, file:PATH, cut:N,
-    /// tip:N (the N-th end `inspect` lists). Repeat for several regions (one per head).
+    /// tip:N (the N-th end `inspect` lists), tracts:FILE (the proximal ends of DTI tracts;
+    /// give the same file to --insertion for their distal ends). Repeat for several regions
+    /// (one per head).
     #[arg(long = "origin", value_name = "SPEC")]
     pub origin: Vec<String>,
     /// Insertion attachment (potential 0); same forms as --origin.

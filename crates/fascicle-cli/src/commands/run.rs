@@ -214,6 +214,16 @@ fn three_digits(x: f64) -> String {
     format!("{x:.decimals$}")
 }
 
+/// The boundary condition and why: `flux (given)`, or the auto rule's words.
+fn bc_text(s: &fascicle::field::SolveReport) -> String {
+    use fascicle::options::Choice;
+    if s.bc_rule == "given" {
+        format!("{} (given)", s.bc.name())
+    } else {
+        s.bc_rule.clone()
+    }
+}
+
 fn summary_text(r: &RunReport, target: &std::path::Path, verbose: bool) -> String {
     let s = &r.surface;
     let m = &r.mesh;
@@ -223,7 +233,7 @@ fn summary_text(r: &RunReport, target: &std::path::Path, verbose: bool) -> Strin
          attach    origin {} faces ({:.1} mm²), insertion {} faces ({:.1} mm²)\n\
          mesh      {} nodes, {} tets, dihedral {:.1}-{:.1} deg, volume {:+.2}% vs surface\n\
          {}\
-         solve     {} in {} iterations, residual {:.1e}\n\
+         solve     {} in {} iterations, residual {:.1e}; {}\n\
          fascicles\n{}",
         r.input.source,
         target.display(),
@@ -244,6 +254,7 @@ fn summary_text(r: &RunReport, target: &std::path::Path, verbose: bool) -> Strin
         r.solve.solver,
         r.solve.iterations,
         r.solve.residual,
+        bc_text(&r.solve),
         metrics_table(&r.fascicles),
     );
     if let Some(t) = &r.tubes {

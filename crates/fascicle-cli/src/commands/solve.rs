@@ -22,7 +22,7 @@ pub struct SolveArgs {
     #[arg(long, value_name = "TOL", default_value_t = 1e-10)]
     pub tolerance: f64,
     /// Boundary condition on the attachments.
-    #[arg(long, value_parser = choice::<BoundaryCondition>(), default_value = "dirichlet")]
+    #[arg(long, value_parser = choice::<BoundaryCondition>(), default_value = "auto")]
     pub bc: BoundaryCondition,
     /// Potential of the origin.
     #[arg(long, value_name = "V", default_value_t = 1.0)]

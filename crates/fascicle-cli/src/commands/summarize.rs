@@ -23,7 +23,10 @@ attachments chosen (specs as resolved, faces, areas in mm^2), tets, nodes and mi
 the solver, its iterations and residual, the fascicles seeded and how they ended, and the
 fascicle metrics: length (mm: mean, sd, min, max), pennation to the line of action and at each
 attachment (degrees), curvature (1/mm), volume (mm^3), PCSA (mm^2) and coverage (mm: mean, 95%,
-max); then one column per kind of warning (the stage that warned) with its count, the version
+max), the boundary condition and its rule, and where `fascicle compare` wrote compare.json
+into the folder its angles to the tracts (mean, median, share within 20 degrees, the long
+axis's mean), the share of tract points inside, the tracts' extended length (mm) and the
+fascicles' length over it; then one column per kind of warning (the stage that warned) with its count, the version
 and the command line. Units are in the headers.
 
 A folder without report.json is a row with its error (the first line of its error.txt, which
@@ -95,6 +98,22 @@ const COLUMNS: &[(&str, &str)] = &[
     ("coverage_mean_mm", "/fascicles/coverage_mm/mean"),
     ("coverage_p95_mm", "/fascicles/coverage_mm/p95"),
     ("coverage_max_mm", "/fascicles/coverage_mm/max"),
+    ("bc", "/solve/bc"),
+    ("bc_rule", "/solve/bc_rule"),
+    // From compare.json, where `fascicle compare` wrote one into the folder.
+    ("compare_angle_mean_deg", "compare:/field/mean_deg"),
+    ("compare_angle_median_deg", "compare:/field/median_deg"),
+    ("compare_within_20", "compare:/field/within_20"),
+    (
+        "compare_long_axis_angle_mean_deg",
+        "compare:/long_axis/mean_deg",
+    ),
+    ("compare_inside_share", "compare:/inside_share"),
+    (
+        "compare_tract_length_extended_mm",
+        "compare:/length_mm/tracts_extended/mean",
+    ),
+    ("compare_length_ratio", "compare:/length_mm/ratio"),
 ];
 
 /// One folder's row.
@@ -170,12 +189,19 @@ pub fn row(folder: &Path) -> Row {
         Ok(v) => v,
         Err(e) => return failed(folder, format!("{}: {e}", report_path.display())),
     };
+    let compare: Value = std::fs::read(folder.join(super::compare::COMPARE_JSON))
+        .ok()
+        .and_then(|b| serde_json::from_slice(&b).ok())
+        .unwrap_or(Value::Null);
     let values = COLUMNS
         .iter()
-        .map(|&(header, pointer)| match header {
-            "origin" | "insertion" => specs(&report, header),
-            _ => cell(report.pointer(pointer)),
-        })
+        .map(
+            |&(header, pointer)| match (header, pointer.strip_prefix("compare:")) {
+                ("origin" | "insertion", _) => specs(&report, header),
+                (_, Some(p)) => cell(compare.pointer(p)),
+                _ => cell(report.pointer(pointer)),
+            },
+        )
         .collect();
     let mut warnings: Vec<(String, usize)> = Vec::new();
     for w in report

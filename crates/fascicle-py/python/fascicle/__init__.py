@@ -46,6 +46,8 @@ __all__ = [
     "read_surface",
     "phantom",
     "run",
+    "read_tracts",
+    "compare",
     "__version__",
 ]
 
@@ -443,7 +445,7 @@ def run(
     mesher: str = "stuffing",
     solver: str = "amg",
     tolerance: float = 1e-10,
-    bc: str = "dirichlet",
+    bc: str = "auto",
     origin_potential: float = 1.0,
     insertion_potential: float = 0.0,
     conductivity: Specs = (),
@@ -589,7 +591,7 @@ def solve(
     progress: Optional[Progress] = None,
     solver: str = "amg",
     tolerance: float = 1e-10,
-    bc: str = "dirichlet",
+    bc: str = "auto",
     origin_potential: float = 1.0,
     insertion_potential: float = 0.0,
     conductivity: Specs = (),
@@ -597,7 +599,7 @@ def solve(
     """Solves Laplace's equation on a mesh: potential ``origin_potential`` on the origin,
     ``insertion_potential`` on the insertion, no flux through the free surface, as ``fascicle
     solve`` does. ``solver`` (``amg``, ``cg``, ``jacobi``, ``cholesky``), ``tolerance`` (the
-    relative residual of the iterative solvers), ``bc`` (``dirichlet`` or ``flux``) and
+    relative residual of the iterative solvers), ``bc`` (``auto``, ``dirichlet`` or ``flux``) and
     ``conductivity`` (``"GROUP=VALUE"`` or a list) are its flags."""
     options = _options(solve, locals())
     return Field(_native.solve(mesh._native, _json(options), progress))
@@ -623,3 +625,60 @@ def trace(
     if "tolerance" in options:
         options["trace_tolerance"] = options.pop("tolerance")
     return Traced(_native.trace(field._native, _json(options), progress))
+
+
+def read_tracts(path: PathLike) -> List[np.ndarray]:
+    """Reads DTI fibre tracts (MRtrix ``.tck``, TrackVis ``.trk`` in world mm as nibabel
+    gives them, MATLAB ``.mat`` with ``tracts_xyz`` and ``fibindex``, VTK ``.vtk``/``.vtp``
+    polylines): one ``(k, 3)`` float64 array per tract."""
+    points, ends = _native.read_tracts(os.fspath(path))
+    xyz = _floats(points, 3)
+    stops = _ints(ends)
+    starts = np.concatenate([[0], stops[:-1]]).astype(np.int64)
+    return [xyz[a:b] for a, b in zip(starts, stops)]
+
+
+def compare(
+    source: Union["Result", Field, PathLike],
+    tracts: Union[PathLike, Sequence[np.ndarray]],
+    *,
+    min_tract_length: float = 10.0,
+    max_tract_turn: float = 6.0,
+) -> Dict[str, Any]:
+    """Scores a fibre field against measured tracts, as ``fascicle compare`` does.
+
+    ``source`` is a :class:`Result` (its fascicles' lengths are compared too), a
+    :class:`Field`, a run folder or a ``field.vtu``; ``tracts`` a tract file or a list of
+    ``(k, 3)`` arrays in the muscle's frame (mm). Tracts shorter than ``min_tract_length``
+    (mm) or turning more than ``max_tract_turn`` (degrees per mm) are left out.
+
+    Returns compare.json's content (``field`` and ``long_axis`` angle summaries, ``regions``,
+    ``length_mm``, ``pennation_deg``, ...) with ``scores``: per scored tract point its
+    ``tract`` and ``point`` numbers, ``position`` ``(n, 3)``, ``inside``, ``field_deg``,
+    ``long_axis_deg`` and ``depth_mm`` (NaN outside the mesh)."""
+    if isinstance(tracts, (str, os.PathLike)):
+        lines = read_tracts(tracts)
+    else:
+        lines = [np.asarray(t, dtype=np.float64).reshape(-1, 3) for t in tracts]
+    if not lines:
+        raise FascicleError("compare: no tracts given")
+    points = np.ascontiguousarray(np.concatenate(lines), dtype="<f8")
+    ends = np.cumsum([len(t) for t in lines]).astype("<i8")
+    native = getattr(source, "_native", None)
+    if native is None:
+        native = os.fspath(source)
+    text, rows = _native.compare(
+        native, points.tobytes(), ends.tobytes(), float(min_tract_length), float(max_tract_turn)
+    )
+    result: Dict[str, Any] = json.loads(text)
+    table = _floats(rows, 9)
+    result["scores"] = {
+        "tract": table[:, 0].astype(np.int64),
+        "point": table[:, 1].astype(np.int64),
+        "position": table[:, 2:5],
+        "inside": table[:, 5] > 0.5,
+        "field_deg": table[:, 6],
+        "long_axis_deg": table[:, 7],
+        "depth_mm": table[:, 8],
+    }
+    return result

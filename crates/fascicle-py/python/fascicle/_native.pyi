@@ -1,7 +1,7 @@
 """Type stubs of the native half (``fascicle._native``): arrays cross as little-endian bytes
 and options as a JSON object of keyword arguments; use the typed functions of ``fascicle``."""
 
-from typing import Any, Callable, List, Optional, Tuple
+from typing import Any, Callable, List, Optional, Tuple, Union
 
 Progress = Callable[[str, int, int], Any]
 
@@ -63,3 +63,11 @@ def run(
 ) -> NativeResult: ...
 def run_defaults() -> str: ...
 def version() -> str: ...
+def read_tracts(path: str) -> Tuple[bytes, bytes]: ...
+def compare(
+    source: Union[NativeResult, NativeField, str],
+    points: bytes,
+    ends: bytes,
+    min_tract_length: float,
+    max_tract_turn: float,
+) -> Tuple[str, bytes]: ...

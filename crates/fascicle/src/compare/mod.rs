@@ -20,6 +20,7 @@
 //! results in tract order (the same for any thread count).
 
 pub mod ends;
+pub mod picture;
 pub mod stats;
 
 use std::path::Path;
@@ -33,7 +34,6 @@ pub use stats::{AngleSummary, Spread};
 
 use crate::error::{Error, Result};
 use crate::field::Field;
-use crate::geom::symmetric_eigen::symmetric_eigen;
 use crate::io::write_atomic;
 use crate::trace::locate::Locator;
 use crate::trace::{Fascicles, Termination};
@@ -127,36 +127,13 @@ pub struct Comparison {
 pub struct Compared {
     pub comparison: Comparison,
     pub scores: Vec<PointScore>,
+    /// The tracts the filter kept (what `scores` number).
+    pub tracts: Tracts,
 }
 
-/// The long axis of a tet mesh (see the module documentation), with its largest component
-/// positive. The covariance is the volume's exact second moment (each tet integrated:
-/// `V/20 (sum v v^T + (sum v)(sum v)^T)`), so it does not depend on how the volume is cut
-/// into tets.
+/// The long axis of a tet mesh ([`TetMesh::long_axis`]).
 pub fn long_axis(mesh: &TetMesh) -> DVec3 {
-    let mut volume = 0.0;
-    let mut first = DVec3::ZERO;
-    let mut second = [[0.0; 3]; 3];
-    for t in 0..mesh.tets.len() {
-        let c = mesh.corners(t);
-        let v = mesh.tet_volume(t).abs();
-        let sum: DVec3 = c.iter().sum();
-        volume += v;
-        first += v * sum / 4.0;
-        for (i, row) in second.iter_mut().enumerate() {
-            for (j, e) in row.iter_mut().enumerate() {
-                let corners: f64 = c.iter().map(|p| p[i] * p[j]).sum();
-                *e += v / 20.0 * (corners + sum[i] * sum[j]);
-            }
-        }
-    }
-    if volume <= 0.0 {
-        return DVec3::Z;
-    }
-    let mean = first / volume;
-    let covariance =
-        std::array::from_fn(|i| std::array::from_fn(|j| second[i][j] / volume - mean[i] * mean[j]));
-    symmetric_eigen(covariance).vectors[0]
+    mesh.long_axis()
 }
 
 /// What one tract gives.
@@ -317,7 +294,11 @@ pub fn compare(
             fascicles: fascicles.and_then(|f| fascicle_pennation(f, &context.boundary)),
         },
     };
-    Ok(Compared { comparison, scores })
+    Ok(Compared {
+        comparison,
+        scores,
+        tracts: kept,
+    })
 }
 
 fn frame_error(tracts: &Tracts, surface: &crate::geom::TriMesh, share: f64) -> Error {
@@ -326,7 +307,8 @@ fn frame_error(tracts: &Tracts, surface: &crate::geom::TriMesh, share: f64) -> E
     let show = |v: DVec3| format!("({:.1}, {:.1}, {:.1})", v.x, v.y, v.z);
     Error::input(format!(
         "only {:.0}% of the tract points lie inside the muscle: the tracts are in another \
-         frame (tracts span {} to {}, the muscle {} to {}); give --scale or --transform",
+         frame (tracts span {} to {}, the muscle {} to {}): scale or transform them into the \
+         muscle's",
         100.0 * share,
         show(t.min),
         show(t.max),

@@ -149,7 +149,7 @@ fn tracts_in_another_frame_or_filtered_away_are_refused() {
         .unwrap_err()
         .to_string();
     assert!(
-        e.contains("another frame") && e.contains("--transform"),
+        e.contains("another frame") && e.contains("scale or transform"),
         "{e}"
     );
     let strict = CompareOptions {

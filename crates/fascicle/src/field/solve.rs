@@ -32,14 +32,18 @@ use crate::volume::TetMesh;
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum BoundaryCondition {
-    /// Fixed potentials on origin and insertion (the default).
+    /// Chosen from the attachments' geometry ([`choose_bc`]): flux for broad attachments
+    /// (aponeuroses), Dirichlet for tendon ends and caps (the default).
     #[default]
+    Auto,
+    /// Fixed potentials on origin and insertion.
     Dirichlet,
     /// Uniform inflow over the origin, balancing outflow over the insertion.
     Flux,
 }
 
 crate::named_choices!(BoundaryCondition, "boundary condition", [
+    Auto => "auto": "Flux when both attachments are broad (each over 3 mean cross-sections of the muscle: aponeuroses), else Dirichlet",
     Dirichlet => "dirichlet": "Potential fixed on origin and insertion (the paper's electrostatics)",
     Flux => "flux": "Uniform inflow over the origin and outflow over the insertion (Choi & Blemker)",
 ]);
@@ -112,7 +116,7 @@ impl Default for SolveOptions {
             solver: l.solver,
             tolerance: l.tolerance,
             max_iterations: l.max_iterations,
-            bc: BoundaryCondition::Dirichlet,
+            bc: BoundaryCondition::Auto,
             origin_potential: 1.0,
             insertion_potential: 0.0,
             conductivity: Vec::new(),
@@ -153,7 +157,9 @@ pub struct SolveReport {
     pub nodes: usize,
     pub tets: usize,
     pub components: usize,
+    /// The condition used (`auto` resolved), and why.
     pub bc: BoundaryCondition,
+    pub bc_rule: String,
     pub recovery: Recovery,
     pub assembly_seconds: f64,
     pub setup_seconds: f64,
@@ -202,9 +208,68 @@ struct Conditions {
     warnings: Vec<String>,
 }
 
-fn conditions(mesh: &TetMesh, comps: &Components, options: &SolveOptions) -> Result<Conditions> {
+/// Under `auto`, attachments broader than this many mean cross-sections of the muscle take
+/// the flux condition.
+pub const BROAD_ATTACHMENT_SECTIONS: f64 = 3.0;
+
+/// The condition `auto` stands for on `mesh`, and why: flux when the smaller attachment's
+/// area is over [`BROAD_ATTACHMENT_SECTIONS`] mean cross-sections (the volume over its
+/// length along the long axis). Aponeuroses run along much of a pennate muscle, and fibres
+/// cross them obliquely, which fixed potentials cannot give (their field lines leave an
+/// attachment at right angles); tendon ends and cut caps are about one cross-section or
+/// less, where fixed potentials give the fusiform field. The rule reads only the labelled
+/// mesh, so it is the same for every kind of attachment spec.
+pub fn choose_bc(mesh: &TetMesh) -> (BoundaryCondition, String) {
+    let area = |label: Label| -> f64 {
+        mesh.faces
+            .iter()
+            .zip(&mesh.face_label)
+            .filter(|(_, &l)| l == label)
+            .map(|(f, _)| {
+                let [a, b, c] = f.map(|v| mesh.nodes[v as usize]);
+                0.5 * (b - a).cross(c - a).length()
+            })
+            .sum()
+    };
+    let (origin, insertion) = (area(Label::Origin), area(Label::Insertion));
+    let axis = mesh.long_axis();
+    let (lo, hi) = mesh
+        .nodes
+        .iter()
+        .map(|p| p.dot(axis))
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), s| {
+            (l.min(s), h.max(s))
+        });
+    let section = mesh.volume().abs() / (hi - lo).max(f64::MIN_POSITIVE);
+    let ratio = origin.min(insertion) / section.max(f64::MIN_POSITIVE);
+    let broad = ratio > BROAD_ATTACHMENT_SECTIONS;
+    let bc = if broad {
+        BoundaryCondition::Flux
+    } else {
+        BoundaryCondition::Dirichlet
+    };
+    let rule = format!(
+        "auto: the attachments ({origin:.0} and {insertion:.0} mm²) are {} mean \
+         cross-sections ({section:.0} mm²), {}",
+        if broad { "broad, over 3" } else { "within 3" },
+        if broad {
+            "aponeuroses: flux"
+        } else {
+            "tendon ends or caps: dirichlet"
+        }
+    );
+    (bc, rule)
+}
+
+fn conditions(
+    mesh: &TetMesh,
+    comps: &Components,
+    bc: BoundaryCondition,
+    options: &SolveOptions,
+) -> Result<Conditions> {
     let total = comps.components.len();
-    match options.bc {
+    match bc {
+        BoundaryCondition::Auto => Err(Error::input("the boundary condition was not resolved")),
         BoundaryCondition::Dirichlet => {
             let fixed =
                 dirichlet_values(mesh, options.origin_potential, options.insertion_potential)?;
@@ -377,7 +442,11 @@ fn solve_mesh(
     let t0 = std::time::Instant::now();
     let comps = mesh_components(&mesh.nodes, &mesh.tets);
     let sigma = tet_conductivity(mesh, &options.conductivity)?;
-    let cond = conditions(mesh, &comps, options)?;
+    let (bc, bc_rule) = match options.bc {
+        BoundaryCondition::Auto => choose_bc(mesh),
+        given => (given, "given".to_string()),
+    };
+    let cond = conditions(mesh, &comps, bc, options)?;
     let incidence = NodeTets::new(mesh.nodes.len(), &mesh.tets);
     let system = assemble(&AssemblyInput {
         nodes: &mesh.nodes,
@@ -442,7 +511,8 @@ fn solve_mesh(
         nodes: mesh.nodes.len(),
         tets: mesh.tets.len(),
         components: comps.components.len(),
-        bc: options.bc,
+        bc,
+        bc_rule,
         recovery: options.recovery,
         assembly_seconds,
         setup_seconds: lin.setup_seconds,

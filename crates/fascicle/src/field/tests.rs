@@ -463,7 +463,11 @@ fn disconnected_part_without_attachment_is_reported_with_size_and_location() {
         tets,
         |c| if c.x > 2.0 { Label::Free } else { caps(c) },
     );
-    let e = error_of(solve(m.clone(), &SolveOptions::default(), &Silent));
+    let dirichlet = SolveOptions {
+        bc: BoundaryCondition::Dirichlet,
+        ..SolveOptions::default()
+    };
+    let e = error_of(solve(m.clone(), &dirichlet, &Silent));
     assert!(
         e.contains("mesh part 2 of 2 (48 tets, 27 nodes, centred at (5.5000, 5.5000, 5.5000))"),
         "{e}"

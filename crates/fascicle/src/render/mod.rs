@@ -179,6 +179,9 @@ pub struct RenderOptions {
     pub max_lines: Option<usize>,
     /// How much darker the farthest line is than the nearest (0: no depth cueing).
     pub depth_cue: f32,
+    /// The legend's name of the values, when [`Scene::line_values`] hold something else than
+    /// what `color_by` names (`compare` colours tracts by their angle to the field).
+    pub value_label: Option<String>,
 }
 
 /// The views drawn by default: front and side.
@@ -198,6 +201,7 @@ impl Default for RenderOptions {
             legend: true,
             max_lines: Some(DEFAULT_MAX_LINES),
             depth_cue: 0.45,
+            value_label: None,
         }
     }
 }
@@ -372,7 +376,10 @@ fn paint(
         };
         key.push(Entry::new(format!("NOT REACHED ({count})"), WARNING_COLOR));
     }
-    let name = options.color_by.label().to_string();
+    let name = options
+        .value_label
+        .clone()
+        .unwrap_or_else(|| options.color_by.label().to_string());
     if options.color_by.is_categorical() {
         let (colors, entries) = categories(scene, options.color_by, regions, drawn);
         LinePaint {

@@ -29,6 +29,7 @@ use super::adjacency::edge_adjacency;
 use super::auto_attach::{
     auto_attachments, face_components, AutoMethod, AutoOptions, AutoSelection,
 };
+use super::tract_attach::{tract_regions, TractAttachOptions, TractAttachReport, TractRegions};
 use super::{Label, LabelledSurface, TriMesh};
 use crate::error::{Error, Result};
 use crate::geom::{triangle, SurfaceIndex};
@@ -63,6 +64,9 @@ pub enum AttachmentSpec {
     Cut(usize),
     /// The N-th end `auto` finds (1-based, as `inspect` lists them): a cap or a tendon tip.
     Tip(usize),
+    /// Where the DTI tracts of a file end ([`super::tract_attach`]): their proximal ends for
+    /// the origin, their distal ends for the insertion.
+    Tracts(PathBuf),
 }
 
 fn axis_of(s: &str) -> Option<usize> {
@@ -79,7 +83,7 @@ fn axis_name(axis: usize) -> char {
 }
 
 const SPEC_HELP: &str = "expected auto, top, bottom, top:AXIS, bottom:AXIS, plane:z>=VALUE, \
-                         plane:x<=VALUE, group:NAME, file:PATH, cut:N or tip:N";
+                         plane:x<=VALUE, group:NAME, file:PATH, cut:N, tip:N or tracts:PATH";
 
 impl FromStr for AttachmentSpec {
     type Err = Error;
@@ -108,6 +112,9 @@ impl FromStr for AttachmentSpec {
             }
             ("file", Some(path)) if !path.trim().is_empty() => {
                 Ok(AttachmentSpec::File(PathBuf::from(path.trim())))
+            }
+            ("tracts", Some(path)) if !path.trim().is_empty() => {
+                Ok(AttachmentSpec::Tracts(PathBuf::from(path.trim())))
             }
             ("cut", Some(n)) => n
                 .trim()
@@ -159,6 +166,7 @@ impl fmt::Display for AttachmentSpec {
             AttachmentSpec::File(p) => write!(f, "file:{}", p.display()),
             AttachmentSpec::Cut(n) => write!(f, "cut:{n}"),
             AttachmentSpec::Tip(n) => write!(f, "tip:{n}"),
+            AttachmentSpec::Tracts(p) => write!(f, "tracts:{}", p.display()),
         }
     }
 }
@@ -174,6 +182,8 @@ pub struct AttachReport {
     pub specs: Vec<SpecReport>,
     /// What `auto` chose per component when it used the ends along the principal axis.
     pub auto: Vec<super::auto_attach::AutoChoice>,
+    /// What each `tracts:` file gave.
+    pub tracts: Vec<TractAttachReport>,
     pub warnings: Vec<String>,
 }
 
@@ -210,6 +220,8 @@ pub struct AttachOptions {
     /// Distance from a `file:` surface within which faces are selected; `None` is 1% of the
     /// muscle's bounding-box diagonal.
     pub file_tolerance: Option<f64>,
+    /// How `tracts:` specs turn tract ends into regions.
+    pub tracts: TractAttachOptions,
 }
 
 /// Labels every triangle of `mesh` Origin, Insertion or Free from the specs of each side (an
@@ -357,6 +369,8 @@ struct Context<'a> {
     auto: Option<AutoSelection>,
     /// The other side's faces, which an `auto` side must stay clear of.
     avoid: Option<Vec<bool>>,
+    /// The regions of each `tracts:` file read so far.
+    tract_regions: Vec<(PathBuf, TractRegions)>,
     normals: Vec<DVec3>,
     centroids: Vec<DVec3>,
     /// Faces sharing an edge with each face (by welded positions), flattened with offsets.
@@ -384,6 +398,7 @@ impl<'a> Context<'a> {
             options,
             auto: None,
             avoid: None,
+            tract_regions: Vec::new(),
             normals,
             centroids,
             adjacency,
@@ -497,6 +512,7 @@ impl<'a> Context<'a> {
                 let (faces, tolerance) = self.near_file(path)?;
                 Ok((faces, format!("{spec} within {tolerance:.4}")))
             }
+            AttachmentSpec::Tracts(path) => self.tract_side(side, path, report),
             AttachmentSpec::Cut(n) => {
                 let name = super::cut::cut_group(*n);
                 let faces = self.group_faces(&name);
@@ -523,6 +539,46 @@ impl<'a> Context<'a> {
                 Ok((faces, format!("group:{name}")))
             }
         }
+    }
+
+    /// The faces where the tracts of `path` end on `side` (computed once per file).
+    fn tract_side(
+        &mut self,
+        side: Side,
+        path: &std::path::Path,
+        report: &mut AttachReport,
+    ) -> Result<(Vec<u32>, String)> {
+        if !self.tract_regions.iter().any(|(p, _)| p == path) {
+            let tracts = crate::tracts::read_tracts(path)?;
+            let regions = tract_regions(
+                self.mesh,
+                (&self.adjacency, &self.offsets),
+                &self.centroids,
+                &tracts,
+                &self.options.tracts,
+            )
+            .map_err(|e| e.with_path(path))?;
+            report.tracts.push(regions.report.clone());
+            self.tract_regions.push((path.to_path_buf(), regions));
+        }
+        let Some((_, r)) = self.tract_regions.iter().find(|(p, _)| p == path) else {
+            return Err(Error::input("tract regions were lost"));
+        };
+        let (pick, end) = match side {
+            Side::Origin => (&r.origin, "proximal"),
+            Side::Insertion => (&r.insertion, "distal"),
+        };
+        let faces = (0..pick.len() as u32)
+            .filter(|&f| pick[f as usize])
+            .collect();
+        let t = &r.report;
+        Ok((
+            faces,
+            format!(
+                "the {end} ends of {} of {} tracts, grown {:.1} mm over the surface",
+                t.used, t.tracts, t.reach_mm
+            ),
+        ))
     }
 
     /// The faces `auto` gives `side` along the principal axis, per component swapped where the

@@ -16,6 +16,7 @@ pub mod principal_axes;
 pub mod repair;
 pub mod smooth;
 pub mod topology;
+pub mod tract_attach;
 pub mod weld;
 
 /// The surface type lives in the ground layer ([`crate::geom::tri_mesh`]); it is re-exported here

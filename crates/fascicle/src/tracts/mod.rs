@@ -22,7 +22,7 @@ mod vtk;
 use std::path::Path;
 
 use glam::{DMat4, DVec3};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::io::read_file;
@@ -152,7 +152,8 @@ pub fn mean_turn_deg_per_mm(points: &[DVec3]) -> f64 {
 }
 
 /// Which tracts to keep.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 pub struct TractFilter {
     /// Tracts shorter than this (mm) are dropped.
     pub min_length_mm: f64,

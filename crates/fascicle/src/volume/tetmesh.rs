@@ -47,6 +47,37 @@ impl TetMesh {
         )
     }
 
+    /// The long axis: the eigenvector of the largest eigenvalue of the covariance of the
+    /// volume (its exact second moment, each tet integrated as `V/20 (sum v v^T + (sum v)
+    /// (sum v)^T)`, so it does not depend on how the volume is cut into tets), with its
+    /// largest component positive; +z for a mesh without volume.
+    pub fn long_axis(&self) -> DVec3 {
+        let mut volume = 0.0;
+        let mut first = DVec3::ZERO;
+        let mut second = [[0.0; 3]; 3];
+        for t in 0..self.tets.len() {
+            let c = self.corners(t);
+            let v = self.tet_volume(t).abs();
+            let sum: DVec3 = c.iter().sum();
+            volume += v;
+            first += v * sum / 4.0;
+            for (i, row) in second.iter_mut().enumerate() {
+                for (j, e) in row.iter_mut().enumerate() {
+                    let corners: f64 = c.iter().map(|p| p[i] * p[j]).sum();
+                    *e += v / 20.0 * (corners + sum[i] * sum[j]);
+                }
+            }
+        }
+        if volume <= 0.0 {
+            return DVec3::Z;
+        }
+        let mean = first / volume;
+        let covariance = std::array::from_fn(|i| {
+            std::array::from_fn(|j| second[i][j] / volume - mean[i] * mean[j])
+        });
+        crate::geom::symmetric_eigen::symmetric_eigen(covariance).vectors[0]
+    }
+
     /// Builds a mesh from nodes, positively oriented tets and labelled outward boundary faces,
     /// with fascicle's standard physical groups (Body; Origin, Insertion, Surface) and
     /// consecutive 1-based tags.
