@@ -379,12 +379,12 @@ def test_compare_scores_tracts_along_the_field_at_zero_and_tilted_ones_at_their_
     assert exact["inside_share"] == 1.0
     assert exact["field"]["mean_deg"] < 1e-6
     assert exact["long_axis"]["mean_deg"] < 1e-6
-    tilted = fascicle.compare(result, _tracts_along(result, 20.0))
-    assert abs(tilted["field"]["mean_deg"] - 20.0) < 1e-6
+    tilted = fascicle.compare(result, _tracts_along(result, 15.0))
+    assert abs(tilted["field"]["mean_deg"] - 15.0) < 1e-6
     assert tilted["field"]["within_20"] == 1.0 and tilted["field"]["within_10"] == 0.0
     scores = tilted["scores"]
     assert scores["position"].shape == (tilted["points"], 3)
-    assert np.all(np.abs(scores["field_deg"] - 20.0) < 1e-6)
+    assert np.all(np.abs(scores["field_deg"] - 15.0) < 1e-6)
     # The fascicles (the run's) run the cylinder's length.
     height = np.ptp(result.mesh.nodes[:, 2])
     assert abs(tilted["length_mm"]["fascicles"]["mean"] - height) < 1e-6 * height
