@@ -627,7 +627,10 @@ impl<'a> Integrator<'a> {
     /// [`LANDING_EDGES`] mean edges of the target attachment is ended on the attachment's
     /// closest point: the lattice mesher rounds the rim of a cap, and near a rim the discrete
     /// field can turn into the wall for the last fraction of a cell, where the exact field
-    /// ends on the attachment. A line is stopped for landing when it spends a window of
+    /// ends on the attachment. The same holds under the flux condition, where the landed
+    /// potential is the field's at that point (its attachments are not equipotential): there
+    /// lines arriving along the free wall at the rim stalled within a fraction of a cell of
+    /// the insertion (the cut biceps lost 3.7% of its lines so). A line is stopped for landing when it spends a window of
     /// [`PROGRESS_WINDOW`] steps next to the target within [`LANDING_POTENTIAL`] of its
     /// potential, and any line that advances less than a mean edge in [`CRAWL_WINDOWS`] such
     /// windows (crawling along a wall) stops as stalled, so a failing line costs at most a few windows.
@@ -668,13 +671,21 @@ impl<'a> Integrator<'a> {
             .is_some_and(|level| (u - level).abs() <= LANDING_POTENTIAL * self.potential_span)
     }
 
-    /// The closest point of the target attachment to `p` and its potential, when the target
-    /// has a Dirichlet level and `p` lies within [`LANDING_EDGES`] mean edges of its faces.
+    /// The closest point of the target attachment to `p` and its potential, when `p` lies
+    /// within [`LANDING_EDGES`] mean edges of its faces: the target's level under a Dirichlet
+    /// condition, the field's potential there under a flux condition (whose attachments are
+    /// not equipotential).
     fn landing_point(&self, p: DVec3, dir: Direction) -> Option<(DVec3, f64)> {
         let side = Self::target_side(dir);
-        let level = self.attachment_levels[side]?;
         let reach = LANDING_EDGES * self.locator.edge_length();
         let q = self.landings[side].closest_within(p, reach)?;
+        let level = match self.attachment_levels[side] {
+            Some(level) => level,
+            None => {
+                let hit = self.locator.locate_bvh(q)?;
+                self.potential_at(q, hit.tet)
+            }
+        };
         Some((q, level))
     }
 
