@@ -26,7 +26,7 @@ use fascicle::settings::{
     from_json_object, keyword, name_options, AttachSettings, MeshSettings, RepairSettings,
     RunSettings, SolveSettings, TraceSettings,
 };
-use fascicle::surface::attach::{AttachOptions, AttachmentSpec};
+use fascicle::surface::attach::AttachmentSpec;
 use fascicle::surface::label_surface_with;
 use fascicle::surface::phantom::{phantom as make_phantom, PhantomKind, PhantomOptions};
 use fascicle::surface::Label;
@@ -459,11 +459,11 @@ fn mesh(
 ) -> PyResult<NativeMesh> {
     let call = settings::<MeshCall>(options)?;
     let (origin, insertion) = call.attach.specs().map_err(lib_fail)?;
+    let attach_options = call.attach.options().map_err(lib_fail)?;
     let options = call.mesh.options().map_err(lib_fail)?;
     let surface = &surface.mesh;
     let (mesh, report) = interruptible(py, progress, |p| {
-        let (labelled, _) =
-            label_surface_with(surface, &origin, &insertion, &AttachOptions::default())?;
+        let (labelled, _) = label_surface_with(surface, &origin, &insertion, &attach_options)?;
         volume_mesh(&labelled, &options, p)
     })?;
     Ok(NativeMesh {

@@ -321,7 +321,7 @@ def test_keywords_are_typed_values_with_the_command_lines_defaults():
             assert run_name in defaults, (function.__name__, name)
             assert p.default == parameters[run_name].default, (function.__name__, name)
             checked += 1
-    assert checked == 7 + 6 + 6 + 4, checked
+    assert checked == 8 + 6 + 6 + 4, checked
 
 
 def test_negative_false_and_bad_values_mean_what_they_say():

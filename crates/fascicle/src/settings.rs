@@ -23,7 +23,7 @@ use crate::field::solver::Solver;
 use crate::options::OptionName;
 use crate::pipeline::{default_print_tubes, default_tubes, parse_memory, RunConfig};
 use crate::render::{ColorBy, RenderOptions, View, DEFAULT_MAX_LINES, DEFAULT_VIEWS, MAX_SIDE};
-use crate::surface::attach::AttachmentSpec;
+use crate::surface::attach::{AttachOptions, AttachmentSpec};
 use crate::surface::cut::HalfSpace;
 use crate::surface::repair::{ComponentPolicy, RepairOptions};
 use crate::trace::options::{parse_grid, SeedingMethod, TraceOptions};
@@ -272,9 +272,54 @@ pub struct AttachSettings {
     pub origin: Vec<String>,
     #[serde(deserialize_with = "texts::deserialize")]
     pub insertion: Vec<String>,
+    /// The direction towards the origin for `tracts:` specs (`+z`, `-x`, or three numbers);
+    /// `None`: the end of the long axis with more volume.
+    pub proximal: Option<String>,
+}
+
+/// A direction: `+x`, `x`, `-y`, ... or three numbers separated by commas or spaces.
+pub fn parse_direction(text: &str) -> Result<[f64; 3]> {
+    let t = text.trim().to_ascii_lowercase();
+    let bad = || {
+        Error::input(format!(
+            "proximal direction '{text}': expected +x, -x, +y, -y, +z, -z or three numbers"
+        ))
+    };
+    let (sign, axis) = match t.strip_prefix('-') {
+        Some(rest) => (-1.0, rest),
+        None => (1.0, t.strip_prefix('+').unwrap_or(&t)),
+    };
+    let unit = |k: usize| {
+        let mut v = [0.0; 3];
+        v[k] = sign;
+        v
+    };
+    match axis {
+        "x" => return Ok(unit(0)),
+        "y" => return Ok(unit(1)),
+        "z" => return Ok(unit(2)),
+        _ => {}
+    }
+    let numbers: Vec<f64> = t
+        .split(|c: char| c == ',' || c.is_whitespace())
+        .filter(|w| !w.is_empty())
+        .map(|w| w.parse::<f64>().ok().filter(|v| v.is_finite()))
+        .collect::<Option<_>>()
+        .ok_or_else(bad)?;
+    match numbers.as_slice() {
+        &[x, y, z] if x * x + y * y + z * z > 0.0 => Ok([x, y, z]),
+        _ => Err(bad()),
+    }
 }
 
 impl AttachSettings {
+    /// The attach stage's options: the proximal direction of `tracts:` specs.
+    pub fn options(&self) -> Result<AttachOptions> {
+        let mut options = AttachOptions::default();
+        options.tracts.proximal = self.proximal.as_deref().map(parse_direction).transpose()?;
+        Ok(options)
+    }
+
     /// The parsed origin and insertion specs (empty lists mean `auto`).
     pub fn specs(&self) -> Result<(Vec<AttachmentSpec>, Vec<AttachmentSpec>)> {
         let parse =
@@ -658,6 +703,7 @@ impl RunSettings {
             cuts,
             origin,
             insertion,
+            attach: self.attach.options()?,
             mesh: self.mesh.options()?,
             solve: self.solve.options()?,
             trace: self.trace.options()?,
@@ -888,4 +934,22 @@ mod tests {
         assert_eq!(edit_distance("", "abc"), 3);
         assert_eq!(edit_distance("cell_size", "cell_size"), 0);
     }
+
+    #[test]
+    fn a_proximal_direction_is_an_axis_or_three_numbers() {
+        assert_eq!(parse_direction("+z").unwrap(), [0.0, 0.0, 1.0]);
+        assert_eq!(parse_direction(" -X ").unwrap(), [-1.0, 0.0, 0.0]);
+        assert_eq!(parse_direction("y").unwrap(), [0.0, 1.0, 0.0]);
+        assert_eq!(parse_direction("0.1, -0.2 0.9").unwrap(), [0.1, -0.2, 0.9]);
+        for bad in ["up", "0,0,0", "1,2", "nan,0,1"] {
+            let e = parse_direction(bad).unwrap_err().to_string();
+            assert!(e.contains("proximal direction"), "{bad}: {e}");
+        }
+        let s = AttachSettings {
+            proximal: Some("-z".into()),
+            ..AttachSettings::default()
+        };
+        assert_eq!(s.options().unwrap().tracts.proximal, Some([0.0, 0.0, -1.0]));
+    }
+
 }

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 use clap::Args;
-use fascicle::surface::attach::label_surface;
+use fascicle::surface::attach::label_surface_with;
 use fascicle::volume::{mesh, msh, vtu, Grading, MeshOptions, MeshReport, MesherKind};
 
 use fascicle::settings::MeshSettings;
@@ -109,7 +109,8 @@ pub fn run(args: MeshArgs, ctx: &Context) -> Result<()> {
     let options = args.size.options()?;
     let (origin, insertion) = args.attach.specs()?;
     let surface = args.input.read()?;
-    let (labelled, attach) = label_surface(&surface, &origin, &insertion)?;
+    let attach_options = args.attach.settings().options()?;
+    let (labelled, attach) = label_surface_with(&surface, &origin, &insertion, &attach_options)?;
     ctx.warn(&attach.warnings);
     let (tets, report) = mesh(&labelled, &options, &ctx.progress)?;
     ctx.finish_progress();

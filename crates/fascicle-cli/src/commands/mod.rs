@@ -186,6 +186,10 @@ pub struct AttachArgs {
     /// Insertion attachment (potential 0); same forms as --origin.
     #[arg(long = "insertion", value_name = "SPEC")]
     pub insertion: Vec<String>,
+    /// For tracts:FILE specs, the direction towards the origin: +z, -x, ... or three numbers
+    /// (default: the end of the long axis with more of the muscle's volume).
+    #[arg(long, value_name = "DIRECTION", allow_hyphen_values = true)]
+    pub proximal: Option<String>,
 }
 
 impl AttachArgs {
@@ -194,6 +198,7 @@ impl AttachArgs {
         fascicle::settings::AttachSettings {
             origin: self.origin.clone(),
             insertion: self.insertion.clone(),
+            proximal: self.proximal.clone(),
         }
     }
 
