@@ -951,5 +951,4 @@ mod tests {
         };
         assert_eq!(s.options().unwrap().tracts.proximal, Some([0.0, 0.0, -1.0]));
     }
-
 }
