@@ -118,3 +118,60 @@ fn the_raw_triceps_repaired_reads_back_watertight_from_stl() {
     assert_eq!(report.duplicate_triangles, 0);
     assert_eq!(back.len(), repaired.len());
 }
+
+/// The pennate acceptance on the MRI gastrocnemius (`../shared/data/dti`): attachments from
+/// half the DTI tracts, default options otherwise, scored on the other half: at most 15
+/// degrees on average, at least 75% of points within 20, at least 99% of fascicles reaching
+/// the insertion, their mean length within 15% of the tracts' extended to the surface.
+#[test]
+fn gastrocnemius_fibres_from_half_the_tracts_match_the_other_half() {
+    use fascicle::compare::{compare, CompareOptions};
+    use fascicle::pipeline::{compute, InputInfo};
+    use fascicle::surface::attach::AttachmentSpec;
+    use fascicle::tracts::read_tracts;
+    use fascicle::Termination;
+
+    let (Some(surface), Some(fit), Some(score)) = (
+        scan("dti/MG.stl"),
+        scan("dti/tracts_MG_a.tck"),
+        scan("dti/tracts_MG_b.tck"),
+    ) else {
+        return;
+    };
+    let config = RunConfig {
+        origin: vec![AttachmentSpec::Tracts(fit.clone())],
+        insertion: vec![AttachmentSpec::Tracts(fit)],
+        ..RunConfig::default()
+    };
+    let raw = read_surface(&surface).unwrap();
+    let input = InputInfo::of(&raw, "MG.stl", "stl", 1.0, Vec::new());
+    let run = compute(&raw, input, &config, &Silent).unwrap();
+    let lines = &run.fascicles.lines;
+    let reached = lines
+        .iter()
+        .filter(|l| l.termination == Termination::ReachedInsertion)
+        .count();
+    assert!(
+        reached * 100 >= lines.len() * 99,
+        "{reached} of {}",
+        lines.len()
+    );
+    let tracts = read_tracts(&score).unwrap();
+    let c = compare(
+        &run.field,
+        &tracts,
+        Some(&run.fascicles),
+        &CompareOptions::default(),
+    )
+    .unwrap()
+    .comparison;
+    assert!(c.field.mean_deg <= 15.0, "{:?}", c.field);
+    assert!(c.field.within_20 >= 0.75, "{:?}", c.field);
+    assert!(c.field.mean_deg < c.long_axis.mean_deg - 10.0);
+    let extended = c.length_mm.tracts_extended.unwrap().mean;
+    let fascicles = c.length_mm.fascicles.unwrap().mean;
+    assert!(
+        (fascicles - extended).abs() <= 0.15 * extended,
+        "{fascicles} mm against {extended} mm"
+    );
+}
