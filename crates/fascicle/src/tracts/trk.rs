@@ -5,9 +5,8 @@
 //! corner of the first voxel). World millimetres follow as nibabel computes them: divide by
 //! the voxel size, subtract half a voxel, reorder the axes from the header's `voxel_order`
 //! to the orientation of `vox_to_ras`, then apply `vox_to_ras`. A header without
-//! `vox_to_ras` (version 1, or its last element 0) is read as the identity, with a warning
-//! in the error-free result as nibabel does. Little- and big-endian files (told by
-//! `hdr_size` = 1000). O(n).
+//! `vox_to_ras` (version 1, or its last element 0) is read as the identity, as nibabel does.
+//! Little- and big-endian files (told by `hdr_size` = 1000). O(n).
 
 use glam::{DMat3, DMat4, DVec3, DVec4};
 
