@@ -4,7 +4,7 @@ mod common;
 
 use std::path::Path;
 
-use common::{fascicle, ok};
+use common::{fascicle, ok, read_table};
 use fascicle::tracts::{write_tck, Tracts};
 use glam::DVec3;
 
@@ -23,25 +23,6 @@ fn tracts_in(run: &Path, tilt: f64, shift: f64) -> Tracts {
             .map(|s| start + s as f64 * d)
             .collect::<Vec<_>>()
     }))
-}
-
-/// The fields of one CSV line (quoted fields may hold commas and doubled quotes).
-fn csv_fields(line: &str) -> Vec<String> {
-    let (mut fields, mut field, mut quoted) = (Vec::new(), String::new(), false);
-    let mut chars = line.chars().peekable();
-    while let Some(c) = chars.next() {
-        match (c, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                field.push('"');
-                chars.next();
-            }
-            ('"', _) => quoted = !quoted,
-            (',', false) => fields.push(std::mem::take(&mut field)),
-            _ => field.push(c),
-        }
-    }
-    fields.push(field);
-    fields
 }
 
 #[test]
@@ -90,13 +71,8 @@ fn compare_scores_a_runs_field_and_writes_its_three_files() {
     );
     // summarize carries the comparison.
     ok(d, &["summarize", "run", "-o", "table.csv"]);
-    let table = std::fs::read_to_string(d.join("table.csv")).unwrap();
-    let (header, row) = table.split_once('\n').unwrap();
-    let column = header
-        .split(',')
-        .position(|h| h == "compare_angle_mean_deg")
-        .unwrap();
-    let value: f64 = csv_fields(row)[column].parse().unwrap();
+    let rows = read_table(&d.join("table.csv"));
+    let value: f64 = rows[0]["compare_angle_mean_deg"].parse().unwrap();
     assert!((value - 30.0).abs() < 1e-4, "{value}");
 }
 

@@ -2,6 +2,7 @@
 
 #![allow(dead_code)]
 
+use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -47,4 +48,42 @@ pub fn ok(dir: &Path, args: &[&str]) -> Run {
         r.stdout, r.stderr
     );
     r
+}
+
+/// The rows of a CSV table written by `summarize`, by header (quoted fields may hold commas).
+pub fn read_table(path: &Path) -> Vec<BTreeMap<String, String>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    lines
+        .map(|line| {
+            let fields = split_csv(line);
+            assert_eq!(fields.len(), header.len(), "{line}");
+            header.iter().cloned().zip(fields).collect()
+        })
+        .collect()
+}
+
+/// The fields of one CSV line (quoted fields may hold commas and doubled quotes).
+pub fn split_csv(line: &str) -> Vec<String> {
+    let (mut fields, mut field, mut quoted) = (Vec::new(), String::new(), false);
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match (c, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                field.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => fields.push(std::mem::take(&mut field)),
+            _ => field.push(c),
+        }
+    }
+    fields.push(field);
+    fields
 }

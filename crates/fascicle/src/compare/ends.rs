@@ -74,17 +74,3 @@ pub fn folded_angle_deg(a: DVec3, b: DVec3) -> f64 {
     }
     a.dot(b).abs().clamp(0.0, 1.0).acos().to_degrees()
 }
-
-/// The unit direction in which a polyline leaves its last point (the last segment), or at
-/// the start when `at_start` (pointing away from the line); zero for fewer than two points.
-pub fn end_direction(points: &[DVec3], at_start: bool) -> DVec3 {
-    let n = points.len();
-    if n < 2 {
-        return DVec3::ZERO;
-    }
-    if at_start {
-        (points[0] - points[1]).normalize_or_zero()
-    } else {
-        (points[n - 1] - points[n - 2]).normalize_or_zero()
-    }
-}

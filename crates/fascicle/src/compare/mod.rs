@@ -29,16 +29,16 @@ use glam::DVec3;
 use rayon::prelude::*;
 use serde::Serialize;
 
-pub use ends::{end_direction, folded_angle_deg, Boundary};
+pub use ends::{folded_angle_deg, Boundary};
 pub use stats::{AngleSummary, Spread};
 
 use crate::error::{Error, Result};
 use crate::field::Field;
+use crate::geom::polyline::{end_direction, extent_along, median_of_sorted, polyline_length};
 use crate::io::write_atomic;
 use crate::trace::locate::Locator;
 use crate::trace::{Fascicles, Termination};
 use crate::tracts::{FilterReport, TractFilter, Tracts};
-use crate::volume::TetMesh;
 
 /// Options of [`compare`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -131,11 +131,6 @@ pub struct Compared {
     pub tracts: Tracts,
 }
 
-/// The long axis of a tet mesh ([`TetMesh::long_axis`]).
-pub fn long_axis(mesh: &TetMesh) -> DVec3 {
-    mesh.long_axis()
-}
-
 /// What one tract gives.
 struct TractResult {
     scores: Vec<PointScore>,
@@ -195,7 +190,7 @@ impl Context<'_> {
     /// The tract's length extended to the surface at both ends, and the pennation at the
     /// two extended ends.
     fn extend(&self, points: &[DVec3]) -> (Option<f64>, Vec<f64>) {
-        let mut length = crate::tracts::polyline_length(points);
+        let mut length = polyline_length(points);
         let mut pennation = Vec::new();
         for at_start in [true, false] {
             let end = if at_start {
@@ -214,16 +209,6 @@ impl Context<'_> {
         }
         (Some(length), pennation)
     }
-}
-
-/// The extent of the mesh's nodes along `axis`.
-fn range_along(mesh: &TetMesh, axis: DVec3) -> (f64, f64) {
-    mesh.nodes
-        .iter()
-        .map(|p| p.dot(axis))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), s| {
-            (lo.min(s), hi.max(s))
-        })
 }
 
 /// Scores `tracts` against `field`, and when given the fascicles' lengths and pennation
@@ -249,14 +234,14 @@ pub fn compare(
         )));
     }
     let (surface, _) = field.mesh.boundary_surface();
-    let axis = long_axis(&field.mesh);
+    let axis = field.mesh.long_axis();
     let context = Context {
         field,
         locator: Locator::new(&field.mesh)?,
         boundary: Boundary::new(&surface),
         sign: field.fiber_sign(),
         axis,
-        axis_range: range_along(&field.mesh, axis),
+        axis_range: extent_along(&field.mesh.nodes, axis),
     };
     let results: Vec<TractResult> = (0..kept.len())
         .into_par_iter()
@@ -324,7 +309,7 @@ fn regions(scores: &[PointScore]) -> Vec<RegionAngles> {
         .map(|s| s.depth_mm)
         .collect();
     depths.sort_by(f64::total_cmp);
-    let median_depth = stats::median_of_sorted(&depths);
+    let median_depth = median_of_sorted(&depths);
     let third = |s: &PointScore| ((s.along_axis * 3.0) as usize).min(2);
     let mut out = Vec::new();
     let names = [

@@ -2,6 +2,9 @@
 
 use serde::Serialize;
 
+use crate::geom::polyline::median_of_sorted;
+use crate::trace::metrics::Summary;
+
 /// Angles between tract tangents and a fibre field (degrees, folded to 0-90).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct AngleSummary {
@@ -39,15 +42,6 @@ impl AngleSummary {
     }
 }
 
-/// The median of sorted values (the mean of the middle two for an even count).
-pub fn median_of_sorted(a: &[f64]) -> f64 {
-    match a.len() {
-        0 => f64::NAN,
-        n if n % 2 == 1 => a[n / 2],
-        n => 0.5 * (a[n / 2 - 1] + a[n / 2]),
-    }
-}
-
 /// Mean, median, sample standard deviation and range of some values (mm or degrees).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Spread {
@@ -63,24 +57,15 @@ impl Spread {
     /// The spread of `values` (NaN left out); `None` when none is left.
     pub fn of(values: impl IntoIterator<Item = f64>) -> Option<Spread> {
         let mut v: Vec<f64> = values.into_iter().filter(|x| !x.is_nan()).collect();
-        if v.is_empty() {
-            return None;
-        }
         v.sort_by(f64::total_cmp);
-        let n = v.len() as f64;
-        let mean = v.iter().sum::<f64>() / n;
-        let ss: f64 = v.iter().map(|x| (x - mean) * (x - mean)).sum();
+        let s = Summary::of(&v)?;
         Some(Spread {
             count: v.len(),
-            mean,
+            mean: s.mean,
             median: median_of_sorted(&v),
-            sd: if v.len() > 1 {
-                (ss / (n - 1.0)).sqrt()
-            } else {
-                0.0
-            },
-            min: v[0],
-            max: v[v.len() - 1],
+            sd: s.sd,
+            min: s.min,
+            max: s.max,
         })
     }
 }

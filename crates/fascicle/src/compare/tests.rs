@@ -128,7 +128,7 @@ fn tracts_extend_to_the_surface_exactly_and_pennation_is_measured_at_the_walls()
         .iter()
         .map(|t| {
             let d = (t[1] - t[0]).normalize();
-            exit(t[0], -d) + crate::tracts::polyline_length(t) + exit(t[t.len() - 1], d)
+            exit(t[0], -d) + crate::geom::polyline::polyline_length(t) + exit(t[t.len() - 1], d)
         })
         .collect();
     let lengths = c.comparison.length_mm;

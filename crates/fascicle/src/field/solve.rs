@@ -233,13 +233,7 @@ pub fn choose_bc(mesh: &TetMesh) -> (BoundaryCondition, String) {
     };
     let (origin, insertion) = (area(Label::Origin), area(Label::Insertion));
     let axis = mesh.long_axis();
-    let (lo, hi) = mesh
-        .nodes
-        .iter()
-        .map(|p| p.dot(axis))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), s| {
-            (l.min(s), h.max(s))
-        });
+    let (lo, hi) = crate::geom::polyline::extent_along(&mesh.nodes, axis);
     let section = mesh.volume().abs() / (hi - lo).max(f64::MIN_POSITIVE);
     let ratio = origin.min(insertion) / section.max(f64::MIN_POSITIVE);
     let broad = ratio > BROAD_ATTACHMENT_SECTIONS;

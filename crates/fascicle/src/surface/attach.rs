@@ -29,7 +29,9 @@ use super::adjacency::edge_adjacency;
 use super::auto_attach::{
     auto_attachments, face_components, AutoMethod, AutoOptions, AutoSelection,
 };
-use super::tract_attach::{tract_regions, TractAttachOptions, TractAttachReport, TractRegions};
+use super::tract_attach::{
+    tract_regions, FaceGraph, TractAttachOptions, TractAttachReport, TractRegions,
+};
 use super::{Label, LabelledSurface, TriMesh};
 use crate::error::{Error, Result};
 use crate::geom::{triangle, SurfaceIndex};
@@ -550,14 +552,14 @@ impl<'a> Context<'a> {
     ) -> Result<(Vec<u32>, String)> {
         if !self.tract_regions.iter().any(|(p, _)| p == path) {
             let tracts = crate::tracts::read_tracts(path)?;
-            let regions = tract_regions(
-                self.mesh,
-                (&self.adjacency, &self.offsets),
-                &self.centroids,
-                &tracts,
-                &self.options.tracts,
-            )
-            .map_err(|e| e.with_path(path))?;
+            let graph = FaceGraph {
+                adjacency: &self.adjacency,
+                offsets: &self.offsets,
+                centroids: &self.centroids,
+                normals: &self.normals,
+            };
+            let regions = tract_regions(self.mesh, graph, &tracts, &self.options.tracts)
+                .map_err(|e| e.with_path(path))?;
             report.tracts.push(regions.report.clone());
             self.tract_regions.push((path.to_path_buf(), regions));
         }

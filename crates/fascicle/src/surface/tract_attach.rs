@@ -30,6 +30,7 @@ use serde::{Deserialize, Serialize};
 use super::principal_axes::principal_axes;
 use super::TriMesh;
 use crate::error::{Error, Result};
+use crate::geom::polyline::{end_direction, extent_along, median_of_sorted};
 use crate::geom::winding_number::{FastWindingNumber, DEFAULT_BETA};
 use crate::geom::{triangle, SurfaceIndex};
 use crate::tracts::{FilterReport, TractFilter, Tracts};
@@ -86,12 +87,27 @@ const ORIGIN: u8 = 1;
 const INSERTION: u8 = 2;
 const FREE: u8 = 0;
 
-/// The regions where `tracts` end on `mesh` (see the module documentation); `adjacency` and
-/// `offsets` are the faces' edge neighbours (flattened), `centroids` their centroids.
+/// Per face of a surface: its edge neighbours (flattened, with offsets), centroid and unit
+/// normal (what the attach stage computes once for every selector).
+#[derive(Debug, Clone, Copy)]
+pub struct FaceGraph<'a> {
+    pub adjacency: &'a [u32],
+    pub offsets: &'a [usize],
+    pub centroids: &'a [DVec3],
+    pub normals: &'a [DVec3],
+}
+
+impl FaceGraph<'_> {
+    fn neighbours(&self, f: usize) -> &[u32] {
+        &self.adjacency[self.offsets[f]..self.offsets[f + 1]]
+    }
+}
+
+/// The regions where `tracts` end on `mesh` (see the module documentation), over the faces'
+/// `graph`.
 pub fn tract_regions(
     mesh: &TriMesh,
-    adjacency: (&[u32], &[usize]),
-    centroids: &[DVec3],
+    graph: FaceGraph,
     tracts: &Tracts,
     options: &TractAttachOptions,
 ) -> Result<TractRegions> {
@@ -125,7 +141,7 @@ pub fn tract_regions(
         let mut found = Vec::with_capacity(2);
         for at_start in ends {
             let end = if at_start { t[0] } else { t[t.len() - 1] };
-            let d = crate::compare::end_direction(t, at_start);
+            let d = end_direction(t, at_start);
             let inside = winding.winding_number(end) > 0.5;
             let sign = if inside { 1.0 } else { -1.0 };
             let side = if at_start == proximal_at_start {
@@ -152,9 +168,8 @@ pub fn tract_regions(
     }
     let spacing = median_spacing(&landings);
     let radius = options.reach_factor * spacing;
-    let mut side = grow(mesh, adjacency, centroids, &landings, radius);
-
-    clean(mesh, adjacency, &mut side);
+    let mut side = grow(graph, &landings, radius);
+    clean(mesh, graph, &mut side);
     free_band(mesh, &mut side);
     let origin: Vec<bool> = side.iter().map(|&s| s == ORIGIN).collect();
     let insertion: Vec<bool> = side.iter().map(|&s| s == INSERTION).collect();
@@ -201,13 +216,7 @@ fn bulkier_end(mesh: &TriMesh, winding: &FastWindingNumber) -> Result<(DVec3, St
         principal_axes(mesh).ok_or_else(|| Error::input("the surface has no area to attach to"))?;
     let axis = axes.directions()[0];
     let b = mesh.bounding_box();
-    let (lo, hi) = mesh
-        .vertices
-        .iter()
-        .map(|p| p.dot(axis))
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), s| {
-            (l.min(s), h.max(s))
-        });
+    let (lo, hi) = extent_along(&mesh.vertices, axis);
     let middle = 0.5 * (lo + hi);
     const N: usize = 32;
     let step = b.extent() / N as f64;
@@ -256,7 +265,7 @@ fn median_spacing(landings: &[(u32, DVec3, u8)]) -> f64 {
         })
         .collect();
     nearest.sort_by(f64::total_cmp);
-    crate::compare::stats::median_of_sorted(&nearest).max(1e-9)
+    median_of_sorted(&nearest).max(1e-9)
 }
 
 /// A heap entry of the face Dijkstra: the smallest distance first, ties by face.
@@ -280,25 +289,18 @@ const CREASE_DEGREES: f64 = 60.0;
 
 /// Every face's side: that of its geodesically nearest landing within `radius` (not across
 /// creases), else free.
-fn grow(
-    mesh: &TriMesh,
-    (adjacency, offsets): (&[u32], &[usize]),
-    centroids: &[DVec3],
-    landings: &[(u32, DVec3, u8)],
-    radius: f64,
-) -> Vec<u8> {
-    let normals: Vec<DVec3> = (0..mesh.len())
-        .map(|t| {
-            let [a, b, c] = mesh.corners(t);
-            triangle::unit_normal(a, b, c)
-        })
-        .collect();
+fn grow(graph: FaceGraph, landings: &[(u32, DVec3, u8)], radius: f64) -> Vec<u8> {
+    let n = graph.centroids.len();
     let smooth = CREASE_DEGREES.to_radians().cos();
-    let mut distance = vec![f64::INFINITY; mesh.len()];
-    let mut side = vec![FREE; mesh.len()];
+    let mut distance = vec![f64::INFINITY; n];
+    let mut side = vec![FREE; n];
     let mut heap = BinaryHeap::new();
     for &(face, point, s) in landings {
-        heap.push(Reached(point.distance(centroids[face as usize]), face, s));
+        heap.push(Reached(
+            point.distance(graph.centroids[face as usize]),
+            face,
+            s,
+        ));
     }
     while let Some(Reached(d, f, s)) = heap.pop() {
         let fi = f as usize;
@@ -307,13 +309,14 @@ fn grow(
         }
         distance[fi] = d;
         side[fi] = s;
-        for &n in &adjacency[offsets[fi]..offsets[fi + 1]] {
-            if normals[fi].dot(normals[n as usize]) < smooth {
+        for &m in graph.neighbours(fi) {
+            let m = m as usize;
+            if graph.normals[fi].dot(graph.normals[m]) < smooth {
                 continue;
             }
-            let nd = d + centroids[fi].distance(centroids[n as usize]);
-            if nd < distance[n as usize] && nd <= radius {
-                heap.push(Reached(nd, n, s));
+            let md = d + graph.centroids[fi].distance(graph.centroids[m]);
+            if md < distance[m] && md <= radius {
+                heap.push(Reached(md, m as u32, s));
             }
         }
     }
@@ -324,11 +327,7 @@ fn grow(
 type Piece = (u8, f64, [bool; 3]);
 
 /// Edge-connected pieces of equal side: the piece of each face, and the pieces.
-fn pieces(
-    mesh: &TriMesh,
-    (adjacency, offsets): (&[u32], &[usize]),
-    side: &[u8],
-) -> (Vec<usize>, Vec<Piece>) {
+fn pieces(mesh: &TriMesh, graph: FaceGraph, side: &[u8]) -> (Vec<usize>, Vec<Piece>) {
     let mut piece = vec![usize::MAX; side.len()];
     let mut info = Vec::new();
     for start in 0..side.len() {
@@ -342,7 +341,7 @@ fn pieces(
         while let Some(f) = stack.pop() {
             let [a, b, c] = mesh.corners(f);
             entry.1 += triangle::area(a, b, c);
-            for &n in &adjacency[offsets[f]..offsets[f + 1]] {
+            for &n in graph.neighbours(f) {
                 let n = n as usize;
                 if side[n] != side[f] {
                     entry.2[side[n] as usize] = true;
@@ -359,8 +358,8 @@ fn pieces(
 
 /// Frees region pieces under 2% of their side's area and fills free holes under 5% of the
 /// area of the one side that encloses them.
-fn clean(mesh: &TriMesh, adjacency: (&[u32], &[usize]), side: &mut [u8]) {
-    let (piece, info) = pieces(mesh, adjacency, side);
+fn clean(mesh: &TriMesh, graph: FaceGraph, side: &mut [u8]) {
+    let (piece, info) = pieces(mesh, graph, side);
     let mut total = [0.0; 3];
     for &(s, a, _) in &info {
         total[s as usize] += a;
@@ -455,14 +454,19 @@ mod tests {
         let centroids: Vec<DVec3> = (0..mesh.len())
             .map(|t| mesh.corners(t).iter().sum::<DVec3>() / 3.0)
             .collect();
-        let r = tract_regions(
-            &mesh,
-            (&adjacency, &offsets),
-            &centroids,
-            &unipennate_tracts(),
-            options,
-        )
-        .unwrap();
+        let normals: Vec<DVec3> = (0..mesh.len())
+            .map(|t| {
+                let [a, b, c] = mesh.corners(t);
+                triangle::unit_normal(a, b, c)
+            })
+            .collect();
+        let graph = FaceGraph {
+            adjacency: &adjacency,
+            offsets: &offsets,
+            centroids: &centroids,
+            normals: &normals,
+        };
+        let r = tract_regions(&mesh, graph, &unipennate_tracts(), options).unwrap();
         (mesh, r)
     }
 
@@ -508,6 +512,6 @@ mod tests {
         let on_wall_x0 = (0..mesh.len())
             .filter(|&f| r.origin[f])
             .all(|f| mesh.corners(f).iter().all(|p| p.x.abs() < 1e-9));
-        assert!(on_wall_x0);
+        assert!(r.report.origin_area > 560.0 && on_wall_x0);
     }
 }

@@ -25,6 +25,7 @@ use glam::{DMat4, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::geom::polyline::polyline_length;
 use crate::io::read_file;
 
 /// A set of polylines in millimetres: the points of every tract back to back, and where
@@ -123,11 +124,6 @@ impl Tracts {
         report.kept = kept.len();
         (kept, report)
     }
-}
-
-/// The length of a polyline.
-pub fn polyline_length(points: &[DVec3]) -> f64 {
-    points.windows(2).map(|w| w[0].distance(w[1])).sum()
 }
 
 /// The mean curvature of a polyline: the sum of the angles between successive segments
