@@ -108,6 +108,9 @@ pub const FLAGS: &[Binding] = &[
     on(OptionName::Holes, "--holes", &["phantom"]),
     on(OptionName::Noise, "--noise", &["phantom"]),
     on(OptionName::Force, "--force", ALL_COMMANDS),
+    on(OptionName::DtiConvention, "--dti-convention", &["compare"]),
+    on(OptionName::DtiFrame, "--dti-frame", &["compare"]),
+    on(OptionName::MinFa, "--min-fa", &["compare"]),
 ];
 
 /// The flag that sets `option` on `command`, if it has one.

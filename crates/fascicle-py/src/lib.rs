@@ -59,8 +59,23 @@ fn fail(e: impl Display) -> PyErr {
 /// A library error as a `FascicleError`: its message with every option named as the Python
 /// keyword that sets it.
 fn lib_fail(e: fascicle::Error) -> PyErr {
-    let text = name_options(&e.to_string(), |o| keyword(o).map(str::to_string));
+    let text = name_options(&e.to_string(), |o| {
+        keyword(o)
+            .or_else(|| compare_keyword(o))
+            .map(str::to_string)
+    });
     FascicleError::new_err(text)
+}
+
+/// The keyword of `fascicle.compare` that sets `option`, if one does.
+fn compare_keyword(option: fascicle::options::OptionName) -> Option<&'static str> {
+    use fascicle::options::OptionName as O;
+    match option {
+        O::DtiConvention => Some("dti_convention"),
+        O::DtiFrame => Some("dti_frame"),
+        O::MinFa => Some("min_fa"),
+        _ => None,
+    }
 }
 
 /// The settings `T` from the keyword arguments the Python half passed as a JSON object.
@@ -798,6 +813,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(version, m)?)?;
     m.add_function(wrap_pyfunction!(read_tracts, m)?)?;
     m.add_function(wrap_pyfunction!(compare, m)?)?;
+    m.add_function(wrap_pyfunction!(compare_volume, m)?)?;
+    m.add_function(wrap_pyfunction!(is_dti_volume, m)?)?;
     Ok(())
 }
 
@@ -892,13 +909,72 @@ fn compare<'py>(
         [
             s.tract as f64,
             s.point as f64,
-            s.position.x,
-            s.position.y,
-            s.position.z,
-            f64::from(u8::from(s.inside)),
-            s.field_deg,
-            s.axis_deg,
-            s.depth_mm,
+            s.score.position.x,
+            s.score.position.y,
+            s.score.position.z,
+            f64::from(u8::from(s.score.inside)),
+            s.score.field_deg,
+            s.score.axis_deg,
+            s.score.depth_mm,
+        ]
+    });
+    Ok((
+        serde_json::to_string(&compared.comparison).map_err(fail)?,
+        float_bytes(py, rows),
+    ))
+}
+
+/// True when the file at `path` is a NIfTI volume (what `compare_volume` reads).
+#[pyfunction]
+fn is_dti_volume(path: PathBuf) -> PyResult<bool> {
+    let bytes = fascicle::io::read_file(&path).map_err(lib_fail)?;
+    Ok(fascicle::dti::looks_like_nifti(&bytes))
+}
+
+/// Scores a DTI volume (a NIfTI file) against a field voxel by voxel: the comparison as JSON,
+/// and per voxel inside the mesh ten f64 (i, j, k, fa, x, y, z, field angle, long-axis
+/// angle, depth).
+#[pyfunction]
+#[pyo3(signature = (source, path, convention, frame, min_fa))]
+fn compare_volume<'py>(
+    py: Python<'py>,
+    source: &Bound<'py, PyAny>,
+    path: PathBuf,
+    convention: Option<String>,
+    frame: Option<String>,
+    min_fa: f64,
+) -> PyResult<(String, Bound<'py, PyBytes>)> {
+    fn parse<T: std::str::FromStr<Err = fascicle::Error>>(
+        what: &str,
+        v: Option<String>,
+    ) -> PyResult<Option<T>> {
+        v.map(|s| s.parse().map_err(|e| fail(format!("{what}: {e}"))))
+            .transpose()
+    }
+    let options = fascicle::dti::DtiOptions {
+        convention: parse("dti_convention", convention)?,
+        frame: parse("dti_frame", frame)?,
+        min_fa,
+    };
+    let (field, _) = compared_source(source)?;
+    let compared = py
+        .detach(|| {
+            let volume = fascicle::dti::read_dti_volume(&path, &options)?;
+            fascicle::compare::voxels::compare_voxels(&field, &volume)
+        })
+        .map_err(lib_fail)?;
+    let rows = compared.scores.iter().flat_map(|s| {
+        [
+            f64::from(s.index[0]),
+            f64::from(s.index[1]),
+            f64::from(s.index[2]),
+            s.fa,
+            s.score.position.x,
+            s.score.position.y,
+            s.score.position.z,
+            s.score.field_deg,
+            s.score.axis_deg,
+            s.score.depth_mm,
         ]
     });
     Ok((

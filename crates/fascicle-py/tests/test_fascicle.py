@@ -423,3 +423,67 @@ def test_a_trk_with_an_oblique_affine_reads_as_nibabel_reads_it(tmp_path):
     for g, w in zip(got, want):
         assert g.shape == w.shape
         assert np.max(np.abs(g - w)) < 1e-4
+
+
+def _dti_along_z(nib, nodes, linear, convention, path):
+    """A tensor volume written by nibabel of the cylinder phantom's field (fibres along z),
+    2 mm voxels placed by the sform `linear`, in `convention`'s component order and frame."""
+    low, high = nodes.min(axis=0), nodes.max(axis=0)
+    n = int(np.ceil(np.linalg.norm(high - low) / 2.0)) + 4
+    affine = np.eye(4)
+    affine[:3, :3] = linear
+    affine[:3, 3] = 0.5 * (low + high) - linear @ np.full(3, 0.5 * (n - 1))
+    axes = linear / np.linalg.norm(linear, axis=0)
+    d = np.linalg.solve(axes, [0.0, 0.0, 1.0])  # along the voxel axes
+    if convention == "mrtrix":
+        d = np.array([0.0, 0.0, 1.0])  # world
+    elif convention == "fsl" and np.linalg.det(linear) > 0:
+        d[0] = -d[0]  # FSL's radiological voxel frame
+    t = 0.4e-3 * np.eye(3) + 1.2e-3 * np.outer(d, d)
+    order = {
+        "fsl": [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)],
+        "mrtrix": [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)],
+        "dipy": [(0, 0), (0, 1), (1, 1), (0, 2), (1, 2), (2, 2)],
+    }[convention]
+    data = np.broadcast_to(np.array([t[a, b] for a, b in order], dtype=np.float32), (n, n, n, 6))
+    image = nib.Nifti1Image(np.ascontiguousarray(data), affine)
+    nib.save(image, str(path))
+    return image
+
+
+@pytest.mark.parametrize("convention", ["fsl", "mrtrix", "dipy"])
+def test_a_nifti_tensor_volume_written_by_nibabel_compares_at_zero(tmp_path, convention):
+    nib = pytest.importorskip("nibabel")
+    result = fascicle.run(fascicle.phantom("cylinder"), seeds=20, no_tubes=True, no_render=True)
+    turn = np.radians(30.0)
+    rot_y = np.array([[np.cos(turn), 0, np.sin(turn)], [0, 1, 0], [-np.sin(turn), 0, np.cos(turn)]])
+    # An oblique sform with i flipped (det < 0), and one without (det > 0: FSL negates i).
+    for flip in (-1.0, 1.0):
+        path = tmp_path / f"tensor_{convention}_{flip:+.0f}.nii.gz"
+        _dti_along_z(nib, result.mesh.nodes, rot_y @ np.diag([2.0 * flip, 2.0, 2.0]), convention, path)
+        c = fascicle.compare(result, path, dti_convention=convention)
+        assert c["measured"] == "dti volume"
+        assert c["volume"]["order"] == {"dipy": "lower-triangular"}.get(convention, convention)
+        assert c["field"]["p90_deg"] < 1e-3, (convention, flip, c["field"])
+        assert c["inside"] > 100 and c["muscle_in_view_share"] == 1.0
+        scores = c["scores"]
+        assert scores["index"].shape == (c["inside"], 3)
+        assert np.all(scores["field_deg"] < 1e-3)
+        # The frame matters: read as world coordinates, the voxel-frame tensors are 30 off.
+        if convention != "mrtrix":
+            wrong = fascicle.compare(result, path, dti_convention=convention, dti_frame="world")
+            assert abs(wrong["field"]["mean_deg"] - 30.0) < 1e-3
+
+
+def test_a_nifti_with_a_singular_affine_is_refused(tmp_path):
+    nib = pytest.importorskip("nibabel")
+    result = fascicle.run(fascicle.phantom("cylinder"), seeds=20, no_tubes=True, no_render=True)
+    path = tmp_path / "singular.nii"
+    image = _dti_along_z(nib, result.mesh.nodes, np.diag([2.0, 2.0, 2.0]), "fsl", path)
+    singular = np.diag([2.0, 0.0, 2.0, 1.0])
+    image.header.set_sform(singular, code=2)
+    image.header.set_qform(None, code=0)
+    nib.save(nib.Nifti1Image(np.asanyarray(image.dataobj), None, image.header), str(path))
+    assert nib.load(str(path)).header["sform_code"] == 2
+    with pytest.raises(fascicle.FascicleError, match="singular"):
+        fascicle.compare(result, path, dti_convention="fsl")

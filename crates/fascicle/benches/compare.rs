@@ -3,7 +3,10 @@
 //! against a field solved on MG.stl's mesh by the default chain. Wall-clock seconds of
 //! `compare` alone (the field is built or read first).
 //!
-//! Run: `cargo bench -p fascicle --bench compare` (release). Prints a markdown table.
+//! A second table: a DTI tensor volume (NIfTI, 1 mm voxels over the box and a margin)
+//! read and compared voxel by voxel against the same field.
+//!
+//! Run: `cargo bench -p fascicle --bench compare` (release). Prints markdown tables.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -66,4 +69,43 @@ fn main() {
     } else {
         eprintln!("set FASCICLE_MG_RUN=DIR (a run of MG.stl) to time the gastrocnemius case");
     }
+    volume_case(&field);
+}
+
+/// A uniform oblique tensor field on 1 mm voxels, 4 mm beyond the box on every side.
+fn volume_case(field: &fascicle::Field) {
+    use fascicle::dti::{nifti::write_nifti_f32, read_dti_bytes, DtiConvention, DtiOptions};
+    use glam::DMat4;
+    let margin = 4.0;
+    let dims = [48usize, 38, 128];
+    let affine = DMat4::from_translation(DVec3::splat(-margin));
+    let d = DVec3::new(0.3, 0.1, 1.0).normalize();
+    let t = |i: usize, j: usize| 0.4e-3 * f64::from(u8::from(i == j)) + 1.2e-3 * d[i] * d[j];
+    let per_voxel = [t(0, 0), t(1, 1), t(2, 2), t(0, 1), t(0, 2), t(1, 2)];
+    let n = dims.iter().product::<usize>();
+    let mut values = vec![0f32; 6 * n];
+    for (q, &c) in per_voxel.iter().enumerate() {
+        values[q * n..(q + 1) * n].fill(c as f32);
+    }
+    let bytes = write_nifti_f32(&[dims[0], dims[1], dims[2], 6], affine, 0, &values);
+    let options = DtiOptions {
+        convention: Some(DtiConvention::Mrtrix),
+        ..DtiOptions::default()
+    };
+    let t = Instant::now();
+    let volume = read_dti_bytes(&bytes, &options).expect("volume");
+    let read = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let c = fascicle::compare::voxels::compare_voxels(field, &volume).expect("compare");
+    let seconds = t.elapsed().as_secs_f64();
+    println!();
+    println!("| case | tets | voxels | inside | read s | compare s | mean angle deg |");
+    println!("|---|---|---|---|---|---|---|");
+    println!(
+        "| box, tensor volume | {} | {} | {} | {read:.3} | {seconds:.3} | {:.2} |",
+        field.mesh.tets.len(),
+        n,
+        c.comparison.inside,
+        c.comparison.field.mean_deg
+    );
 }

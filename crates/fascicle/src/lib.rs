@@ -9,6 +9,7 @@
 //! Every stage is a plain function from one typed value to the next.
 
 pub mod compare;
+pub mod dti;
 pub mod error;
 pub mod export;
 pub mod field;

@@ -117,6 +117,12 @@ pub enum OptionName {
     Outputs,
     /// Replacing an existing output folder (the `force` of `pipeline::run`).
     Force,
+    /// The tool that wrote a DTI volume (`DtiOptions::convention`).
+    DtiConvention,
+    /// The frame of a DTI volume's vectors.
+    DtiFrame,
+    /// The lowest fractional anisotropy of a DTI voxel that is compared.
+    MinFa,
 }
 
 impl OptionName {
@@ -174,6 +180,9 @@ impl OptionName {
         OptionName::MaxMemory,
         OptionName::Outputs,
         OptionName::Force,
+        OptionName::DtiConvention,
+        OptionName::DtiFrame,
+        OptionName::MinFa,
     ];
 
     /// The key: the options struct and field (`mesh.cell_size`).
@@ -231,6 +240,9 @@ impl OptionName {
             OptionName::MaxMemory => "max_memory_bytes",
             OptionName::Outputs => "outputs.files",
             OptionName::Force => "force",
+            OptionName::DtiConvention => "dti.convention",
+            OptionName::DtiFrame => "dti.frame",
+            OptionName::MinFa => "dti.min_fa",
         }
     }
 
@@ -289,6 +301,9 @@ impl OptionName {
             OptionName::MaxMemory => "the memory limit",
             OptionName::Outputs => "the outputs",
             OptionName::Force => "replacing the existing output",
+            OptionName::DtiConvention => "the DTI convention",
+            OptionName::DtiFrame => "the DTI vector frame",
+            OptionName::MinFa => "the minimum FA",
         }
     }
 }

@@ -646,8 +646,12 @@ def compare(
     *,
     min_tract_length: float = 10.0,
     max_tract_turn: float = 6.0,
+    dti_convention: Optional[str] = None,
+    dti_frame: Optional[str] = None,
+    min_fa: float = 0.0,
 ) -> Dict[str, Any]:
-    """Scores a fibre field against measured tracts, as ``fascicle compare`` does.
+    """Scores a fibre field against measured tracts, or a DTI volume voxel by voxel, as
+    ``fascicle compare`` does.
 
     ``source`` is a :class:`Result` (its fascicles' lengths are compared too), a
     :class:`Field`, a run folder or a ``field.vtu``; ``tracts`` a tract file or a list of
@@ -657,7 +661,34 @@ def compare(
     Returns compare.json's content (``field`` and ``long_axis`` angle summaries, ``regions``,
     ``length_mm``, ``pennation_deg``, ...) with ``scores``: per scored tract point its
     ``tract`` and ``point`` numbers, ``position`` ``(n, 3)``, ``inside``, ``field_deg``,
-    ``long_axis_deg`` and ``depth_mm`` (NaN outside the mesh)."""
+    ``long_axis_deg`` and ``depth_mm`` (NaN outside the mesh).
+
+    When ``tracts`` is a NIfTI file (``.nii``, ``.nii.gz``: tensors, principal eigenvectors
+    or matrices), its voxels are scored instead: ``dti_convention`` (``"fsl"``,
+    ``"mrtrix"``, ``"dipy"``) names the tool that wrote it (its tensor order and vector
+    frame; without it a tensor's order is found from the data, and a vector map needs it),
+    ``dti_frame`` (``"world"``, ``"voxel"``, ``"fsl-voxel"``) overrides the frame, and voxels
+    with a lower fractional anisotropy than ``min_fa`` are left out. Then ``scores`` holds
+    per voxel inside the mesh its ``index`` ``(n, 3)``, ``fa``, ``position``, ``field_deg``,
+    ``long_axis_deg`` and ``depth_mm``."""
+    native = getattr(source, "_native", None)
+    if native is None:
+        native = os.fspath(source)
+    if isinstance(tracts, (str, os.PathLike)) and _native.is_dti_volume(os.fspath(tracts)):
+        text, rows = _native.compare_volume(
+            native, os.fspath(tracts), dti_convention, dti_frame, float(min_fa)
+        )
+        volume: Dict[str, Any] = json.loads(text)
+        table = _floats(rows, 10)
+        volume["scores"] = {
+            "index": table[:, 0:3].astype(np.int64),
+            "fa": table[:, 3],
+            "position": table[:, 4:7],
+            "field_deg": table[:, 7],
+            "long_axis_deg": table[:, 8],
+            "depth_mm": table[:, 9],
+        }
+        return volume
     if isinstance(tracts, (str, os.PathLike)):
         lines = read_tracts(tracts)
     else:
@@ -666,9 +697,6 @@ def compare(
         raise FascicleError("compare: no tracts given")
     points = np.ascontiguousarray(np.concatenate(lines), dtype="<f8")
     ends = np.cumsum([len(t) for t in lines]).astype("<i8")
-    native = getattr(source, "_native", None)
-    if native is None:
-        native = os.fspath(source)
     text, rows = _native.compare(
         native, points.tobytes(), ends.tobytes(), float(min_tract_length), float(max_tract_turn)
     )

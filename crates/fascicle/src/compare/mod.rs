@@ -22,6 +22,7 @@
 pub mod ends;
 pub mod picture;
 pub mod stats;
+pub mod voxels;
 
 use std::path::Path;
 
@@ -36,7 +37,7 @@ use crate::error::{Error, Result};
 use crate::field::Field;
 use crate::geom::polyline::{end_direction, extent_along, median_of_sorted, polyline_length};
 use crate::io::write_atomic;
-use crate::trace::locate::Locator;
+use crate::trace::locate::{Hit, Locator};
 use crate::trace::{Fascicles, Termination};
 use crate::tracts::{FilterReport, TractFilter, Tracts};
 
@@ -58,12 +59,9 @@ impl Default for CompareOptions {
     }
 }
 
-/// One scored tract point.
+/// The scores at one place inside or outside the mesh: what a tract point and a voxel share.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct PointScore {
-    /// Tract (0-based, among the tracts kept by the filter) and point within it.
-    pub tract: usize,
-    pub point: usize,
+pub struct Score {
     pub position: DVec3,
     pub inside: bool,
     /// Angle to the field's fibre and to the long axis (degrees, 0-90; NaN outside).
@@ -73,6 +71,15 @@ pub struct PointScore {
     pub depth_mm: f64,
     /// Position along the long axis, 0 at the mesh's low end, 1 at its high end.
     pub along_axis: f64,
+}
+
+/// One scored tract point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PointScore {
+    /// Tract (0-based, among the tracts kept by the filter) and point within it.
+    pub tract: usize,
+    pub point: usize,
+    pub score: Score,
 }
 
 /// The angles of one region.
@@ -138,16 +145,50 @@ struct TractResult {
     pennation: Vec<f64>,
 }
 
-struct Context<'a> {
+pub(crate) struct Context<'a> {
     field: &'a Field,
-    locator: Locator<'a>,
-    boundary: Boundary<'a>,
+    pub(crate) locator: Locator<'a>,
+    pub(crate) boundary: Boundary<'a>,
     sign: f64,
-    axis: DVec3,
+    pub(crate) axis: DVec3,
     axis_range: (f64, f64),
 }
 
-impl Context<'_> {
+impl<'a> Context<'a> {
+    /// What scoring against `field` needs: its point locator, its surface, its long axis.
+    pub(crate) fn new(field: &'a Field, surface: &'a crate::geom::TriMesh) -> Result<Self> {
+        let axis = field.mesh.long_axis();
+        Ok(Context {
+            field,
+            locator: Locator::new(&field.mesh)?,
+            boundary: Boundary::new(surface),
+            sign: field.fiber_sign(),
+            axis,
+            axis_range: extent_along(&field.mesh.nodes, axis),
+        })
+    }
+
+    /// The scores of `direction` at `p`, whose tet (when inside) is `hit`.
+    pub(crate) fn score_at(&self, p: DVec3, direction: DVec3, hit: Option<Hit>) -> Score {
+        let (lo, hi) = self.axis_range;
+        let along = ((p.dot(self.axis) - lo) / (hi - lo).max(1e-300)).clamp(0.0, 1.0);
+        let mut score = Score {
+            position: p,
+            inside: hit.is_some(),
+            field_deg: f64::NAN,
+            axis_deg: f64::NAN,
+            depth_mm: f64::NAN,
+            along_axis: along,
+        };
+        if let Some(h) = hit {
+            let fiber = self.field.cell_fiber(h.tet as usize, self.sign);
+            score.field_deg = folded_angle_deg(direction, fiber);
+            score.axis_deg = folded_angle_deg(direction, self.axis);
+            score.depth_mm = self.boundary.depth(p);
+        }
+        score
+    }
+
     fn score_tract(&self, k: usize, points: &[DVec3]) -> TractResult {
         let mut scores = Vec::with_capacity(points.len().saturating_sub(2));
         let mut hint = None;
@@ -158,26 +199,14 @@ impl Context<'_> {
                 Some(h) => Some(self.locator.locate(p, h)).filter(|h| h.inside),
                 None => self.locator.locate_bvh(p),
             };
-            let (lo, hi) = self.axis_range;
-            let along = ((p.dot(self.axis) - lo) / (hi - lo).max(1e-300)).clamp(0.0, 1.0);
-            let mut score = PointScore {
-                tract: k,
-                point: i,
-                position: p,
-                inside: hit.is_some(),
-                field_deg: f64::NAN,
-                axis_deg: f64::NAN,
-                depth_mm: f64::NAN,
-                along_axis: along,
-            };
             if let Some(h) = hit {
                 hint = Some(h.tet);
-                let fiber = self.field.cell_fiber(h.tet as usize, self.sign);
-                score.field_deg = folded_angle_deg(tangent, fiber);
-                score.axis_deg = folded_angle_deg(tangent, self.axis);
-                score.depth_mm = self.boundary.depth(p);
             }
-            scores.push(score);
+            scores.push(PointScore {
+                tract: k,
+                point: i,
+                score: self.score_at(p, tangent, hit),
+            });
         }
         let (extended, pennation) = self.extend(points);
         TractResult {
@@ -234,31 +263,19 @@ pub fn compare(
         )));
     }
     let (surface, _) = field.mesh.boundary_surface();
-    let axis = field.mesh.long_axis();
-    let context = Context {
-        field,
-        locator: Locator::new(&field.mesh)?,
-        boundary: Boundary::new(&surface),
-        sign: field.fiber_sign(),
-        axis,
-        axis_range: extent_along(&field.mesh.nodes, axis),
-    };
+    let context = Context::new(field, &surface)?;
     let results: Vec<TractResult> = (0..kept.len())
         .into_par_iter()
         .map(|k| context.score_tract(k, kept.tract(k)))
         .collect();
     let scores: Vec<PointScore> = results.iter().flat_map(|r| r.scores.clone()).collect();
-    let inside = scores.iter().filter(|s| s.inside).count();
-    let inside_share = inside as f64 / scores.len().max(1) as f64;
+    let plain: Vec<Score> = scores.iter().map(|s| s.score).collect();
+    let inside = plain.iter().filter(|s| s.inside).count();
+    let inside_share = inside as f64 / plain.len().max(1) as f64;
     if inside_share < options.min_inside_share {
         return Err(frame_error(&kept, &surface, inside_share));
     }
-    let summary = |pick: fn(&PointScore) -> f64, keep: &dyn Fn(&PointScore) -> bool| {
-        AngleSummary::of(scores.iter().filter(|s| keep(s)).map(pick))
-    };
-    let field_angles = summary(|s| s.field_deg, &|_| true);
-    let axis_angles = summary(|s| s.axis_deg, &|_| true);
-    let (Some(field_angles), Some(axis_angles)) = (field_angles, axis_angles) else {
+    let Some((field_angles, axis_angles)) = overall(&plain) else {
         return Err(Error::input(
             "no tract point inside the mesh has a neighbour on both sides to score",
         ));
@@ -271,8 +288,8 @@ pub fn compare(
         inside_share,
         field: field_angles,
         long_axis: axis_angles,
-        long_axis_direction: axis.to_array(),
-        regions: regions(&scores),
+        long_axis_direction: context.axis.to_array(),
+        regions: regions(&plain),
         length_mm: lengths(&kept, &results, fascicles),
         pennation_deg: Pennation {
             tracts: Spread::of(results.iter().flat_map(|r| r.pennation.clone())),
@@ -302,7 +319,14 @@ fn frame_error(tracts: &Tracts, surface: &crate::geom::TriMesh, share: f64) -> E
     ))
 }
 
-fn regions(scores: &[PointScore]) -> Vec<RegionAngles> {
+/// The angles to the field and to the long axis of every score inside the mesh.
+pub(crate) fn overall(scores: &[Score]) -> Option<(AngleSummary, AngleSummary)> {
+    let field = AngleSummary::of(scores.iter().map(|s| s.field_deg))?;
+    let axis = AngleSummary::of(scores.iter().map(|s| s.axis_deg))?;
+    Some((field, axis))
+}
+
+pub(crate) fn regions(scores: &[Score]) -> Vec<RegionAngles> {
     let mut depths: Vec<f64> = scores
         .iter()
         .filter(|s| s.inside)
@@ -310,7 +334,7 @@ fn regions(scores: &[PointScore]) -> Vec<RegionAngles> {
         .collect();
     depths.sort_by(f64::total_cmp);
     let median_depth = median_of_sorted(&depths);
-    let third = |s: &PointScore| ((s.along_axis * 3.0) as usize).min(2);
+    let third = |s: &Score| ((s.along_axis * 3.0) as usize).min(2);
     let mut out = Vec::new();
     let names = [
         "long axis, low third",
@@ -327,8 +351,8 @@ fn regions(scores: &[PointScore]) -> Vec<RegionAngles> {
     out
 }
 
-fn region(name: &str, scores: &[PointScore], keep: impl Fn(&PointScore) -> bool) -> RegionAngles {
-    let chosen: Vec<&PointScore> = scores.iter().filter(|s| s.inside && keep(s)).collect();
+fn region(name: &str, scores: &[Score], keep: impl Fn(&Score) -> bool) -> RegionAngles {
+    let chosen: Vec<&Score> = scores.iter().filter(|s| s.inside && keep(s)).collect();
     RegionAngles {
         region: name.to_string(),
         field: AngleSummary::of(chosen.iter().map(|s| s.field_deg)),
@@ -383,31 +407,34 @@ pub fn write_scores_csv(path: &Path, scores: &[PointScore]) -> Result<()> {
             w,
             "tract,point,x,y,z,inside,field_angle_deg,long_axis_angle_deg,depth_mm,along_axis"
         )?;
-        let show = |v: f64| {
-            if v.is_nan() {
-                String::new()
-            } else {
-                format!("{v:.4}")
-            }
-        };
-        for s in scores {
-            writeln!(
-                w,
-                "{},{},{:.4},{:.4},{:.4},{},{},{},{},{:.4}",
-                s.tract + 1,
-                s.point,
-                s.position.x,
-                s.position.y,
-                s.position.z,
-                u8::from(s.inside),
-                show(s.field_deg),
-                show(s.axis_deg),
-                show(s.depth_mm),
-                s.along_axis
-            )?;
+        for p in scores {
+            writeln!(w, "{},{},{}", p.tract + 1, p.point, score_columns(&p.score))?;
         }
         Ok(())
     })
+}
+
+/// The CSV columns of a score: x, y, z, inside, field_angle_deg, long_axis_angle_deg,
+/// depth_mm, along_axis (angles and depth empty outside the mesh).
+pub(crate) fn score_columns(s: &Score) -> String {
+    let show = |v: f64| {
+        if v.is_nan() {
+            String::new()
+        } else {
+            format!("{v:.4}")
+        }
+    };
+    format!(
+        "{:.4},{:.4},{:.4},{},{},{},{},{:.4}",
+        s.position.x,
+        s.position.y,
+        s.position.z,
+        u8::from(s.inside),
+        show(s.field_deg),
+        show(s.axis_deg),
+        show(s.depth_mm),
+        s.along_axis
+    )
 }
 
 #[cfg(test)]

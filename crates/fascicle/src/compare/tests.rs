@@ -184,3 +184,112 @@ fn the_scores_csv_has_a_row_per_scored_point() {
     assert!(rows[1].starts_with("1,1,"), "{}", rows[1]);
     assert!(rows[1].split(',').nth(6).unwrap().parse::<f64>().unwrap() < 1e-6);
 }
+
+/// A DTI tensor volume of the bipennate field on a 2.5 mm grid wider than the box by 1.5
+/// voxels on each side, i running towards -x (a flipped sform), in `convention`'s order and
+/// frame.
+fn bipennate_volume(convention: crate::dti::DtiConvention) -> crate::dti::DtiVolume {
+    use crate::dti::nifti::write_nifti_f32 as nifti_bytes;
+    use crate::dti::{read_dti_bytes, DtiFrame, DtiOptions, TensorOrder};
+    let h = 2.5;
+    let dims = [19usize, 11, 35];
+    let origin = DVec3::new(MAX.x + 1.5 * h, MIN.y - 1.5 * h, MIN.z - 1.5 * h);
+    let affine =
+        glam::DMat4::from_mat3_translation(DMat3::from_diagonal(DVec3::new(-h, h, h)), origin);
+    let n = dims.iter().product::<usize>();
+    let mut values = vec![0f32; 6 * n];
+    for v in 0..n {
+        let ijk = DVec3::new(
+            (v % dims[0]) as f64,
+            ((v / dims[0]) % dims[1]) as f64,
+            (v / (dims[0] * dims[1])) as f64,
+        );
+        let d = bipennate(affine.transform_point3(ijk));
+        // The voxel axes are -x, y, z (det < 0: FSL does not negate i).
+        let d = match convention.frame() {
+            DtiFrame::World => d,
+            DtiFrame::Voxel | DtiFrame::FslVoxel => DVec3::new(-d.x, d.y, d.z),
+        };
+        let t = |i: usize, j: usize| 0.4e-3 * f64::from(u8::from(i == j)) + 1.2e-3 * d[i] * d[j];
+        let c = match convention.order() {
+            TensorOrder::Fsl => [t(0, 0), t(0, 1), t(0, 2), t(1, 1), t(1, 2), t(2, 2)],
+            TensorOrder::Mrtrix => [t(0, 0), t(1, 1), t(2, 2), t(0, 1), t(0, 2), t(1, 2)],
+            TensorOrder::LowerTriangular => [t(0, 0), t(0, 1), t(1, 1), t(0, 2), t(1, 2), t(2, 2)],
+        };
+        for (q, x) in c.iter().enumerate() {
+            values[v + q * n] = *x as f32;
+        }
+    }
+    let bytes = nifti_bytes(&[dims[0], dims[1], dims[2], 6], affine, 0, &values);
+    let options = DtiOptions {
+        convention: Some(convention),
+        ..DtiOptions::default()
+    };
+    read_dti_bytes(&bytes, &options).unwrap()
+}
+
+#[test]
+fn a_dti_volume_of_the_field_scores_zero_in_every_convention() {
+    use crate::dti::DtiConvention;
+    let field = field_of(bipennate);
+    for convention in [
+        DtiConvention::Fsl,
+        DtiConvention::Mrtrix,
+        DtiConvention::Dipy,
+    ] {
+        let volume = bipennate_volume(convention);
+        let c = voxels::compare_voxels(&field, &volume).unwrap();
+        let r = &c.comparison;
+        // The voxel centres inside the box: 16 x 8 x 32.
+        assert_eq!(r.inside, 16 * 8 * 32, "{convention:?}");
+        assert_eq!(r.points, 19 * 11 * 35);
+        assert_eq!(r.muscle_in_view_share, 1.0);
+        assert!(r.field.p90_deg < 1e-4, "{convention:?}: {:?}", r.field);
+        assert!((r.long_axis.mean_deg - PENNATION).abs() < 1e-4);
+        assert!(r
+            .regions
+            .iter()
+            .all(|g| g.field.is_some_and(|a| a.mean_deg < 1e-4)));
+    }
+}
+
+#[test]
+fn a_dti_volume_against_a_rotated_field_scores_the_rotation() {
+    let turn = DMat3::from_rotation_y(15f64.to_radians());
+    let field = field_of(|p| turn * bipennate(p));
+    let volume = bipennate_volume(crate::dti::DtiConvention::Fsl);
+    let f = voxels::compare_voxels(&field, &volume)
+        .unwrap()
+        .comparison
+        .field;
+    assert!(
+        (f.mean_deg - 15.0).abs() < 1e-4 && (f.p90_deg - 15.0).abs() < 1e-4,
+        "{f:?}"
+    );
+}
+
+#[test]
+fn a_dti_volume_in_another_frame_is_refused_and_the_csv_has_the_inside_voxels() {
+    let field = field_of(bipennate);
+    let volume = bipennate_volume(crate::dti::DtiConvention::Mrtrix);
+    let far = volume.transformed(glam::DMat4::from_translation(DVec3::X * 500.0));
+    let e = voxels::compare_voxels(&field, &far)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("field of view") && e.contains("transform"),
+        "{e}"
+    );
+    let back = far.transformed(glam::DMat4::from_translation(DVec3::X * -500.0));
+    let c = voxels::compare_voxels(&field, &back).unwrap();
+    assert!(c.comparison.field.p90_deg < 1e-4);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("voxels.csv");
+    voxels::write_voxel_scores_csv(&path, &c.scores).unwrap();
+    let text = std::fs::read_to_string(&path).unwrap();
+    assert_eq!(text.lines().count(), 1 + 16 * 8 * 32);
+    assert!(
+        text.lines().nth(1).unwrap().starts_with("2,2,2,"),
+        "{text:.200}"
+    );
+}

@@ -137,6 +137,7 @@ pub fn glyph(c: char) -> [u8; 7] {
         ]),
         '/' => b([0, 0b00001, 0b00010, 0b00100, 0b01000, 0b10000, 0]),
         ':' => b([0, 0b01100, 0b01100, 0, 0b01100, 0b01100, 0]),
+        ';' => b([0, 0b01100, 0b01100, 0, 0b01100, 0b00100, 0b01000]),
         '_' => b([0, 0, 0, 0, 0, 0, 0b11111]),
         '%' => b([
             0b11000, 0b11001, 0b00010, 0b00100, 0b01000, 0b10011, 0b00011,
@@ -287,10 +288,11 @@ mod tests {
         }
         assert!(inside > 50);
         // Every glyph but space has ink; unknown characters fall back to '?'.
-        for c in "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ.,-+()/:_%=°".chars() {
+        for c in "0123456789ABCDEFGHIJKLMNOPQRSTUVWXYZ.,;-+()/:_%=°".chars() {
             assert!(glyph(c).iter().any(|&r| r != 0), "{c}");
         }
         assert_eq!(glyph('é'), glyph('?'));
+        assert_ne!(glyph(';'), glyph('?'));
         assert_eq!(glyph('a'), glyph('A'));
     }
 }
