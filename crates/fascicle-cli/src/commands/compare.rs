@@ -76,7 +76,7 @@ Examples:
   fascicle compare out dti_V1.nii.gz --dti-convention fsl")]
 pub struct CompareArgs {
     /// A run folder (from `fascicle run`: its field.vtu, and fascicles.vtp when present) and
-    /// the tract file; with --field, the tract file alone.
+    /// the tract file or DTI volume (NIfTI); with --field, the tract file or volume alone.
     #[arg(value_name = "RUNDIR TRACTS", num_args = 1..=2, required = true)]
     pub paths: Vec<PathBuf>,
     /// A solved field of any origin (field.vtu) instead of a run folder.
