@@ -111,6 +111,8 @@ pub const FLAGS: &[Binding] = &[
     on(OptionName::DtiConvention, "--dti-convention", &["compare"]),
     on(OptionName::DtiFrame, "--dti-frame", &["compare"]),
     on(OptionName::MinFa, "--min-fa", &["compare"]),
+    on(OptionName::Tendon, "--tendon", &["run"]),
+    on(OptionName::TendonFraction, "--tendon-fraction", &["run"]),
 ];
 
 /// The flag that sets `option` on `command`, if it has one.

@@ -127,7 +127,7 @@ fn run_on_a_phantom_writes_every_output_and_a_consistent_report() {
     assert_eq!(ids.len(), 40);
     assert_eq!(
         csv.lines().next().unwrap(),
-        "fascicle,point,x,y,z,potential,arc_length"
+        "fascicle,point,x,y,z,potential,arc_length,muscle_arc_length"
     );
     // The geo file has a curve per fascicle.
     let geo = String::from_utf8(files["streamlines.geo"].clone()).unwrap();

@@ -250,7 +250,7 @@ fn trace_reaches_the_insertion_and_its_outputs_read_back() {
     assert_eq!(lines.lines.len(), 30);
     let points: usize = lines.lines.iter().map(|l| l.points.len()).sum();
     let csv = fs::read_to_string(d.join("f.csv")).unwrap();
-    assert!(csv.starts_with("fascicle,point,x,y,z,potential,arc_length\n"));
+    assert!(csv.starts_with("fascicle,point,x,y,z,potential,arc_length,muscle_arc_length\n"));
     assert_eq!(csv.lines().count(), points + 1);
     let geo = fs::read_to_string(d.join("f.geo")).unwrap();
     assert_eq!(geo.matches("Spline(").count(), 30);

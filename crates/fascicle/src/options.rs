@@ -123,6 +123,10 @@ pub enum OptionName {
     DtiFrame,
     /// The lowest fractional anisotropy of a DTI voxel that is compared.
     MinFa,
+    /// How tendon is told from belly (`RunConfig::tendon`).
+    Tendon,
+    /// The cross-section share under which a muscle's end is thin (`TendonOptions::area_fraction`).
+    TendonFraction,
 }
 
 impl OptionName {
@@ -183,6 +187,8 @@ impl OptionName {
         OptionName::DtiConvention,
         OptionName::DtiFrame,
         OptionName::MinFa,
+        OptionName::Tendon,
+        OptionName::TendonFraction,
     ];
 
     /// The key: the options struct and field (`mesh.cell_size`).
@@ -243,6 +249,8 @@ impl OptionName {
             OptionName::DtiConvention => "dti.convention",
             OptionName::DtiFrame => "dti.frame",
             OptionName::MinFa => "dti.min_fa",
+            OptionName::Tendon => "tendon",
+            OptionName::TendonFraction => "tendon.area_fraction",
         }
     }
 
@@ -304,6 +312,8 @@ impl OptionName {
             OptionName::DtiConvention => "the DTI convention",
             OptionName::DtiFrame => "the DTI vector frame",
             OptionName::MinFa => "the minimum FA",
+            OptionName::Tendon => "the tendon classification",
+            OptionName::TendonFraction => "the tendon's cross-section fraction",
         }
     }
 }

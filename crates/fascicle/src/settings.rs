@@ -27,6 +27,7 @@ use crate::surface::attach::{AttachOptions, AttachmentSpec};
 use crate::surface::cut::HalfSpace;
 use crate::surface::repair::{ComponentPolicy, RepairOptions};
 use crate::trace::options::{parse_grid, SeedingMethod, TraceOptions};
+use crate::trace::tendon::TendonOptions;
 use crate::volume::{Grading, MeshOptions, MesherKind};
 
 /// The settings' name of each option that has one: its field below, which is also the TOML key
@@ -68,6 +69,8 @@ pub fn keyword(option: OptionName) -> Option<&'static str> {
         O::Width | O::Height => "size",
         O::View => "view",
         O::Force => "force",
+        O::Tendon => "tendon",
+        O::TendonFraction => "tendon_fraction",
         _ => return None,
     })
 }
@@ -674,6 +677,10 @@ pub struct RunSettings {
     pub outputs: Option<Vec<String>>,
     /// The memory the run may use (`8G`, `512M`, bytes; default three quarters of the RAM).
     pub max_memory: Option<String>,
+    /// Tendon and belly: `auto` (thin ends by cross-section, the default) or `off`.
+    pub tendon: Option<String>,
+    /// The cross-section share under which an end is thin (default 0.1).
+    pub tendon_fraction: Option<f64>,
 }
 
 impl RunSettings {
@@ -732,6 +739,7 @@ impl RunSettings {
             let names: Vec<&str> = names.iter().flat_map(|n| n.split(',')).collect();
             config.outputs.select(&names)?;
         }
+        config.tendon = self.tendon_options()?;
         if let Some(m) = &self.max_memory {
             config.max_memory_bytes = parse_memory(m).ok_or_else(|| {
                 Error::option(
@@ -742,6 +750,35 @@ impl RunSettings {
         }
         config.validate()?;
         Ok(config)
+    }
+
+    /// The tendon classification: `None` when `off`.
+    fn tendon_options(&self) -> Result<Option<TendonOptions>> {
+        let on = match self.tendon.as_deref().map(str::trim) {
+            None | Some("auto") | Some("on") => true,
+            Some("off") | Some("none") => false,
+            Some(other) => {
+                return Err(Error::option(
+                    OptionName::Tendon,
+                    format!("{other:?}: expected auto (thin ends by cross-section) or off"),
+                ))
+            }
+        };
+        if !on {
+            if self.tendon_fraction.is_some() {
+                return Err(Error::option(
+                    OptionName::TendonFraction,
+                    format!("needs {} auto", OptionName::Tendon),
+                ));
+            }
+            return Ok(None);
+        }
+        let mut o = TendonOptions::default();
+        if let Some(f) = self.tendon_fraction {
+            o.area_fraction = f;
+        }
+        o.validate()?;
+        Ok(Some(o))
     }
 
     /// Settings from a JSON object of names and values (Python's keyword arguments): unknown

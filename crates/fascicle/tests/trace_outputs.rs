@@ -148,7 +148,7 @@ fn gmsh_reads_streamlines_geo_and_pos() {
     };
     write_streamlines_geo_file(&geo, &f, &opts).unwrap();
     write_streamlines_pos_file(&pos, &f).unwrap();
-    write_fascicles_csv_file(&dir.path().join("fascicles.csv"), &f).unwrap();
+    write_fascicles_csv_file(&dir.path().join("fascicles.csv"), &f, None).unwrap();
     let script = format!(
         r#"
 import gmsh

@@ -26,13 +26,15 @@ Laplace's equation (potential 1 on the origin, 0 on the insertion), trace the fa
 the origin to the insertion, measure them, and write every output into OUTDIR:
 
   surface.stl       the prepared, closed surface
-  mesh.msh          tets, Gmsh MSH 4.1, physical groups Body, Origin, Insertion, Surface
-  field.vtu         potential and gradient per node, fiber direction and quality per tet
+  mesh.msh          tets, Gmsh MSH 4.1, physical groups Body, Origin, Insertion, Surface;
+                    Muscle and Tendon (two volumes, both in Body) where tendon was found
+  field.vtu         potential and gradient per node, fiber direction, quality and tendon
+                    (0/1) per tet
   potential.pos     Gmsh view of the potential on the surface (--pos-volume: every tet)
   streamlines.geo   one Gmsh curve per fascicle
   streamlines.pos   Gmsh view of the fascicles coloured by the potential
   fascicles.vtp     polylines for ParaView: potential, arc_length; length, termination
-  fascicles.csv     fascicle,point,x,y,z,potential,arc_length
+  fascicles.csv     fascicle,point,x,y,z,potential,arc_length,muscle_arc_length
   fibers.stl        closed tubes around up to 100 fascicles (--max-fibers, --no-tubes)
   render.png        front and side views: the attachments painted (a shade per head), the
                     fascicles, a scale bar and the run's numbers (--view, --no-render)
@@ -40,7 +42,8 @@ the origin to the insertion, measure them, and write every output into OUTDIR:
   print/            with --print: muscle and fiber halves, and the two-material model
                     (fibres on extruder 2) as muscle_fibers.3mf (PrusaSlicer, OrcaSlicer)
                     and muscle_fibers_cura.3mf (Cura)
-  report.json       parameters, counts, quality, residual, metrics, seconds per stage
+  report.json       parameters, counts, quality, residual, metrics (length and muscle
+                    length), tendon (what each end holds and why), seconds per stage
 
 OUTDIR appears complete or not at all: an existing OUTDIR is replaced only with --force, and
 only once the new results are complete.
@@ -119,6 +122,16 @@ pub struct RunArgs {
     /// Default: three quarters of the physical memory.
     #[arg(long, value_name = "SIZE")]
     pub max_memory: Option<String>,
+    /// Tendon and belly: auto finds the thin ends (where the cross-section along the fibres
+    /// stays under --tendon-fraction of the belly's, over a cord at least two diameters
+    /// long, or inside an attachment that wraps the tendon) and classifies their tets as
+    /// Tendon (mesh.msh groups Muscle and Tendon, field.vtu `tendon`, FE element sets) and
+    /// measures each fascicle's muscle length beside its total length; off skips it.
+    #[arg(long, value_name = "auto|off")]
+    pub tendon: Option<String>,
+    /// The share of the belly's cross-section under which an end is thin [default: 0.1].
+    #[arg(long, value_name = "SHARE")]
+    pub tendon_fraction: Option<f64>,
 }
 
 impl RunArgs {
@@ -146,6 +159,8 @@ impl RunArgs {
             print: self.print,
             outputs: self.outputs.clone(),
             max_memory: self.max_memory.clone(),
+            tendon: self.tendon.clone(),
+            tendon_fraction: self.tendon_fraction,
         }
     }
 
@@ -224,6 +239,26 @@ fn bc_text(s: &fascicle::field::SolveReport) -> String {
     }
 }
 
+/// The tendon lines of the summary: what each end holds and why.
+fn tendon_text(t: &fascicle::trace::tendon::TendonReport) -> String {
+    let end = |e: &fascicle::trace::tendon::TendonEnd| {
+        if e.tendon {
+            format!("tendon ({})", e.why)
+        } else {
+            format!("muscle ({})", e.why)
+        }
+    };
+    format!(
+        "tendon    {} tets, {:.1}% of the volume; belly cross-section {:.0} mm²\n          \
+         origin end: {}\n          insertion end: {}\n",
+        t.tendon_tets,
+        100.0 * t.tendon_volume_share,
+        t.belly_area_mm2,
+        end(&t.origin),
+        end(&t.insertion)
+    )
+}
+
 fn summary_text(r: &RunReport, target: &std::path::Path, verbose: bool) -> String {
     let s = &r.surface;
     let m = &r.mesh;
@@ -257,6 +292,9 @@ fn summary_text(r: &RunReport, target: &std::path::Path, verbose: bool) -> Strin
         bc_text(&r.solve),
         metrics_table(&r.fascicles),
     );
+    if let Some(t) = &r.tendon {
+        out.push_str(&tendon_text(t));
+    }
     if let Some(t) = &r.tubes {
         out.push_str(&format!(
             "tubes     {} tubes of radius {} in fibers.stl\n",

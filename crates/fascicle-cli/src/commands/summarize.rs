@@ -73,6 +73,9 @@ const COLUMNS: &[(&str, &str)] = &[
     ("length_sd_mm", "/fascicles/length_mm/sd"),
     ("length_min_mm", "/fascicles/length_mm/min"),
     ("length_max_mm", "/fascicles/length_mm/max"),
+    ("muscle_length_mean_mm", "/fascicles/muscle_length_mm/mean"),
+    ("muscle_length_sd_mm", "/fascicles/muscle_length_mm/sd"),
+    ("tendon_volume_share", "/tendon/tendon_volume_share"),
     ("pennation_mean_deg", "/fascicles/pennation_deg/mean"),
     ("pennation_sd_deg", "/fascicles/pennation_deg/sd"),
     (

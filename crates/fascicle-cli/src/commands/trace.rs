@@ -185,7 +185,7 @@ pub fn run(mut args: TraceCmdArgs, ctx: &Context) -> Result<()> {
         .context("measuring the fascicles")?;
     clock.lap("metrics+write:vtp");
     if let Some(p) = &args.csv {
-        write_fascicles_csv_file(p, &fascicles)?;
+        write_fascicles_csv_file(p, &fascicles, None)?;
         clock.lap("write:csv");
     }
     if let Some(p) = &args.geo {
@@ -337,6 +337,9 @@ pub fn metrics_table(m: &FascicleMetrics) -> String {
         None => format!("  {name:<22} - (no complete fascicle)\n"),
     };
     out.push_str(&summary("length", "mm", &m.length_mm));
+    if m.muscle_length_mm.is_some() {
+        out.push_str(&summary("muscle length", "mm", &m.muscle_length_mm));
+    }
     out.push_str(&summary("pennation", "deg", &m.pennation_deg));
     out.push_str(&summary(
         "pennation at insertion",

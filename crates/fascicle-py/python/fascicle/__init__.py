@@ -475,6 +475,8 @@ def run(
     print: bool = False,
     outputs: Optional[Specs] = None,
     max_memory: Optional[str] = None,
+    tendon: Optional[str] = None,
+    tendon_fraction: Optional[float] = None,
 ) -> Result:
     """Runs the whole chain of ``fascicle run`` on a surface (a :class:`Surface` or a file
     path): repair, attach, mesh, solve, trace and measure. Returns a :class:`Result`.
@@ -495,7 +497,10 @@ def run(
     - outputs: ``tube_radius``, ``tube_sides``, ``max_fibers``, ``fit``, ``fit_mode``, ``view``,
       ``size`` (``"800x600"``), ``color_by``, ``max_lines``, ``precision``, ``compress``,
       ``binary``, ``pos_volume``, ``no_tubes``, ``no_render``, ``no_glb``, ``print``,
-      ``outputs`` (names of the files to write), ``max_memory`` (``"8G"``).
+      ``outputs`` (names of the files to write), ``max_memory`` (``"8G"``);
+    - tendon and belly: ``tendon`` (``"auto"``, the default, or ``"off"``),
+      ``tendon_fraction`` (the share of the belly's cross-section under which an end is
+      thin, 0.1).
 
     ``progress(stage, done, total)`` is called from the calling thread as the work advances.
     With ``output``, the files of ``fascicle run -o OUTPUT`` are written too (``force=True`` to

@@ -2,7 +2,8 @@
 //! fibers.
 //!
 //! Contents: `*NODE` (the mesh file's node numbers), `*ELEMENT, TYPE=C3D4, ELSET=MUSCLE`
-//! (its element numbers), a `*DISTRIBUTION TABLE` of type `COORD3D, COORD3D`, a
+//! (its element numbers; on a mesh classified into belly and tendon, the belly's, then
+//! `ELSET=TENDON` with the tendon's, and `*ELSET, ELSET=BODY` holding both sets), a `*DISTRIBUTION TABLE` of type `COORD3D, COORD3D`, a
 //! `*DISTRIBUTION, LOCATION=ELEMENT` giving for every element the points `a` (the unit fiber)
 //! and `b` (a unit vector orthogonal to it, chosen deterministically), and
 //! `*ORIENTATION, SYSTEM=RECTANGULAR` using that distribution, so local axis 1 is the fiber.
@@ -12,7 +13,7 @@
 
 use std::io::{self, Write};
 
-use super::fiber_frame::{element_fibers, orthonormal_to, FiberExportSummary};
+use super::fiber_frame::{element_fibers, element_parts, orthonormal_to, FiberExportSummary};
 use crate::field::Field;
 
 /// Writes the Abaqus input of `field` to `w` (deterministic text; O(nodes + tets)).
@@ -29,10 +30,18 @@ pub fn write_abaqus(w: &mut dyn Write, field: &Field) -> io::Result<FiberExportS
     for (tag, p) in mesh.node_tags.iter().zip(&mesh.nodes) {
         writeln!(w, "{tag}, {}, {}, {}", p.x, p.y, p.z)?;
     }
-    writeln!(w, "*ELEMENT, TYPE=C3D4, ELSET=MUSCLE")?;
-    for (tag, t) in mesh.tet_tags.iter().zip(&mesh.tets) {
-        let [a, b, c, d] = t.map(|v| mesh.node_tags[v as usize]);
-        writeln!(w, "{tag}, {a}, {b}, {c}, {d}")?;
+    let parts = element_parts(mesh);
+    for (name, tets) in &parts {
+        writeln!(w, "*ELEMENT, TYPE=C3D4, ELSET={}", name.to_uppercase())?;
+        for &t in tets {
+            let [a, b, c, d] = mesh.tets[t].map(|v| mesh.node_tags[v as usize]);
+            writeln!(w, "{}, {a}, {b}, {c}, {d}", mesh.tet_tags[t])?;
+        }
+    }
+    if parts.len() > 1 {
+        writeln!(w, "*ELSET, ELSET=BODY")?;
+        let names: Vec<String> = parts.iter().map(|(n, _)| n.to_uppercase()).collect();
+        writeln!(w, "{}", names.join(", "))?;
     }
     writeln!(w, "*DISTRIBUTION TABLE, NAME=FIBER_AXES_TABLE")?;
     writeln!(w, "COORD3D, COORD3D")?;
@@ -109,5 +118,36 @@ mod tests {
         }
         assert_eq!(section(&lines, "*ORIENTATION"), vec!["FIBER_AXES", "1, 0."]);
         assert_eq!(s.elements, f.mesh.tets.len());
+        assert!(!text.contains("TENDON") && !text.contains("ELSET=BODY"));
+    }
+
+    #[test]
+    fn a_classified_mesh_gives_muscle_and_tendon_element_sets_in_body() {
+        let mut f = solved_box();
+        let tendon: Vec<bool> = (0..f.mesh.tets.len()).map(|t| t % 3 == 0).collect();
+        f.mesh.set_tendon(&tendon);
+        let mut out = Vec::new();
+        write_abaqus(&mut out, &f).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        let n = tendon.iter().filter(|&&t| t).count();
+        let tags = |rows: Vec<&str>| -> Vec<u64> {
+            rows.iter()
+                .map(|r| r.split(',').next().unwrap().parse().unwrap())
+                .collect()
+        };
+        let muscle = tags(section(&lines, "*ELEMENT, TYPE=C3D4, ELSET=MUSCLE"));
+        let tendon_tags = tags(section(&lines, "*ELEMENT, TYPE=C3D4, ELSET=TENDON"));
+        assert_eq!(
+            (muscle.len(), tendon_tags.len()),
+            (f.mesh.tets.len() - n, n)
+        );
+        assert!(tendon_tags.iter().all(|&t| (t - 1) % 3 == 0));
+        assert_eq!(
+            section(&lines, "*ELSET, ELSET=BODY"),
+            vec!["MUSCLE, TENDON"]
+        );
+        let dist = section(&lines, "*DISTRIBUTION, NAME=FIBER_AXES");
+        assert_eq!(dist.len(), f.mesh.tets.len() + 1);
     }
 }

@@ -4,8 +4,9 @@
 //! (FEBio 4 reads the 2.5, 3.0 and 4.0 specs):
 //! - `<Mesh>`: `<Nodes name="Muscle">` with `<node id="TAG">x,y,z</node>` and
 //!   `<Elements type="tet4" name="Muscle">` with `<elem id="TAG">n1,n2,n3,n4</elem>`, the node
-//!   and element numbers of the mesh file;
-//! - `<MeshData>`: `<ElementData var="mat_axis" elem_set="Muscle">` with, per element,
+//!   and element numbers of the mesh file; on a mesh classified into belly and tendon, two
+//!   element blocks (domains), `Muscle` (the belly) and `Tendon`;
+//! - `<MeshData>`: `<ElementData var="mat_axis" elem_set="Muscle">` (and one for `Tendon`) with, per element,
 //!   `<elem lid="k"><a>fiber</a><d>second axis</d></elem>` (`lid` is the 1-based position in
 //!   the element set, i.e. the element order).
 //!
@@ -19,7 +20,7 @@
 
 use std::io::{self, Write};
 
-use super::fiber_frame::{element_fibers, orthonormal_to, FiberExportSummary};
+use super::fiber_frame::{element_fibers, element_parts, orthonormal_to, FiberExportSummary};
 use crate::field::Field;
 
 fn vector(v: glam::DVec3) -> String {
@@ -44,25 +45,34 @@ pub fn write_febio(w: &mut dyn Write, field: &Field) -> io::Result<FiberExportSu
         writeln!(w, "\t\t\t<node id=\"{tag}\">{}</node>", vector(*p))?;
     }
     writeln!(w, "\t\t</Nodes>")?;
-    writeln!(w, "\t\t<Elements type=\"tet4\" name=\"Muscle\">")?;
-    for (tag, t) in mesh.tet_tags.iter().zip(&mesh.tets) {
-        let [a, b, c, d] = t.map(|v| mesh.node_tags[v as usize]);
-        writeln!(w, "\t\t\t<elem id=\"{tag}\">{a},{b},{c},{d}</elem>")?;
+    let parts = element_parts(mesh);
+    for (name, tets) in &parts {
+        writeln!(w, "\t\t<Elements type=\"tet4\" name=\"{name}\">")?;
+        for &t in tets {
+            let [a, b, c, d] = mesh.tets[t].map(|v| mesh.node_tags[v as usize]);
+            writeln!(
+                w,
+                "\t\t\t<elem id=\"{}\">{a},{b},{c},{d}</elem>",
+                mesh.tet_tags[t]
+            )?;
+        }
+        writeln!(w, "\t\t</Elements>")?;
     }
-    writeln!(w, "\t\t</Elements>")?;
     writeln!(w, "\t</Mesh>")?;
     writeln!(w, "\t<MeshData>")?;
-    writeln!(w, "\t\t<ElementData var=\"mat_axis\" elem_set=\"Muscle\">")?;
-    for (k, f) in fibers.iter().enumerate() {
-        writeln!(
-            w,
-            "\t\t\t<elem lid=\"{}\"><a>{}</a><d>{}</d></elem>",
-            k + 1,
-            vector(*f),
-            vector(orthonormal_to(*f))
-        )?;
+    for (name, tets) in &parts {
+        writeln!(w, "\t\t<ElementData var=\"mat_axis\" elem_set=\"{name}\">")?;
+        for (k, &t) in tets.iter().enumerate() {
+            writeln!(
+                w,
+                "\t\t\t<elem lid=\"{}\"><a>{}</a><d>{}</d></elem>",
+                k + 1,
+                vector(fibers[t]),
+                vector(orthonormal_to(fibers[t]))
+            )?;
+        }
+        writeln!(w, "\t\t</ElementData>")?;
     }
-    writeln!(w, "\t\t</ElementData>")?;
     writeln!(w, "\t</MeshData>")?;
     writeln!(w, "</febio_spec>")?;
     Ok(FiberExportSummary {
@@ -139,5 +149,40 @@ mod tests {
             }
         }
         assert_eq!(depth, 0);
+    }
+
+    #[test]
+    fn a_classified_mesh_gives_two_domains_with_their_own_axes() {
+        let mut f = solved_box();
+        let tendon: Vec<bool> = (0..f.mesh.tets.len()).map(|t| t % 4 == 1).collect();
+        f.mesh.set_tendon(&tendon);
+        let mut out = Vec::new();
+        write_febio(&mut out, &f).unwrap();
+        let text = String::from_utf8(out).unwrap();
+        let block = |open: &str| -> usize {
+            let start = text.find(open).unwrap();
+            let end = start + text[start..].find("</Element").unwrap();
+            text[start..end].matches("<elem ").count()
+        };
+        let n = tendon.iter().filter(|&&t| t).count();
+        assert_eq!(block("<Elements type=\"tet4\" name=\"Tendon\">"), n);
+        assert_eq!(
+            block("<Elements type=\"tet4\" name=\"Muscle\">"),
+            f.mesh.tets.len() - n
+        );
+        assert_eq!(block("elem_set=\"Tendon\">"), n);
+        let tendon_axes = text.split("elem_set=\"Tendon\">").nth(1).unwrap();
+        let first = tendon_axes.lines().nth(1).unwrap();
+        assert!(first.contains("<elem lid=\"1\">"), "{first}");
+        let a = numbers(
+            first
+                .split("<a>")
+                .nth(1)
+                .unwrap()
+                .split("</a>")
+                .next()
+                .unwrap(),
+        );
+        assert_eq!(DVec3::from_slice(&a), f.cell_fiber(1, 1.0));
     }
 }

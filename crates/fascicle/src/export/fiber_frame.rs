@@ -30,6 +30,21 @@ pub fn orthonormal_to(f: DVec3) -> DVec3 {
     (axis - f * f.dot(axis)).normalize()
 }
 
+/// The element sets of an FE export: `[("Muscle", every tet)]` for an unclassified mesh, else
+/// the belly's tets as Muscle and the tendon's as Tendon (a set without tets left out), each
+/// in mesh order.
+pub fn element_parts(mesh: &crate::volume::TetMesh) -> Vec<(&'static str, Vec<usize>)> {
+    let Some(tendon) = mesh.tendon_tets() else {
+        return vec![("Muscle", (0..mesh.tets.len()).collect())];
+    };
+    let part =
+        |want: bool| -> Vec<usize> { (0..tendon.len()).filter(|&t| tendon[t] == want).collect() };
+    [("Muscle", part(false)), ("Tendon", part(true))]
+        .into_iter()
+        .filter(|(_, tets)| !tets.is_empty())
+        .collect()
+}
+
 /// The unit fiber of every tet (global x where undefined) and the count of undefined ones.
 pub fn element_fibers(field: &Field) -> (Vec<DVec3>, usize) {
     let mut undefined = 0;

@@ -11,7 +11,8 @@
 //! - cell data: `fiber` (unit `-grad u`; a triangle takes that of its tet), `quality` (mean
 //!   ratio, [`crate::volume::quality::mean_ratio`]), `region` (physical tag of the tet's or face's group),
 //!   `element_tag` (element numbers of the mesh file; 0 for the triangles), `boundary_label`
-//!   (-1 for tets, 0 free, 1 origin, 2 insertion).
+//!   (-1 for tets, 0 free, 1 origin, 2 insertion), `tendon` (1 for a tet in the Tendon group,
+//!   0 for the belly's and every tet of an unclassified mesh; a triangle takes its tet's).
 //! - field data: `fascicle_version` and `physical_groups` (UTF-8 text, one `dim tag name` line
 //!   per group), both as byte arrays.
 //!
@@ -108,6 +109,11 @@ pub fn field_dataset(field: &Field) -> Dataset {
         .collect();
     let mut element_tag = mesh.tet_tags.clone();
     element_tag.extend(std::iter::repeat_n(0, mesh.faces.len()));
+    let tendon_tet: Vec<u8> = mesh
+        .tendon_tets()
+        .map_or_else(|| vec![0; nt], |t| t.iter().map(|&x| u8::from(x)).collect());
+    let mut tendon = tendon_tet.clone();
+    tendon.extend(face_tet.iter().map(|t| t.map_or(0, |t| tendon_tet[t])));
     let mut boundary_label = vec![-1i32; nt];
     boundary_label.extend(mesh.face_label.iter().map(|&l| label_code(l)));
 
@@ -154,6 +160,11 @@ pub fn field_dataset(field: &Field) -> Dataset {
             name: "boundary_label".into(),
             components: 1,
             values: Values::I32(boundary_label),
+        },
+        DataArray {
+            name: "tendon".into(),
+            components: 1,
+            values: Values::U8(tendon),
         },
     ];
     d.field_data = vec![
@@ -498,6 +509,32 @@ pub(crate) mod tests {
             g.mesh.count_label(Label::Origin),
             f.mesh.count_label(Label::Origin)
         );
+    }
+
+    #[test]
+    fn tendon_groups_round_trip_and_give_the_tendon_array() {
+        let mut f = solved_box();
+        let tendon: Vec<bool> = (0..f.mesh.tets.len())
+            .map(|t| f.mesh.corners(t).iter().all(|p| p.z <= 0.5 + 1e-9))
+            .collect();
+        let n = tendon.iter().filter(|&&t| t).count();
+        assert!(n > 0 && n < tendon.len());
+        f.mesh.set_tendon(&tendon);
+        let d = field_dataset(&f);
+        let array = d.cell_array("tendon").unwrap().values.to_f64();
+        let nt = f.mesh.tets.len();
+        assert_eq!(array.iter().take(nt).filter(|&&x| x == 1.0).count(), n);
+        assert!(array.iter().all(|&x| x == 0.0 || x == 1.0));
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("field.vtu");
+        write_field_vtu(&p, &f).unwrap();
+        let g = read_field_vtu(&p).unwrap();
+        assert_eq!(g.mesh.tendon_tets(), Some(tendon));
+        assert_eq!(g, f);
+        // Unclassified: all zeros.
+        let plain = field_dataset(&solved_box());
+        let zeros = plain.cell_array("tendon").unwrap().values.to_f64();
+        assert!(zeros.iter().all(|&x| x == 0.0));
     }
 
     #[test]

@@ -16,6 +16,7 @@ use crate::surface::repair::RepairOptions;
 use crate::surface::{AttachOptions, AttachmentSpec};
 use crate::trace::metrics::MetricsOptions;
 use crate::trace::options::TraceOptions;
+use crate::trace::tendon::TendonOptions;
 use crate::volume::MeshOptions;
 
 /// Peak memory per tet of the whole chain (mesh, CSR matrix, AMG hierarchy, field, locator),
@@ -43,6 +44,9 @@ pub struct RunConfig {
     pub solve: SolveOptions,
     pub trace: TraceOptions,
     pub metrics: MetricsOptions,
+    /// Tendon and belly from the traced field's cross-sections; `None` leaves every tet
+    /// muscle.
+    pub tendon: Option<TendonOptions>,
     pub outputs: OutputOptions,
     /// Memory the run may use, bytes: meshes estimated above it (at [`BYTES_PER_TET`]) and
     /// seed counts whose fascicles would exceed it are refused before any work.
@@ -68,6 +72,7 @@ impl Default for RunConfig {
             solve: SolveOptions::default(),
             trace: TraceOptions::default(),
             metrics: MetricsOptions::default(),
+            tendon: Some(TendonOptions::default()),
             outputs: OutputOptions::default(),
             max_memory_bytes: default_memory_limit(),
         }
@@ -239,6 +244,9 @@ impl RunConfig {
         self.solve.validate()?;
         self.trace.validate()?;
         self.metrics.validate()?;
+        if let Some(t) = &self.tendon {
+            t.validate()?;
+        }
         for tubes in [&self.outputs.tubes, &self.outputs.print]
             .into_iter()
             .flatten()

@@ -30,7 +30,8 @@ use crate::surface::{
     inspect_without_auto, label_surface_with, prepare_surface, PrepareReport, TriMesh,
 };
 use crate::trace::locate::LocatorIndex;
-use crate::trace::metrics::fascicle_metrics;
+use crate::trace::metrics::MetricsAccumulator;
+use crate::trace::tendon::classify_tendon;
 use crate::trace::{trace_indexed, Fascicles};
 use crate::volume::mesh;
 
@@ -127,8 +128,21 @@ pub fn compute(
         trace_indexed(&field, index, &config.trace_options(), progress)
     })?;
     stage_warnings(&mut warnings, "trace", &trace_report.warnings);
+    let mut field = field;
+    let tendon = config.tendon.as_ref().map(|options| {
+        let start = Instant::now();
+        let t = classify_tendon(&field, &fascicles, options);
+        field.mesh.set_tendon(&t.is_tendon);
+        timer.record("tendon", start.elapsed().as_secs_f64());
+        t.report
+    });
     let metrics = timer.time("metrics", || {
-        fascicle_metrics(&fascicles, &field, &config.metrics)
+        let mut m = MetricsAccumulator::new(&field, &config.metrics)?;
+        if let Some(t) = &tendon {
+            m.set_belly(t.belly_potential, t.belly_volume_mm3);
+        }
+        m.add(&fascicles.lines)?;
+        Ok(m.finish())
     })?;
     check_cancelled(progress)?;
 
@@ -151,6 +165,7 @@ pub fn compute(
         solve: solve_report,
         trace: trace_report,
         fascicles: metrics,
+        tendon,
         tubes: None,
         print: None,
         outputs: Vec::new(),
@@ -222,6 +237,7 @@ fn write_into(
         field: &computed.field,
         fascicles: &computed.fascicles,
         metrics: &computed.report.fascicles,
+        belly: computed.report.tendon.as_ref().map(|t| t.belly_potential),
         source: &computed.report.input.source,
     };
     let written = outputs::write_all(

@@ -36,6 +36,8 @@ pub struct Results<'a> {
     pub field: &'a Field,
     pub fascicles: &'a Fascicles,
     pub metrics: &'a FascicleMetrics,
+    /// The belly's potential range, when the tets were classified into belly and tendon.
+    pub belly: Option<[f64; 2]>,
     /// The input's source (report.json's `input.source`), for the picture's caption.
     pub source: &'a str,
 }
@@ -279,7 +281,7 @@ fn write_core_file(
         "streamlines.geo" => write_streamlines_geo_file(path, fascicles, &options.geo),
         "streamlines.pos" => write_streamlines_pos_file(path, fascicles),
         "fascicles.vtp" => write_fascicles_vtp(path, fascicles, &options.vtp),
-        "fascicles.csv" => write_fascicles_csv_file(path, fascicles),
+        "fascicles.csv" => write_fascicles_csv_file(path, fascicles, results.belly),
         other => Err(Error::input(format!("no output named {other}"))),
     }
 }

@@ -12,6 +12,7 @@ use crate::surface::cut::CutReport;
 use crate::surface::repair::RepairReport;
 use crate::surface::{AttachReport, InspectReport};
 use crate::trace::metrics::FascicleMetrics;
+use crate::trace::tendon::TendonReport;
 use crate::trace::tracer::TraceReport;
 use crate::volume::MeshReport;
 
@@ -111,6 +112,8 @@ pub struct RunReport {
     pub trace: TraceReport,
     /// The fascicle metrics (seeded, reached_insertion, length_mm, pennation_deg, ...).
     pub fascicles: FascicleMetrics,
+    /// Tendon and belly (absent when the classification was off).
+    pub tendon: Option<TendonReport>,
     /// fibers.stl, when written.
     pub tubes: Option<TubeReport>,
     /// The printing set, when written.

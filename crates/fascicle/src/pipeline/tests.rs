@@ -11,6 +11,7 @@ use crate::field::vtu::read_field_vtu;
 use crate::surface::cut::HalfSpace;
 use crate::surface::phantom::{phantom, PhantomKind, PhantomOptions};
 use crate::surface::{inspect, read_surface, AttachmentSpec, Label};
+use crate::trace::fascicle_metrics;
 use crate::trace::trace;
 use crate::volume::msh::read_msh_file;
 use crate::Silent;

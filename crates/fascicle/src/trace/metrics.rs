@@ -4,6 +4,9 @@
 //! Definitions (all over the *complete* fascicles, those that reached the insertion, unless
 //! said otherwise; lengths in mm, angles in degrees):
 //! - `length_mm`: polyline length; `sd` is the sample standard deviation (n - 1).
+//! - `muscle_length_mm`: the length of the part in the belly, when the tets were classified
+//!   into belly and tendon ([`super::tendon`]): the part whose potential lies in the belly's
+//!   range. `length_mm` stays the whole line, tendons included.
 //! - `curvature_per_mm`: the discrete curvature at an interior vertex is its turning angle
 //!   over half the summed lengths of its two segments; `mean` is the mean over fascicles of
 //!   their total turning over their length, `max` the largest vertex value.
@@ -18,7 +21,8 @@
 //!   are measured at their end, not along a lagging chord). It
 //!   is the angle between the fascicle and the attachment surface: 90 for a fascicle that
 //!   meets it head on (a fusiform muscle's cap), small for a pennate muscle's aponeurosis.
-//! - `pcsa_mm2`: volume x cos(mean pennation) / mean fascicle length.
+//! - `pcsa_mm2`: volume x cos(mean pennation) / mean fascicle length; with a belly, the
+//!   belly's volume over the mean muscle length.
 //! - `coverage_mm`: distances from `coverage_samples` points stratified through the volume by
 //!   tet volume to the nearest complete fascicle polyline: mean, 95th percentile (nearest
 //!   rank) and maximum. Lower is better covered; it falls as seeds are added.
@@ -152,6 +156,8 @@ pub struct FascicleMetrics {
     pub reached_insertion: usize,
     pub terminations: TerminationCounts,
     pub length_mm: Option<Summary>,
+    /// The length inside the belly (absent when the tets were not classified).
+    pub muscle_length_mm: Option<Summary>,
     pub curvature_per_mm: Option<Curvature>,
     pub pennation_deg: Option<Summary>,
     pub attachment_pennation_deg: AttachmentPennation,
@@ -525,6 +531,9 @@ pub struct MetricsAccumulator<'a> {
     seen: usize,
     terminations: TerminationCounts,
     lengths: Vec<f64>,
+    /// The belly's potential range and volume, when classified.
+    belly: Option<([f64; 2], f64)>,
+    muscle_lengths: Vec<f64>,
     pennation: Vec<f64>,
     /// Attachment angles (insertion, origin) per complete line.
     ends: Vec<(f64, f64)>,
@@ -566,12 +575,20 @@ impl<'a> MetricsAccumulator<'a> {
             seen: 0,
             terminations: TerminationCounts::default(),
             lengths: Vec::new(),
+            belly: None,
+            muscle_lengths: Vec::new(),
             pennation: Vec::new(),
             ends: Vec::new(),
             curvatures: Vec::new(),
             nearest: vec![f64::INFINITY; samples.len()],
             samples,
         })
+    }
+
+    /// Measures the muscle length of the lines added from now on: the part whose potential lies
+    /// in `range`, a belly of `volume` mm³ (see [`super::tendon`]).
+    pub fn set_belly(&mut self, range: [f64; 2], volume: f64) {
+        self.belly = Some((range, volume));
     }
 
     /// Adds the next `lines`. Errors: a line whose points, potentials and arc lengths differ in
@@ -599,6 +616,13 @@ impl<'a> MetricsAccumulator<'a> {
         let action = self.action;
         self.lengths
             .par_extend(complete.par_iter().map(|l| l.length()));
+        if let Some((range, _)) = self.belly {
+            self.muscle_lengths.par_extend(
+                complete
+                    .par_iter()
+                    .map(|l| super::tendon::muscle_length(&l.points, &l.potential, range)),
+            );
+        }
         self.pennation
             .par_extend(complete.par_iter().map(|l| line_pennation_deg(l, action)));
         let (window, radius) = (self.window, self.radius);
@@ -638,9 +662,16 @@ impl<'a> MetricsAccumulator<'a> {
         });
         let volume = self.field.mesh.volume();
         let length_mm = Summary::of(&self.lengths);
+        let muscle_length_mm = self.belly.and_then(|_| Summary::of(&self.muscle_lengths));
         let pennation_deg = Summary::of(&self.pennation);
-        let pcsa_mm2 = match (length_mm, pennation_deg) {
-            (Some(l), Some(p)) if l.mean > 0.0 => Some(volume * p.mean.to_radians().cos() / l.mean),
+        let (fibre_volume, fibre_length) = match (self.belly, muscle_length_mm) {
+            (Some((_, v)), Some(m)) => (v, Some(m)),
+            _ => (volume, length_mm),
+        };
+        let pcsa_mm2 = match (fibre_length, pennation_deg) {
+            (Some(l), Some(p)) if l.mean > 0.0 => {
+                Some(fibre_volume * p.mean.to_radians().cos() / l.mean)
+            }
             _ => None,
         };
         FascicleMetrics {
@@ -648,6 +679,7 @@ impl<'a> MetricsAccumulator<'a> {
             reached_insertion: self.terminations.reached_insertion,
             terminations: self.terminations,
             length_mm,
+            muscle_length_mm,
             curvature_per_mm,
             pennation_deg,
             attachment_pennation_deg: AttachmentPennation {

@@ -17,6 +17,7 @@ pub mod options;
 
 pub mod seeding;
 pub mod stratified;
+pub mod tendon;
 pub mod tracer;
 
 use glam::DVec3;

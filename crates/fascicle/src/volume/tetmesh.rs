@@ -34,8 +34,16 @@ pub struct TetMesh {
     pub tet_tags: Vec<u64>,
 }
 
-/// Physical tags fascicle writes: Body 1, Origin 2, Insertion 3, Surface 4.
+/// Physical tags fascicle writes: Body 1, Origin 2, Insertion 3, Surface 4; Muscle 5 and
+/// Tendon 6 once the tets are classified ([`TetMesh::set_tendon`]).
 pub const BODY_TAG: i32 = 1;
+/// The 3D group of the belly's tets.
+pub const MUSCLE_TAG: i32 = 5;
+/// The 3D group of the tendon's tets.
+pub const TENDON_TAG: i32 = 6;
+/// The names of the two 3D groups of a classified mesh.
+pub const MUSCLE_GROUP: &str = "Muscle";
+pub const TENDON_GROUP: &str = "Tendon";
 
 impl TetMesh {
     /// The boundary as a triangle surface over all the nodes (faces outward, in order) and
@@ -159,6 +167,54 @@ impl TetMesh {
     /// Number of boundary faces with label `l`.
     pub fn count_label(&self, l: Label) -> usize {
         self.face_label.iter().filter(|&&x| x == l).count()
+    }
+
+    /// Puts every tet into the 3D group Muscle or Tendon (`is_tendon`, one per tet), the
+    /// groups added when missing; Body stays the group every tet belongs to in the files
+    /// (mesh.msh gives each of the two volumes the physical groups Muscle or Tendon and
+    /// Body). Nothing changes when no tet is tendon, nor when `is_tendon` has the wrong length.
+    pub fn set_tendon(&mut self, is_tendon: &[bool]) {
+        if is_tendon.len() != self.tets.len() || !is_tendon.iter().any(|&t| t) {
+            return;
+        }
+        let muscle = self.group_index(3, MUSCLE_TAG, MUSCLE_GROUP);
+        let tendon = self.group_index(3, TENDON_TAG, TENDON_GROUP);
+        for (g, &t) in self.tet_group.iter_mut().zip(is_tendon) {
+            *g = if t { tendon } else { muscle };
+        }
+    }
+
+    /// Which tets are in the 3D group named Tendon (`None` when there is no such group).
+    pub fn tendon_tets(&self) -> Option<Vec<bool>> {
+        let tendon = self
+            .groups
+            .iter()
+            .position(|g| g.dim == 3 && g.name.eq_ignore_ascii_case(TENDON_GROUP))?
+            as u32;
+        Some(self.tet_group.iter().map(|&g| g == tendon).collect())
+    }
+
+    /// The index of the group of dimension `dim` named `name`, added with `tag` (or, when
+    /// that tag is taken in the dimension, the next free one) when missing.
+    fn group_index(&mut self, dim: u8, tag: i32, name: &str) -> u32 {
+        if let Some(i) = self
+            .groups
+            .iter()
+            .position(|g| g.dim == dim && g.name == name)
+        {
+            return i as u32;
+        }
+        let taken = |t: i32| self.groups.iter().any(|g| g.dim == dim && g.tag == t);
+        let mut tag = tag;
+        while taken(tag) {
+            tag += 1;
+        }
+        self.groups.push(PhysicalGroup {
+            dim,
+            tag,
+            name: name.into(),
+        });
+        (self.groups.len() - 1) as u32
     }
 
     /// Checks the invariants of the type; returns the first violation.

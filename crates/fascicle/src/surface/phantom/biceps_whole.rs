@@ -2,11 +2,12 @@
 //! [`super::biceps`], but the heads end in flat tendons and the belly in a round one, with no
 //! flat caps anywhere.
 //!
-//! - Each head's muscle tapers to a radius of 2.5 mm at z = 240 and continues as a flat tendon
-//!   6 mm wide (along x) and 1.5 mm thick (along y), edges and tip rounded, up to z = 272: its
-//!   last 30 mm are tendon only.
+//! - Each head's muscle tapers to a radius of 2.5 mm at z = 240 (its rounded end at 242.5,
+//!   [`PROXIMAL_JUNCTION_Z`]) and continues as a flat tendon 6 mm wide (along x) and 1.5 mm
+//!   thick (along y), edges and tip rounded, up to z = 272: its last 29.5 mm are tendon only.
 //! - The belly's distal part tapers to a round tendon 4 mm across (a capsule of radius 2 along
-//!   z), whose tip is at z = -47: its last 30 mm are tendon only.
+//!   z), whose tip is at z = -47 and whose taper into the belly starts at z = -12
+//!   ([`DISTAL_JUNCTION_Z`]): its last 35 mm are tendon only.
 //!
 //! The tendons join the muscle by a smooth union of blend radius 1.5 mm, the heads the belly by
 //! one of 10 mm as in `biceps`. The tendon tips are the attachments, recorded as face groups:
@@ -27,8 +28,15 @@ use crate::surface::{Label, TriMesh};
 pub const PROXIMAL_TIP_Z: f64 = 272.0;
 /// The distal tendon tip's z (mm).
 pub const DISTAL_TIP_Z: f64 = -47.0;
-/// The tendons' length from their tip over which they are tendon only (mm).
-pub const TENDON_LENGTH: f64 = 30.0;
+/// The tendons' length from their tip over which they are tendon only, at least (mm).
+pub const TENDON_LENGTH: f64 = 29.5;
+/// Where the muscle meets its tendons (z, mm): the distal taper's start and the heads'
+/// rounded ends. Between them lies the belly.
+pub const DISTAL_JUNCTION_Z: f64 = -12.0;
+pub const PROXIMAL_JUNCTION_Z: f64 = HEAD_END_Z + HEAD_END_RADIUS;
+/// The heads' cones end at this z, with this radius (mm).
+const HEAD_END_Z: f64 = 240.0;
+const HEAD_END_RADIUS: f64 = 2.5;
 /// Faces whose centroid is within this distance of a tip (along z) form its attachment.
 pub const TIP_GROUP_LENGTH: f64 = 4.0;
 /// The flat tendons' width and thickness, and the round tendon's diameter (mm).
@@ -42,12 +50,12 @@ const TENDON_BLEND: f64 = 1.5;
 const DISTAL: [RoundCone; 2] = [
     RoundCone {
         a: DVec3::new(0.0, 0.0, DISTAL_TIP_Z + 2.0),
-        b: DVec3::new(0.0, 0.0, -12.0),
+        b: DVec3::new(0.0, 0.0, DISTAL_JUNCTION_Z),
         ra: 2.0,
         rb: 2.0,
     },
     RoundCone {
-        a: DVec3::new(0.0, 0.0, -12.0),
+        a: DVec3::new(0.0, 0.0, DISTAL_JUNCTION_Z),
         b: DVec3::new(0.0, 0.0, 50.0),
         ra: 2.0,
         rb: 16.0,
@@ -58,15 +66,15 @@ const DISTAL: [RoundCone; 2] = [
 const HEADS: [RoundCone; 2] = [
     RoundCone {
         a: DVec3::new(-8.0, 1.0, 160.0),
-        b: DVec3::new(-15.0, 2.5, 240.0),
+        b: DVec3::new(-15.0, 2.5, HEAD_END_Z),
         ra: 12.0,
-        rb: 2.5,
+        rb: HEAD_END_RADIUS,
     },
     RoundCone {
         a: DVec3::new(9.0, -1.0, 160.0),
-        b: DVec3::new(14.0, -3.0, 240.0),
+        b: DVec3::new(14.0, -3.0, HEAD_END_Z),
         ra: 12.0,
-        rb: 2.5,
+        rb: HEAD_END_RADIUS,
     },
 ];
 

@@ -455,3 +455,76 @@ fn meshio_and_gmsh_open_our_msh_with_the_physical_groups() {
         }
     }
 }
+
+/// The stuffed cylinder with its lower half classified as tendon.
+fn with_tendon() -> TetMesh {
+    let mut m = stuffed();
+    let mid = m.nodes.iter().map(|p| p.z).sum::<f64>() / m.nodes.len() as f64;
+    let tendon: Vec<bool> = (0..m.tets.len())
+        .map(|t| m.corners(t).iter().map(|p| p.z).sum::<f64>() < 4.0 * mid)
+        .collect();
+    m.set_tendon(&tendon);
+    m
+}
+
+#[test]
+fn muscle_and_tendon_round_trip_as_two_volumes_both_in_body() {
+    let m = with_tendon();
+    let tendon = m.tendon_tets().unwrap();
+    let count = tendon.iter().filter(|&&t| t).count();
+    assert!(count > 0 && count < m.tets.len());
+    for binary in [false, true] {
+        let mut bytes = Vec::new();
+        write_msh(&mut bytes, &m, binary).unwrap();
+        if !binary {
+            let text = String::from_utf8_lossy(&bytes);
+            assert!(text.contains("3 5 \"Muscle\"") && text.contains("3 6 \"Tendon\""));
+        }
+        let (r, report) = read_msh(&bytes).unwrap();
+        // Elements come back grouped by volume: compare by element tag.
+        let by_tag = |m: &TetMesh, t: &[bool]| {
+            let mut v: Vec<(u64, bool)> =
+                m.tet_tags.iter().copied().zip(t.iter().copied()).collect();
+            v.sort_unstable();
+            v
+        };
+        let read = r.tendon_tets().unwrap();
+        assert!(
+            by_tag(&r, &read) == by_tag(&m, &tendon),
+            "tendon tets differ after reading"
+        );
+        assert_eq!(face_set(&r), face_set(&m));
+        assert!(report.warnings.is_empty(), "{:?}", report.warnings);
+    }
+    // Unclassified meshes keep their single Body volume.
+    assert_eq!(stuffed().tendon_tets(), None);
+}
+
+#[test]
+fn gmsh_sees_body_as_the_union_of_muscle_and_tendon() {
+    let m = with_tendon();
+    let tendon = m.tendon_tets().unwrap().iter().filter(|&&t| t).count();
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("t.msh");
+    write_msh_file(&p, &m, false).unwrap();
+    let gmsh = "import sys, gmsh\n\
+                gmsh.initialize(['', '-v', '0'])\n\
+                gmsh.open(sys.argv[1])\n\
+                for tag in (1, 5, 6):\n\
+                \x20   n = 0\n\
+                \x20   for e in gmsh.model.getEntitiesForPhysicalGroup(3, tag):\n\
+                \x20       n += len(gmsh.model.mesh.getElementsByType(4, e)[0])\n\
+                \x20   print(gmsh.model.getPhysicalName(3, tag), n)\n\
+                gmsh.finalize()";
+    if let Some(out) = python(gmsh, &p, "gmsh") {
+        let lines: Vec<&str> = out.lines().filter(|l| !l.trim().is_empty()).collect();
+        assert_eq!(
+            lines,
+            vec![
+                format!("Body {}", m.tets.len()),
+                format!("Muscle {}", m.tets.len() - tendon),
+                format!("Tendon {tendon}"),
+            ]
+        );
+    }
+}

@@ -1,5 +1,6 @@
 //! Writing MSH 4.1, ASCII or binary: `$PhysicalNames`, `$Entities` (one volume entity per 3D
-//! physical group, one surface entity per 2D group), `$Nodes` and `$Elements`.
+//! physical group with tets, also in Body when the mesh has a Body group besides it; one
+//! surface entity per 2D group), `$Nodes` and `$Elements`.
 
 use std::io::{self, Write};
 use std::path::Path;
@@ -49,6 +50,20 @@ struct Layout {
 }
 
 impl Layout {
+    /// The physical tags of the volume entity of group `g`: its own, then Body's when the
+    /// mesh has a Body group that is not `g` (so Body holds every tet, as Muscle and Tendon
+    /// split it; readers that keep one group per element take the first).
+    fn volume_physicals(&self, mesh: &TetMesh, g: usize) -> Vec<i32> {
+        let own = mesh.groups[g].tag;
+        let body = mesh
+            .groups
+            .iter()
+            .enumerate()
+            .find(|(i, b)| *i != g && b.dim == 3 && b.name == "Body")
+            .map(|(_, b)| b.tag);
+        std::iter::once(own).chain(body).collect()
+    }
+
     fn of(mesh: &TetMesh) -> Self {
         let used = |dim: u8, members: &[u32]| -> Vec<(usize, i32)> {
             let mut present = vec![false; mesh.groups.len()];
@@ -119,7 +134,7 @@ impl Out<'_> {
         &mut self,
         tag: i32,
         bbox: &crate::geom::Aabb,
-        physical: i32,
+        physicals: &[i32],
     ) -> io::Result<()> {
         self.int(tag)?;
         for x in [
@@ -129,9 +144,12 @@ impl Out<'_> {
             self.real(x)?;
         }
         self.sep()?;
-        self.size(1)?;
-        self.sep()?;
-        self.int(physical)
+        self.size(physicals.len() as u64)?;
+        for &p in physicals {
+            self.sep()?;
+            self.int(p)?;
+        }
+        Ok(())
     }
 
     fn entities(&mut self, mesh: &TetMesh, layout: &Layout) -> io::Result<()> {
@@ -147,13 +165,13 @@ impl Out<'_> {
         }
         self.end_line()?;
         for &(g, e) in &layout.surfaces {
-            self.entity_header(e, &layout.bbox, mesh.groups[g].tag)?;
+            self.entity_header(e, &layout.bbox, &[mesh.groups[g].tag])?;
             self.sep()?;
             self.size(0)?; // no bounding curves
             self.end_line()?;
         }
         for &(g, e) in &layout.volumes {
-            self.entity_header(e, &layout.bbox, mesh.groups[g].tag)?;
+            self.entity_header(e, &layout.bbox, &layout.volume_physicals(mesh, g))?;
             self.sep()?;
             self.size(layout.surfaces.len() as u64)?;
             for &(_, s) in &layout.surfaces {
