@@ -179,8 +179,10 @@ pub struct AttachArgs {
     /// Origin attachment (potential 1): auto (groups named origin, else the flat caps or the
     /// tendon tips `inspect` lists), top, bottom, plane:z>=V, group:NAME, file:PATH, cut:N,
     /// tip:N (the N-th end `inspect` lists), tracts:FILE (the proximal ends of DTI tracts;
-    /// give the same file to --insertion for their distal ends). Repeat for several regions
-    /// (one per head).
+    /// give the same file to --insertion for their distal ends), inside:PATH (a closed
+    /// surface inside the muscle, an aponeurosis: the mesh leaves out its inside and
+    /// fascicles end on it from both sides; use --bc flux). Repeat for several regions (one
+    /// per head, one per sheet).
     #[arg(long = "origin", value_name = "SPEC")]
     pub origin: Vec<String>,
     /// Insertion attachment (potential 0); same forms as --origin.

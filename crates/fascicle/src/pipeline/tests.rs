@@ -525,3 +525,83 @@ fn biceps_metrics_converge_with_the_cell_size() {
     let (a, b) = (mean(coarse.length_mm), mean(fine.length_mm));
     assert!((a - b).abs() < 0.005 * b, "length {a} vs {b}");
 }
+
+/// The sheet-pennate phantom run with its walls as origins and its sheet as an internal
+/// insertion, flux condition.
+fn sheet_run(angle: f64, dir: &Path) -> Computed {
+    use crate::surface::phantom::sheet_pennate::{build, WALL_X};
+    let (muscle, sheet) = build(angle, 1.0);
+    let sheet_path = dir.join(format!("sheet-{angle}.stl"));
+    crate::surface::write_surface(&sheet_path, &sheet).unwrap();
+    let mut config = RunConfig::default();
+    let x = WALL_X - 0.05;
+    config.origin = vec![
+        format!("plane:x>={x}").parse().unwrap(),
+        format!("plane:x<=-{x}").parse().unwrap(),
+    ];
+    config.insertion = vec![AttachmentSpec::Inside(sheet_path)];
+    config.solve.bc = crate::field::solve::BoundaryCondition::Flux;
+    config.mesh.min_cell_size = Some(0.4);
+    config.trace.seeds = 400;
+    config.metrics.coverage_samples = 64;
+    config.outputs.render = None;
+    let info = InputInfo::of(&muscle, "sheet-pennate", "phantom", 1.0, vec![]);
+    compute(&muscle, info, &config, &Silent).unwrap()
+}
+
+#[test]
+fn fascicles_end_on_an_internal_sheet_from_both_sides_at_the_built_angle() {
+    use crate::surface::phantom::sheet_pennate::{fibre_length, THICKNESS};
+    let dir = tempfile::tempdir().unwrap();
+    for angle in [20.0, 35.0] {
+        let c = sheet_run(angle, dir.path());
+        let m = &c.report.fascicles;
+        let length = m.length_mm.unwrap();
+        let at_sheet = m.attachment_pennation_deg.insertion.unwrap();
+        eprintln!(
+            "{angle} deg: reach {}/{}, length {:.2} (built {:.2}), at the sheet {:.2} deg, \
+             mesh {} tets, dihedral {:.1}-{:.1}",
+            m.reached_insertion,
+            m.seeded,
+            length.mean,
+            fibre_length(angle),
+            at_sheet.mean,
+            c.report.mesh.tets,
+            c.report.mesh.min_dihedral_deg,
+            c.report.mesh.max_dihedral_deg
+        );
+        assert!(m.reached_insertion as f64 >= 0.99 * m.seeded as f64);
+        assert!(
+            (length.mean / fibre_length(angle) - 1.0).abs() < 0.02,
+            "{length:?}"
+        );
+        assert!((at_sheet.mean - angle).abs() < 2.0, "{at_sheet:?}");
+        // Fascicles end on both faces of the sheet.
+        let ends = |sign: f64| {
+            c.fascicles
+                .lines
+                .iter()
+                .filter(|l| l.termination == crate::trace::Termination::ReachedInsertion)
+                .filter(|l| {
+                    let p = l.points.last().unwrap();
+                    p.x * sign > 0.0 && p.x.abs() < THICKNESS
+                })
+                .count()
+        };
+        assert!(
+            ends(1.0) > 150 && ends(-1.0) > 150,
+            "{} {}",
+            ends(1.0),
+            ends(-1.0)
+        );
+        // One closed, valid mesh without the sheet's inside.
+        c.field.mesh.validate().unwrap();
+        assert!(
+            c.report.mesh.min_dihedral_deg >= 9.5,
+            "{}",
+            c.report.mesh.min_dihedral_deg
+        );
+        assert_eq!(c.report.attach.sheets.len(), 1);
+        assert!(c.report.attach.sheets[0].reaches_surface);
+    }
+}

@@ -69,6 +69,9 @@ pub enum AttachmentSpec {
     /// Where the DTI tracts of a file end ([`super::tract_attach`]): their proximal ends for
     /// the origin, their distal ends for the insertion.
     Tracts(PathBuf),
+    /// A closed surface inside the muscle (an aponeurosis, [`super::sheet`]): the volume
+    /// excludes its inside and its whole surface is the attachment.
+    Inside(PathBuf),
 }
 
 fn axis_of(s: &str) -> Option<usize> {
@@ -117,6 +120,9 @@ impl FromStr for AttachmentSpec {
             }
             ("tracts", Some(path)) if !path.trim().is_empty() => {
                 Ok(AttachmentSpec::Tracts(PathBuf::from(path.trim())))
+            }
+            ("inside", Some(path)) if !path.trim().is_empty() => {
+                Ok(AttachmentSpec::Inside(PathBuf::from(path.trim())))
             }
             ("cut", Some(n)) => n
                 .trim()
@@ -169,6 +175,7 @@ impl fmt::Display for AttachmentSpec {
             AttachmentSpec::Cut(n) => write!(f, "cut:{n}"),
             AttachmentSpec::Tip(n) => write!(f, "tip:{n}"),
             AttachmentSpec::Tracts(p) => write!(f, "tracts:{}", p.display()),
+            AttachmentSpec::Inside(p) => write!(f, "inside:{}", p.display()),
         }
     }
 }
@@ -186,6 +193,8 @@ pub struct AttachReport {
     pub auto: Vec<super::auto_attach::AutoChoice>,
     /// What each `tracts:` file gave.
     pub tracts: Vec<TractAttachReport>,
+    /// What each `inside:` sheet gave (its faces are counted in its side's faces and area).
+    pub sheets: Vec<super::sheet::SheetReport>,
     pub warnings: Vec<String>,
 }
 
@@ -252,12 +261,27 @@ pub fn label_surface_with(
     }
     let mut ctx = Context::new(mesh, options);
     let mut report = AttachReport::default();
+    let sheets_of = |s: &[AttachmentSpec]| -> Vec<PathBuf> {
+        s.iter()
+            .filter_map(|x| match x {
+                AttachmentSpec::Inside(p) => Some(p.clone()),
+                _ => None,
+            })
+            .collect()
+    };
+    let sheet_paths = [sheets_of(origin), sheets_of(insertion)];
     let auto = [AttachmentSpec::Auto];
+    // A side given only as sheets has no faces on the outer surface.
     let pick = |s: &'_ [AttachmentSpec]| -> Vec<AttachmentSpec> {
+        let outer: Vec<AttachmentSpec> = s
+            .iter()
+            .filter(|x| !matches!(x, AttachmentSpec::Inside(_)))
+            .cloned()
+            .collect();
         if s.is_empty() {
             auto.to_vec()
         } else {
-            s.to_vec()
+            outer
         }
     };
     let (origin, insertion) = (pick(origin), pick(insertion));
@@ -276,7 +300,12 @@ pub fn label_surface_with(
         let i = ctx.select_side(Side::Insertion, &insertion, &mut report)?;
         (o, i)
     };
-    check_components(mesh, &o, &i)?;
+    check_components(
+        mesh,
+        &o,
+        &i,
+        [!sheet_paths[0].is_empty(), !sheet_paths[1].is_empty()],
+    )?;
     let overlap = o.iter().zip(&i).filter(|(a, b)| **a && **b).count();
     if overlap > 0 {
         return Err(Error::input(format!(
@@ -307,20 +336,91 @@ pub fn label_surface_with(
     }
     report.origin_faces = o.iter().filter(|&&x| x).count();
     report.insertion_faces = i.iter().filter(|&&x| x).count();
-    Ok((
-        LabelledSurface {
-            mesh: mesh.clone(),
-            labels,
-        },
-        report,
-    ))
+    if sheet_paths.iter().all(|p| p.is_empty()) {
+        return Ok((
+            LabelledSurface {
+                mesh: mesh.clone(),
+                labels,
+            },
+            report,
+        ));
+    }
+    let (mesh, labels) = with_sheets(mesh, labels, &sheet_paths, &mut report)?;
+    Ok((LabelledSurface { mesh, labels }, report))
+}
+
+/// `mesh` and its `labels` with the sheets of `paths` (origin's, insertion's) appended as
+/// cavities ([`super::sheet`]), their faces and areas counted in `report`. Errors: a sheet
+/// [`super::sheet::read_sheet`] refuses, or one that crosses the other side's faces.
+fn with_sheets(
+    mesh: &TriMesh,
+    labels: Vec<Label>,
+    paths: &[Vec<PathBuf>; 2],
+    report: &mut AttachReport,
+) -> Result<(TriMesh, Vec<Label>)> {
+    use super::sheet::{append_sheets, faces_inside, read_sheet};
+    let index = crate::geom::SurfaceIndex::new(mesh);
+    let fwn = crate::geom::FastWindingNumber::new(&index, 2.0);
+    let mut sheets = Vec::new();
+    for (side, label) in [Label::Origin, Label::Insertion].into_iter().enumerate() {
+        for path in &paths[side] {
+            let sheet = read_sheet(path, label, &fwn)?;
+            let inside = faces_inside(mesh, &sheet.mesh);
+            let crossed: Vec<usize> = (0..mesh.len())
+                .filter(|&t| inside[t] && labels[t] != Label::Free && labels[t] != label)
+                .collect();
+            if let Some(&t) = crossed.first() {
+                let [a, b, c] = mesh.corners(t);
+                let p = (a + b + c) / 3.0;
+                return Err(Error::input(format!(
+                    "inside:{}: the sheet crosses the {}: {} of its faces lie inside the sheet,                      the first at ({:.1}, {:.1}, {:.1}); an aponeurosis must stay clear of the                      other attachment",
+                    path.display(),
+                    if label == Label::Origin { "insertion" } else { "origin" },
+                    crossed.len(),
+                    p.x,
+                    p.y,
+                    p.z
+                )));
+            }
+            if label == Label::Origin {
+                report.origin_faces += sheet.report.faces;
+                report.origin_area += sheet.report.area;
+            } else {
+                report.insertion_faces += sheet.report.faces;
+                report.insertion_area += sheet.report.area;
+            }
+            report.specs.push(SpecReport {
+                side: sheet.report.side.clone(),
+                spec: format!("inside:{}", path.display()),
+                resolved: format!(
+                    "a sheet of {:.0} mm² and {:.2} mm mean thickness{}",
+                    sheet.report.area,
+                    sheet.report.thickness,
+                    if sheet.report.reaches_surface {
+                        ", clipped where it reaches out of the muscle"
+                    } else {
+                        ""
+                    }
+                ),
+                faces: sheet.report.faces,
+            });
+            report.sheets.push(sheet.report.clone());
+            sheets.push(sheet);
+        }
+    }
+    Ok(append_sheets(mesh, &labels, &sheets))
 }
 
 /// Every connected component needs both an origin and an insertion face: otherwise its
 /// potential is undetermined (no origin or insertion) and the solve would fail later. Checked
 /// before the overlap of the sides, so that one spec covering a whole piece is reported as the
 /// other pieces' missing side. O(n log n).
-fn check_components(mesh: &TriMesh, origin: &[bool], insertion: &[bool]) -> Result<()> {
+fn check_components(
+    mesh: &TriMesh,
+    origin: &[bool],
+    insertion: &[bool],
+    sheets: [bool; 2],
+) -> Result<()> {
     let (component, count) = face_components(mesh);
     if count <= 1 {
         return Ok(());
@@ -332,8 +432,8 @@ fn check_components(mesh: &TriMesh, origin: &[bool], insertion: &[bool]) -> Resu
         let c = c as usize;
         faces[c] += 1;
         boxes[c] = boxes[c].union(crate::geom::Aabb::from_points(&mesh.corners(t)));
-        has[c][0] |= origin.get(t).copied().unwrap_or(false);
-        has[c][1] |= insertion.get(t).copied().unwrap_or(false);
+        has[c][0] |= sheets[0] || origin.get(t).copied().unwrap_or(false);
+        has[c][1] |= sheets[1] || insertion.get(t).copied().unwrap_or(false);
     }
     let missing: Vec<String> = (0..count)
         .filter(|&c| !(has[c][0] && has[c][1]))
@@ -515,6 +615,8 @@ impl<'a> Context<'a> {
                 Ok((faces, format!("{spec} within {tolerance:.4}")))
             }
             AttachmentSpec::Tracts(path) => self.tract_side(side, path, report),
+            // Sheets are not faces of the outer surface: `label_surface_with` appends them.
+            AttachmentSpec::Inside(_) => Ok((Vec::new(), spec.to_string())),
             AttachmentSpec::Cut(n) => {
                 let name = super::cut::cut_group(*n);
                 let faces = self.group_faces(&name);

@@ -14,6 +14,7 @@ pub mod phantom;
 pub mod prepare;
 pub mod principal_axes;
 pub mod repair;
+pub mod sheet;
 pub mod smooth;
 pub mod topology;
 pub mod tract_attach;

@@ -513,7 +513,12 @@ fn graded_lattice(
         0
     };
     let mut octree = Octree::new(top.origin, h, top.n.map(|x| x as u32), levels)?;
-    let thickness = local_thickness(index);
+    // A sheet inside the muscle (a cavity) is resolved across its own thickness too.
+    let thickness: Vec<f64> = local_thickness(index)
+        .into_iter()
+        .zip(crate::surface::sheet::sheet_gaps(index))
+        .map(|(t, gap)| t.min(gap))
+        .collect();
     timings.insert("thickness".to_string(), clock.elapsed().as_secs_f64());
     let clock = Instant::now();
     refine_by_thickness(&mut octree, index, &thickness, options.cells_across);

@@ -34,6 +34,7 @@ pub mod implicit;
 pub mod lbend;
 pub mod marching_tetrahedra;
 
+pub mod sheet_pennate;
 pub mod spindle;
 pub mod tube;
 
