@@ -170,12 +170,13 @@ def test_bad_input_raises_fascicle_error_with_the_command_lines_message(tmp_path
 
 def test_keyboard_interrupt_stops_a_run_and_leaves_no_output(tmp_path):
     out = tmp_path / "out"
-    timer = threading.Timer(0.5, _thread.interrupt_main)
+    timer = threading.Timer(0.3, _thread.interrupt_main)
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            # Large enough to take several seconds.
-            fascicle.run(fascicle.phantom("biceps"), resolution=90, output=out)
+            # Large enough to take several seconds (about 2.8 s), so the interrupt lands in
+            # the work and not after the folder is written.
+            fascicle.run(fascicle.phantom("biceps"), resolution=200, output=out)
     finally:
         timer.cancel()
     assert not out.exists()
@@ -235,7 +236,8 @@ def test_to_meshio_where_installed(tmp_path):
 
 def test_the_stages_one_by_one_give_what_run_gives():
     surface = fascicle.phantom("spindle", resolution=12)
-    whole = fascicle.run(surface, seeds=60)
+    # The stages have no tendon step: compare with a run without it.
+    whole = fascicle.run(surface, seeds=60, tendon="off")
     m = fascicle.mesh(surface, resolution=whole.report["parameters"]["mesh"]["resolution"])
     assert np.array_equal(m.nodes, whole.mesh.nodes)
     assert np.array_equal(m.tets, whole.mesh.tets)
