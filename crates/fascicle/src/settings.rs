@@ -755,8 +755,8 @@ impl RunSettings {
     /// The tendon classification: `None` when `off`.
     fn tendon_options(&self) -> Result<Option<TendonOptions>> {
         let on = match self.tendon.as_deref().map(str::trim) {
-            None | Some("auto") | Some("on") => true,
-            Some("off") | Some("none") => false,
+            None | Some("auto") => true,
+            Some("off") => false,
             Some(other) => {
                 return Err(Error::option(
                     OptionName::Tendon,
@@ -883,6 +883,31 @@ mod tests {
         assert_eq!(c.trace, d.trace);
         assert_eq!(c.repair, d.repair);
         assert_eq!(c.outputs, d.outputs);
+        assert_eq!(c.tendon, d.tendon);
+    }
+
+    #[test]
+    fn tendon_settings_turn_it_off_set_the_fraction_and_refuse_bad_values() {
+        let with = |tendon: Option<&str>, fraction: Option<f64>| {
+            RunSettings {
+                tendon: tendon.map(String::from),
+                tendon_fraction: fraction,
+                ..RunSettings::default()
+            }
+            .config()
+        };
+        assert_eq!(with(Some("off"), None).unwrap().tendon, None);
+        let t = with(Some("auto"), Some(0.2)).unwrap().tendon.unwrap();
+        assert_eq!(t.area_fraction, 0.2);
+        let e = with(Some("maybe"), None).unwrap_err().to_string();
+        assert!(e.contains("expected auto") && e.contains("`tendon`"), "{e}");
+        let e = with(None, Some(1.5)).unwrap_err().to_string();
+        assert!(
+            e.contains("between 0 and 1") && e.contains("`tendon.area_fraction`"),
+            "{e}"
+        );
+        let e = with(Some("off"), Some(0.2)).unwrap_err().to_string();
+        assert!(e.contains("needs"), "{e}");
     }
 
     #[test]

@@ -151,13 +151,6 @@ pub struct Tendon {
     pub report: TendonReport,
 }
 
-impl Tendon {
-    /// The length (mm) of the part of `points` (with their `potential`) inside the belly.
-    pub fn muscle_length(&self, points: &[DVec3], potential: &[f64]) -> f64 {
-        muscle_length(points, potential, self.report.belly_potential)
-    }
-}
-
 /// The length (mm) of the part of the polyline `points` (with their `potential`) whose
 /// potential lies in `belly` (low, high), the crossings interpolated linearly: the last value
 /// of [`muscle_arc_length`].
@@ -211,13 +204,21 @@ struct Profile {
 }
 
 impl Profile {
-    /// The volume per bin from the tets, the fibres' length through each bin as the median
-    /// over `lines` (those that cross it), and their quotient, the area.
-    fn of(field: &Field, lines: &[&Fascicle], lo: f64, span: f64, bins: usize) -> Profile {
+    /// The volume per bin from the tets (but those an attachment encloses, `enclosed`), the
+    /// fibres' length through each bin as the median over `lines` (those that cross it), and
+    /// their quotient, the area.
+    fn of(
+        field: &Field,
+        enclosed: &[Option<bool>],
+        lines: &[&Fascicle],
+        lo: f64,
+        span: f64,
+        bins: usize,
+    ) -> Profile {
         let mesh = &field.mesh;
         let parts: Vec<(usize, f64)> = (0..mesh.tets.len())
             .into_par_iter()
-            .filter(|&t| enclosed_end(field, t, lo, span).is_none())
+            .filter(|&t| enclosed[t].is_none())
             .flat_map_iter(|t| {
                 let (a, b) = scaled_range(field, t, lo, span);
                 let volume = mesh.tet_volume(t).abs();
@@ -417,15 +418,19 @@ pub fn classify_tendon(field: &Field, fascicles: &Fascicles, options: &TendonOpt
     // (bins per line) bounded on runs of 250,000 lines.
     let stride = complete.len().div_ceil(PROFILE_LINES).max(1);
     let lines: Vec<&Fascicle> = complete.into_iter().step_by(stride).collect();
-    let profile = Profile::of(field, &lines, lo, span, bins);
+    let ends: Vec<Option<bool>> = (0..field.mesh.tets.len())
+        .into_par_iter()
+        .map(|t| enclosed_end(field, t, lo, span))
+        .collect();
+    let profile = Profile::of(field, &ends, &lines, lo, span, bins);
     let belly = profile.belly_area();
     let limit = options.area_fraction * belly;
     // The origin lies at the high potential when the fibre sign is 1.
     let origin_high = field.fiber_sign() > 0.0;
     let mut enclosed = [0.0f64; 2];
-    for t in 0..field.mesh.tets.len() {
-        if let Some(high) = enclosed_end(field, t, lo, span) {
-            enclosed[usize::from(high)] += field.mesh.tet_volume(t).abs();
+    for (t, end) in ends.iter().enumerate() {
+        if let Some(high) = end {
+            enclosed[usize::from(*high)] += field.mesh.tet_volume(t).abs();
         }
     }
     let end = |reverse: bool| -> (TendonEnd, usize) {
@@ -511,7 +516,7 @@ pub fn classify_tendon(field: &Field, fascicles: &Fascicles, options: &TendonOpt
     let is_tendon: Vec<bool> = (0..mesh.tets.len())
         .into_par_iter()
         .map(|t| {
-            if enclosed_end(field, t, lo, span).is_some() {
+            if ends[t].is_some() {
                 return true;
             }
             let s = mesh.tets[t]
@@ -597,7 +602,7 @@ mod tests {
         let t = c.report.tendon.as_ref().unwrap();
         eprintln!("{t:#?}");
         let (lo, hi) = (DISTAL_JUNCTION_Z, PROXIMAL_JUNCTION_Z);
-        let mut ratios = Vec::new();
+        let (mut ratios, mut muscles) = (Vec::new(), Vec::new());
         for l in &c.fascicles.lines {
             if l.termination != Termination::ReachedInsertion {
                 continue;
@@ -605,6 +610,7 @@ mod tests {
             let built = length_between(&l.points, lo, hi);
             let muscle = muscle_length(&l.points, &l.potential, t.belly_potential);
             ratios.push(muscle / built);
+            muscles.push(muscle);
         }
         let mean = ratios.iter().sum::<f64>() / ratios.len() as f64;
         let worst = ratios.iter().map(|r| (r - 1.0).abs()).fold(0.0, f64::max);
@@ -626,6 +632,12 @@ mod tests {
             "{i:#?}"
         );
         let m = c.report.fascicles.muscle_length_mm.unwrap();
+        let mean = muscles.iter().sum::<f64>() / muscles.len() as f64;
+        assert!(
+            (m.mean - mean).abs() < 1e-9 * mean,
+            "the report measures {} not {mean}",
+            m.mean
+        );
         let total = c.report.fascicles.length_mm.unwrap();
         assert!(m.mean < total.mean - 40.0, "{m:?} {total:?}");
     }
@@ -655,6 +667,18 @@ mod tests {
         eprintln!("{r:#?}");
         assert_eq!(r.tendon_tets, 0);
         assert!(!r.origin.tendon && !r.insertion.tendon);
+        // Every level is a disc of the cylinder's radius.
+        use crate::surface::phantom::cylinder::RADIUS;
+        let disc = std::f64::consts::PI * RADIUS * RADIUS;
+        assert!(
+            (r.belly_area_mm2 / disc - 1.0).abs() < 0.005,
+            "{}",
+            r.belly_area_mm2
+        );
+        assert_eq!(
+            (r.origin.min_area_share, r.insertion.min_area_share),
+            (1.0, 1.0)
+        );
     }
 
     #[test]

@@ -53,7 +53,7 @@ impl Layout {
     /// The physical tags of the volume entity of group `g`: its own, then Body's when the
     /// mesh has a Body group that is not `g` (so Body holds every tet, as Muscle and Tendon
     /// split it; readers that keep one group per element take the first).
-    fn volume_physicals(&self, mesh: &TetMesh, g: usize) -> Vec<i32> {
+    fn volume_physicals(mesh: &TetMesh, g: usize) -> Vec<i32> {
         let own = mesh.groups[g].tag;
         let body = mesh
             .groups
@@ -171,7 +171,7 @@ impl Out<'_> {
             self.end_line()?;
         }
         for &(g, e) in &layout.volumes {
-            self.entity_header(e, &layout.bbox, &layout.volume_physicals(mesh, g))?;
+            self.entity_header(e, &layout.bbox, &Layout::volume_physicals(mesh, g))?;
             self.sep()?;
             self.size(layout.surfaces.len() as u64)?;
             for &(_, s) in &layout.surfaces {
