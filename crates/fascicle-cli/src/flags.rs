@@ -113,6 +113,11 @@ pub const FLAGS: &[Binding] = &[
     on(OptionName::MinFa, "--min-fa", &["compare"]),
     on(OptionName::Tendon, "--tendon", &["run"]),
     on(OptionName::TendonFraction, "--tendon-fraction", &["run"]),
+    on(OptionName::ModelStrain, "--strain", &["export"]),
+    on(OptionName::ModelElements, "--elements", &["export"]),
+    on(OptionName::ModelMaterial, "--material", &["export"]),
+    on(OptionName::ModelMuscle, "--muscle-material", &["export"]),
+    on(OptionName::ModelTendon, "--tendon-material", &["export"]),
 ];
 
 /// The flag that sets `option` on `command`, if it has one.

@@ -80,3 +80,71 @@ fn export_of_a_missing_or_bad_field_exits_1() {
     assert_eq!(r.code, 1);
     assert!(r.stderr.contains("junk.vtu"), "{}", r.stderr);
 }
+
+#[test]
+fn export_to_calculix_writes_a_model_with_its_materials_sets_and_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let (nodes, tets) = write_box_field(&dir.path().join("field.vtu"));
+    fs::write(
+        dir.path().join("materials.toml"),
+        "[muscle]\ne_fibre = 2.5\n[tendon]\ne_fibre = 900\n",
+    )
+    .unwrap();
+    let summary = ok(
+        dir.path(),
+        &[
+            "export",
+            "field.vtu",
+            "--to",
+            "calculix",
+            "--model",
+            "--elements",
+            "tet10",
+            "--strain",
+            "-0.02",
+            "--material",
+            "materials.toml",
+            "--muscle-material",
+            "e_across=0.5",
+            "--json",
+        ],
+    )
+    .json();
+    assert_eq!(summary["elements"], tets);
+    let inp = fs::read_to_string(dir.path().join("field.inp")).unwrap();
+    assert!(inp.contains("*ELEMENT, TYPE=C3D10, ELSET=MUSCLE"));
+    // The file's moduli, then the list's: E1 2.5 and E2 = E3 0.5.
+    assert!(inp.contains("\n2.5e0, 5e-1, 5e-1, 4.5e-1, 4.5e-1, 4.5e-1, "), "{inp}");
+    // A 4 mm box compressed by 2%: the insertion moves -0.08 mm along the line.
+    assert!(inp.contains("INSERTION, 1, 1, -8e-2"));
+    assert!(inp.contains("*NSET, NSET=ORIGIN") && inp.contains("*NSET, NSET=SURFACE"));
+    let node_lines = inp
+        .split("*NODE, NSET=NALL\n")
+        .nth(1)
+        .unwrap()
+        .lines()
+        .take_while(|l| !l.starts_with('*'))
+        .count();
+    assert!(node_lines > nodes, "tet10 adds the edges' middle nodes");
+
+    for (args, names) in [
+        (vec!["--to", "csv", "--model"], "--model"),
+        (vec!["--to", "calculix", "--strain", "0"], "--strain"),
+        (
+            vec!["--to", "calculix", "--muscle-material", "young=3"],
+            "--muscle-material",
+        ),
+        (
+            vec!["--to", "calculix", "--tendon-material", "nu_across=1.5"],
+            "--tendon-material",
+        ),
+        (vec!["--to", "calculix", "--material", "nope.toml"], "nope.toml"),
+    ] {
+        let mut all = vec!["export", "field.vtu", "-o", "bad.inp"];
+        all.extend(args.iter());
+        let r = fascicle(dir.path(), &all);
+        assert_eq!(r.code, 1, "{args:?}");
+        assert!(r.stderr.contains(names), "{args:?}: {}", r.stderr);
+        assert!(!dir.path().join("bad.inp").exists());
+    }
+}

@@ -127,6 +127,16 @@ pub enum OptionName {
     Tendon,
     /// The cross-section share under which a muscle's end is thin (`TendonOptions::area_fraction`).
     TendonFraction,
+    /// The stretch of an exported FE model (`ModelOptions::strain`).
+    ModelStrain,
+    /// The element order of an exported FE model.
+    ModelElements,
+    /// The material file of an exported FE model.
+    ModelMaterial,
+    /// The belly's constants of an exported FE model.
+    ModelMuscle,
+    /// The tendon's constants of an exported FE model.
+    ModelTendon,
 }
 
 impl OptionName {
@@ -189,6 +199,11 @@ impl OptionName {
         OptionName::MinFa,
         OptionName::Tendon,
         OptionName::TendonFraction,
+        OptionName::ModelStrain,
+        OptionName::ModelElements,
+        OptionName::ModelMaterial,
+        OptionName::ModelMuscle,
+        OptionName::ModelTendon,
     ];
 
     /// The key: the options struct and field (`mesh.cell_size`).
@@ -251,6 +266,11 @@ impl OptionName {
             OptionName::MinFa => "dti.min_fa",
             OptionName::Tendon => "tendon",
             OptionName::TendonFraction => "tendon.area_fraction",
+            OptionName::ModelStrain => "model.strain",
+            OptionName::ModelElements => "model.elements",
+            OptionName::ModelMaterial => "model.material",
+            OptionName::ModelMuscle => "model.muscle",
+            OptionName::ModelTendon => "model.tendon",
         }
     }
 
@@ -314,6 +334,11 @@ impl OptionName {
             OptionName::MinFa => "the minimum FA",
             OptionName::Tendon => "the tendon classification",
             OptionName::TendonFraction => "the tendon's cross-section fraction",
+            OptionName::ModelStrain => "the model's strain",
+            OptionName::ModelElements => "the model's element type",
+            OptionName::ModelMaterial => "the model's material file",
+            OptionName::ModelMuscle => "the model's muscle constants",
+            OptionName::ModelTendon => "the model's tendon constants",
         }
     }
 }

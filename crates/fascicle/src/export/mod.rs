@@ -2,8 +2,10 @@
 //! tubes, printing sets and glTF.
 
 pub mod abaqus;
+pub mod calculix;
 pub mod fascicles_csv;
 pub mod fascicles_vtp;
+pub mod fe_model;
 pub mod febio;
 pub mod fiber_csv;
 pub mod fiber_frame;

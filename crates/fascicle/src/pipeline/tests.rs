@@ -605,3 +605,185 @@ fn fascicles_end_on_an_internal_sheet_from_both_sides_at_the_built_angle() {
         assert!(c.report.attach.sheets[0].reaches_surface);
     }
 }
+
+/// The `ccx` executable, or `None` (with a note) where CalculiX is not installed; CI sets
+/// `FASCICLE_REQUIRE_CCX` so that a missing solver fails there instead of skipping.
+fn calculix() -> Option<std::path::PathBuf> {
+    let found = std::env::var_os("PATH").and_then(|paths| {
+        std::env::split_paths(&paths)
+            .map(|d| d.join("ccx"))
+            .find(|p| p.is_file())
+    });
+    if found.is_none() {
+        assert!(
+            std::env::var_os("FASCICLE_REQUIRE_CCX").is_none(),
+            "ccx (Debian's calculix-ccx) is required here"
+        );
+        eprintln!("ccx not found: the CalculiX runs are skipped");
+    }
+    found
+}
+
+/// Writes `model` with `options` as `NAME.inp` in `dir`, runs `ccx` on it and returns the
+/// total reaction force of the insertion from its `.dat`; fails on any card the solver could
+/// not read.
+fn ccx_reaction(
+    ccx: &Path,
+    dir: &Path,
+    name: &str,
+    model: &crate::export::fe_model::FeModel,
+    options: &crate::export::fe_model::ModelOptions,
+) -> DVec3 {
+    let mut text = Vec::new();
+    crate::export::calculix::write_calculix(&mut text, model, Some(options)).unwrap();
+    fs::write(dir.join(format!("{name}.inp")), &text).unwrap();
+    let out = std::process::Command::new(ccx)
+        .arg("-i")
+        .arg(name)
+        .current_dir(dir)
+        .env("OMP_NUM_THREADS", "1")
+        .output()
+        .unwrap();
+    let log = String::from_utf8_lossy(&out.stdout).to_lowercase()
+        + &String::from_utf8_lossy(&out.stderr).to_lowercase();
+    assert!(out.status.success(), "{log}");
+    for bad in [
+        "warning",
+        "error",
+        "not recognized",
+        "cannot be interpreted",
+    ] {
+        assert!(!log.contains(bad), "ccx: {bad}:\n{log}");
+    }
+    let dat = fs::read_to_string(dir.join(format!("{name}.dat"))).unwrap();
+    let mut lines = dat.lines();
+    lines
+        .by_ref()
+        .find(|l| l.contains("total force") && l.contains("set INSERTION"))
+        .expect("the insertion's total force");
+    let values: Vec<f64> = lines
+        .find(|l| !l.trim().is_empty())
+        .unwrap()
+        .split_whitespace()
+        .map(|x| x.parse().unwrap())
+        .collect();
+    DVec3::from_slice(&values)
+}
+
+/// A transversely isotropic test material: E 10 along the fibre, 1 across, Poisson 0.3.
+fn ten_to_one() -> crate::export::fe_model::TransverselyIsotropic {
+    crate::export::fe_model::TransverselyIsotropic {
+        e_fibre: 10.0,
+        e_across: 1.0,
+        nu_fibre_across: 0.3,
+        nu_across: 0.3,
+        g_fibre_across: None,
+    }
+}
+
+#[test]
+fn calculix_stretches_the_cylinder_by_its_fibre_and_its_cross_modulus() {
+    use crate::export::fe_model::{Elements, FeModel, ModelOptions};
+    let Some(ccx) = calculix() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let (surface, info) = input_of(PhantomKind::Cylinder, 24);
+    let mut config = small_config(50);
+    config.outputs.render = None;
+    let c = compute(&surface, info, &config, &Silent).unwrap();
+    let mesh = &c.field.mesh;
+    // The mean section, volume / length: the conforming boundary's facets make the sections a
+    // little smaller than the caps', so this, not the caps' area, gives a prism's stiffness.
+    let volume: f64 = mesh
+        .tets
+        .iter()
+        .map(|t| {
+            let [a, b, c, d] = t.map(|v| mesh.nodes[v as usize]);
+            crate::volume::tet_signed_volume(a, b, c, d)
+        })
+        .sum();
+    let area = volume / 100.0;
+    let circle = std::f64::consts::PI * 400.0;
+    let options = ModelOptions {
+        muscle: ten_to_one(),
+        ..ModelOptions::default()
+    };
+    // Fibres across the axis: the same mesh with every tet's fibre along x.
+    let mut across = c.field.clone();
+    across.cell_gradient = vec![DVec3::NEG_X; across.cell_gradient.len()];
+    for (name, field, modulus) in [("along", &c.field, 10.0), ("across", &across, 1.0)] {
+        for elements in [Elements::Tet4, Elements::Tet10] {
+            let model = FeModel::new(field, elements).unwrap();
+            assert!((model.line.length - 100.0).abs() < 0.01, "{:?}", model.line);
+            let f = ccx_reaction(
+                &ccx,
+                dir.path(),
+                &format!("{name}-{elements}"),
+                &model,
+                &options,
+            );
+            let expected = modulus * area * 0.01;
+            eprintln!(
+                "{name} {elements}: {} nodes, reaction {:.4} N, E A strain {expected:.4} N \
+                 (with pi r²: {:.4} N)",
+                model.node_count(),
+                f.length(),
+                modulus * circle * 0.01
+            );
+            // Uniaxial stress is exact in linear and quadratic tets alike.
+            assert!(
+                (f.length() / expected - 1.0).abs() < 2e-3,
+                "{f} vs {expected}"
+            );
+            assert!((f.length() / (modulus * circle * 0.01) - 1.0).abs() < 0.03);
+            // The insertion is pulled along the line: the reaction points along it.
+            assert!(f.normalize().dot(model.line.axis) > 0.9999, "{f}");
+        }
+    }
+}
+
+#[test]
+fn calculix_pulls_the_sheet_of_the_bipennate_phantom_between_the_isotropic_limits() {
+    use crate::export::fe_model::{Elements, FeModel, Hold, ModelOptions, TransverselyIsotropic};
+    let Some(ccx) = calculix() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let mut reactions = Vec::new();
+    for angle in [20.0, 35.0] {
+        let c = sheet_run(angle, dir.path());
+        let model = FeModel::new(&c.field, Elements::Tet4).unwrap();
+        // The walls run along the line of action: held in every direction.
+        assert!(
+            model.line.origin_facing < 0.1,
+            "{}",
+            model.line.origin_facing
+        );
+        assert_eq!(model.line.hold(Hold::Auto), Hold::Fixed);
+        let run = |name: &str, muscle: TransverselyIsotropic| {
+            let options = ModelOptions {
+                muscle,
+                ..ModelOptions::default()
+            };
+            ccx_reaction(
+                &ccx,
+                dir.path(),
+                &format!("{name}-{angle}"),
+                &model,
+                &options,
+            )
+            .length()
+        };
+        let fibres = run("fibres", ten_to_one());
+        // Isotropic with E 1: the material across the fibre everywhere; E 10 gives ten times
+        // this (linear), the material along the fibre everywhere.
+        let soft = run("soft", TransverselyIsotropic::isotropic(1.0, 0.3));
+        eprintln!(
+            "{angle} deg: {} tets, line {:.2} mm, reaction {fibres:.3} N between {soft:.3} and \
+             {:.3}",
+            c.field.mesh.tets.len(),
+            model.line.length,
+            10.0 * soft
+        );
+        assert!(soft < fibres && fibres < 10.0 * soft);
+        reactions.push(fibres);
+    }
+    assert!(reactions[1] < reactions[0], "{reactions:?}");
+}

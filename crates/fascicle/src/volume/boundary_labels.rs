@@ -96,7 +96,7 @@ pub fn drop_stray_patches(
 
 /// The edge-connected patches of the faces `keep` selects (face indices, each patch in
 /// ascending order, patches by their first face).
-fn patches(faces: &[[u32; 3]], keep: impl Fn(usize) -> bool) -> Vec<Vec<usize>> {
+pub(crate) fn patches(faces: &[[u32; 3]], keep: impl Fn(usize) -> bool) -> Vec<Vec<usize>> {
     let selected: Vec<usize> = (0..faces.len()).filter(|&f| keep(f)).collect();
     let mut edges: Vec<((u32, u32), u32)> = selected
         .iter()
