@@ -114,7 +114,10 @@ fn export_to_calculix_writes_a_model_with_its_materials_sets_and_step() {
     let inp = fs::read_to_string(dir.path().join("field.inp")).unwrap();
     assert!(inp.contains("*ELEMENT, TYPE=C3D10, ELSET=MUSCLE"));
     // The file's moduli, then the list's: E1 2.5 and E2 = E3 0.5.
-    assert!(inp.contains("\n2.5e0, 5e-1, 5e-1, 4.5e-1, 4.5e-1, 4.5e-1, "), "{inp}");
+    assert!(
+        inp.contains("\n2.5e0, 5e-1, 5e-1, 4.5e-1, 4.5e-1, 4.5e-1, "),
+        "{inp}"
+    );
     // A 4 mm box compressed by 2%: the insertion moves -0.08 mm along the line.
     assert!(inp.contains("INSERTION, 1, 1, -8e-2"));
     assert!(inp.contains("*NSET, NSET=ORIGIN") && inp.contains("*NSET, NSET=SURFACE"));
@@ -138,7 +141,10 @@ fn export_to_calculix_writes_a_model_with_its_materials_sets_and_step() {
             vec!["--to", "calculix", "--tendon-material", "nu_across=1.5"],
             "--tendon-material",
         ),
-        (vec!["--to", "calculix", "--material", "nope.toml"], "nope.toml"),
+        (
+            vec!["--to", "calculix", "--material", "nope.toml"],
+            "nope.toml",
+        ),
     ] {
         let mut all = vec!["export", "field.vtu", "-o", "bad.inp"];
         all.extend(args.iter());

@@ -603,6 +603,30 @@ fn fascicles_end_on_an_internal_sheet_from_both_sides_at_the_built_angle() {
         );
         assert_eq!(c.report.attach.sheets.len(), 1);
         assert!(c.report.attach.sheets[0].reaches_surface);
+        // The sheet is its own 2D group, holding every insertion face (the walls are the
+        // origin), and mesh.msh keeps the faces' attachment first: read back, the labels are
+        // the same (the faces come back in the entities' order).
+        let mesh = &c.field.mesh;
+        let sheet = mesh
+            .groups
+            .iter()
+            .position(|g| g.dim == 2 && g.name == format!("inside:sheet-{angle}"))
+            .expect("the sheet's group");
+        let on_sheet = (0..mesh.faces.len()).filter(|&f| mesh.face_group[f] as usize == sheet);
+        assert!(on_sheet
+            .clone()
+            .all(|f| mesh.face_label[f] == Label::Insertion));
+        assert_eq!(on_sheet.count(), mesh.count_label(Label::Insertion));
+        let path = dir.path().join(format!("sheet-{angle}.msh"));
+        crate::volume::msh::write_msh_file(&path, mesh, false).unwrap();
+        let (back, _) = read_msh_file(&path).unwrap();
+        for label in [Label::Origin, Label::Insertion, Label::Free] {
+            assert_eq!(
+                back.count_label(label),
+                mesh.count_label(label),
+                "{label:?}"
+            );
+        }
     }
 }
 

@@ -454,8 +454,60 @@ fn labelled_mesh(
     warnings.extend(ensure_labels_present(&nodes, &faces, &mut labels, surface));
     drop_stray_patches(&nodes, &faces, &mut labels, surface);
     check_labels(surface, &labels, h)?;
-    let tet_mesh = TetMesh::with_labels(nodes, tets, faces, labels);
+    let sheets = sheet_faces(&nodes, &faces, &labels, surface, index);
+    let mut tet_mesh = TetMesh::with_labels(nodes, tets, faces, labels);
+    for (name, of_sheet) in sheets {
+        tet_mesh.set_face_group(&of_sheet, &name);
+    }
     Ok((tet_mesh, conform, stuffed_distance))
+}
+
+/// The boundary faces on each internal sheet (`inside:NAME` groups of `surface`): the
+/// attachment faces whose nearest input triangle is the sheet's. Empty without sheets.
+/// O(f log n).
+fn sheet_faces(
+    nodes: &[glam::DVec3],
+    faces: &[[u32; 3]],
+    labels: &[crate::geom::Label],
+    surface: &LabelledSurface,
+    index: &SurfaceIndex,
+) -> Vec<(String, Vec<usize>)> {
+    use rayon::prelude::*;
+    let groups = &surface.mesh.groups;
+    if !groups
+        .iter()
+        .any(|g| crate::surface::sheet::is_sheet_group(g))
+    {
+        return Vec::new();
+    }
+    let group_of: Vec<Option<u32>> = (0..faces.len())
+        .into_par_iter()
+        .map(|f| {
+            if labels[f] == crate::geom::Label::Free {
+                return None;
+            }
+            let c = faces[f]
+                .iter()
+                .map(|&v| nodes[v as usize])
+                .sum::<glam::DVec3>()
+                / 3.0;
+            let t = index.closest_point(c)?.triangle as usize;
+            let g = surface.mesh.face_groups[t];
+            let on_sheet = crate::surface::sheet::is_sheet_group(&groups[g as usize])
+                && surface.labels[t] == labels[f];
+            on_sheet.then_some(g)
+        })
+        .collect();
+    (0..groups.len() as u32)
+        .filter(|&g| crate::surface::sheet::is_sheet_group(&groups[g as usize]))
+        .map(|g| {
+            let of: Vec<usize> = (0..faces.len())
+                .filter(|&f| group_of[f] == Some(g))
+                .collect();
+            (groups[g as usize].clone(), of)
+        })
+        .filter(|(_, of)| !of.is_empty())
+        .collect()
 }
 
 /// `tet_mesh` refined `options.refine` times, its boundary midpoints projected onto `index`'s

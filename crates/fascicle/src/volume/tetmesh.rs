@@ -41,6 +41,8 @@ pub const BODY_TAG: i32 = 1;
 pub const MUSCLE_TAG: i32 = 5;
 /// The 3D group of the tendon's tets.
 pub const TENDON_TAG: i32 = 6;
+/// The first tag of the 2D groups beyond the attachments' (internal sheets).
+pub const FIRST_FACE_GROUP_TAG: i32 = 7;
 /// The names of the two 3D groups of a classified mesh.
 pub const MUSCLE_GROUP: &str = "Muscle";
 pub const TENDON_GROUP: &str = "Tendon";
@@ -181,6 +183,19 @@ impl TetMesh {
         let tendon = self.group_index(3, TENDON_TAG, TENDON_GROUP);
         for (g, &t) in self.tet_group.iter_mut().zip(is_tendon) {
             *g = if t { tendon } else { muscle };
+        }
+    }
+
+    /// Puts the boundary faces `faces` into the 2D group `name` (added with the first tag from
+    /// [`FIRST_FACE_GROUP_TAG`] that is free): an internal sheet's faces, which keep their
+    /// attachment label (mesh.msh writes the label's group as their first physical tag).
+    pub fn set_face_group(&mut self, faces: &[usize], name: &str) {
+        if faces.is_empty() {
+            return;
+        }
+        let g = self.group_index(2, FIRST_FACE_GROUP_TAG, name);
+        for &f in faces {
+            self.face_group[f] = g;
         }
     }
 

@@ -64,6 +64,25 @@ impl Layout {
         std::iter::once(own).chain(body).collect()
     }
 
+    /// The physical tags of the surface entity of group `g`: for an internal sheet's group,
+    /// the group of its faces' attachment label first (readers that keep one group per
+    /// element take the first, and so the attachment), then its own; else its own.
+    fn surface_physicals(mesh: &TetMesh, g: usize) -> Vec<i32> {
+        let own = mesh.groups[g].tag;
+        if !crate::surface::sheet::is_sheet_group(&mesh.groups[g].name) {
+            return vec![own];
+        }
+        let label = (0..mesh.faces.len())
+            .find(|&f| mesh.face_group[f] as usize == g)
+            .map(|f| mesh.face_label[f].group_name());
+        let attachment = mesh
+            .groups
+            .iter()
+            .find(|h| h.dim == 2 && Some(h.name.as_str()) == label)
+            .map(|h| h.tag);
+        attachment.into_iter().chain(std::iter::once(own)).collect()
+    }
+
     fn of(mesh: &TetMesh) -> Self {
         let used = |dim: u8, members: &[u32]| -> Vec<(usize, i32)> {
             let mut present = vec![false; mesh.groups.len()];
@@ -165,7 +184,7 @@ impl Out<'_> {
         }
         self.end_line()?;
         for &(g, e) in &layout.surfaces {
-            self.entity_header(e, &layout.bbox, &[mesh.groups[g].tag])?;
+            self.entity_header(e, &layout.bbox, &Layout::surface_physicals(mesh, g))?;
             self.sep()?;
             self.size(0)?; // no bounding curves
             self.end_line()?;
