@@ -130,8 +130,41 @@ fn export_to_calculix_writes_a_model_with_its_materials_sets_and_step() {
         .count();
     assert!(node_lines > nodes, "tet10 adds the edges' middle nodes");
 
+    let summary = ok(
+        dir.path(),
+        &[
+            "export",
+            "field.vtu",
+            "--to",
+            "febio",
+            "--model",
+            "--febio-material",
+            "muscle",
+            "-o",
+            "model.feb",
+            "--json",
+        ],
+    )
+    .json();
+    // The box's origin is its whole top: the line of action is -z, 4 mm long.
+    assert_eq!(summary["model"]["line_of_action_mm"], 4.0);
+    assert_eq!(summary["model"]["hold"], "line");
+    let feb = fs::read_to_string(dir.path().join("model.feb")).unwrap();
+    assert!(feb.contains("<febio_spec version=\"4.0\">"));
+    assert!(feb.contains("type=\"muscle material\""));
+    assert_eq!(feb.matches("<e lid=").count(), tets);
+    assert!(
+        feb.contains("<value lc=\"1\">-0.04</value>"),
+        "the pull, 1% of 4 mm"
+    );
+
     for (args, names) in [
         (vec!["--to", "csv", "--model"], "--model"),
+        (
+            vec!["--to", "febio", "--febio-material", "muscle"],
+            "--febio-material",
+        ),
+        (vec!["--to", "febio", "--elements", "tet10"], "--model"),
         (vec!["--to", "calculix", "--strain", "0"], "--strain"),
         (
             vec!["--to", "calculix", "--muscle-material", "young=3"],

@@ -9,6 +9,7 @@ use clap::{Args, ValueEnum};
 use fascicle::export::fe_model::{
     Elements, FeModel, Hold, MaterialFile, MaterialOverride, ModelOptions,
 };
+use fascicle::export::febio_model::{self, FebioMaterial};
 use fascicle::export::{abaqus, calculix, febio, fiber_csv};
 use fascicle::field::vtu::read_field_vtu;
 use fascicle::io::write_atomic;
@@ -56,7 +57,8 @@ Which solver reads which: --to calculix for CalculiX (ccx), --to abaqus for Abaq
 does not read Abaqus's orientation cards and would silently run the material in global axes),
 --to febio for FEBio.
 
---model writes a complete job instead of the mesh and fibres alone (CalculiX): the belly
+--model writes a complete job instead of the mesh and fibres alone (CalculiX, or FEBio 4
+with --to febio, where --febio-material muscle makes the belly FEBio's muscle material): the belly
 (element set MUSCLE) and the tendon (TENDON, when `run` found one) as transversely isotropic
 linear materials along the fibre, node sets ORIGIN, INSERTION (and ORIGIN_1, ORIGIN_2, ... per
 head), SURFACE and one per internal sheet, and a static step that stretches the muscle along
@@ -72,6 +74,7 @@ Examples:
   fascicle export out/field.vtu --to calculix --model -o biceps.inp && ccx -i biceps
   fascicle export out/field.vtu --to calculix --model --elements tet10 --strain 0.05
   fascicle export out/field.vtu --to calculix --model --muscle-material e_fibre=10,e_across=1
+  fascicle export out/field.vtu --to febio --model -o biceps.feb && febio4 -i biceps.feb
   fascicle export out/field.vtu --to febio -o biceps.feb
   fascicle export out/field.vtu --to abaqus
   fascicle export out/field.vtu --to csv -o fibers.csv")]
@@ -85,12 +88,12 @@ pub struct ExportArgs {
     /// Output file (default: the field's name with the format's extension).
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
-    /// Write a complete model that the solver runs (calculix): materials, node sets and a
-    /// stretch along the line of action.
+    /// Write a complete model that the solver runs (calculix, febio): materials, node sets and
+    /// a stretch along the line of action.
     #[arg(long)]
     pub model: bool,
     /// Element type: tet4 (the mesh's linear tets) or tet10 (quadratic tets, a node added at
-    /// the middle of every edge; calculix).
+    /// the middle of every edge; calculix, and febio with --model).
     #[arg(long, value_name = "TYPE", value_parser = super::choice::<Elements>(), default_value = "tet4")]
     pub elements: Elements,
     /// How the model holds its origin: line (along the line of action only, two pins against
@@ -99,6 +102,11 @@ pub struct ExportArgs {
     /// aponeuroses of a pennate muscle do).
     #[arg(long, value_name = "HOLD", value_parser = super::choice::<Hold>(), default_value = "auto")]
     pub hold: Hold,
+    /// The belly's material in an FEBio model: linear (orthotropic elastic with the
+    /// transversely isotropic constants) or muscle (FEBio's muscle material, Blemker 2005,
+    /// passive, with the FEBio manual's example constants).
+    #[arg(long, value_name = "MATERIAL", value_parser = super::choice::<FebioMaterial>(), default_value = "linear")]
+    pub febio_material: FebioMaterial,
     /// The model's stretch along the line of action (0.01 = 1%; negative compresses).
     #[arg(
         long,
@@ -155,6 +163,21 @@ struct Summary {
     format: ExportFormat,
     #[serde(flatten)]
     written: fascicle::export::fiber_frame::FiberExportSummary,
+    /// With --model: the stretch the model applies.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    model: Option<ModelSummary>,
+}
+
+/// What a written model does.
+#[derive(Serialize)]
+struct ModelSummary {
+    elements: Elements,
+    /// From the origin's area centroid to the insertion's (mm).
+    line_of_action_mm: f64,
+    line_of_action_axis: [f64; 3],
+    hold: Hold,
+    strain: f64,
+    insertion_displacement_mm: f64,
 }
 
 /// Runs `fascicle export`.
@@ -164,14 +187,21 @@ pub fn run(args: ExportArgs, ctx: &Context) -> Result<()> {
         .clone()
         .unwrap_or_else(|| args.field.with_extension(args.format.extension()));
     ctx.check_output(&output)?;
-    let takes_model = matches!(args.format, ExportFormat::Calculix);
+    let takes_model = matches!(args.format, ExportFormat::Calculix | ExportFormat::Febio);
+    let format_name = args
+        .format
+        .to_possible_value()
+        .map_or("?".into(), |v| v.get_name().to_string());
     if (args.model || args.elements != Elements::Tet4) && !takes_model {
-        anyhow::bail!(
-            "--model and --elements are written for --to calculix, not --to {}",
-            args.format
-                .to_possible_value()
-                .map_or("?".into(), |v| v.get_name().to_string())
-        );
+        anyhow::bail!("--model and --elements are written for --to calculix and --to febio, not --to {format_name}");
+    }
+    if args.format == ExportFormat::Febio && args.elements != Elements::Tet4 && !args.model {
+        anyhow::bail!("--elements tet10 with --to febio needs --model");
+    }
+    if args.febio_material != FebioMaterial::Linear
+        && !(args.model && args.format == ExportFormat::Febio)
+    {
+        anyhow::bail!("--febio-material is for --to febio --model");
     }
     let options = model_options(&args)?;
     let field = read_field_vtu(&args.field)?;
@@ -182,12 +212,14 @@ pub fn run(args: ExportArgs, ctx: &Context) -> Result<()> {
     };
     let mut written = None;
     write_atomic(&output, |w| {
+        let model = || model.as_ref().expect("built for calculix and febio");
         written = Some(match args.format {
-            ExportFormat::Calculix => calculix::write_calculix(
-                w,
-                model.as_ref().expect("built for calculix"),
-                args.model.then_some(&options),
-            )?,
+            ExportFormat::Calculix => {
+                calculix::write_calculix(w, model(), args.model.then_some(&options))?
+            }
+            ExportFormat::Febio if args.model => {
+                febio_model::write_febio_model(w, model(), &options, args.febio_material)?
+            }
             ExportFormat::Febio => febio::write_febio(w, &field)?,
             ExportFormat::Abaqus => abaqus::write_abaqus(w, &field)?,
             ExportFormat::Csv => fiber_csv::write_element_fibers_csv(w, &field)?,
@@ -208,11 +240,35 @@ pub fn run(args: ExportArgs, ctx: &Context) -> Result<()> {
         output: output.display().to_string(),
         format: args.format,
         written,
+        model: model.filter(|_| args.model).map(|m| ModelSummary {
+            elements: options.elements,
+            line_of_action_mm: m.line.length,
+            line_of_action_axis: m.line.axis.to_array(),
+            hold: m.line.hold(options.hold),
+            strain: options.strain,
+            insertion_displacement_mm: m.displacement(options.strain),
+        }),
     };
     ctx.print_summary(&summary, || {
-        format!(
+        let mut text = format!(
             "{}: {} nodes, {} elements with fiber directions\n",
             summary.output, written.nodes, written.elements
-        )
+        );
+        if let Some(m) = &summary.model {
+            let [x, y, z] = m.line_of_action_axis;
+            text += &format!(
+                "model: {} elements, stretched by {} along the line of action ({:.1} mm along \
+                 ({x:.3}, {y:.3}, {z:.3})): the insertion moves {:.4} mm, the origin held {}\n",
+                m.elements,
+                m.strain,
+                m.line_of_action_mm,
+                m.insertion_displacement_mm,
+                match m.hold {
+                    Hold::Fixed => "in every direction",
+                    _ => "along the line, two nodes pinned across it",
+                }
+            );
+        }
+        text
     })
 }

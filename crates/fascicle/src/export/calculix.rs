@@ -188,7 +188,6 @@ fn write_materials(w: &mut dyn Write, model: &FeModel, options: &ModelOptions) -
 
 fn write_step(w: &mut dyn Write, model: &FeModel, options: &ModelOptions) -> io::Result<()> {
     let line = &model.line;
-    let [centre, turn] = model.pins;
     writeln!(w, "** The line of action: {} mm", real(line.length))?;
     writeln!(w, "** from the origin's centroid ({})", vector(line.origin))?;
     writeln!(w, "** to the insertion's ({}):", vector(line.insertion))?;
@@ -200,10 +199,6 @@ fn write_step(w: &mut dyn Write, model: &FeModel, options: &ModelOptions) -> io:
         writeln!(w, "*TRANSFORM, NSET={set}, TYPE=R")?;
         writeln!(w, "{}, {}", vector(line.axis), vector(line.across))?;
     }
-    writeln!(w, "*NSET, NSET=PIN_CENTRE")?;
-    writeln!(w, "{centre},")?;
-    writeln!(w, "*NSET, NSET=PIN_TURN")?;
-    writeln!(w, "{turn},")?;
     writeln!(w, "*BOUNDARY")?;
     if line.hold(options.hold) == Hold::Line {
         writeln!(

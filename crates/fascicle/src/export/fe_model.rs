@@ -335,7 +335,8 @@ pub struct FeModel<'a> {
     pub edges: Vec<[u32; 2]>,
     pub first_midside_tag: u64,
     /// Named node sets (node numbers, ascending): ORIGIN, INSERTION (and one per patch when an
-    /// attachment has several), SURFACE, and one per other face group.
+    /// attachment has several), SURFACE, one per other face group, and the pins, PIN_CENTRE
+    /// and PIN_TURN.
     pub node_sets: Vec<(String, Vec<u64>)>,
     pub line: LineOfAction,
     /// The origin nodes held across the line of action: `[centre, turn]`.
@@ -368,6 +369,9 @@ impl<'a> FeModel<'a> {
         };
         model.node_sets = model.face_node_sets();
         model.pins = model.choose_pins();
+        for (name, pin) in ["PIN_CENTRE", "PIN_TURN"].into_iter().zip(model.pins) {
+            model.node_sets.push((name.into(), vec![pin]));
+        }
         Ok(model)
     }
 

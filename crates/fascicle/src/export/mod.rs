@@ -7,6 +7,7 @@ pub mod fascicles_csv;
 pub mod fascicles_vtp;
 pub mod fe_model;
 pub mod febio;
+pub mod febio_model;
 pub mod fiber_csv;
 pub mod fiber_frame;
 pub mod gltf;
