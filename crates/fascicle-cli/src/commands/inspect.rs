@@ -28,7 +28,7 @@ pub struct InspectArgs {
 
 /// Runs `fascicle inspect`.
 pub fn run(args: InspectArgs, ctx: &Context) -> Result<()> {
-    let mesh = args.input.read()?;
+    let mesh = args.input.read(ctx)?;
     let report = inspect(&mesh, &ctx.progress)?;
     ctx.finish_progress();
     ctx.print_summary(&report, || {

@@ -108,7 +108,7 @@ pub fn run(args: MeshArgs, ctx: &Context) -> Result<()> {
     }
     let options = args.size.options()?;
     let (origin, insertion) = args.attach.specs()?;
-    let surface = args.input.read()?;
+    let surface = args.input.read(ctx)?;
     let attach_options = args.attach.settings().options()?;
     let (labelled, attach) = label_surface_with(&surface, &origin, &insertion, &attach_options)?;
     ctx.warn(&attach.warnings);

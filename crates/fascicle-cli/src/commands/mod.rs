@@ -160,9 +160,14 @@ pub struct SurfaceInput {
 }
 
 impl SurfaceInput {
-    /// Reads the surface and applies the scale.
-    pub fn read(&self) -> Result<fascicle::TriMesh> {
-        let mut mesh = fascicle::surface::io::read_surface(&self.path)?;
+    /// Reads the surface and applies the scale; prints what the reader ignored unless quiet.
+    pub fn read(&self, ctx: &Context) -> Result<fascicle::TriMesh> {
+        let (mut mesh, warnings) = fascicle::surface::io::read_surface_noted(&self.path)?;
+        if !ctx.quiet {
+            for w in warnings {
+                eprintln!("warning: {}: {w}", self.path.display());
+            }
+        }
         if let Some(s) = self.scale {
             if !(s.is_finite() && s > 0.0) {
                 bail!("--scale must be a positive number, not {s}");

@@ -119,7 +119,7 @@ pub struct RepairCmdArgs {
 pub fn run(args: RepairCmdArgs, ctx: &Context) -> Result<()> {
     ctx.check_output(&args.output)?;
     let (options, cuts) = args.repair.options()?;
-    let surface = args.input.read()?;
+    let surface = args.input.read(ctx)?;
     let (repaired, prepared) = prepare_surface(&surface, Some(&options), &cuts, &ctx.progress)
         .map_err(in_file(&args.input.path))?;
     let repair = prepared.repair.unwrap_or_default();

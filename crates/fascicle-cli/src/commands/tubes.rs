@@ -113,7 +113,7 @@ pub fn run(args: TubesCmdArgs, ctx: &Context) -> Result<()> {
                 path: p.clone(),
                 scale: args.scale,
             }
-            .read()?,
+            .read(ctx)?,
         ),
         None => None,
     };

@@ -86,6 +86,7 @@ pub fn compute(
     let mut timer = Timer::default();
     timer.record("read", input.read_seconds);
     let mut warnings = Vec::new();
+    stage_warnings(&mut warnings, "read", &input.warnings);
 
     let (prepared, prep) = timer.time("prepare", || {
         prepare_surface(surface, config.repair.as_ref(), &config.cuts, progress)

@@ -30,6 +30,9 @@ pub struct InputInfo {
     /// The command that asked for the run, word by word (the CLI's arguments, or the Python
     /// call's options as flags), so that a run folder says how to make it again.
     pub command_line: Vec<String>,
+    /// What the reader read past or ignored (absent when nothing).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub warnings: Vec<String>,
     /// Seconds spent reading (or making) the surface before the run: `read` in the timings.
     #[serde(skip)]
     pub read_seconds: f64,
@@ -52,6 +55,7 @@ impl InputInfo {
             triangles: mesh.len(),
             scale,
             command_line,
+            warnings: Vec::new(),
             read_seconds: 0.0,
         }
     }
@@ -67,7 +71,7 @@ pub fn read_input(
     let start = std::time::Instant::now();
     let bytes = crate::io::read_file(path)?;
     let format = crate::surface::io::detect_format(&bytes, path)?;
-    let mut mesh = crate::surface::io::read_surface_bytes(&bytes, path)?;
+    let (mut mesh, warnings) = crate::surface::io::read_surface_bytes_noted(&bytes, path)?;
     if scale != 1.0 {
         mesh.scale(scale);
     }
@@ -79,6 +83,7 @@ pub fn read_input(
         command_line,
     );
     info.read_seconds = start.elapsed().as_secs_f64();
+    info.warnings = warnings;
     Ok((mesh, info))
 }
 

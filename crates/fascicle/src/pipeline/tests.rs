@@ -37,15 +37,13 @@ fn input_of(kind: PhantomKind, resolution: usize) -> (TriMesh, InputInfo) {
         },
     )
     .unwrap();
-    let info = InputInfo {
-        read_seconds: 0.0,
-        source: format!("phantom:{kind:?}"),
-        format: "phantom".into(),
-        vertices: surface.vertices.len(),
-        triangles: surface.len(),
-        scale: 1.0,
-        command_line: vec!["test".into()],
-    };
+    let info = InputInfo::of(
+        &surface,
+        format!("phantom:{kind:?}"),
+        "phantom",
+        1.0,
+        vec!["test".into()],
+    );
     (surface, info)
 }
 

@@ -570,15 +570,7 @@ mod tests {
         let mut config = RunConfig::default();
         config.trace.seeds = 100;
         config.metrics.coverage_samples = 64;
-        let input = InputInfo {
-            read_seconds: 0.0,
-            source: "test".into(),
-            format: "phantom".into(),
-            vertices: surface.vertices.len(),
-            triangles: surface.len(),
-            scale: 1.0,
-            command_line: vec![],
-        };
+        let input = InputInfo::of(&surface, "test", "phantom", 1.0, vec![]);
         compute(&surface, input, &config, &Silent).unwrap()
     }
 

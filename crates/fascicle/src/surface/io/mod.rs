@@ -152,10 +152,21 @@ pub fn read_surface(path: &Path) -> Result<TriMesh> {
 /// Reads a surface from in-memory `bytes`; `path` names it in messages and its extension is
 /// the fallback for format detection. A file without triangles is an error.
 pub fn read_surface_bytes(bytes: &[u8], path: &Path) -> Result<TriMesh> {
+    read_surface_bytes_noted(bytes, path).map(|(mesh, _)| mesh)
+}
+
+/// [`read_surface`] and the reader's warnings (what it read past or ignored).
+pub fn read_surface_noted(path: &Path) -> Result<(TriMesh, Vec<String>)> {
+    let bytes = read_file(path)?;
+    read_surface_bytes_noted(&bytes, path)
+}
+
+/// [`read_surface_bytes`] and the reader's warnings.
+pub fn read_surface_bytes_noted(bytes: &[u8], path: &Path) -> Result<(TriMesh, Vec<String>)> {
     read_any(bytes, path).map_err(|e| e.with_path(path))
 }
 
-fn read_any(bytes: &[u8], path: &Path) -> Result<TriMesh> {
+fn read_any(bytes: &[u8], path: &Path) -> Result<(TriMesh, Vec<String>)> {
     if bytes.is_empty() {
         return Err(Error::format(
             None,
@@ -163,10 +174,15 @@ fn read_any(bytes: &[u8], path: &Path) -> Result<TriMesh> {
         ));
     }
     let format = detect_format(bytes, path)?;
+    let mut warnings = Vec::new();
     let mesh = match format {
         SurfaceFormat::Stl => stl::read_stl(bytes)?,
         SurfaceFormat::Obj => obj::read_obj(bytes)?,
-        SurfaceFormat::Ply => ply::read_ply(bytes)?,
+        SurfaceFormat::Ply => {
+            let (mesh, noted) = ply::read_ply_noted(bytes)?;
+            warnings = noted;
+            mesh
+        }
         SurfaceFormat::VtkLegacy => vtk_legacy::read_vtk_legacy(bytes)?,
         SurfaceFormat::Vtp => vtp::read_vtp(bytes)?,
         SurfaceFormat::Msh => msh::read_msh_surface(bytes)?,
@@ -181,7 +197,7 @@ fn read_any(bytes: &[u8], path: &Path) -> Result<TriMesh> {
             ),
         ));
     }
-    Ok(mesh)
+    Ok((mesh, warnings))
 }
 
 /// Writes `mesh` in the format of the extension of `path` (`.stl` binary STL, `.obj`, `.ply`

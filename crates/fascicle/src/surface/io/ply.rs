@@ -182,6 +182,12 @@ struct Header {
 
 /// Reads a PLY file (see the module documentation).
 pub fn read_ply(bytes: &[u8]) -> Result<TriMesh> {
+    read_ply_noted(bytes).map(|(mesh, _)| mesh)
+}
+
+/// [`read_ply`] and its warnings: ASCII records (one per line) that carry more values than
+/// the header declares, which are ignored (VCGLIB writes texture coordinates so).
+pub fn read_ply_noted(bytes: &[u8]) -> Result<(TriMesh, Vec<String>)> {
     let header = parse_header(bytes)?;
     let body = match header.encoding.endian() {
         None => read_body(
@@ -199,7 +205,8 @@ pub fn read_ply(bytes: &[u8]) -> Result<TriMesh> {
             },
         )?,
     };
-    body.into_mesh(&header.group_names)
+    let warnings = body.extra.warning().into_iter().collect();
+    Ok((body.into_mesh(&header.group_names)?, warnings))
 }
 
 fn parse_header(bytes: &[u8]) -> Result<Header> {
@@ -339,6 +346,9 @@ trait Values {
     fn available(&self) -> usize;
     /// Skips `n` bytes if the encoding allows it; false otherwise.
     fn skip_bytes(&mut self, n: usize) -> bool;
+    /// Ends a record: ASCII skips the values left on its line and returns how many there
+    /// were with the line; binary has nothing to skip.
+    fn end_record(&mut self) -> Option<(usize, usize)>;
 }
 
 struct BinaryValues<'a> {
@@ -375,6 +385,10 @@ impl Values for BinaryValues<'_> {
         } else {
             false
         }
+    }
+
+    fn end_record(&mut self) -> Option<(usize, usize)> {
+        None
     }
 }
 
@@ -418,6 +432,44 @@ impl Values for AsciiValues<'_> {
     fn skip_bytes(&mut self, _n: usize) -> bool {
         false
     }
+
+    fn end_record(&mut self) -> Option<(usize, usize)> {
+        let line = self.tokens.line();
+        let mut extra = 0;
+        while self.tokens.next_on_line().is_some() {
+            extra += 1;
+        }
+        (extra > 0).then_some((extra, line))
+    }
+}
+
+/// The ASCII records that carried values beyond their element's properties.
+#[derive(Default)]
+struct ExtraValues {
+    records: usize,
+    values: usize,
+    /// The element, line and count of the first such record.
+    first: Option<(String, usize, usize)>,
+}
+
+impl ExtraValues {
+    fn note(&mut self, element: &Element, found: Option<(usize, usize)>) {
+        if let Some((n, line)) = found {
+            self.records += 1;
+            self.values += n;
+            self.first
+                .get_or_insert_with(|| (element.name.clone(), line, n));
+        }
+    }
+
+    fn warning(&self) -> Option<String> {
+        let (element, line, n) = self.first.as_ref()?;
+        Some(format!(
+            "{} ASCII records carry {} values beyond the properties the header declares \
+             (the first, a {element} at line {line}, {n} more); they were ignored",
+            self.records, self.values
+        ))
+    }
 }
 
 /// What the body held, before triangulation.
@@ -430,6 +482,7 @@ struct Body {
     /// Per face, when the face element has a label property.
     labels: Option<Vec<i64>>,
     saw_vertex_element: bool,
+    extra: ExtraValues,
 }
 
 fn read_body(header: &Header, values: &mut dyn Values) -> Result<Body> {
@@ -511,6 +564,7 @@ fn read_vertices(element: &Element, values: &mut dyn Values, body: &mut Body) ->
                 p[k] = v;
             }
         }
+        body.extra.note(element, values.end_record());
         let q = DVec3::from_array(p);
         if !q.is_finite() {
             return Err(record_error(
@@ -599,6 +653,7 @@ fn read_faces(element: &Element, values: &mut dyn Values, body: &mut Body) -> Re
             };
             result.map_err(|m| record_error(values, element, record, m))?;
         }
+        body.extra.note(element, values.end_record());
         body.face_ends.push(body.corners.len());
     }
     body.labels = labels;
@@ -650,6 +705,7 @@ fn skip_element(element: &Element, values: &mut dyn Values) -> Result<()> {
             read_property(property, values)
                 .map_err(|m| record_error(values, element, record, m))?;
         }
+        values.end_record();
     }
     Ok(())
 }

@@ -419,3 +419,33 @@ fn parallel_formatting_writes_the_sequential_bytes() {
     }
     assert_eq!(parallel, sequential.into_bytes());
 }
+
+#[test]
+fn ascii_ply_records_with_undeclared_values_are_read_one_per_line_with_a_warning() {
+    // As VCGLIB writes texture coordinates: six values on each face line the header does not
+    // declare, and an undeclared normal on each vertex line.
+    let text = "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n\
+                property float z\nelement face 4\nproperty list uchar int vertex_indices\n\
+                end_header\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n0 0 1 0 0 1\n\
+                3 0 2 1 0.1 0.2 0.3 0.4 0.5 0.6\n3 0 1 3 0.1 0.2 0.3 0.4 0.5 0.6\n\
+                3 0 3 2 0.1 0.2 0.3 0.4 0.5 0.6\n3 1 2 3 0.1 0.2 0.3 0.4 0.5 0.6\n";
+    let (mesh, warnings) =
+        super::read_surface_bytes_noted(text.as_bytes(), Path::new("tex.ply")).unwrap();
+    assert_eq!(
+        mesh.triangles,
+        vec![[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]
+    );
+    assert_eq!(mesh.vertices[3], glam::DVec3::Z);
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(
+        warnings[0].contains("8 ASCII records carry 36 values")
+            && warnings[0].contains("vertex at line 10, 3 more"),
+        "{}",
+        warnings[0]
+    );
+    // A file as its header declares it reads without a warning.
+    let clean = ply_bytes(&mesh, PlyEncoding::Ascii);
+    let (again, warnings) = super::read_surface_bytes_noted(&clean, Path::new("c.ply")).unwrap();
+    assert_eq!(again.triangles, mesh.triangles);
+    assert!(warnings.is_empty(), "{warnings:?}");
+}
