@@ -266,6 +266,13 @@ pub fn mesh(
             quality.inverted_tets
         )));
     }
+    if let Some(poor) = super::quality::poor_tets(
+        &tet_mesh,
+        super::quality::FE_MIN_DIHEDRAL_DEG,
+        super::quality::FE_MAX_DIHEDRAL_DEG,
+    ) {
+        warnings.push(poor_tets_warning(&poor));
+    }
     if surface_volume > 0.0 && ((volume - surface_volume) / surface_volume).abs() > 0.05 {
         warnings.push(format!(
             "mesh volume {volume:.6} differs from the surface's enclosed volume \
@@ -460,6 +467,22 @@ fn labelled_mesh(
         tet_mesh.set_face_group(&of_sheet, &name);
     }
     Ok((tet_mesh, conform, stuffed_distance))
+}
+
+/// The warning for tets outside the FE dihedral range.
+fn poor_tets_warning(poor: &super::quality::PoorTets) -> String {
+    format!(
+        "{} tets have a dihedral angle outside {}-{} degrees (the worst {:.1} degrees, at \
+         ({:.2}, {:.2}, {:.2})): an FE solver may refuse them; a smaller {MinCellSize} or \
+         {CellSize} resolves the part they sit in",
+        poor.count,
+        super::quality::FE_MIN_DIHEDRAL_DEG,
+        super::quality::FE_MAX_DIHEDRAL_DEG,
+        poor.worst_deg,
+        poor.at.x,
+        poor.at.y,
+        poor.at.z
+    )
 }
 
 /// The boundary faces on each internal sheet (`inside:NAME` groups of `surface`): the

@@ -99,6 +99,50 @@ pub struct QualitySummary {
     pub dihedral_histogram: Vec<u64>,
 }
 
+/// The dihedral range a mesh should hold for FE solvers: tets with an angle outside it are
+/// reported ([`poor_tets`]).
+pub const FE_MIN_DIHEDRAL_DEG: f64 = 10.0;
+/// The largest dihedral angle of the FE range.
+pub const FE_MAX_DIHEDRAL_DEG: f64 = 170.0;
+
+/// The tets with a dihedral angle outside `min_deg`-`max_deg`: how many, the worst angle (the
+/// one farthest outside) and the worst tet's centroid.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoorTets {
+    pub count: usize,
+    pub worst_deg: f64,
+    pub at: DVec3,
+}
+
+/// The tets of `mesh` with a dihedral angle outside `min_deg`-`max_deg` (`None` when every
+/// tet holds the range). O(n), parallel; the worst is the lowest-numbered on ties, so the
+/// result does not depend on the thread count.
+pub fn poor_tets(mesh: &TetMesh, min_deg: f64, max_deg: f64) -> Option<PoorTets> {
+    let scored: Vec<(usize, f64, f64)> = (0..mesh.tets.len())
+        .into_par_iter()
+        .with_min_len(1024)
+        .filter_map(|t| {
+            let [a, b, c, d] = mesh.corners(t);
+            let angles = dihedral_angles_deg(a, b, c, d);
+            let low = angles.iter().copied().fold(f64::INFINITY, f64::min);
+            let high = angles.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let below = if low.is_nan() { max_deg } else { min_deg - low };
+            let above = high - max_deg;
+            let outside = below.max(above);
+            (outside > 0.0).then_some((t, outside, if below >= above { low } else { high }))
+        })
+        .collect();
+    let &(worst, _, angle) = scored
+        .iter()
+        .min_by(|x, y| y.1.total_cmp(&x.1).then(x.0.cmp(&y.0)))?;
+    let [a, b, c, d] = mesh.corners(worst);
+    Some(PoorTets {
+        count: scored.len(),
+        worst_deg: if angle.is_nan() { 0.0 } else { angle },
+        at: (a + b + c + d) / 4.0,
+    })
+}
+
 /// Per-tet radius ratio of every tet (the VTU `quality` array), in parallel: O(n).
 pub fn radius_ratios(mesh: &TetMesh) -> Vec<f64> {
     (0..mesh.tets.len())
@@ -209,6 +253,49 @@ pub fn summarize(mesh: &TetMesh) -> QualitySummary {
 mod tests {
     use super::*;
     use crate::volume::structured::box_mesh;
+
+    #[test]
+    fn poor_tets_are_counted_with_the_worst_angle_and_where_it_is() {
+        let good = box_mesh(DVec3::ZERO, DVec3::ONE, [2, 2, 2], |_| {
+            crate::geom::Label::Free
+        });
+        assert_eq!(
+            poor_tets(&good, FE_MIN_DIHEDRAL_DEG, FE_MAX_DIHEDRAL_DEG),
+            None
+        );
+        // A sliver: four nearly coplanar corners of a square, lifted 0.01 apart.
+        let mut m = good.clone();
+        let base = m.nodes.len() as u32;
+        m.nodes.extend([
+            DVec3::new(10.0, 0.0, 0.0),
+            DVec3::new(11.0, 0.0, 0.0),
+            DVec3::new(11.0, 1.0, 0.01),
+            DVec3::new(10.0, 1.0, -0.01),
+        ]);
+        let mut sliver = [base, base + 1, base + 2, base + 3];
+        let [a, b, c, d] = sliver.map(|v| m.nodes[v as usize]);
+        if crate::volume::tet_signed_volume(a, b, c, d) < 0.0 {
+            sliver.swap(2, 3);
+        }
+        m.tets.push(sliver);
+        m.tet_group.push(0);
+        let poor = poor_tets(&m, FE_MIN_DIHEDRAL_DEG, FE_MAX_DIHEDRAL_DEG).unwrap();
+        assert_eq!(poor.count, 1);
+        let angles = {
+            let [a, b, c, d] = m.corners(m.tets.len() - 1);
+            dihedral_angles_deg(a, b, c, d)
+        };
+        let worst = angles
+            .iter()
+            .copied()
+            .max_by(|x, y| (x - 90.0).abs().total_cmp(&(y - 90.0).abs()))
+            .unwrap();
+        assert!((poor.worst_deg - worst).abs() < 1e-9, "{poor:?} {angles:?}");
+        assert!(poor.worst_deg < 5.0 || poor.worst_deg > 175.0);
+        assert!((poor.at - DVec3::new(10.5, 0.5, 0.0)).length() < 1e-12);
+        // With a looser range the same tets pass or fail as their angles say.
+        assert_eq!(poor_tets(&m, 0.0, 180.0), None);
+    }
 
     #[test]
     fn mean_ratio_is_one_for_the_regular_tet_and_zero_for_a_flat_one() {
