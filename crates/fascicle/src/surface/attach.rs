@@ -287,7 +287,8 @@ pub fn label_surface_with(
     let (origin, insertion) = (pick(origin), pick(insertion));
     let is_auto = |s: &[AttachmentSpec]| s.contains(&AttachmentSpec::Auto);
     // An auto side facing an explicit one is chosen after it, to stay clear of it.
-    let (o, i) = if is_auto(&origin) && !is_auto(&insertion) {
+    let shrink = [is_auto(&origin), is_auto(&insertion)];
+    let (mut o, mut i) = if is_auto(&origin) && !is_auto(&insertion) {
         let i = ctx.select_side(Side::Insertion, &insertion, &mut report)?;
         ctx.avoid = Some(i.clone());
         let o = ctx.select_side(Side::Origin, &origin, &mut report)?;
@@ -312,6 +313,12 @@ pub fn label_surface_with(
             "origin and insertion overlap in {overlap} faces; choose attachment specs that \
              select different regions"
         )));
+    }
+    // What auto chose must be valid as it is: a band of free faces between the sides.
+    if shrink.iter().any(|&s| s) {
+        if let Some(band) = super::attach_band::separate(mesh, &mut o, &mut i, shrink)? {
+            report.warnings.push(band.warning());
+        }
     }
     let labels: Vec<Label> = o
         .iter()

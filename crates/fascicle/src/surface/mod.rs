@@ -3,6 +3,7 @@
 
 pub mod adjacency;
 pub mod attach;
+pub mod attach_band;
 pub mod auto_attach;
 pub mod auto_summary;
 pub mod cut;
