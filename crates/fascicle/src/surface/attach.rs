@@ -411,6 +411,13 @@ fn with_sheets(
                 ),
                 faces: sheet.report.faces,
             });
+            if let Some(t) = sheet.report.thickened_mm {
+                report.warnings.push(format!(
+                    "inside:{}: the sheet is open (a surface with a border); it was thickened \
+                     into a closed slab {t} mm thick about it",
+                    path.display()
+                ));
+            }
             report.sheets.push(sheet.report.clone());
             sheets.push(sheet);
         }

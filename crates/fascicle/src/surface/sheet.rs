@@ -53,6 +53,53 @@ pub struct SheetReport {
     /// True when part of it lies outside the muscle (it pierces or touches the surface; the
     /// mesh is clipped to the muscle there).
     pub reaches_surface: bool,
+    /// For an open sheet (a surface with a border), the thickness it was given (mm).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub thickened_mm: Option<f64>,
+}
+
+/// The thickness an open sheet is given (mm): an aponeurosis is 1-2 mm thick.
+pub const OPEN_SHEET_THICKNESS: f64 = 1.5;
+
+/// An open surface (manifold, consistently oriented, with a border) made into the closed
+/// surface of a slab `thickness` thick: each vertex moved half the thickness along its
+/// area-weighted normal to either side, the two copies joined by a wall along every border
+/// edge; oriented outward. O(n log n).
+pub fn thicken(open: &TriMesh, thickness: f64) -> TriMesh {
+    let n = open.vertices.len();
+    let mut normals = vec![DVec3::ZERO; n];
+    for tri in &open.triangles {
+        let [a, b, c] = tri.map(|v| open.vertices[v as usize]);
+        let w = (b - a).cross(c - a);
+        for &v in tri {
+            normals[v as usize] += w;
+        }
+    }
+    let half = 0.5 * thickness;
+    let mut vertices: Vec<DVec3> = Vec::with_capacity(2 * n);
+    vertices.extend((0..n).map(|v| open.vertices[v] + half * normals[v].normalize_or_zero()));
+    vertices.extend((0..n).map(|v| open.vertices[v] - half * normals[v].normalize_or_zero()));
+    let below = |v: u32| v + n as u32;
+    let mut triangles = open.triangles.clone();
+    triangles.extend(
+        open.triangles
+            .iter()
+            .map(|&[a, b, c]| [below(a), below(c), below(b)]),
+    );
+    // A border edge a -> b (as its triangle runs it) gets the wall b, a, a' and b, a', b'.
+    let edges = EdgeMap::new(&open.triangles);
+    for e in 0..edges.len() {
+        let [h] = edges.edge(e) else { continue };
+        let tri = open.triangles[h.triangle as usize];
+        let (a, b) = (tri[h.corner as usize], tri[(h.corner as usize + 1) % 3]);
+        triangles.push([b, a, below(a)]);
+        triangles.push([b, below(a), below(b)]);
+    }
+    let mut out = TriMesh::new(vertices, triangles);
+    if out.signed_volume() < 0.0 {
+        out.flip();
+    }
+    out
 }
 
 /// A sheet read and checked, ready to append.
@@ -64,9 +111,10 @@ pub struct Sheet {
 }
 
 /// Reads the sheet at `path` for `label`'s side and checks it against `muscle`: a closed
-/// surface, most of it inside the muscle. Errors: an unreadable file, an empty or open
-/// sheet (a surface with a border: give the aponeurosis as the closed surface of its
-/// thickness), a sheet with no volume, a sheet mostly outside the muscle.
+/// surface, most of it inside the muscle; an open one (a surface with a border, as some
+/// segmentation tools export an aponeurosis) is thickened to [`OPEN_SHEET_THICKNESS`]
+/// ([`thicken`]; `report.thickened_mm` says so). Errors: an unreadable file, an empty or
+/// non-manifold sheet, a sheet with no volume, a sheet mostly outside the muscle.
 pub fn read_sheet(path: &Path, label: Label, muscle: &FastWindingNumber) -> Result<Sheet> {
     let named = |m: String| Error::input(format!("inside:{}: {m}", path.display()));
     let raw = crate::surface::io::read_surface(path)?;
@@ -79,15 +127,28 @@ pub fn read_sheet(path: &Path, label: Label, muscle: &FastWindingNumber) -> Resu
         components: ComponentPolicy::All,
         ..RepairOptions::default()
     };
-    let (mesh, _) = repair(&raw, &options, &Silent).map_err(|e| named(e.to_string()))?;
+    let (mut mesh, _) = repair(&raw, &options, &Silent).map_err(|e| named(e.to_string()))?;
     let counts = EdgeMap::new(&mesh.triangles).counts();
-    if counts.boundary > 0 || counts.non_manifold > 0 {
+    if counts.non_manifold > 0 {
         return Err(named(format!(
-            "the sheet is not a closed surface ({} border edges, {} non-manifold): give the \
-             aponeurosis as the closed surface around its thickness (1-2 mm), as segmentation \
-             tools export a label",
-            counts.boundary, counts.non_manifold
+            "the sheet is not a manifold surface ({} edges of three or more triangles): give \
+             the aponeurosis as the closed surface around its thickness (1-2 mm), as \
+             segmentation tools export a label",
+            counts.non_manifold
         )));
+    }
+    let mut thickened_mm = None;
+    if counts.boundary > 0 {
+        mesh = thicken(&mesh, OPEN_SHEET_THICKNESS);
+        thickened_mm = Some(OPEN_SHEET_THICKNESS);
+        let closed = EdgeMap::new(&mesh.triangles).counts();
+        if closed.boundary > 0 || closed.non_manifold > 0 {
+            return Err(named(format!(
+                "the sheet is open ({} border edges) and could not be thickened into a closed \
+                 surface: give the aponeurosis as the closed surface around its thickness",
+                counts.boundary
+            )));
+        }
     }
     let volume = mesh.signed_volume();
     let area = mesh.area();
@@ -128,6 +189,7 @@ pub fn read_sheet(path: &Path, label: Label, muscle: &FastWindingNumber) -> Resu
         thickness: 2.0 * volume / area,
         inside_share,
         reaches_surface: inside < mesh.vertices.len(),
+        thickened_mm,
     };
     Ok(Sheet {
         mesh,
@@ -206,6 +268,50 @@ mod tests {
         p
     }
 
+    /// A flat `w` x `h` rectangle in the plane z = 20 centred on the axis, `n` x `n` cells.
+    fn flat_square(w: f64, h: f64, n: usize) -> TriMesh {
+        let p = |i: usize, j: usize| {
+            DVec3::new(
+                -w / 2.0 + w * i as f64 / n as f64,
+                -h / 2.0 + h * j as f64 / n as f64,
+                20.0,
+            )
+        };
+        let mut vertices = Vec::new();
+        for j in 0..=n {
+            for i in 0..=n {
+                vertices.push(p(i, j));
+            }
+        }
+        let id = |i: usize, j: usize| (j * (n + 1) + i) as u32;
+        let mut triangles = Vec::new();
+        for j in 0..n {
+            for i in 0..n {
+                triangles.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+                triangles.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+            }
+        }
+        TriMesh::new(vertices, triangles)
+    }
+
+    #[test]
+    fn an_open_square_thickens_into_a_closed_slab_of_its_area_times_the_thickness() {
+        let square = flat_square(10.0, 6.0, 5);
+        let slab = thicken(&square, 2.0);
+        let counts = EdgeMap::new(&slab.triangles).counts();
+        assert_eq!((counts.boundary, counts.non_manifold), (0, 0));
+        assert!(
+            (slab.signed_volume() - 120.0).abs() < 1e-9,
+            "{}",
+            slab.signed_volume()
+        );
+        // Top, bottom and a wall of two triangles per border edge.
+        assert_eq!(slab.len(), 2 * square.len() + 2 * 4 * 5);
+        let mut flipped = square.clone();
+        flipped.flip();
+        assert!((thicken(&flipped, 2.0).signed_volume() - 120.0).abs() < 1e-9);
+    }
+
     fn shifted(mut m: TriMesh, by: DVec3) -> TriMesh {
         for v in &mut m.vertices {
             *v += by;
@@ -259,7 +365,7 @@ mod tests {
     }
 
     #[test]
-    fn sheets_outside_open_or_empty_are_refused() {
+    fn sheets_outside_or_empty_are_refused_and_open_ones_thickened() {
         let muscle = capped_cylinder(10.0, 40.0, 48, 16);
         let index = SurfaceIndex::new(&muscle);
         let fwn = FastWindingNumber::new(&index, 2.0);
@@ -277,15 +383,30 @@ mod tests {
             e.contains("lies outside the muscle") && e.contains("away.stl"),
             "{e}"
         );
-        let mut open = capped_cylinder(2.0, 10.0, 24, 8);
-        open.triangles.truncate(open.len() - 24);
-        open.face_groups.truncate(open.triangles.len());
-        let p = write_stl(&open, dir.path(), "open.stl");
-        let e = read_sheet(&p, Label::Insertion, &fwn)
-            .err()
-            .unwrap()
-            .to_string();
-        assert!(e.contains("not a closed surface"), "{e}");
+        // An open sheet (a flat 8 x 12 mm square inside the muscle, and a tube open at one end)
+        // is thickened into a closed slab, with the thickness in its report.
+        let square = flat_square(8.0, 12.0, 8);
+        let p = write_stl(&square, dir.path(), "open.stl");
+        let s = read_sheet(&p, Label::Insertion, &fwn).unwrap();
+        assert_eq!(s.report.thickened_mm, Some(OPEN_SHEET_THICKNESS));
+        assert_eq!(EdgeMap::new(&s.mesh.triangles).counts().boundary, 0);
+        let slab = 8.0 * 12.0 * OPEN_SHEET_THICKNESS;
+        assert!(
+            (s.report.volume - slab).abs() < 1e-6 * slab,
+            "{}",
+            s.report.volume
+        );
+        assert!((s.report.thickness - 2.0 * slab / s.report.area).abs() < 1e-12);
+        let mut tube = shifted(
+            capped_cylinder(2.0, 10.0, 24, 8),
+            DVec3::new(0.0, 0.0, 15.0),
+        );
+        tube.triangles.truncate(tube.len() - 24);
+        tube.face_groups.truncate(tube.triangles.len());
+        let p = write_stl(&tube, dir.path(), "tube.stl");
+        let s = read_sheet(&p, Label::Insertion, &fwn).unwrap();
+        assert_eq!(s.report.thickened_mm, Some(OPEN_SHEET_THICKNESS));
+        assert!(s.report.volume > 0.0);
         let p = dir.path().join("empty.stl");
         std::fs::write(&p, b"").unwrap();
         assert!(read_sheet(&p, Label::Insertion, &fwn).is_err());
