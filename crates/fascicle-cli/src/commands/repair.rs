@@ -259,6 +259,7 @@ fn changes(r: &RepairReport) -> String {
         r.duplicate_triangles_dropped,
         "duplicate triangles dropped",
     );
+    count(&mut out, r.fins_dropped, "fins dropped from holes' rims");
     count(
         &mut out,
         r.interior_faces_removed,

@@ -29,6 +29,7 @@ pub mod components;
 pub mod edit;
 pub mod fair_patch;
 pub mod fill_holes;
+pub mod fins;
 pub mod interior;
 pub mod manifold;
 pub mod mwt;
@@ -153,6 +154,10 @@ pub struct RepairReport {
     pub slivers_split: usize,
     /// Duplicate triangles removed.
     pub duplicate_triangles_dropped: usize,
+    /// Triangles hanging off a hole's rim by one edge, folded away, dropped before filling
+    /// ([`fins`]; absent from report.json when none).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub fins_dropped: usize,
     /// Faces with solid on both sides removed (finite-element exports).
     pub interior_faces_removed: usize,
     /// Non-manifold edges found after removing interior faces.
@@ -279,6 +284,7 @@ pub fn repair(
     check_cancelled(progress)?;
 
     if options.fill_holes {
+        report.fins_dropped = fins::drop_fins(&mut m);
         let fill = fill_holes::fill_holes(&mut m, &options.holes, progress)?;
         report.holes_filled = fill.holes.len();
         report.filled_area = fill.holes.iter().map(|h| h.patch_area).sum();
@@ -299,6 +305,10 @@ pub fn repair(
     report.unreferenced_vertices_removed = edit::remove_unreferenced_vertices(&mut m);
     finish(&m, options, &mut report)?;
     Ok((m, report))
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// Exact welding, then tolerance welding when it closes rims. Returns the mesh and the number

@@ -455,3 +455,94 @@ fn repair_is_identical_for_any_thread_count() {
         assert!(json.contains(key), "{key}");
     }
 }
+
+/// Holes with the defects a scan brings beside them (issue: a peer's test corpus): a hole
+/// whose border passes a vertex twice (two quads touching at a corner), duplicated triangles
+/// beside a hole's rim, and a fin hanging off a rim edge. Each repairs to the clean cylinder's
+/// volume: the fill spans the hole, not the defect.
+#[test]
+fn holes_with_pinched_borders_duplicates_and_fins_repair_to_the_clean_volume() {
+    let clean = crate::test_support::capped_cylinder(20.0, 80.0, 48, 32);
+    let volume = clean.signed_volume();
+    let side_quads = |m: &TriMesh| -> Vec<[usize; 2]> {
+        // Pairs of side triangles that share an edge and form a flat quad (the cylinder's
+        // triangles come in such pairs along its side).
+        let edges = crate::surface::topology::EdgeMap::new(&m.triangles);
+        let mut pairs = Vec::new();
+        for e in 0..edges.len() {
+            if let [a, b] = edges.edge(e) {
+                let (s, t) = (a.triangle as usize, b.triangle as usize);
+                let n = |k: usize| {
+                    let [p, q, r] = m.corners(k);
+                    crate::geom::triangle::area_vector(p, q, r).normalize()
+                };
+                let on_side = |k: usize| m.corners(k).iter().all(|p| p.z > 1.0 && p.z < 79.0);
+                if on_side(s) && on_side(t) && n(s).dot(n(t)) > 1.0 - 1e-9 {
+                    pairs.push([s.min(t), s.max(t)]);
+                }
+            }
+        }
+        pairs.sort_unstable();
+        pairs
+    };
+    let quads = side_quads(&clean);
+    assert!(quads.len() > 100);
+    let without = |m: &TriMesh, drop: &[usize]| -> TriMesh {
+        let keep: Vec<bool> = (0..m.len()).map(|t| !drop.contains(&t)).collect();
+        let mut out = m.clone();
+        edit::retain_triangles(&mut out, &keep);
+        out
+    };
+    // Two quads that touch at one corner: a hole whose border passes that vertex twice.
+    let vertices = |q: [usize; 2]| -> std::collections::BTreeSet<u32> {
+        q.iter().flat_map(|&t| clean.triangles[t]).collect()
+    };
+    let corner_pair = quads
+        .iter()
+        .flat_map(|&a| quads.iter().map(move |&b| (a, b)))
+        .find(|&(a, b)| vertices(a).intersection(&vertices(b)).count() == 1)
+        .map(|(a, b)| [a[0], a[1], b[0], b[1]])
+        .expect("two quads touching at a corner");
+    let pinched = without(&clean, &corner_pair);
+    // A hole with the triangles beside its rim listed twice.
+    let mut duplicated = without(&clean, &quads[40]);
+    for &t in &quads[41] {
+        duplicated.triangles.push(clean.triangles[t]);
+        duplicated.face_groups.push(0);
+    }
+    // A hole with a fin on its rim.
+    let mut fin = without(&clean, &quads[70]);
+    // A rim edge: an edge of the removed quad that a kept triangle also has.
+    let removed = clean.triangles[quads[70][0]];
+    let (a, b) = (0..3)
+        .map(|k| (removed[k], removed[(k + 1) % 3]))
+        .find(|&(a, b)| {
+            fin.triangles
+                .iter()
+                .any(|t| t.contains(&a) && t.contains(&b))
+        })
+        .unwrap();
+    // Folded away from the side (towards the axis at the rim's height), as a stray face is.
+    let rim_z = 0.5 * (clean.vertices[a as usize].z + clean.vertices[b as usize].z);
+    fin.vertices.push(DVec3::new(0.0, 0.0, rim_z));
+    let x = fin.vertices.len() as u32 - 1;
+    fin.triangles.push([a, b, x]);
+    fin.face_groups.push(0);
+    for (name, m) in [
+        ("pinched", pinched),
+        ("duplicated", duplicated),
+        ("fin", fin),
+    ] {
+        let (r, report) = run(&m, &RepairOptions::default());
+        let i = inspect(&r, &Silent).unwrap();
+        assert!(i.watertight, "{name}");
+        assert!(
+            (r.signed_volume() / volume - 1.0).abs() < 1e-9,
+            "{name}: {} vs {volume}",
+            r.signed_volume()
+        );
+        if name == "fin" {
+            assert_eq!(report.fins_dropped, 1);
+        }
+    }
+}

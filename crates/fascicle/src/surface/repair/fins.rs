@@ -1,0 +1,104 @@
+//! Dropping fins beside holes: triangles that hang off a hole's rim by a single edge, folded
+//! away from the surface they hang from (a scan's stray triangle, a face left from a cut).
+//! Kept, they put their free corner on the hole's boundary and the fill spans to it (a spike
+//! through the muscle); dropped, the hole is the hole of the surface around it.
+//!
+//! A fin is a triangle with at least two border edges whose one neighbour (across its third
+//! edge) it meets at a dihedral fold of more than [`FIN_FOLD_DEG`]: the normals of a
+//! consistently oriented surface turn that much only at a crease, and a crease triangle on a
+//! rim with two free edges has nothing else holding it. Rounds repeat while they drop
+//! something (a strip of fins), at most [`MAX_FIN_ROUNDS`]. O(n log n) per round.
+
+use super::edit::retain_triangles;
+use crate::geom::triangle;
+use crate::surface::topology::{EdgeKind, EdgeMap};
+use crate::surface::TriMesh;
+
+/// The fold, between a rim triangle's normal and its one neighbour's, beyond which it is a fin.
+pub const FIN_FOLD_DEG: f64 = 60.0;
+
+/// Rounds of fin dropping.
+pub const MAX_FIN_ROUNDS: usize = 8;
+
+/// Drops the fins of `mesh` (consistently oriented); returns how many.
+pub fn drop_fins(mesh: &mut TriMesh) -> usize {
+    let mut dropped = 0;
+    for _ in 0..MAX_FIN_ROUNDS {
+        let fins = fin_flags(mesh);
+        let n = fins.iter().filter(|&&f| f).count();
+        if n == 0 {
+            break;
+        }
+        let keep: Vec<bool> = fins.iter().map(|&f| !f).collect();
+        retain_triangles(mesh, &keep);
+        dropped += n;
+    }
+    dropped
+}
+
+/// Per triangle, whether it is a fin (module doc).
+fn fin_flags(mesh: &TriMesh) -> Vec<bool> {
+    let edges = EdgeMap::new(&mesh.triangles);
+    let mut border = vec![0u8; mesh.len()];
+    let mut neighbour: Vec<Option<u32>> = vec![None; mesh.len()];
+    let mut shared = vec![0u8; mesh.len()];
+    for e in 0..edges.len() {
+        match (edges.kind(e), edges.edge(e)) {
+            (EdgeKind::Boundary, [h]) => border[h.triangle as usize] += 1,
+            (EdgeKind::Manifold { .. }, [a, b]) => {
+                for (x, y) in [(a, b), (b, a)] {
+                    shared[x.triangle as usize] += 1;
+                    neighbour[x.triangle as usize] = Some(y.triangle);
+                }
+            }
+            _ => {}
+        }
+    }
+    let cos_fold = FIN_FOLD_DEG.to_radians().cos();
+    let normal = |t: usize| {
+        let [a, b, c] = mesh.corners(t);
+        triangle::area_vector(a, b, c).normalize_or_zero()
+    };
+    (0..mesh.len())
+        .map(|t| {
+            border[t] >= 2
+                && shared[t] == 1
+                && neighbour[t].is_some_and(|u| normal(t).dot(normal(u as usize)) < cos_fold)
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_support::capped_cylinder;
+
+    #[test]
+    fn a_fin_on_a_holes_rim_is_dropped_and_a_plain_rim_is_kept() {
+        let mut m = capped_cylinder(20.0, 80.0, 48, 32);
+        // A hole: the first two side triangles.
+        let hole: Vec<bool> = (0..m.len()).map(|t| t >= 2).collect();
+        retain_triangles(&mut m, &hole);
+        let plain = m.clone();
+        assert_eq!(
+            drop_fins(&mut m),
+            0,
+            "a hole's own rim triangles are not fins"
+        );
+        assert_eq!(m.len(), plain.len());
+        // A fin on a rim edge, pointing at the axis.
+        let edges = EdgeMap::new(&m.triangles);
+        let e = (0..edges.len())
+            .find(|&e| edges.kind(e) == EdgeKind::Boundary)
+            .unwrap();
+        let h = edges.edge(e)[0];
+        let tri = m.triangles[h.triangle as usize];
+        let (a, b) = (tri[h.corner as usize], tri[(h.corner as usize + 1) % 3]);
+        m.vertices.push(glam::DVec3::new(0.0, 0.0, 1.0));
+        let x = m.vertices.len() as u32 - 1;
+        m.triangles.push([b, a, x]);
+        m.face_groups.push(0);
+        assert_eq!(drop_fins(&mut m), 1);
+        assert_eq!(m.triangles, plain.triangles);
+    }
+}
