@@ -384,7 +384,18 @@ fn finish(m: &TriMesh, options: &RepairOptions, report: &mut RepairReport) -> Re
             })
             .collect();
         if counts.non_manifold > 0 {
-            where_.push(format!("{} non-manifold edges", counts.non_manifold));
+            let first = (0..edges.len())
+                .find(|&e| edges.kind(e) == crate::surface::topology::EdgeKind::NonManifold)
+                .map(|e| {
+                    let [a, b] = edges.vertices(e);
+                    0.5 * (m.vertices[a as usize] + m.vertices[b as usize])
+                })
+                .unwrap_or_default();
+            where_.push(format!(
+                "{} non-manifold edges (edges of three or more triangles), the first at \
+                 ({:.3}, {:.3}, {:.3})",
+                counts.non_manifold, first.x, first.y, first.z
+            ));
         }
         let message = format!(
             "the repaired surface is not closed: {}{}",

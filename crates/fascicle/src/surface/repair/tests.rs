@@ -546,3 +546,89 @@ fn holes_with_pinched_borders_duplicates_and_fins_repair_to_the_clean_volume() {
         }
     }
 }
+
+mod random_defects {
+    //! For random cylinders with random defects of the kinds scans bring (holes, duplicated
+    //! triangles, flipped ones, fins on rims), repair either closes the surface or fails with a
+    //! message that says where; it never panics.
+    use super::*;
+    use proptest::prelude::*;
+
+    #[derive(Debug, Clone)]
+    enum Defect {
+        Remove(usize),
+        Duplicate(usize),
+        Flip(usize),
+        Fin(usize, bool),
+    }
+
+    fn defect() -> impl Strategy<Value = Defect> {
+        prop_oneof![
+            (0usize..10_000).prop_map(Defect::Remove),
+            (0usize..10_000).prop_map(Defect::Duplicate),
+            (0usize..10_000).prop_map(Defect::Flip),
+            ((0usize..10_000), any::<bool>()).prop_map(|(k, f)| Defect::Fin(k, f)),
+        ]
+    }
+
+    fn damaged(m: &TriMesh, defects: &[Defect]) -> TriMesh {
+        let mut out = m.clone();
+        let mut removed = vec![false; m.len()];
+        for d in defects {
+            let n = out.len();
+            match *d {
+                Defect::Remove(k) => removed[k % m.len()] = true,
+                Defect::Duplicate(k) => {
+                    out.triangles.push(out.triangles[k % n]);
+                    out.face_groups.push(0);
+                }
+                Defect::Flip(k) => out.triangles[k % n].swap(1, 2),
+                Defect::Fin(k, folded) => {
+                    let [a, b, c] = out.triangles[k % n];
+                    let [pa, pb, pc] = [a, b, c].map(|v| out.vertices[v as usize]);
+                    let mid = 0.5 * (pa + pb);
+                    // Folded: towards the inside; else in the triangle's own plane beyond ab.
+                    let tip = if folded {
+                        mid - 0.5
+                            * (pa - pb).length()
+                            * crate::geom::triangle::unit_normal(pa, pb, pc)
+                    } else {
+                        mid + (mid - pc)
+                    };
+                    out.vertices.push(tip);
+                    out.triangles.push([b, a, out.vertices.len() as u32 - 1]);
+                    out.face_groups.push(0);
+                }
+            }
+        }
+        removed.resize(out.len(), false);
+        let keep: Vec<bool> = removed.iter().map(|&r| !r).collect();
+        edit::retain_triangles(&mut out, &keep);
+        out
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 512, ..ProptestConfig::default() })]
+
+        #[test]
+        fn repair_closes_the_surface_or_says_where_it_cannot(
+            segments in 8usize..32,
+            rings in 4usize..16,
+            defects in proptest::collection::vec(defect(), 1..8),
+        ) {
+            let clean = crate::test_support::capped_cylinder(10.0, 40.0, segments, rings);
+            let m = damaged(&clean, &defects);
+            match repair(&m, &RepairOptions::default(), &Silent) {
+                Ok((r, _)) => {
+                    let c = crate::surface::topology::EdgeMap::new(&r.triangles).counts();
+                    prop_assert_eq!((c.boundary, c.non_manifold), (0, 0));
+                    prop_assert!(r.signed_volume() > 0.0);
+                }
+                Err(e) => {
+                    let e = e.to_string();
+                    prop_assert!(e.contains('(') || e.contains("no triangle"), "{}", e);
+                }
+            }
+        }
+    }
+}
