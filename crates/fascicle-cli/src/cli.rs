@@ -30,7 +30,7 @@ Examples:
   fascicle tubes fascicles.vtp -o fibers.stl   printable tubes around the fascicles
   fascicle render out -o render.png            a picture of a run folder
   fascicle print out                           printable halves and a two-material 3MF
-  fascicle export field.vtu --to febio         fiber directions for FE models
+  fascicle export field.vtu --to calculix     FE fibres; --model: a job ccx runs
 
 Every option can also be set in a TOML file given with --config (keys are the long option \
 names; a [SUBCOMMAND] table applies to one subcommand); options on the command line win.
@@ -108,7 +108,8 @@ pub enum Command {
     Render(commands::render::RenderCmdArgs),
     /// Write the printing set of a run: muscle and fiber halves, and a two-material 3MF.
     Print(commands::print::PrintArgs),
-    /// Write fiber directions for FE models: FEBio, Abaqus or CSV, numbered like the mesh.
+    /// Write fiber directions for FE models (CalculiX, FEBio, Abaqus, CSV), numbered like the
+    /// mesh, or with --model a complete model that CalculiX or FEBio runs.
     Export(commands::export::ExportArgs),
     /// One CSV row per run folder (attachments, tets, residual, terminations, metrics,
     /// warnings): a cohort's table.

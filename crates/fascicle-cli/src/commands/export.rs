@@ -26,7 +26,8 @@ pub enum ExportFormat {
     /// per-element *DISTRIBUTION and *ORIENTATION in CalculiX's dialect; with --model a
     /// complete job.
     Calculix,
-    /// FEBio model fragment (.feb): nodes, tet4 elements, per-element mat_axis (a = fiber).
+    /// FEBio (.feb): nodes, tet4 elements, per-element mat_axis (a = fiber), FEBio 3 format;
+    /// with --model a complete FEBio 4 job.
     Febio,
     /// Abaqus input (.inp, for Abaqus; CalculiX refuses its orientation cards): *NODE,
     /// *ELEMENT TYPE=C3D4, a *DISTRIBUTION TABLE and *ORIENTATION whose first axis is the fiber.
