@@ -318,6 +318,13 @@ pub fn label_surface_with(
     if shrink.iter().any(|&s| s) {
         if let Some(band) = super::attach_band::separate(mesh, &mut o, &mut i, shrink)? {
             report.warnings.push(band.warning());
+            // The band may not take a component's whole side.
+            check_components(
+                mesh,
+                &o,
+                &i,
+                [!sheet_paths[0].is_empty(), !sheet_paths[1].is_empty()],
+            )?;
         }
     }
     let labels: Vec<Label> = o
