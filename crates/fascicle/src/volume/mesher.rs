@@ -234,7 +234,7 @@ pub fn mesh(
         )));
     }
     if let Some(s) = &stuffing {
-        warnings.extend(stuffing_warnings(s));
+        warnings.extend(stuffing_warnings(s, tets.len()));
     }
 
     let clock = Instant::now();
@@ -313,10 +313,24 @@ pub fn mesh(
     Ok((tet_mesh, report))
 }
 
-/// What the stuffing dropped or removed, as warnings.
-fn stuffing_warnings(s: &StuffingStats) -> Vec<String> {
+/// The share of the lattice's tets beyond which dropped pieces are a part of the muscle, not
+/// specks: [`stuffing_warnings`] says so.
+const LARGE_DROP_SHARE: f64 = 0.1;
+
+/// What the stuffing dropped or removed, as warnings; `kept` is the tets it kept.
+fn stuffing_warnings(s: &StuffingStats, kept: usize) -> Vec<String> {
     let mut warnings = Vec::new();
-    if s.dropped_components > 0 {
+    let share = s.dropped_tets as f64 / (s.dropped_tets + kept).max(1) as f64;
+    if s.dropped_components > 0 && share > LARGE_DROP_SHARE {
+        warnings.push(format!(
+            "dropped {} disconnected pieces of the volume ({} lattice tets, {:.0}% of all): a \
+             part of the muscle thinner than the cells (a web, a thin bridge) joined them to \
+             the rest; use a smaller {MinCellSize} to keep them",
+            s.dropped_components,
+            s.dropped_tets,
+            100.0 * share
+        ));
+    } else if s.dropped_components > 0 {
         warnings.push(format!(
             "dropped {} small disconnected pieces ({} lattice tets) outside the main volume",
             s.dropped_components, s.dropped_tets
@@ -724,6 +738,29 @@ fn check_labels(surface: &LabelledSurface, labels: &[Label], h: f64) -> Result<(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn dropping_a_large_piece_is_said_to_be_part_of_the_muscle() {
+        let s = StuffingStats {
+            dropped_components: 2,
+            dropped_tets: 255_096,
+            ..StuffingStats::default()
+        };
+        let w = stuffing_warnings(&s, 257_627);
+        assert!(
+            w[0].contains("50% of all") && w[0].contains("`mesh.min_cell_size`"),
+            "{w:?}"
+        );
+        let specks = StuffingStats {
+            dropped_components: 7,
+            dropped_tets: 428,
+            ..StuffingStats::default()
+        };
+        assert_eq!(
+            stuffing_warnings(&specks, 39_877),
+            ["dropped 7 small disconnected pieces (428 lattice tets) outside the main volume"]
+        );
+    }
     use crate::progress::Silent;
     use crate::surface::{label_surface, AttachmentSpec, TriMesh};
     use crate::test_shapes::{capped_cylinder, icosphere, jitter, soup, spindle, torus};
