@@ -330,9 +330,9 @@ pub struct FeModel<'a> {
     pub undefined_fibers: usize,
     /// The element sets (`Muscle`, and `Tendon` on a classified mesh) with their tets.
     pub parts: Vec<(&'static str, Vec<usize>)>,
-    /// Every tet edge `[lo, hi]` (mesh node indices), sorted; with tet10, edge `k`'s middle
+    /// Every tet edge `(lo, hi)` (mesh node indices), sorted; with tet10, edge `k`'s middle
     /// node has number `first_midside_tag + k`.
-    pub edges: Vec<[u32; 2]>,
+    pub edges: Vec<(u32, u32)>,
     pub first_midside_tag: u64,
     /// Named node sets (node numbers, ascending): ORIGIN, INSERTION (and one per patch when an
     /// attachment has several), SURFACE, one per other face group, and the pins, PIN_CENTRE
@@ -350,7 +350,7 @@ impl<'a> FeModel<'a> {
         let mesh = &field.mesh;
         let (fibers, undefined_fibers) = element_fibers(field);
         let edges = if elements == Elements::Tet10 {
-            tet_edges(&mesh.tets)
+            crate::volume::refine::unique_edges(&mesh.tets)
         } else {
             Vec::new()
         };
@@ -388,7 +388,7 @@ impl<'a> FeModel<'a> {
             .iter()
             .copied()
             .zip(mesh.nodes.iter().copied());
-        let middles = self.edges.iter().enumerate().map(|(k, &[a, b])| {
+        let middles = self.edges.iter().enumerate().map(|(k, &(a, b))| {
             let p = 0.5 * (mesh.nodes[a as usize] + mesh.nodes[b as usize]);
             (self.first_midside_tag + k as u64, p)
         });
@@ -423,7 +423,7 @@ impl<'a> FeModel<'a> {
     }
 
     fn midside_tag(&self, a: u32, b: u32) -> u64 {
-        let key = [a.min(b), a.max(b)];
+        let key = (a.min(b), a.max(b));
         let k = self
             .edges
             .binary_search(&key)
@@ -483,38 +483,47 @@ impl<'a> FeModel<'a> {
         sets
     }
 
-    /// The centre pin (the origin's node nearest its centroid) and the turning pin (the
-    /// origin's node farthest from the centre pin across the line of action); sets
+    /// The centre pin (the origin's corner node nearest its centroid) and the turning pin (the
+    /// origin's corner node farthest from the centre pin across the line of action); sets
     /// `line.across` towards the turning pin. Lowest number on ties.
     fn choose_pins(&mut self) -> [u64; 2] {
-        let position: std::collections::HashMap<u64, DVec3> = self.nodes().collect();
-        let origin = self.node_set("ORIGIN").unwrap_or(&[]);
-        let nearest = |score: &dyn Fn(DVec3) -> f64, larger: bool| -> u64 {
-            let mut best: Option<(f64, u64)> = None;
-            for &tag in origin {
-                let s = score(position[&tag]);
-                let s = if larger { -s } else { s };
-                if best.is_none_or(|(b, _)| s < b) {
-                    best = Some((s, tag));
-                }
-            }
-            best.map_or(0, |(_, t)| t)
+        let mesh = &self.field.mesh;
+        let mut origin: Vec<u32> = (0..mesh.faces.len())
+            .filter(|&f| mesh.face_label[f] == Label::Origin)
+            .flat_map(|f| mesh.faces[f])
+            .collect();
+        origin.sort_unstable_by_key(|&v| mesh.node_tags[v as usize]);
+        origin.dedup();
+        // The origin node with the least `score` (the first in number order on ties).
+        let best = |score: &dyn Fn(DVec3) -> f64| -> Option<u32> {
+            origin
+                .iter()
+                .copied()
+                .fold(None, |best: Option<(f64, u32)>, v| {
+                    let s = score(mesh.nodes[v as usize]);
+                    match best {
+                        Some((b, _)) if b <= s => best,
+                        _ => Some((s, v)),
+                    }
+                })
+                .map(|(_, v)| v)
         };
         let axis = self.line.axis;
-        let centre = nearest(&|p| p.distance_squared(self.line.origin), false);
-        let c = position.get(&centre).copied().unwrap_or(self.line.origin);
+        let centre = best(&|p| p.distance_squared(self.line.origin));
+        let c = centre.map_or(self.line.origin, |v| mesh.nodes[v as usize]);
         let across = |p: DVec3| {
             let d = p - c;
             d - axis * d.dot(axis)
         };
-        let turn = nearest(&|p| across(p).length_squared(), true);
-        let d = position.get(&turn).map_or(DVec3::ZERO, |&p| across(p));
+        let turn = best(&|p| -across(p).length_squared());
+        let d = turn.map_or(DVec3::ZERO, |v| across(mesh.nodes[v as usize]));
         self.line.across = if d.length() > 1e-9 * self.line.length {
             d.normalize()
         } else {
             super::fiber_frame::orthonormal_to(axis)
         };
-        [centre, turn]
+        let tag = |v: Option<u32>| v.map_or(0, |v| mesh.node_tags[v as usize]);
+        [tag(centre), tag(turn)]
     }
 }
 
@@ -531,20 +540,6 @@ fn set_name(group: &str) -> String {
             }
         })
         .collect()
-}
-
-/// Every edge of the tets as `[lo, hi]`, sorted and distinct. O(n log n), parallel sort.
-pub fn tet_edges(tets: &[[u32; 4]]) -> Vec<[u32; 2]> {
-    let mut edges: Vec<[u32; 2]> = tets
-        .par_iter()
-        .flat_map_iter(|t| {
-            [(0, 1), (1, 2), (2, 0), (0, 3), (1, 3), (2, 3)]
-                .map(|(i, j)| [t[i].min(t[j]), t[i].max(t[j])])
-        })
-        .collect();
-    edges.par_sort_unstable();
-    edges.dedup();
-    edges
 }
 
 /// The line of action from the origin's area centroid to the insertion's.
@@ -679,10 +674,22 @@ mod tests {
                 assert!((p[4 + k] - 0.5 * (p[i] + p[j])).length() < 1e-12);
             }
         }
-        // The origin's set holds its faces' middle nodes: a 1 x 3 patch of 2 x 4 corners has
-        // 3 x 7 nodes on its half-spaced grid of corners and middles... plus face diagonals.
+        // The origin's set holds its faces' corners and the middles of their edges.
+        let origin_faces: Vec<[u32; 3]> = (0..f.mesh.faces.len())
+            .filter(|&k| f.mesh.face_label[k] == Label::Origin)
+            .map(|k| f.mesh.faces[k])
+            .collect();
+        let mut face_edges: Vec<(u32, u32)> = origin_faces
+            .iter()
+            .flat_map(|&[a, b, c]| [(a, b), (b, c), (c, a)].map(|(x, y)| (x.min(y), x.max(y))))
+            .collect();
+        face_edges.sort_unstable();
+        face_edges.dedup();
         let corners = FeModel::new(&f, Elements::Tet4).unwrap();
-        assert!(m.node_set("ORIGIN").unwrap().len() > corners.node_set("ORIGIN").unwrap().len());
+        assert_eq!(
+            m.node_set("ORIGIN").unwrap().len(),
+            corners.node_set("ORIGIN").unwrap().len() + face_edges.len()
+        );
     }
 
     #[test]

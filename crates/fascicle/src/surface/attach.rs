@@ -301,12 +301,8 @@ pub fn label_surface_with(
         let i = ctx.select_side(Side::Insertion, &insertion, &mut report)?;
         (o, i)
     };
-    check_components(
-        mesh,
-        &o,
-        &i,
-        [!sheet_paths[0].is_empty(), !sheet_paths[1].is_empty()],
-    )?;
+    let has_sheets = [!sheet_paths[0].is_empty(), !sheet_paths[1].is_empty()];
+    check_components(mesh, &o, &i, has_sheets)?;
     let overlap = o.iter().zip(&i).filter(|(a, b)| **a && **b).count();
     if overlap > 0 {
         return Err(Error::input(format!(
@@ -319,12 +315,7 @@ pub fn label_surface_with(
         if let Some(band) = super::attach_band::separate(mesh, &mut o, &mut i, shrink)? {
             report.warnings.push(band.warning());
             // The band may not take a component's whole side.
-            check_components(
-                mesh,
-                &o,
-                &i,
-                [!sheet_paths[0].is_empty(), !sheet_paths[1].is_empty()],
-            )?;
+            check_components(mesh, &o, &i, has_sheets)?;
         }
     }
     let labels: Vec<Label> = o

@@ -159,8 +159,8 @@ fn refine_once(mesh: &TetMesh, surface: Option<&SurfaceIndex>) -> (TetMesh, usiz
     (out, projected, kept)
 }
 
-/// Sorted unique edges `(min, max)` of the tets.
-fn unique_edges(tets: &[[u32; 4]]) -> Vec<(u32, u32)> {
+/// Sorted unique edges `(min, max)` of the tets. O(n log n), parallel sort.
+pub fn unique_edges(tets: &[[u32; 4]]) -> Vec<(u32, u32)> {
     let mut edges: Vec<(u32, u32)> = tets
         .par_iter()
         .flat_map_iter(|t| {
