@@ -31,6 +31,7 @@ Examples:
   fascicle render out -o render.png            a picture of a run folder
   fascicle print out                           printable halves and a two-material 3MF
   fascicle export field.vtu --to calculix     FE fibres; --model: a job ccx runs
+  fascicle view out                            the run in the browser; paint attachments
 
 Every option can also be set in a TOML file given with --config (keys are the long option \
 names; a [SUBCOMMAND] table applies to one subcommand); options on the command line win.
@@ -117,6 +118,8 @@ pub enum Command {
     /// Score a run's fibre field against measured DTI tracts (.tck, .trk, .mat, .vtk,
     /// .vtp): angles, lengths, pennation, by region.
     Compare(commands::compare::CompareArgs),
+    /// Look at a run (or a surface) in the browser, paint the attachments, save and run.
+    View(commands::view::ViewArgs),
 }
 
 impl Command {
@@ -136,6 +139,7 @@ impl Command {
             Command::Export(_) => "export",
             Command::Summarize(_) => "summarize",
             Command::Compare(_) => "compare",
+            Command::View(_) => "view",
         }
     }
 }

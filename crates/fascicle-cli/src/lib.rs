@@ -7,3 +7,4 @@ pub mod commands;
 pub mod config;
 pub mod flags;
 pub mod progress;
+pub mod view;

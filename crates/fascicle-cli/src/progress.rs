@@ -7,20 +7,38 @@ use std::time::Duration;
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+/// Set (to anything) in the environment, progress is printed as plain lines on stderr
+/// (`progress STAGE`, then `progress STAGE N%` every tenth), for a caller reading a pipe:
+/// `fascicle view` shows them on its page while a run it started works.
+pub const LINES_ENV: &str = "FASCICLE_PROGRESS_LINES";
+
+/// The stage being counted in line mode: name, total, done, tenths printed.
+#[derive(Default)]
+struct LineStage {
+    name: String,
+    total: u64,
+    done: u64,
+    tenths: u64,
+}
+
 /// The CLI's implementation of [`fascicle::Progress`].
 pub struct Bars {
     visible: bool,
     current: Mutex<Option<ProgressBar>>,
     cancelled: Arc<AtomicBool>,
+    /// Plain progress lines instead of bars ([`LINES_ENV`]).
+    lines: Option<Mutex<LineStage>>,
 }
 
 impl Bars {
     /// Bars drawn on stderr when it is a terminal and `quiet` is off.
     pub fn new(quiet: bool, cancelled: Arc<AtomicBool>) -> Self {
+        let lines = !quiet && std::env::var_os(LINES_ENV).is_some();
         Bars {
-            visible: !quiet && std::io::stderr().is_terminal(),
+            visible: !quiet && !lines && std::io::stderr().is_terminal(),
             current: Mutex::new(None),
             cancelled,
+            lines: lines.then(|| Mutex::new(LineStage::default())),
         }
     }
 
@@ -36,6 +54,14 @@ impl Bars {
 impl fascicle::Progress for Bars {
     fn begin(&self, stage: &str, total: u64) {
         self.finish_current();
+        if let Some(Ok(mut line)) = self.lines.as_ref().map(Mutex::lock) {
+            *line = LineStage {
+                name: stage.to_string(),
+                total,
+                ..LineStage::default()
+            };
+            eprintln!("progress {stage}");
+        }
         if !self.visible {
             return;
         }
@@ -65,6 +91,17 @@ impl fascicle::Progress for Bars {
     }
 
     fn advance(&self, units: u64) {
+        if let Some(Ok(mut line)) = self.lines.as_ref().map(Mutex::lock) {
+            line.done += units;
+            let tenths = (line.done * 10)
+                .checked_div(line.total)
+                .unwrap_or(0)
+                .min(10);
+            if tenths > line.tenths {
+                line.tenths = tenths;
+                eprintln!("progress {} {}%", line.name, tenths * 10);
+            }
+        }
         if let Ok(cur) = self.current.lock() {
             if let Some(bar) = cur.as_ref() {
                 bar.inc(units);

@@ -31,6 +31,7 @@ pub mod tracts;
 pub(crate) use test_support as test_shapes;
 pub mod trace;
 pub mod union_find;
+pub mod view;
 pub mod volume;
 
 pub use error::{Error, Location, Result};

@@ -13,6 +13,7 @@ pub mod solve;
 pub mod summarize;
 pub mod trace;
 pub mod tubes;
+pub mod view;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
@@ -145,6 +146,7 @@ pub fn run(command: Command, ctx: &Context) -> Result<()> {
         Command::Print(a) => print::run(a, ctx),
         Command::Summarize(a) => summarize::run(a, ctx),
         Command::Compare(a) => compare::run(a, ctx),
+        Command::View(a) => view::run(a, ctx),
     }
 }
 

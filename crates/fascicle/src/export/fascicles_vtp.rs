@@ -479,45 +479,100 @@ fn terminations(d: &Dataset) -> Result<Option<Vec<Termination>>> {
 
 /// The fascicles of a PolyData dataset's polylines (see the module documentation).
 pub fn fascicles_from_dataset(d: &Dataset) -> Result<Fascicles> {
-    if d.kind != DatasetKind::PolyData {
-        return Err(Error::format(
-            None,
-            "the file holds an UnstructuredGrid; fascicles are PolyData polylines (.vtp)",
-        ));
+    DatasetLines::new(d)?.collect(false)
+}
+
+/// A dataset's polylines and their arrays, checked once ([`fascicles_from_dataset`]'s checks):
+/// the lines whole, or only their ends for the cost of two points each.
+pub struct DatasetLines<'a> {
+    d: &'a Dataset,
+    potential: Option<Vec<f64>>,
+    arc: Option<Vec<f64>>,
+    terminations: Option<Vec<Termination>>,
+}
+
+impl<'a> DatasetLines<'a> {
+    /// Checks `d` and reads its point arrays.
+    pub fn new(d: &'a Dataset) -> Result<Self> {
+        if d.kind != DatasetKind::PolyData {
+            return Err(Error::format(
+                None,
+                "the file holds an UnstructuredGrid; fascicles are PolyData polylines (.vtp)",
+            ));
+        }
+        if let Some(i) = d.points.iter().position(|p| !p.is_finite()) {
+            return Err(Error::at_record(
+                format!("point {i}"),
+                "coordinates are not finite",
+            ));
+        }
+        check_lines(&d.lines, d.points.len())?;
+        Ok(DatasetLines {
+            d,
+            potential: point_scalars(d, "potential")?,
+            arc: point_scalars(d, "arc_length")?,
+            terminations: terminations(d)?,
+        })
     }
-    if let Some(i) = d.points.iter().position(|p| !p.is_finite()) {
-        return Err(Error::at_record(
-            format!("point {i}"),
-            "coordinates are not finite",
-        ));
-    }
-    check_lines(&d.lines, d.points.len())?;
-    let potential = point_scalars(d, "potential")?;
-    let arc = point_scalars(d, "arc_length")?;
-    let terminations = terminations(d)?;
-    let mut lines = Vec::with_capacity(d.lines.len());
-    for i in 0..d.lines.len() {
-        let ids: Vec<usize> = d.lines.cell(i).iter().map(|&v| v as usize).collect();
-        let points: Vec<DVec3> = ids.iter().map(|&v| d.points[v]).collect();
-        let potential = match &potential {
+
+    /// Line `i`, whole or only its ends.
+    fn line(&self, i: usize, ends_only: bool) -> Fascicle {
+        let cell = self.d.lines.cell(i);
+        let ids: Vec<usize> = if ends_only && cell.len() > 2 {
+            vec![cell[0] as usize, cell[cell.len() - 1] as usize]
+        } else {
+            cell.iter().map(|&v| v as usize).collect()
+        };
+        let points: Vec<DVec3> = ids.iter().map(|&v| self.d.points[v]).collect();
+        let potential = match &self.potential {
             Some(u) => ids.iter().map(|&v| u[v]).collect(),
             None => vec![f64::NAN; ids.len()],
         };
-        let arc_length = match &arc {
-            Some(s) => ids.iter().map(|&v| s[v]).collect(),
-            None => arc_lengths(&points),
+        let arc_length = match (&self.arc, ends_only) {
+            (Some(s), _) => ids.iter().map(|&v| s[v]).collect(),
+            (None, false) => arc_lengths(&points),
+            (None, true) => {
+                let whole: Vec<DVec3> = cell.iter().map(|&v| self.d.points[v as usize]).collect();
+                let total = arc_lengths(&whole).last().copied().unwrap_or(0.0);
+                if ids.len() == 2 {
+                    vec![0.0, total]
+                } else {
+                    vec![0.0; ids.len()]
+                }
+            }
         };
-        let termination = terminations
+        let termination = self
+            .terminations
             .as_ref()
             .map_or(Termination::ReachedInsertion, |t| t[i]);
-        lines.push(Fascicle {
+        Fascicle {
             points,
             potential,
             arc_length,
             termination,
-        });
+        }
     }
-    Ok(Fascicles { lines })
+
+    /// The lines with only their two ends: first and last point, with their potential and
+    /// arc length. Enough for the seeds, chords, lengths and terminations (what picking a
+    /// spread subset and measuring it need) in a small fraction of the memory.
+    pub fn ends(&self) -> Result<Fascicles> {
+        self.collect(true)
+    }
+
+    /// Line `i` whole (`None` past the last line).
+    pub fn whole(&self, i: usize) -> Option<Fascicle> {
+        (i < self.d.lines.len()).then(|| self.line(i, false))
+    }
+
+    fn collect(&self, ends_only: bool) -> Result<Fascicles> {
+        use rayon::prelude::*;
+        let lines = (0..self.d.lines.len())
+            .into_par_iter()
+            .map(|i| self.line(i, ends_only))
+            .collect();
+        Ok(Fascicles { lines })
+    }
 }
 
 /// Checks that the line offsets increase within the connectivity and that every index names
@@ -632,6 +687,28 @@ mod tests {
             sizes[0] < sizes[2] && sizes[1] < sizes[0] && sizes[3] < sizes[2],
             "{sizes:?}"
         );
+    }
+
+    #[test]
+    fn ends_keep_what_picking_and_measuring_need_and_whole_lines_are_the_full_read() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("f.vtp");
+        let f = sample();
+        write_fascicles_vtp(&path, &f, &EXACT).unwrap();
+        let d = read_dataset_file(&path).unwrap();
+        let lines = DatasetLines::new(&d).unwrap();
+        let full = fascicles_from_dataset(&d).unwrap();
+        let ends = lines.ends().unwrap();
+        assert_eq!(ends.lines.len(), full.lines.len());
+        for (i, (e, w)) in ends.lines.iter().zip(&full.lines).enumerate() {
+            assert_eq!(e.points.first(), w.points.first());
+            assert_eq!(e.points.last(), w.points.last());
+            assert_eq!(e.length(), w.length());
+            assert_eq!(e.termination, w.termination);
+            assert!(e.points.len() <= 2);
+            assert_eq!(lines.whole(i).as_ref(), Some(w));
+        }
+        assert_eq!(lines.whole(full.lines.len()), None);
     }
 
     #[test]

@@ -1,0 +1,391 @@
+//! A run folder or a surface as the page draws it: the prepared surface with one region code
+//! per face, a spread subset of the fascicles (as render.png picks them) with each line's
+//! measures, and the run's numbers. Only what is drawn is kept, so a run of 250,000 fascicles
+//! gives a scene as small as a run of 1,000.
+
+use std::path::Path;
+
+use glam::DVec3;
+use serde::Serialize;
+
+use super::{FREE, INSERTION, MAX_ORIGINS};
+use crate::error::Result;
+use crate::export::fascicles_vtp::DatasetLines;
+use crate::geom::{Label, SurfaceIndex, TriMesh};
+use crate::io::vtk_xml::read_dataset_file;
+use crate::render::regions::Regions;
+use crate::render::{drawn_lines, RenderOptions};
+use crate::surface::io::read_surface;
+use crate::surface::{label_surface_with, prepare_surface, AttachOptions, RepairOptions};
+use crate::trace::metrics::{estimated_line_of_action, line_of_action, line_pennations_deg};
+use crate::trace::{Fascicle, Fascicles};
+
+/// A fascicles.csv larger than this is not read for the muscle lengths (the scene goes without
+/// them rather than parse gigabytes).
+pub const MAX_CSV_BYTES: u64 = 256 << 20;
+
+/// The surface as drawn and painted: flat arrays, ready for a WebGL buffer.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SceneSurface {
+    /// x, y, z per vertex.
+    pub positions: Vec<f32>,
+    /// Three vertex indices per face.
+    pub triangles: Vec<u32>,
+    /// One region code per face ([`super::FREE`], origins `1..`, [`super::INSERTION`]).
+    pub regions: Vec<u8>,
+}
+
+/// The drawn fascicles: polylines in flat arrays and one measure per line.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct SceneLines {
+    /// The fascicles of the run (the drawn ones are a spread subset).
+    pub total: usize,
+    /// Line `k`'s points are `offsets[k]..offsets[k + 1]` (points, not floats).
+    pub offsets: Vec<u32>,
+    /// x, y, z per point.
+    pub points: Vec<f32>,
+    /// The potential at each point.
+    pub potential: Vec<f32>,
+    /// Per line, its number in the run's fascicles.vtp and fascicles.csv.
+    pub index: Vec<u32>,
+    pub length_mm: Vec<f32>,
+    /// The part inside the belly (from fascicles.csv), when the run has it.
+    pub muscle_length_mm: Option<Vec<f32>>,
+    /// The chord's angle to the line of action.
+    pub pennation_deg: Vec<f32>,
+    /// [`crate::trace::Termination::code`] per line.
+    pub termination: Vec<u8>,
+    /// The origin region (head) each line starts from, 0 for none.
+    pub head: Vec<u8>,
+}
+
+/// Everything the page draws.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Scene {
+    /// The muscle's name (the input's file name).
+    pub title: String,
+    pub surface: SceneSurface,
+    pub lines: SceneLines,
+    /// The run's numbers, as label and value.
+    pub numbers: Vec<[String; 2]>,
+    /// What was guessed or left out while reading (shown on the page).
+    pub notes: Vec<String>,
+}
+
+fn surface_scene(surface: &TriMesh, regions: Vec<u8>) -> SceneSurface {
+    SceneSurface {
+        positions: surface
+            .vertices
+            .iter()
+            .flat_map(|v| [v.x as f32, v.y as f32, v.z as f32])
+            .collect(),
+        triangles: surface.triangles.iter().flatten().copied().collect(),
+        regions,
+    }
+}
+
+/// One region code per face of `surface` from attachment `labels`: each origin patch (by
+/// area, largest first) its own head `1..=MAX_ORIGINS` (further patches join the last),
+/// every insertion face [`INSERTION`].
+pub fn region_codes(surface: &TriMesh, labels: &[Label]) -> Vec<u8> {
+    let regions = Regions::of_surface(surface, labels);
+    regions
+        .of_triangle
+        .iter()
+        .map(|r| match r.map(|r| &regions.regions[r as usize]) {
+            Some(r) if r.label == Label::Origin => (r.rank as u8).min(MAX_ORIGINS - 1) + 1,
+            Some(r) if r.label == Label::Insertion => INSERTION,
+            _ => FREE,
+        })
+        .collect()
+}
+
+/// The labels of `surface`'s faces taken from a labelled `boundary` (a run's mesh boundary,
+/// whose faces differ from the surface's): each face takes the label of the boundary face
+/// nearest its centroid. O(T log B).
+pub fn labels_from_boundary(
+    surface: &TriMesh,
+    boundary: &TriMesh,
+    boundary_labels: &[Label],
+) -> Vec<Label> {
+    use rayon::prelude::*;
+    let index = SurfaceIndex::new(boundary);
+    (0..surface.len())
+        .into_par_iter()
+        .map(|t| {
+            let [a, b, c] = surface.corners(t);
+            index
+                .closest_point((a + b + c) / 3.0)
+                .and_then(|hit| boundary_labels.get(hit.triangle as usize).copied())
+                .unwrap_or(Label::Free)
+        })
+        .collect()
+}
+
+/// The drawn lines of `fascicles` (`picked`, in drawing order; `whole[k]` is line
+/// `picked[k]` with all its points, `fascicles` may hold only the lines' ends) with their
+/// measures: pennation against `axis`, heads as region codes, muscle lengths when given (one
+/// per fascicle).
+pub fn lines_scene(
+    fascicles: &Fascicles,
+    picked: &[usize],
+    whole: &[Fascicle],
+    axis: DVec3,
+    heads: &[u8],
+    muscle_lengths: Option<&[f64]>,
+) -> SceneLines {
+    let pennation = line_pennations_deg(fascicles, axis);
+    let mut out = SceneLines {
+        total: fascicles.lines.len(),
+        offsets: vec![0],
+        ..SceneLines::default()
+    };
+    for (k, (&i, line)) in picked.iter().zip(whole).enumerate() {
+        let finite: Vec<usize> = (0..line.points.len())
+            .filter(|&p| line.points[p].is_finite())
+            .collect();
+        for &p in &finite {
+            let v = line.points[p];
+            out.points.extend([v.x as f32, v.y as f32, v.z as f32]);
+            out.potential
+                .push(line.potential.get(p).copied().unwrap_or(f64::NAN) as f32);
+        }
+        out.offsets.push((out.points.len() / 3) as u32);
+        out.index.push(i as u32);
+        out.length_mm.push(fascicles.lines[i].length() as f32);
+        out.pennation_deg
+            .push(pennation.get(i).copied().unwrap_or(f64::NAN) as f32);
+        out.termination.push(fascicles.lines[i].termination.code());
+        out.head.push(heads.get(k).copied().unwrap_or(0));
+    }
+    out.muscle_length_mm = muscle_lengths.map(|m| {
+        picked
+            .iter()
+            .map(|&i| m.get(i).copied().unwrap_or(f64::NAN) as f32)
+            .collect()
+    });
+    out
+}
+
+/// Each fascicle's muscle length from a fascicles.csv (the last `muscle_arc_length` of its
+/// points), `None` when the file lacks the column or is over [`MAX_CSV_BYTES`].
+pub fn csv_muscle_lengths(path: &Path, lines: usize) -> Option<Vec<f64>> {
+    if std::fs::metadata(path).ok()?.len() > MAX_CSV_BYTES {
+        return None;
+    }
+    let text = std::fs::read_to_string(path).ok()?;
+    let mut rows = text.lines();
+    let header: Vec<&str> = rows.next()?.split(',').collect();
+    let column = header.iter().position(|h| *h == "muscle_arc_length")?;
+    let mut out = vec![f64::NAN; lines];
+    for row in rows {
+        let mut fields = row.split(',');
+        let line: usize = fields.next()?.parse().ok()?;
+        let value: f64 = fields.nth(column - 1)?.parse().ok()?;
+        if let Some(slot) = out.get_mut(line) {
+            *slot = value;
+        }
+    }
+    Some(out)
+}
+
+/// The numbers of a run's report.json worth a line on the page.
+fn report_numbers(report: &serde_json::Value) -> Vec<[String; 2]> {
+    let mut out = Vec::new();
+    let mut push = |k: &str, v: Option<String>| {
+        if let Some(v) = v {
+            out.push([k.to_string(), v]);
+        }
+    };
+    let f = &report["fascicles"];
+    let stat = |v: &serde_json::Value, unit: &str| {
+        v["mean"]
+            .as_f64()
+            .map(|m| format!("{m:.1} {unit} (sd {:.1})", v["sd"].as_f64().unwrap_or(0.0)))
+    };
+    push(
+        "input",
+        report["input"]["source"].as_str().map(String::from),
+    );
+    push(
+        "tets",
+        report["mesh"]["tets"].as_u64().map(|n| n.to_string()),
+    );
+    if let (Some(s), Some(r)) = (f["seeded"].as_u64(), f["reached_insertion"].as_u64()) {
+        push("reached insertion", Some(format!("{r} of {s}")));
+    }
+    push("length", stat(&f["length_mm"], "mm"));
+    push("muscle length", stat(&f["muscle_length_mm"], "mm"));
+    push("pennation", stat(&f["pennation_deg"], "deg"));
+    push(
+        "volume",
+        f["volume_mm3"].as_f64().map(|v| format!("{v:.0} mm³")),
+    );
+    push(
+        "PCSA",
+        f["pcsa_mm2"].as_f64().map(|v| format!("{v:.1} mm²")),
+    );
+    let warnings = report["warnings"].as_array().map_or(0, Vec::len);
+    push("warnings", (warnings > 0).then(|| warnings.to_string()));
+    out
+}
+
+/// The name of `source` to show: its file name, or the phantom's name.
+fn title_of(source: &str) -> String {
+    Path::new(source)
+        .file_name()
+        .map_or(source.to_string(), |n| n.to_string_lossy().into_owned())
+}
+
+/// The scene of a run folder (from `fascicle run`): its surface.stl with the attachments of
+/// its mesh.msh (else `auto`'s), at most `max_lines` of its fascicles.vtp, and the numbers of
+/// its report.json. Returns the scene and the surface it paints. Errors: a folder without
+/// surface.stl, unreadable files.
+pub fn open_run(dir: &Path, max_lines: usize) -> Result<(Scene, TriMesh)> {
+    let surface = read_surface(&dir.join("surface.stl"))?;
+    let mut notes = Vec::new();
+    let mesh_path = dir.join("mesh.msh");
+    let (labels, axis) = if mesh_path.is_file() {
+        let (tets, _) = crate::volume::msh::read_msh_file(&mesh_path)?;
+        let (boundary, boundary_labels) = tets.boundary_surface();
+        (
+            labels_from_boundary(&surface, &boundary, &boundary_labels),
+            line_of_action(&tets).ok(),
+        )
+    } else {
+        notes.push("the run folder has no mesh.msh: the attachments shown are auto's".into());
+        (auto_labels(&surface, &mut notes), None)
+    };
+    let codes = region_codes(&surface, &labels);
+    let vtp = dir.join("fascicles.vtp");
+    let lines = if vtp.is_file() {
+        // Only the lines' ends for picking and measuring; the picked lines whole.
+        let dataset = read_dataset_file(&vtp)?;
+        let lines = DatasetLines::new(&dataset).map_err(|e| e.with_path(&vtp))?;
+        let ends = lines.ends()?;
+        let axis = axis
+            .or_else(|| estimated_line_of_action(&ends))
+            .unwrap_or(DVec3::Z);
+        let muscle = csv_muscle_lengths(&dir.join("fascicles.csv"), ends.lines.len());
+        if muscle.is_none() {
+            notes.push("muscle lengths need fascicles.csv (under 256 MB)".into());
+        }
+        drawn_scene(&surface, &labels, &ends, max_lines, axis, muscle, |i| {
+            Ok(lines.whole(i))
+        })?
+    } else {
+        notes.push("the run folder has no fascicles.vtp".into());
+        SceneLines::default()
+    };
+    let report = std::fs::read(dir.join("report.json"))
+        .ok()
+        .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok());
+    let title = report
+        .as_ref()
+        .and_then(|r| r["input"]["source"].as_str())
+        .map_or_else(|| dir.display().to_string(), title_of);
+    let mut numbers = report.as_ref().map(report_numbers).unwrap_or_default();
+    numbers.push([
+        "shown".into(),
+        format!(
+            "{} of {} fascicles",
+            lines.offsets.len().saturating_sub(1),
+            lines.total
+        ),
+    ]);
+    let scene = Scene {
+        title,
+        surface: surface_scene(&surface, codes),
+        lines,
+        numbers,
+        notes,
+    };
+    Ok((scene, surface))
+}
+
+/// The spread subset of `fascicles` (at most `max_lines`; `whole(i)` gives line `i` with all
+/// its points) as a [`SceneLines`].
+fn drawn_scene(
+    surface: &TriMesh,
+    labels: &[Label],
+    fascicles: &Fascicles,
+    max_lines: usize,
+    axis: DVec3,
+    muscle: Option<Vec<f64>>,
+    whole: impl Fn(usize) -> Result<Option<Fascicle>>,
+) -> Result<SceneLines> {
+    let options = RenderOptions {
+        max_lines: (max_lines > 0).then_some(max_lines),
+        ..RenderOptions::default()
+    };
+    let picked = drawn_lines(fascicles, &options);
+    let regions = Regions::of_surface(surface, labels);
+    let heads: Vec<u8> = regions
+        .heads(surface, fascicles, &picked)
+        .into_iter()
+        .map(|r| match r.map(|r| &regions.regions[r as usize]) {
+            Some(r) if r.label == Label::Origin => (r.rank as u8).min(MAX_ORIGINS - 1) + 1,
+            _ => 0,
+        })
+        .collect();
+    let mut lines = Vec::with_capacity(picked.len());
+    for &i in &picked {
+        lines.push(whole(i)?.unwrap_or_else(|| fascicles.lines[i].clone()));
+    }
+    Ok(lines_scene(
+        fascicles,
+        &picked,
+        &lines,
+        axis,
+        &heads,
+        muscle.as_deref(),
+    ))
+}
+
+/// `auto`'s labels of a prepared surface, all free (with a note) where it finds no ends.
+fn auto_labels(surface: &TriMesh, notes: &mut Vec<String>) -> Vec<Label> {
+    match label_surface_with(surface, &[], &[], &AttachOptions::default()) {
+        Ok((labelled, _)) => labelled.labels,
+        Err(e) => {
+            notes.push(format!("auto found no attachments ({e}): paint them"));
+            vec![Label::Free; surface.len()]
+        }
+    }
+}
+
+/// The scene of a surface file with no run yet: the surface as `run` prepares it (repaired
+/// with the default options), painted with `auto`'s attachments, no fascicles. Returns the
+/// scene and the prepared surface it paints.
+pub fn open_surface(path: &Path) -> Result<(Scene, TriMesh)> {
+    let raw = read_surface(path)?;
+    let (surface, report) = prepare_surface(
+        &raw,
+        Some(&RepairOptions::default()),
+        &[],
+        &crate::progress::Silent,
+    )
+    .map_err(|e| e.with_path(path))?;
+    let mut notes: Vec<String> = report
+        .repair
+        .as_ref()
+        .map(|r| r.warnings.iter().map(|w| format!("repair: {w}")).collect())
+        .unwrap_or_default();
+    let labels = auto_labels(&surface, &mut notes);
+    let codes = region_codes(&surface, &labels);
+    let numbers = vec![
+        ["input".to_string(), path.display().to_string()],
+        [
+            "faces".to_string(),
+            format!("{} (as repaired)", surface.len()),
+        ],
+        ["faces in the file".to_string(), raw.len().to_string()],
+    ];
+    let scene = Scene {
+        title: title_of(&path.display().to_string()),
+        surface: surface_scene(&surface, codes),
+        lines: SceneLines::default(),
+        numbers,
+        notes,
+    };
+    Ok((scene, surface))
+}

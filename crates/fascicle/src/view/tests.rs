@@ -1,0 +1,203 @@
+use glam::DVec3;
+
+use super::scene::{csv_muscle_lengths, labels_from_boundary, region_codes};
+use super::*;
+use crate::geom::{Label, TriMesh};
+use crate::surface::attach::AttachmentSpec;
+use crate::surface::{label_surface_with, prepare_surface, AttachOptions, RepairOptions};
+use crate::test_support::{cap_labels, capped_cylinder, fascicle, straight};
+use crate::trace::{Fascicles, Termination};
+
+/// The capped cylinder's caps painted: top origin 1, bottom the insertion.
+fn painted_cylinder() -> (TriMesh, Vec<u8>) {
+    let mesh = capped_cylinder(5.0, 30.0, 24, 6);
+    let codes = region_codes(&mesh, &cap_labels(&mesh, Label::Origin, Label::Insertion));
+    (mesh, codes)
+}
+
+#[test]
+fn caps_become_origin_one_and_the_insertion() {
+    let (mesh, codes) = painted_cylinder();
+    let labels = cap_labels(&mesh, Label::Origin, Label::Insertion);
+    for (t, &c) in codes.iter().enumerate() {
+        let want = match labels[t] {
+            Label::Origin => 1,
+            Label::Insertion => INSERTION,
+            Label::Free => FREE,
+        };
+        assert_eq!(c, want, "face {t}");
+    }
+}
+
+#[test]
+fn origin_patches_are_heads_by_area() {
+    let mut a = capped_cylinder(5.0, 30.0, 24, 4);
+    let mut b = capped_cylinder(3.0, 30.0, 24, 4);
+    for v in &mut b.vertices {
+        v.x += 20.0;
+    }
+    let mut labels = cap_labels(&a, Label::Origin, Label::Insertion);
+    labels.extend(cap_labels(&b, Label::Origin, Label::Insertion));
+    let a_faces = a.len();
+    a.append(&b);
+    let codes = region_codes(&a, &labels);
+    let top_a = (0..a_faces).find(|&t| labels[t] == Label::Origin).unwrap();
+    let top_b = (a_faces..a.len())
+        .find(|&t| labels[t] == Label::Origin)
+        .unwrap();
+    // The larger cap is head 1, the smaller head 2; both bottoms are the insertion.
+    assert_eq!((codes[top_a], codes[top_b]), (1, 2));
+    assert!(codes
+        .iter()
+        .zip(&labels)
+        .all(|(&c, &l)| (l == Label::Insertion) == (c == INSERTION)));
+}
+
+#[test]
+fn a_painted_surface_selects_exactly_the_painted_faces() {
+    let (mesh, codes) = painted_cylinder();
+    let painted = painted_surface(&mesh, &codes).unwrap();
+    assert_eq!(painted.vertices, mesh.vertices);
+    assert_eq!(painted.triangles, mesh.triangles);
+    let (origins, insertions) = region_specs(&mesh, &codes).unwrap();
+    assert_eq!(origins, ["group:origin-1"]);
+    assert_eq!(insertions, ["group:insertion"]);
+    let parse =
+        |s: &[String]| -> Vec<AttachmentSpec> { s.iter().map(|x| x.parse().unwrap()).collect() };
+    // Through a file and the run's repair, as `fascicle run painted.obj` sees it.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("painted.obj");
+    crate::surface::io::write_surface(&path, &painted).unwrap();
+    let read = crate::surface::io::read_surface(&path).unwrap();
+    let (prepared, _) = prepare_surface(
+        &read,
+        Some(&RepairOptions::default()),
+        &[],
+        &crate::progress::Silent,
+    )
+    .unwrap();
+    assert_eq!(
+        prepared.vertices, mesh.vertices,
+        "repair keeps the vertices"
+    );
+    assert_eq!(prepared.triangles, mesh.triangles, "repair keeps the faces");
+    let (labelled, _) = label_surface_with(
+        &prepared,
+        &parse(&origins),
+        &parse(&insertions),
+        &AttachOptions::default(),
+    )
+    .unwrap();
+    assert_eq!(
+        labelled.labels,
+        cap_labels(&mesh, Label::Origin, Label::Insertion)
+    );
+}
+
+#[test]
+fn region_areas_add_up_to_the_caps() {
+    let (mesh, codes) = painted_cylinder();
+    let r = region_areas(&mesh, &codes).unwrap();
+    let cap = std::f64::consts::PI * 25.0;
+    assert_eq!(r.regions.len(), 2);
+    for region in &r.regions {
+        // A 24-gon inscribed in the circle: area 12 r^2 sin(15 deg).
+        let polygon = 12.0 * 25.0 * (15f64).to_radians().sin();
+        assert!((region.area - polygon).abs() < 1e-9, "{}", region.area);
+        assert!(region.area < cap);
+        assert_eq!(region.faces, 24);
+    }
+}
+
+#[test]
+fn bad_paintings_are_refused_with_what_is_wrong() {
+    let (mesh, codes) = painted_cylinder();
+    let short = &codes[..codes.len() - 1];
+    let e = painted_surface(&mesh, short).unwrap_err().to_string();
+    assert!(
+        e.contains("face codes") && e.contains(&mesh.len().to_string()),
+        "{e}"
+    );
+    let mut bad = codes.clone();
+    bad[3] = 9;
+    let e = painted_surface(&mesh, &bad).unwrap_err().to_string();
+    assert!(e.contains("face 3") && e.contains("code 9"), "{e}");
+    let no_insertion: Vec<u8> = codes
+        .iter()
+        .map(|&c| if c == INSERTION { FREE } else { c })
+        .collect();
+    let e = painted_surface(&mesh, &no_insertion)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("insertion") && e.contains("origin-1"), "{e}");
+}
+
+#[test]
+fn labels_carry_over_from_a_finer_boundary_by_nearest_face() {
+    let coarse = capped_cylinder(5.0, 30.0, 24, 6);
+    let fine = capped_cylinder(5.0, 30.0, 48, 12);
+    let fine_labels = cap_labels(&fine, Label::Origin, Label::Insertion);
+    let labels = labels_from_boundary(&coarse, &fine, &fine_labels);
+    assert_eq!(labels, cap_labels(&coarse, Label::Origin, Label::Insertion));
+}
+
+#[test]
+fn drawn_lines_keep_their_points_measures_and_heads() {
+    let mut bent = fascicle(
+        vec![
+            DVec3::ZERO,
+            DVec3::new(f64::NAN, 0.0, 0.0),
+            DVec3::new(3.0, 0.0, 4.0),
+        ],
+        Termination::LeftVolume,
+    );
+    bent.potential = vec![1.0, 0.5, 0.2];
+    let fascicles = Fascicles {
+        lines: vec![straight(DVec3::ZERO, DVec3::new(0.0, 0.0, 10.0), 5), bent],
+    };
+    let muscle = [8.0, 2.5];
+    let whole = [fascicles.lines[1].clone(), fascicles.lines[0].clone()];
+    let s = lines_scene(
+        &fascicles,
+        &[1, 0],
+        &whole,
+        DVec3::Z,
+        &[2, 1],
+        Some(&muscle),
+    );
+    assert_eq!(s.total, 2);
+    // The NaN point of the first drawn line is left out.
+    assert_eq!(s.offsets, [0, 2, 7]);
+    assert_eq!(s.points.len(), 21);
+    assert_eq!(s.potential[..2], [1.0, 0.2]);
+    assert_eq!(s.index, [1, 0]);
+    assert_eq!(s.termination, [Termination::LeftVolume.code(), 0]);
+    assert_eq!(s.head, [2, 1]);
+    assert_eq!(s.muscle_length_mm.as_deref(), Some(&[2.5f32, 8.0][..]));
+    // Pennation of the chord (3, 0, 4) against z: atan(3/4).
+    assert!(
+        (s.pennation_deg[0] - 36.869_9).abs() < 1e-3,
+        "{:?}",
+        s.pennation_deg
+    );
+    assert_eq!(s.pennation_deg[1], 0.0);
+    assert_eq!(s.length_mm[1], 10.0);
+}
+
+#[test]
+fn muscle_lengths_are_each_lines_last_muscle_arc_length() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("fascicles.csv");
+    std::fs::write(
+        &path,
+        "fascicle,point,x,y,z,potential,arc_length,muscle_arc_length\n\
+         0,0,0,0,0,1,0,0\n0,1,0,0,1,0.5,1,0.75\n1,0,0,0,0,1,0,0\n1,1,0,0,2,0,2,1.5\n",
+    )
+    .unwrap();
+    assert_eq!(csv_muscle_lengths(&path, 3).unwrap()[..2], [0.75, 1.5]);
+    std::fs::write(&path, "fascicle,point,x\n0,0,1\n").unwrap();
+    assert!(
+        csv_muscle_lengths(&path, 1).is_none(),
+        "no column, no lengths"
+    );
+}
