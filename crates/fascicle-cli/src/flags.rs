@@ -23,6 +23,7 @@ const ALL_COMMANDS: &[&str] = &[
     "export",
     "summarize",
     "compare",
+    "view",
 ];
 
 /// One option's flag on some commands.

@@ -245,10 +245,13 @@ function showLegend(v, by) {
   if (!state.lines || state.data.lines.offsets.length < 2) { legend.replaceChildren(); legend.style.display = 'none'; return; }
   legend.style.display = '';
   if (v.categorical) {
-    const names = v.categorical === 'termination' ? TERMINATIONS : REGION_NAMES.slice(1, INSERTION);
-    const colors = v.categorical === 'termination' ? TERMINATION_COLORS : REGION_COLORS.slice(1, INSERTION);
-    legend.replaceChildren(...names.map((n, i) => el('div', {},
-      el('span', { className: 'swatch', style: `background:${css(colors[i])}` }), n)));
+    // The categories the drawn lines hold.
+    const L = state.data.lines, head = v.categorical === 'head';
+    const present = new Set(head ? L.head : L.termination);
+    const codes = head ? [0, 1, 2, 3, 4] : [0, 1, 2, 3];
+    legend.replaceChildren(...codes.filter((c) => present.has(c)).map((c) => el('div', {},
+      el('span', { className: 'swatch', style: `background:${css(head ? (REGION_COLORS[c] && c ? REGION_COLORS[c] : [0.4, 0.4, 0.4]) : TERMINATION_COLORS[c])}` }),
+      head ? (c ? REGION_NAMES[c] : 'no head') : TERMINATIONS[c])));
     return;
   }
   const stops = Array.from({ length: 11 }, (_, i) => css(viridis(i / 10))).join(',');

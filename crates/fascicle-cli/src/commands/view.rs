@@ -140,6 +140,9 @@ pub fn run(args: ViewArgs, ctx: &Context) -> Result<()> {
         .map(|a| a.port())
         .context("the server has no TCP port")?;
     let mut viewer = Viewer::new(source, save_dir.clone(), port, token, args.lines);
+    // Read everything before the address goes out: a file that cannot be shown is an error
+    // here, not a broken page.
+    viewer.scene(args.lines)?;
     let address = viewer.address();
     ctx.print_summary(
         &Summary {
