@@ -10,6 +10,7 @@ const REGION_COLORS = [
   [0.80, 0.80, 0.78], [0.95, 0.45, 0.05], [0.58, 0.30, 0.04], [0.98, 0.78, 0.12],
   [0.85, 0.35, 0.55], [0.15, 0.40, 0.90],
 ];
+const TENDON_COLOR = [0.80, 0.72, 0.52];
 const TERMINATIONS = ['reached insertion', 'left volume', 'stalled', 'too long'];
 const TERMINATION_COLORS = [[0.16, 0.62, 0.56], [0.90, 0.22, 0.27], [0.96, 0.64, 0.38], [0.61, 0.36, 0.90]];
 const VIRIDIS = [
@@ -112,7 +113,7 @@ function buildSurface(s) {
   }
   const geometry = new THREE.BufferGeometry();
   geometry.setAttribute('position', new THREE.BufferAttribute(pos, 3));
-  // RGBA: free faces as see-through as the opacity slider says, attachments nearly opaque.
+  // RGBA: free faces as see-through as the opacity slider says, attachments and tendon less so.
   geometry.setAttribute('color', new THREE.BufferAttribute(new Float32Array(nf * 12), 4));
   geometry.computeVertexNormals();
   geometry.computeBoundingBox();
@@ -145,9 +146,11 @@ function faceNeighbours(T, nf) {
 function paintColors() {
   const colors = state.surface.geometry.attributes.color;
   const free = Number($('opacity').value);
+  const tendon = $('showTendon').checked ? state.data.surface.tendon : null;
   for (let f = 0; f < state.regions.length; f++) {
-    const r = state.regions[f];
-    const c = REGION_COLORS[r] || REGION_COLORS[0], alpha = r === FREE ? free : Math.max(free, 0.9);
+    const r = state.regions[f], isTendon = tendon && tendon[f] && r === FREE;
+    const c = isTendon ? TENDON_COLOR : REGION_COLORS[r] || REGION_COLORS[0];
+    const alpha = isTendon ? Math.max(free, 0.5) : r === FREE ? free : Math.max(free, 0.65);
     for (let k = 0; k < 3; k++) colors.setXYZW(3 * f + k, c[0], c[1], c[2], alpha);
   }
   colors.needsUpdate = true;
@@ -215,9 +218,27 @@ function buildLines(L) {
   return [lines, endPoints];
 }
 
+// The DTI tracts compare scored, coloured by their angle to the field (0-90 degrees).
+function buildTracts(T) {
+  const n = T.offsets.length - 1;
+  const pos = [], col = [];
+  for (let i = 0; i < n; i++) {
+    for (let p = T.offsets[i]; p + 1 < T.offsets[i + 1]; p++) {
+      pos.push(...T.points.slice(3 * p, 3 * p + 6));
+      for (const q of [p, p + 1]) col.push(...viridis(T.angle_deg[q] / 90));
+    }
+  }
+  const geometry = new THREE.BufferGeometry();
+  geometry.setAttribute('position', new THREE.BufferAttribute(new Float32Array(pos), 3));
+  geometry.setAttribute('color', new THREE.BufferAttribute(new Float32Array(col), 3));
+  const tracts = new THREE.LineSegments(geometry, new THREE.LineBasicMaterial({ vertexColors: true, clippingPlanes: [] }));
+  tracts.renderOrder = 1;
+  return tracts;
+}
+
 function colorLines() {
   const L = state.data.lines;
-  if (!state.lines) return;
+  if (!state.lines) { showLegend({}, ''); return; }
   const by = $('colorBy').value;
   const v = lineValues(L, by);
   const colors = state.lines.geometry.attributes.color;
@@ -240,9 +261,22 @@ function colorLines() {
   requestDraw();
 }
 
+function tractLegend() {
+  if (!state.tracts || !state.tracts.visible) return [];
+  const stops = Array.from({ length: 11 }, (_, i) => css(viridis(i / 10))).join(',');
+  return [el('div', { style: 'margin-top:4px' }, 'DTI tracts: angle to the field'),
+    el('div', { className: 'bar', style: `background:linear-gradient(to right,${stops})` }),
+    el('div', { style: 'display:flex;justify-content:space-between' }, el('span', {}, '0°'), el('span', {}, '90°'))];
+}
+
 function showLegend(v, by) {
   const legend = $('legend');
-  if (!state.lines || state.data.lines.offsets.length < 2) { legend.replaceChildren(); legend.style.display = 'none'; return; }
+  if (!state.lines || state.data.lines.offsets.length < 2) {
+    const extra = tractLegend();
+    legend.replaceChildren(...extra);
+    legend.style.display = extra.length ? '' : 'none';
+    return;
+  }
   legend.style.display = '';
   if (v.categorical) {
     // The categories the drawn lines hold.
@@ -251,7 +285,7 @@ function showLegend(v, by) {
     const codes = head ? [0, 1, 2, 3, 4] : [0, 1, 2, 3];
     legend.replaceChildren(...codes.filter((c) => present.has(c)).map((c) => el('div', {},
       el('span', { className: 'swatch', style: `background:${css(head ? (REGION_COLORS[c] && c ? REGION_COLORS[c] : [0.4, 0.4, 0.4]) : TERMINATION_COLORS[c])}` }),
-      head ? (c ? REGION_NAMES[c] : 'no head') : TERMINATIONS[c])));
+      head ? (c ? REGION_NAMES[c] : 'no head') : TERMINATIONS[c])), ...tractLegend());
     return;
   }
   const stops = Array.from({ length: 11 }, (_, i) => css(viridis(i / 10))).join(',');
@@ -259,7 +293,8 @@ function showLegend(v, by) {
   const fmt = (x) => (by === 'potential' ? x.toFixed(2) : x.toFixed(1)) + v.unit;
   legend.replaceChildren(el('div', {}, label),
     el('div', { className: 'bar', style: `background:linear-gradient(to right,${stops})` }),
-    el('div', { style: 'display:flex;justify-content:space-between' }, el('span', {}, fmt(v.lo)), el('span', {}, fmt(v.hi))));
+    el('div', { style: 'display:flex;justify-content:space-between' }, el('span', {}, fmt(v.lo)), el('span', {}, fmt(v.hi))),
+    ...tractLegend());
 }
 
 // ---------------------------------------------------------------- loading a scene
@@ -272,7 +307,7 @@ async function fetchScene(lines) {
 }
 
 function showScene(data, keepCamera) {
-  for (const o of [state.surface, state.lines, state.ends]) if (o) { scene3.remove(o); o.geometry.dispose(); }
+  for (const o of [state.surface, state.lines, state.ends, state.tracts]) if (o) { scene3.remove(o); o.geometry.dispose(); }
   state.data = data;
   $('title').textContent = data.title;
   document.title = `${data.title} · fascicle view`;
@@ -287,6 +322,10 @@ function showScene(data, keepCamera) {
   scene3.add(state.surface);
   [state.lines, state.ends] = data.lines.offsets.length > 1 ? buildLines(data.lines) : [null, null];
   if (state.lines) { scene3.add(state.lines); scene3.add(state.ends); }
+  state.tracts = data.tracts && data.tracts.offsets.length > 1 ? buildTracts(data.tracts) : null;
+  if (state.tracts) scene3.add(state.tracts);
+  $('tractsToggle').hidden = !state.tracts;
+  $('tendonToggle').hidden = !data.surface.tendon;
   state.box.copy(state.surface.geometry.boundingBox);
   state.diag = state.box.getSize(new THREE.Vector3()).length();
   paintColors();
@@ -314,6 +353,8 @@ function look(dir) {
 
 function applyVisibility() {
   if (state.lines) { state.lines.visible = $('showLines').checked; state.ends.visible = $('showLines').checked; }
+  if (state.tracts) state.tracts.visible = $('showTracts').checked;
+  colorLines();
   state.surface.visible = $('showSurface').checked;
   state.surface.material.depthWrite = Number($('opacity').value) >= 1;
   paintColors();
@@ -326,7 +367,7 @@ function applyClip() {
   const at = lo + (hi - lo) * Number($('clipAt').value);
   const normal = new THREE.Vector3().setComponent(axis, -1);
   clipPlane.set(normal, at);
-  for (const o of [state.surface, state.lines, state.ends]) if (o) o.material.clippingPlanes = on ? [clipPlane] : [];
+  for (const o of [state.surface, state.lines, state.ends, state.tracts]) if (o) o.material.clippingPlanes = on ? [clipPlane] : [];
   requestDraw();
 }
 
@@ -522,7 +563,7 @@ $('regionButtons').append(el('button', { dataset: { region: FREE }, onclick: () 
 for (const b of document.querySelectorAll('#toolButtons button')) b.onclick = () => setTool(b.dataset.tool);
 for (const b of document.querySelectorAll('[data-view]')) b.onclick = () => look(b.dataset.view);
 $('colorBy').onchange = colorLines;
-for (const id of ['showLines', 'showSurface', 'opacity']) $(id).oninput = applyVisibility;
+for (const id of ['showLines', 'showSurface', 'showTendon', 'showTracts', 'opacity']) $(id).oninput = applyVisibility;
 for (const id of ['clip', 'clipAxis', 'clipAt']) $(id).oninput = applyClip;
 $('grow').onclick = () => growShrink(true);
 $('shrink').onclick = () => growShrink(false);

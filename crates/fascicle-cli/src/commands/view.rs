@@ -23,7 +23,8 @@ token: open it in a browser. The page shows the muscle surface (see-through) wit
 attachments in their colours (origin heads orange, amber, brown, ...; insertion blue), a
 spread subset of the fascicles (--lines; the page asks for more or fewer) coloured by
 potential, length, muscle length, pennation, termination or head, with a legend, the ends of
-lines that stopped short marked red, and the run's numbers. Drag to orbit, right-drag to pan,
+lines that stopped short marked red, and the run's numbers; the tendon's faces are tinted, and
+the DTI tracts of a `compare` run in the folder are drawn coloured by their angle to the field. Drag to orbit, right-drag to pan,
 wheel to zoom; buttons look along the axes, clip the muscle with a plane and save a
 screenshot; a click on a fascicle gives its length and pennation.
 

@@ -19,6 +19,7 @@ use crate::surface::io::read_surface;
 use crate::surface::{label_surface_with, prepare_surface, AttachOptions, RepairOptions};
 use crate::trace::metrics::{estimated_line_of_action, line_of_action, line_pennations_deg};
 use crate::trace::{Fascicle, Fascicles};
+use crate::volume::TetMesh;
 
 /// A fascicles.csv larger than this is not read for the muscle lengths (the scene goes without
 /// them rather than parse gigabytes).
@@ -33,6 +34,21 @@ pub struct SceneSurface {
     pub triangles: Vec<u32>,
     /// One region code per face ([`super::FREE`], origins `1..`, [`super::INSERTION`]).
     pub regions: Vec<u8>,
+    /// Per face, 1 where it bounds the tendon (the run's Tendon tets), when the run has one.
+    pub tendon: Option<Vec<u8>>,
+}
+
+/// Measured DTI tracts as `compare` scored them (its compare_points.csv): polylines and, per
+/// point, the angle between the tract and the run's fibre field.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct SceneTracts {
+    /// The tracts in the file (the drawn ones are every k-th, at most the line budget).
+    pub total: usize,
+    /// Tract `k`'s points are `offsets[k]..offsets[k + 1]`.
+    pub offsets: Vec<u32>,
+    pub points: Vec<f32>,
+    /// Per point, the angle to the field in degrees (NaN outside the muscle).
+    pub angle_deg: Vec<f32>,
 }
 
 /// The drawn fascicles: polylines in flat arrays and one measure per line.
@@ -66,14 +82,17 @@ pub struct Scene {
     pub title: String,
     pub surface: SceneSurface,
     pub lines: SceneLines,
+    /// The tracts of the run's `compare`, when it was run.
+    pub tracts: Option<SceneTracts>,
     /// The run's numbers, as label and value.
     pub numbers: Vec<[String; 2]>,
     /// What was guessed or left out while reading (shown on the page).
     pub notes: Vec<String>,
 }
 
-fn surface_scene(surface: &TriMesh, regions: Vec<u8>) -> SceneSurface {
+fn surface_scene(surface: &TriMesh, regions: Vec<u8>, tendon: Option<Vec<u8>>) -> SceneSurface {
     SceneSurface {
+        tendon,
         positions: surface
             .vertices
             .iter()
@@ -100,14 +119,9 @@ pub fn region_codes(surface: &TriMesh, labels: &[Label]) -> Vec<u8> {
         .collect()
 }
 
-/// The labels of `surface`'s faces taken from a labelled `boundary` (a run's mesh boundary,
-/// whose faces differ from the surface's): each face takes the label of the boundary face
-/// nearest its centroid. O(T log B).
-pub fn labels_from_boundary(
-    surface: &TriMesh,
-    boundary: &TriMesh,
-    boundary_labels: &[Label],
-) -> Vec<Label> {
+/// Per face of `surface`, the face of `boundary` (a run's mesh boundary, whose faces differ
+/// from the surface's) nearest its centroid. O(T log B).
+pub fn nearest_boundary_faces(surface: &TriMesh, boundary: &TriMesh) -> Vec<Option<u32>> {
     use rayon::prelude::*;
     let index = SurfaceIndex::new(boundary);
     (0..surface.len())
@@ -116,10 +130,103 @@ pub fn labels_from_boundary(
             let [a, b, c] = surface.corners(t);
             index
                 .closest_point((a + b + c) / 3.0)
-                .and_then(|hit| boundary_labels.get(hit.triangle as usize).copied())
+                .map(|hit| hit.triangle)
+        })
+        .collect()
+}
+
+/// The labels of `surface`'s faces taken from a labelled `boundary`: each face takes the label
+/// of the boundary face nearest its centroid ([`nearest_boundary_faces`]).
+pub fn labels_from_boundary(
+    surface: &TriMesh,
+    boundary: &TriMesh,
+    boundary_labels: &[Label],
+) -> Vec<Label> {
+    nearest_boundary_faces(surface, boundary)
+        .into_iter()
+        .map(|f| {
+            f.and_then(|f| boundary_labels.get(f as usize).copied())
                 .unwrap_or(Label::Free)
         })
         .collect()
+}
+
+/// Per boundary face of `tets`, whether the tet it bounds is tendon (`None` without a Tendon
+/// group). O(T) with a hash of the faces.
+pub fn boundary_tendon(tets: &TetMesh) -> Option<Vec<bool>> {
+    let tendon = tets.tendon_tets()?;
+    let key = |mut k: [u32; 3]| {
+        k.sort_unstable();
+        k
+    };
+    let of_face: std::collections::HashMap<[u32; 3], usize> = tets
+        .faces
+        .iter()
+        .enumerate()
+        .map(|(f, &face)| (key(face), f))
+        .collect();
+    let mut out = vec![false; tets.faces.len()];
+    for (t, &[a, b, c, d]) in tets.tets.iter().enumerate() {
+        for face in [[a, b, c], [a, b, d], [a, c, d], [b, c, d]] {
+            if let Some(&f) = of_face.get(&key(face)) {
+                out[f] = tendon[t];
+            }
+        }
+    }
+    Some(out)
+}
+
+/// The tracts of a compare_points.csv (columns `tract,point,x,y,z,inside,field_angle_deg,
+/// ...`), every k-th so that at most `max_tracts` are drawn (0: all); `None` when the file is
+/// missing, unreadable or over [`MAX_CSV_BYTES`].
+pub fn compare_tracts(path: &Path, max_tracts: usize) -> Option<SceneTracts> {
+    if std::fs::metadata(path).ok()?.len() > MAX_CSV_BYTES {
+        return None;
+    }
+    let text = std::fs::read_to_string(path).ok()?;
+    let mut rows = text.lines();
+    let header: Vec<&str> = rows.next()?.split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name);
+    let (tract, x, angle) = (col("tract")?, col("x")?, col("field_angle_deg")?);
+    let mut parsed: Vec<(u64, [f32; 3], f32)> = Vec::new();
+    for row in rows {
+        let f: Vec<&str> = row.split(',').collect();
+        let num = |i: usize| f.get(i).and_then(|v| v.parse::<f32>().ok());
+        let p = [num(x)?, num(x + 1)?, num(x + 2)?];
+        let a = num(angle).unwrap_or(f32::NAN);
+        parsed.push((f.get(tract)?.parse().ok()?, p, a));
+    }
+    let mut ids: Vec<u64> = parsed.iter().map(|r| r.0).collect();
+    ids.dedup();
+    let total = ids.len();
+    let stride = if max_tracts == 0 {
+        1
+    } else {
+        total.div_ceil(max_tracts).max(1)
+    };
+    let mut out = SceneTracts {
+        total,
+        offsets: vec![0],
+        ..SceneTracts::default()
+    };
+    let mut k = 0usize;
+    let mut i = 0usize;
+    while i < parsed.len() {
+        let id = parsed[i].0;
+        let end = (i..parsed.len())
+            .find(|&j| parsed[j].0 != id)
+            .unwrap_or(parsed.len());
+        if k % stride == 0 {
+            for (_, p, a) in &parsed[i..end] {
+                out.points.extend(p);
+                out.angle_deg.push(*a);
+            }
+            out.offsets.push((out.points.len() / 3) as u32);
+        }
+        k += 1;
+        i = end;
+    }
+    Some(out)
 }
 
 /// The drawn lines of `fascicles` (`picked`, in drawing order; `whole[k]` is line
@@ -245,16 +352,25 @@ pub fn open_run(dir: &Path, max_lines: usize) -> Result<(Scene, TriMesh)> {
     let surface = read_surface(&dir.join("surface.stl"))?;
     let mut notes = Vec::new();
     let mesh_path = dir.join("mesh.msh");
-    let (labels, axis) = if mesh_path.is_file() {
+    let (labels, axis, tendon) = if mesh_path.is_file() {
         let (tets, _) = crate::volume::msh::read_msh_file(&mesh_path)?;
         let (boundary, boundary_labels) = tets.boundary_surface();
-        (
-            labels_from_boundary(&surface, &boundary, &boundary_labels),
-            line_of_action(&tets).ok(),
-        )
+        let nearest = nearest_boundary_faces(&surface, &boundary);
+        let of = |f: &Option<u32>| f.map(|f| f as usize);
+        let labels = nearest
+            .iter()
+            .map(|f| of(f).map_or(Label::Free, |f| boundary_labels[f]))
+            .collect();
+        let tendon = boundary_tendon(&tets).map(|t| {
+            nearest
+                .iter()
+                .map(|f| u8::from(of(f).is_some_and(|f| t[f])))
+                .collect()
+        });
+        (labels, line_of_action(&tets).ok(), tendon)
     } else {
         notes.push("the run folder has no mesh.msh: the attachments shown are auto's".into());
-        (auto_labels(&surface, &mut notes), None)
+        (auto_labels(&surface, &mut notes), None, None)
     };
     let codes = region_codes(&surface, &labels);
     let vtp = dir.join("fascicles.vtp");
@@ -295,8 +411,9 @@ pub fn open_run(dir: &Path, max_lines: usize) -> Result<(Scene, TriMesh)> {
     ]);
     let scene = Scene {
         title,
-        surface: surface_scene(&surface, codes),
+        surface: surface_scene(&surface, codes, tendon),
         lines,
+        tracts: compare_tracts(&dir.join("compare_points.csv"), max_lines),
         numbers,
         notes,
     };
@@ -382,8 +499,9 @@ pub fn open_surface(path: &Path) -> Result<(Scene, TriMesh)> {
     ];
     let scene = Scene {
         title: title_of(&path.display().to_string()),
-        surface: surface_scene(&surface, codes),
+        surface: surface_scene(&surface, codes, None),
         lines: SceneLines::default(),
+        tracts: None,
         numbers,
         notes,
     };

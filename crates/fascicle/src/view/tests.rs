@@ -201,3 +201,27 @@ fn muscle_lengths_are_each_lines_last_muscle_arc_length() {
         "no column, no lengths"
     );
 }
+
+#[test]
+fn compare_points_become_tracts_with_their_angles() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("compare_points.csv");
+    let mut text = String::from(
+        "tract,point,x,y,z,inside,field_angle_deg,long_axis_angle_deg,depth_mm,along_axis\n",
+    );
+    for t in 1..=5 {
+        for p in 0..3 {
+            text.push_str(&format!("{t},{p},{t},0,{p},1,{},0,0,0\n", 10 * t));
+        }
+    }
+    std::fs::write(&path, text).unwrap();
+    let all = scene::compare_tracts(&path, 0).unwrap();
+    assert_eq!((all.total, all.offsets.len()), (5, 6));
+    assert_eq!(all.points[..6], [1.0, 0.0, 0.0, 1.0, 0.0, 1.0]);
+    assert_eq!(all.angle_deg[3..6], [20.0, 20.0, 20.0]);
+    // At most two drawn: every third tract.
+    let some = scene::compare_tracts(&path, 2).unwrap();
+    assert_eq!(some.offsets, [0, 3, 6]);
+    assert_eq!(some.angle_deg, [10.0, 10.0, 10.0, 40.0, 40.0, 40.0]);
+    assert!(scene::compare_tracts(&dir.path().join("none.csv"), 0).is_none());
+}
