@@ -59,7 +59,7 @@ const state = {
   data: null, regions: null, undo: [], tool: 'orbit', region: 1,
   centroids: null, normals: null, areas: null, neighbours: null,
   surface: null, lines: null, ends: null, lineOfSegment: null,
-  box: new THREE.Box3(), diag: 1, frameMs: [],
+  box: new THREE.Box3(), diag: 1, frameMs: [], drawnAt: [],
 };
 window.fascicleView = state; // read by the browser tests (timings, camera), never driven
 state.camera = camera;
@@ -83,7 +83,8 @@ function requestDraw() {
     sun.position.copy(camera.position);
     renderer.render(scene3, camera);
     state.frameMs.push(performance.now() - start);
-    if (state.frameMs.length > 200) state.frameMs.shift();
+    state.drawnAt.push(start);
+    if (state.frameMs.length > 200) { state.frameMs.shift(); state.drawnAt.shift(); }
   });
 }
 controls.addEventListener('change', requestDraw);
@@ -218,6 +219,23 @@ function buildLines(L) {
   return [lines, endPoints];
 }
 
+// The run's internal sheets (attachment faces inside the muscle), in their attachment's colour.
+function buildSheets(S) {
+  const n = S.regions.length, col = new Float32Array(n * 12);
+  for (let f = 0; f < n; f++) {
+    const c = REGION_COLORS[S.regions[f]] || REGION_COLORS[0];
+    for (let k = 0; k < 3; k++) col.set([c[0], c[1], c[2], 0.75], 12 * f + 4 * k);
+  }
+  const geometry = new THREE.BufferGeometry();
+  geometry.setAttribute('position', new THREE.BufferAttribute(Float32Array.from(S.positions), 3));
+  geometry.setAttribute('color', new THREE.BufferAttribute(col, 4));
+  geometry.computeVertexNormals();
+  const mesh = new THREE.Mesh(geometry, new THREE.MeshLambertMaterial({
+    vertexColors: true, transparent: true, side: THREE.DoubleSide, depthWrite: false, clippingPlanes: [] }));
+  mesh.renderOrder = 2;
+  return mesh;
+}
+
 // The DTI tracts compare scored, coloured by their angle to the field (0-90 degrees).
 function buildTracts(T) {
   const n = T.offsets.length - 1;
@@ -307,7 +325,7 @@ async function fetchScene(lines) {
 }
 
 function showScene(data, keepCamera) {
-  for (const o of [state.surface, state.lines, state.ends, state.tracts]) if (o) { scene3.remove(o); o.geometry.dispose(); }
+  for (const o of [state.surface, state.lines, state.ends, state.tracts, state.sheets]) if (o) { scene3.remove(o); o.geometry.dispose(); }
   state.data = data;
   $('title').textContent = data.title;
   document.title = `${data.title} · fascicle view`;
@@ -325,6 +343,9 @@ function showScene(data, keepCamera) {
   state.tracts = data.tracts && data.tracts.offsets.length > 1 ? buildTracts(data.tracts) : null;
   if (state.tracts) scene3.add(state.tracts);
   $('tractsToggle').hidden = !state.tracts;
+  state.sheets = data.sheets ? buildSheets(data.sheets) : null;
+  if (state.sheets) scene3.add(state.sheets);
+  $('sheetsToggle').hidden = !state.sheets;
   $('tendonToggle').hidden = !data.surface.tendon;
   state.box.copy(state.surface.geometry.boundingBox);
   state.diag = state.box.getSize(new THREE.Vector3()).length();
@@ -354,6 +375,7 @@ function look(dir) {
 function applyVisibility() {
   if (state.lines) { state.lines.visible = $('showLines').checked; state.ends.visible = $('showLines').checked; }
   if (state.tracts) state.tracts.visible = $('showTracts').checked;
+  if (state.sheets) state.sheets.visible = $('showSheets').checked;
   colorLines();
   state.surface.visible = $('showSurface').checked;
   state.surface.material.depthWrite = Number($('opacity').value) >= 1;
@@ -367,7 +389,7 @@ function applyClip() {
   const at = lo + (hi - lo) * Number($('clipAt').value);
   const normal = new THREE.Vector3().setComponent(axis, -1);
   clipPlane.set(normal, at);
-  for (const o of [state.surface, state.lines, state.ends, state.tracts]) if (o) o.material.clippingPlanes = on ? [clipPlane] : [];
+  for (const o of [state.surface, state.lines, state.ends, state.tracts, state.sheets]) if (o) o.material.clippingPlanes = on ? [clipPlane] : [];
   requestDraw();
 }
 
@@ -563,7 +585,7 @@ $('regionButtons').append(el('button', { dataset: { region: FREE }, onclick: () 
 for (const b of document.querySelectorAll('#toolButtons button')) b.onclick = () => setTool(b.dataset.tool);
 for (const b of document.querySelectorAll('[data-view]')) b.onclick = () => look(b.dataset.view);
 $('colorBy').onchange = colorLines;
-for (const id of ['showLines', 'showSurface', 'showTendon', 'showTracts', 'opacity']) $(id).oninput = applyVisibility;
+for (const id of ['showLines', 'showSurface', 'showTendon', 'showTracts', 'showSheets', 'opacity']) $(id).oninput = applyVisibility;
 for (const id of ['clip', 'clipAxis', 'clipAt']) $(id).oninput = applyClip;
 $('grow').onclick = () => growShrink(true);
 $('shrink').onclick = () => growShrink(false);

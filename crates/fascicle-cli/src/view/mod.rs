@@ -363,8 +363,9 @@ impl Viewer {
             .take(MAX_BODY_BYTES)
             .read_to_end(&mut body)
             .context("cannot read the painting")?;
-        let max_lines = self.max_lines;
-        let (_, surface) = self.scene(max_lines)?;
+        // The surface the page painted: the one loaded, whatever its line budget.
+        let lines = self.loaded.as_ref().map_or(self.max_lines, |l| l.0);
+        let (_, surface) = self.scene(lines)?;
         let painted = painted_surface(surface, &body)?;
         let regions = region_areas(surface, &body)?;
         std::fs::create_dir_all(&self.save_dir)

@@ -138,6 +138,21 @@ class Page:
             return { ink, orange, blue, total: d.length / 4 };
         }""")
 
+    def orbit_frame_ms(self, steps=40):
+        """The median time between frames while a drag turns the view: the mouse moves faster
+        than frames are drawn, so each frame starts as soon as the one before has ended."""
+        x, y = self.canvas_center()
+        self.page.evaluate("window.fascicleView.drawnAt.length = 0")
+        self.page.mouse.move(x, y)
+        self.page.mouse.down()
+        self.page.mouse.move(x + 300, y + 60, steps=steps)
+        self.page.mouse.up()
+        self.frames(2)
+        drawn = self.page.evaluate("window.fascicleView.drawnAt")
+        gaps = sorted(b - a for a, b in zip(drawn, drawn[1:]))
+        assert len(gaps) >= 5, drawn
+        return gaps[len(gaps) // 2]
+
     def drag(self, path, button="left"):
         self.page.mouse.move(*path[0])
         self.page.mouse.down(button=button)
@@ -176,16 +191,7 @@ def test_the_page_shows_a_run_without_errors_and_is_quick(browser, biceps_run):
         assert p.page.inner_text("#numbers").count("1000 of 1000") == 2
         # Orbit: a drag turns the view; each frame well under 100 ms.
         before = p.pixels()
-        x, y = p.canvas_center()
-        t = time.time()
-        steps = 20
-        p.page.mouse.move(x, y)
-        p.page.mouse.down()
-        for k in range(steps):
-            p.page.mouse.move(x + 8 * (k + 1), y + 2 * (k + 1))
-            p.frames(1)
-        p.page.mouse.up()
-        per_frame_ms = (time.time() - t) / steps * 1000
+        per_frame_ms = p.orbit_frame_ms()
         assert per_frame_ms < 100, per_frame_ms
         assert p.pixels() != before, "the drag turned the muscle"
         print(f"biceps (1000 fascicles): ready {ready_ms:.0f} ms, orbit frame {per_frame_ms:.1f} ms")
@@ -335,3 +341,18 @@ def test_one_self_contained_page_opens_offline(browser, biceps_run, tmp_path):
     p.button("-z")
     assert p.pixels()["orange"] > 500, p.pixels()
     assert p.page.locator("#save").is_disabled() and p.page.locator("#run").is_disabled()
+
+
+@pytest.mark.skipif(not os.environ.get("FASCICLE_VIEW_BIG"),
+                    reason="set FASCICLE_VIEW_BIG=1: a run of 250,000 fascicles (35 s, 4.6 GB of files)")
+def test_a_run_of_250000_fascicles_opens_quickly(browser, tmp_path):
+    out = tmp_path / "big"
+    fascicle("run", "--phantom", "biceps", "--seeds", "250000", "-o", out, "-q")
+    with viewer(out) as address:
+        p = Page(browser, address)
+        ready_ms = p.page.evaluate("window.fascicleView.readyMs")
+        assert p.errors == []
+        assert ready_ms < 5000, ready_ms
+        per_frame_ms = p.orbit_frame_ms()
+        assert per_frame_ms < 100, per_frame_ms
+        print(f"250,000 fascicles: ready {ready_ms:.0f} ms, orbit frame {per_frame_ms:.1f} ms")

@@ -11,6 +11,7 @@ use serde::Serialize;
 use super::{FREE, INSERTION, MAX_ORIGINS};
 use crate::error::Result;
 use crate::export::fascicles_vtp::DatasetLines;
+use crate::geom::polyline::simplified;
 use crate::geom::{Label, SurfaceIndex, TriMesh};
 use crate::io::vtk_xml::read_dataset_file;
 use crate::render::regions::Regions;
@@ -24,6 +25,10 @@ use crate::volume::TetMesh;
 /// A fascicles.csv larger than this is not read for the muscle lengths (the scene goes without
 /// them rather than parse gigabytes).
 pub const MAX_CSV_BYTES: u64 = 256 << 20;
+
+/// The drawn lines stay within this fraction of the surface's diagonal of the traced ones
+/// (0.15 mm on a 300 mm muscle: under a pixel of a full-screen view).
+pub const DRAWN_TOLERANCE: f64 = 5e-4;
 
 /// The surface as drawn and painted: flat arrays, ready for a WebGL buffer.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -84,6 +89,9 @@ pub struct Scene {
     pub lines: SceneLines,
     /// The tracts of the run's `compare`, when it was run.
     pub tracts: Option<SceneTracts>,
+    /// The attachment faces of the run's mesh inside the muscle (internal sheets), when it
+    /// has any: `regions` holds the origin as 1 and the insertion as [`INSERTION`].
+    pub sheets: Option<SceneSurface>,
     /// The run's numbers, as label and value.
     pub numbers: Vec<[String; 2]>,
     /// What was guessed or left out while reading (shown on the page).
@@ -149,6 +157,53 @@ pub fn labels_from_boundary(
                 .unwrap_or(Label::Free)
         })
         .collect()
+}
+
+/// Per face of a run's mesh `boundary`, whether it lies inside the muscle rather than on its
+/// outer `surface`: its centroid farther than 0.2% of the surface's diagonal from it (the mesh
+/// boundary follows the surface far closer; a sheet 1 mm thick in a 100 mm muscle lies 5 times
+/// farther). O(B log T).
+pub fn inner_faces(surface: &TriMesh, boundary: &TriMesh) -> Vec<bool> {
+    use rayon::prelude::*;
+    let reach = 0.002 * surface.bounding_box().diagonal();
+    let index = SurfaceIndex::new(surface);
+    (0..boundary.len())
+        .into_par_iter()
+        .map(|f| {
+            let [a, b, c] = boundary.corners(f);
+            index
+                .closest_point_within((a + b + c) / 3.0, reach)
+                .is_none()
+        })
+        .collect()
+}
+
+/// The inner attachment faces of a mesh boundary as one drawn surface (`None` without any).
+fn sheet_scene(boundary: &TriMesh, labels: &[Label], inner: &[bool]) -> Option<SceneSurface> {
+    let faces: Vec<usize> = (0..boundary.len())
+        .filter(|&f| inner[f] && labels[f] != Label::Free)
+        .collect();
+    if faces.is_empty() {
+        return None;
+    }
+    let mut positions = Vec::with_capacity(9 * faces.len());
+    let mut regions = Vec::with_capacity(faces.len());
+    for &f in &faces {
+        for v in boundary.corners(f) {
+            positions.extend([v.x as f32, v.y as f32, v.z as f32]);
+        }
+        regions.push(if labels[f] == Label::Origin {
+            1
+        } else {
+            INSERTION
+        });
+    }
+    Some(SceneSurface {
+        positions,
+        triangles: (0..3 * faces.len() as u32).collect(),
+        regions,
+        tendon: None,
+    })
 }
 
 /// Per boundary face of `tets`, whether the tet it bounds is tendon (`None` without a Tendon
@@ -232,11 +287,14 @@ pub fn compare_tracts(path: &Path, max_tracts: usize) -> Option<SceneTracts> {
 /// The drawn lines of `fascicles` (`picked`, in drawing order; `whole[k]` is line
 /// `picked[k]` with all its points, `fascicles` may hold only the lines' ends) with their
 /// measures: pennation against `axis`, heads as region codes, muscle lengths when given (one
-/// per fascicle).
+/// per fascicle). Each line keeps the points that hold it within `tolerance`
+/// ([`simplified`]): what a screen shows, at a fraction of the points to draw.
+#[allow(clippy::too_many_arguments)]
 pub fn lines_scene(
     fascicles: &Fascicles,
     picked: &[usize],
     whole: &[Fascicle],
+    tolerance: f64,
     axis: DVec3,
     heads: &[u8],
     muscle_lengths: Option<&[f64]>,
@@ -248,10 +306,16 @@ pub fn lines_scene(
         ..SceneLines::default()
     };
     for (k, (&i, line)) in picked.iter().zip(whole).enumerate() {
-        let finite: Vec<usize> = (0..line.points.len())
+        let finite: Vec<DVec3> = line
+            .points
+            .iter()
+            .copied()
+            .filter(|p| p.is_finite())
+            .collect();
+        let index: Vec<usize> = (0..line.points.len())
             .filter(|&p| line.points[p].is_finite())
             .collect();
-        for &p in &finite {
+        for p in simplified(&finite, tolerance).into_iter().map(|k| index[k]) {
             let v = line.points[p];
             out.points.extend([v.x as f32, v.y as f32, v.z as f32]);
             out.potential
@@ -351,10 +415,22 @@ fn title_of(source: &str) -> String {
 pub fn open_run(dir: &Path, max_lines: usize) -> Result<(Scene, TriMesh)> {
     let surface = read_surface(&dir.join("surface.stl"))?;
     let mut notes = Vec::new();
+    let report = std::fs::read(dir.join("report.json"))
+        .ok()
+        .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok());
     let mesh_path = dir.join("mesh.msh");
-    let (labels, axis, tendon) = if mesh_path.is_file() {
+    let (labels, axis, tendon, sheets) = if mesh_path.is_file() {
         let (tets, _) = crate::volume::msh::read_msh_file(&mesh_path)?;
-        let (boundary, boundary_labels) = tets.boundary_surface();
+        let (mut boundary, boundary_labels) = tets.boundary_surface();
+        // Faces away from the outer surface are internal sheets: drawn apart, and never the
+        // nearest face of an outer one.
+        let inner = inner_faces(&surface, &boundary);
+        let sheets = sheet_scene(&boundary, &boundary_labels, &inner);
+        for (f, face) in boundary.triangles.iter_mut().enumerate() {
+            if inner[f] {
+                *face = [face[0]; 3];
+            }
+        }
         let nearest = nearest_boundary_faces(&surface, &boundary);
         let of = |f: &Option<u32>| f.map(|f| f as usize);
         let labels = nearest
@@ -367,10 +443,25 @@ pub fn open_run(dir: &Path, max_lines: usize) -> Result<(Scene, TriMesh)> {
                 .map(|f| u8::from(of(f).is_some_and(|f| t[f])))
                 .collect()
         });
-        (labels, line_of_action(&tets).ok(), tendon)
+        (labels, line_of_action(&tets).ok(), tendon, sheets)
     } else {
         notes.push("the run folder has no mesh.msh: the attachments shown are auto's".into());
-        (auto_labels(&surface, &mut notes), None, None)
+        (auto_labels(&surface, &mut notes), None, None, None)
+    };
+    // The run's own specs on its surface give its attachments exactly, where they need no
+    // file or group that surface.stl does not keep (the face counts must agree).
+    let labels = match report.as_ref().and_then(|r| reattach(&surface, r)) {
+        Some(exact) => exact,
+        None => {
+            if mesh_path.is_file() {
+                notes.push(
+                    "the attachments shown are mesh.msh's, carried to the surface by nearest \
+                     face (a face may differ at their rims)"
+                        .into(),
+                );
+            }
+            labels
+        }
     };
     let codes = region_codes(&surface, &labels);
     let vtp = dir.join("fascicles.vtp");
@@ -393,9 +484,6 @@ pub fn open_run(dir: &Path, max_lines: usize) -> Result<(Scene, TriMesh)> {
         notes.push("the run folder has no fascicles.vtp".into());
         SceneLines::default()
     };
-    let report = std::fs::read(dir.join("report.json"))
-        .ok()
-        .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok());
     let title = report
         .as_ref()
         .and_then(|r| r["input"]["source"].as_str())
@@ -414,10 +502,42 @@ pub fn open_run(dir: &Path, max_lines: usize) -> Result<(Scene, TriMesh)> {
         surface: surface_scene(&surface, codes, tendon),
         lines,
         tracts: compare_tracts(&dir.join("compare_points.csv"), max_lines),
+        sheets,
         numbers,
         notes,
     };
     Ok((scene, surface))
+}
+
+/// The labels the run's specs (report.json `attach.specs`) give `surface` again, when every
+/// spec is one that needs only the surface (auto, top, bottom, plane, tip) and the face counts
+/// equal the report's; `None` otherwise.
+fn reattach(surface: &TriMesh, report: &serde_json::Value) -> Option<Vec<Label>> {
+    use crate::surface::attach::AttachmentSpec as S;
+    let attach = &report["attach"];
+    let mut sides: [Vec<S>; 2] = [Vec::new(), Vec::new()];
+    for spec in attach["specs"].as_array()? {
+        let parsed: S = spec["spec"].as_str()?.parse().ok()?;
+        let local = matches!(
+            parsed,
+            S::Auto | S::Top { .. } | S::Bottom { .. } | S::Plane { .. } | S::Tip(_)
+        );
+        let side = match spec["side"].as_str()? {
+            "origin" => 0,
+            "insertion" => 1,
+            _ => return None,
+        };
+        if !local {
+            return None;
+        }
+        sides[side].push(parsed);
+    }
+    let (labelled, _) =
+        label_surface_with(surface, &sides[0], &sides[1], &AttachOptions::default()).ok()?;
+    let count = |l: Label| labelled.labels.iter().filter(|&&x| x == l).count() as u64;
+    let agree = attach["origin_faces"].as_u64() == Some(count(Label::Origin))
+        && attach["insertion_faces"].as_u64() == Some(count(Label::Insertion));
+    agree.then_some(labelled.labels)
 }
 
 /// The spread subset of `fascicles` (at most `max_lines`; `whole(i)` gives line `i` with all
@@ -453,6 +573,7 @@ fn drawn_scene(
         fascicles,
         &picked,
         &lines,
+        DRAWN_TOLERANCE * surface.bounding_box().diagonal(),
         axis,
         &heads,
         muscle.as_deref(),
@@ -502,6 +623,7 @@ pub fn open_surface(path: &Path) -> Result<(Scene, TriMesh)> {
         surface: surface_scene(&surface, codes, None),
         lines: SceneLines::default(),
         tracts: None,
+        sheets: None,
         numbers,
         notes,
     };

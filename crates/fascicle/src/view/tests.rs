@@ -161,14 +161,15 @@ fn drawn_lines_keep_their_points_measures_and_heads() {
         &fascicles,
         &[1, 0],
         &whole,
+        1e-9,
         DVec3::Z,
         &[2, 1],
         Some(&muscle),
     );
     assert_eq!(s.total, 2);
-    // The NaN point of the first drawn line is left out.
-    assert_eq!(s.offsets, [0, 2, 7]);
-    assert_eq!(s.points.len(), 21);
+    // The NaN point of the first drawn line is left out; the straight one keeps its ends.
+    assert_eq!(s.offsets, [0, 2, 4]);
+    assert_eq!(s.points.len(), 12);
     assert_eq!(s.potential[..2], [1.0, 0.2]);
     assert_eq!(s.index, [1, 0]);
     assert_eq!(s.termination, [Termination::LeftVolume.code(), 0]);
@@ -224,4 +225,19 @@ fn compare_points_become_tracts_with_their_angles() {
     assert_eq!(some.offsets, [0, 3, 6]);
     assert_eq!(some.angle_deg, [10.0, 10.0, 10.0, 40.0, 40.0, 40.0]);
     assert!(scene::compare_tracts(&dir.path().join("none.csv"), 0).is_none());
+}
+
+#[test]
+fn faces_away_from_the_outer_surface_are_inner_sheets() {
+    let outer = capped_cylinder(5.0, 30.0, 24, 6);
+    let mut boundary = capped_cylinder(5.0, 30.0, 48, 12);
+    let outer_faces = boundary.len();
+    let mut sheet = capped_cylinder(1.0, 10.0, 12, 2);
+    for v in &mut sheet.vertices {
+        v.z += 10.0;
+    }
+    boundary.append(&sheet);
+    let inner = scene::inner_faces(&outer, &boundary);
+    assert!(inner[..outer_faces].iter().all(|&i| !i), "the outer faces");
+    assert!(inner[outer_faces..].iter().all(|&i| i), "the sheet's faces");
 }
