@@ -13,7 +13,7 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context as _, Result};
-use fascicle::view::{open_run, open_surface, painted_surface, region_areas, Scene};
+use fascicle::view::{open_run, open_surface, painted_surface, Scene};
 use fascicle::TriMesh;
 use serde::Serialize;
 use tiny_http::{Header, Method, Request, Response, Server};
@@ -144,6 +144,14 @@ fn shell_quote(s: &str) -> String {
     } else {
         format!("'{}'", s.replace('\'', "'\\''"))
     }
+}
+
+/// `fascicle ARGS` as a shell takes it.
+fn command_line(args: &[String]) -> String {
+    std::iter::once("fascicle".to_string())
+        .chain(args.iter().map(|a| shell_quote(a)))
+        .collect::<Vec<_>>()
+        .join(" ")
 }
 
 /// The painting's answer to Save.
@@ -366,17 +374,13 @@ impl Viewer {
         // The surface the page painted: the one loaded, whatever its line budget.
         let lines = self.loaded.as_ref().map_or(self.max_lines, |l| l.0);
         let (_, surface) = self.scene(lines)?;
-        let painted = painted_surface(surface, &body)?;
-        let regions = region_areas(surface, &body)?;
+        let (painted, regions) = painted_surface(surface, &body)?;
         std::fs::create_dir_all(&self.save_dir)
             .with_context(|| format!("cannot create {}", self.save_dir.display()))?;
         let path = self.save_dir.join(PAINTED_SURFACE);
         fascicle::surface::io::write_surface(&path, &painted)?;
         let args = self.run_args(&self.next_outdir())?;
-        let command = std::iter::once("fascicle".to_string())
-            .chain(args.iter().map(|a| shell_quote(a)))
-            .collect::<Vec<_>>()
-            .join(" ");
+        let command = command_line(&args);
         let saved = Saved {
             surface: path.display().to_string(),
             regions,
@@ -396,10 +400,7 @@ impl Viewer {
         }
         let outdir = self.next_outdir();
         let args = self.run_args(&outdir)?;
-        let command = std::iter::once("fascicle".to_string())
-            .chain(args.iter().map(|a| shell_quote(a)))
-            .collect::<Vec<_>>()
-            .join(" ");
+        let command = command_line(&args);
         self.job = Some(Job::start(&args, outdir, command)?);
         Ok(())
     }

@@ -479,7 +479,7 @@ fn terminations(d: &Dataset) -> Result<Option<Vec<Termination>>> {
 
 /// The fascicles of a PolyData dataset's polylines (see the module documentation).
 pub fn fascicles_from_dataset(d: &Dataset) -> Result<Fascicles> {
-    DatasetLines::new(d)?.collect(false)
+    Ok(DatasetLines::new(d)?.collect(false))
 }
 
 /// A dataset's polylines and their arrays, checked once ([`fascicles_from_dataset`]'s checks):
@@ -556,7 +556,7 @@ impl<'a> DatasetLines<'a> {
     /// The lines with only their two ends: first and last point, with their potential and
     /// arc length. Enough for the seeds, chords, lengths and terminations (what picking a
     /// spread subset and measuring it need) in a small fraction of the memory.
-    pub fn ends(&self) -> Result<Fascicles> {
+    pub fn ends(&self) -> Fascicles {
         self.collect(true)
     }
 
@@ -565,13 +565,13 @@ impl<'a> DatasetLines<'a> {
         (i < self.d.lines.len()).then(|| self.line(i, false))
     }
 
-    fn collect(&self, ends_only: bool) -> Result<Fascicles> {
+    fn collect(&self, ends_only: bool) -> Fascicles {
         use rayon::prelude::*;
         let lines = (0..self.d.lines.len())
             .into_par_iter()
             .map(|i| self.line(i, ends_only))
             .collect();
-        Ok(Fascicles { lines })
+        Fascicles { lines }
     }
 }
 
@@ -698,7 +698,7 @@ mod tests {
         let d = read_dataset_file(&path).unwrap();
         let lines = DatasetLines::new(&d).unwrap();
         let full = fascicles_from_dataset(&d).unwrap();
-        let ends = lines.ends().unwrap();
+        let ends = lines.ends();
         assert_eq!(ends.lines.len(), full.lines.len());
         for (i, (e, w)) in ends.lines.iter().zip(&full.lines).enumerate() {
             assert_eq!(e.points.first(), w.points.first());

@@ -200,21 +200,8 @@ impl Regions {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_support::{cap_labels, capped_cylinder, fascicle};
+    use crate::test_support::{cap_labels, capped_cylinder, fascicle, two_heads};
     use crate::trace::Termination;
-
-    /// Two cylinders side by side, their tops origins (one larger), their bottoms insertions.
-    fn two_heads() -> (TriMesh, Vec<Label>) {
-        let mut a = capped_cylinder(5.0, 30.0, 24, 4);
-        let mut b = capped_cylinder(3.0, 30.0, 24, 4);
-        for v in &mut b.vertices {
-            v.x += 20.0;
-        }
-        let mut labels = cap_labels(&a, Label::Origin, Label::Insertion);
-        labels.extend(cap_labels(&b, Label::Origin, Label::Insertion));
-        a.append(&b);
-        (a, labels)
-    }
 
     #[test]
     fn each_patch_is_a_region_ranked_by_area_with_its_own_shade() {

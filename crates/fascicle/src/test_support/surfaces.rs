@@ -163,6 +163,20 @@ pub(crate) fn cap_labels(surface: &TriMesh, top: Label, bottom: Label) -> Vec<La
         .collect()
 }
 
+/// Two capped cylinders side by side (radius 5 at x = 0, radius 3 at x = 20, the same face
+/// count each, the larger first), their tops origins and their bottoms insertions.
+pub(crate) fn two_heads() -> (TriMesh, Vec<Label>) {
+    let mut a = capped_cylinder(5.0, 30.0, 24, 4);
+    let mut b = capped_cylinder(3.0, 30.0, 24, 4);
+    for v in &mut b.vertices {
+        v.x += 20.0;
+    }
+    let mut labels = cap_labels(&a, Label::Origin, Label::Insertion);
+    labels.extend(cap_labels(&b, Label::Origin, Label::Insertion));
+    a.append(&b);
+    (a, labels)
+}
+
 /// A biceps-like spindle along z: `length` long, `width` at its widest (tapering to a quarter
 /// of that at the ends), slightly elliptic and bent, with flat caps; groups `surface`,
 /// `origin` (top cap) and `insertion` (bottom cap).

@@ -11,7 +11,7 @@
 pub mod paint;
 pub mod scene;
 
-pub use paint::{painted_surface, region_areas, region_specs, PaintedRegions};
+pub use paint::{painted_surface, region_areas, PaintedRegions};
 pub use scene::{lines_scene, open_run, open_surface, Scene, SceneLines, SceneSurface};
 
 /// The region code of a free face.

@@ -85,18 +85,12 @@ pub fn region_areas(surface: &TriMesh, regions: &[u8]) -> Result<PaintedRegions>
     Ok(out)
 }
 
-/// The `group:` specs that select the painted regions of `regions` on [`painted_surface`]:
-/// `(origins, insertions)`.
-pub fn region_specs(surface: &TriMesh, regions: &[u8]) -> Result<(Vec<String>, Vec<String>)> {
-    let r = region_areas(surface, regions)?;
-    Ok((r.origin_specs, r.insertion_specs))
-}
-
 /// `surface` with its faces regrouped by painted region: free faces in the unnamed group,
 /// the others in `origin-1`, ..., `insertion` (vertices and face order kept, so a run on it
-/// meshes the same surface). Errors: codes that do not fit the surface, and a painting
-/// without an origin or without the insertion (a run needs both).
-pub fn painted_surface(surface: &TriMesh, regions: &[u8]) -> Result<TriMesh> {
+/// meshes the same surface), with its regions ([`region_areas`]). Errors: codes that do not
+/// fit the surface, and a painting without an origin or without the insertion (a run needs
+/// both).
+pub fn painted_surface(surface: &TriMesh, regions: &[u8]) -> Result<(TriMesh, PaintedRegions)> {
     let painted = region_areas(surface, regions)?;
     if painted.origin_specs.is_empty() || painted.insertion_specs.is_empty() {
         return Err(Error::input(format!(
@@ -119,5 +113,5 @@ pub fn painted_surface(surface: &TriMesh, regions: &[u8]) -> Result<TriMesh> {
         group_of_code[r.code as usize] = out.group_index_or_insert(&r.group);
     }
     out.face_groups = regions.iter().map(|&c| group_of_code[c as usize]).collect();
-    Ok(out)
+    Ok((out, painted))
 }

@@ -119,12 +119,18 @@ pub fn region_codes(surface: &TriMesh, labels: &[Label]) -> Vec<u8> {
     regions
         .of_triangle
         .iter()
-        .map(|r| match r.map(|r| &regions.regions[r as usize]) {
-            Some(r) if r.label == Label::Origin => (r.rank as u8).min(MAX_ORIGINS - 1) + 1,
-            Some(r) if r.label == Label::Insertion => INSERTION,
-            _ => FREE,
-        })
+        .map(|&r| region_code(&regions, r))
         .collect()
+}
+
+/// The code of region `r` of `regions`: an origin patch its head by rank (capped at
+/// [`MAX_ORIGINS`]), every insertion patch [`INSERTION`], no region [`FREE`].
+fn region_code(regions: &Regions, r: Option<u32>) -> u8 {
+    match r.map(|r| &regions.regions[r as usize]) {
+        Some(r) if r.label == Label::Origin => r.rank.min(MAX_ORIGINS as usize - 1) as u8 + 1,
+        Some(r) if r.label == Label::Insertion => INSERTION,
+        _ => FREE,
+    }
 }
 
 /// Per face of `surface`, the face of `boundary` (a run's mesh boundary, whose faces differ
@@ -469,7 +475,7 @@ pub fn open_run(dir: &Path, max_lines: usize) -> Result<(Scene, TriMesh)> {
         // Only the lines' ends for picking and measuring; the picked lines whole.
         let dataset = read_dataset_file(&vtp)?;
         let lines = DatasetLines::new(&dataset).map_err(|e| e.with_path(&vtp))?;
-        let ends = lines.ends()?;
+        let ends = lines.ends();
         let axis = axis
             .or_else(|| estimated_line_of_action(&ends))
             .unwrap_or(DVec3::Z);
@@ -560,9 +566,9 @@ fn drawn_scene(
     let heads: Vec<u8> = regions
         .heads(surface, fascicles, &picked)
         .into_iter()
-        .map(|r| match r.map(|r| &regions.regions[r as usize]) {
-            Some(r) if r.label == Label::Origin => (r.rank as u8).min(MAX_ORIGINS - 1) + 1,
-            _ => 0,
+        .map(|r| match region_code(&regions, r) {
+            INSERTION => FREE,
+            head => head,
         })
         .collect();
     let mut lines = Vec::with_capacity(picked.len());

@@ -5,7 +5,7 @@ use super::*;
 use crate::geom::{Label, TriMesh};
 use crate::surface::attach::AttachmentSpec;
 use crate::surface::{label_surface_with, prepare_surface, AttachOptions, RepairOptions};
-use crate::test_support::{cap_labels, capped_cylinder, fascicle, straight};
+use crate::test_support::{cap_labels, capped_cylinder, fascicle, straight, two_heads};
 use crate::trace::{Fascicles, Termination};
 
 /// The capped cylinder's caps painted: top origin 1, bottom the insertion.
@@ -31,15 +31,8 @@ fn caps_become_origin_one_and_the_insertion() {
 
 #[test]
 fn origin_patches_are_heads_by_area() {
-    let mut a = capped_cylinder(5.0, 30.0, 24, 4);
-    let mut b = capped_cylinder(3.0, 30.0, 24, 4);
-    for v in &mut b.vertices {
-        v.x += 20.0;
-    }
-    let mut labels = cap_labels(&a, Label::Origin, Label::Insertion);
-    labels.extend(cap_labels(&b, Label::Origin, Label::Insertion));
-    let a_faces = a.len();
-    a.append(&b);
+    let (a, labels) = two_heads();
+    let a_faces = a.len() / 2;
     let codes = region_codes(&a, &labels);
     let top_a = (0..a_faces).find(|&t| labels[t] == Label::Origin).unwrap();
     let top_b = (a_faces..a.len())
@@ -56,10 +49,11 @@ fn origin_patches_are_heads_by_area() {
 #[test]
 fn a_painted_surface_selects_exactly_the_painted_faces() {
     let (mesh, codes) = painted_cylinder();
-    let painted = painted_surface(&mesh, &codes).unwrap();
+    let (painted, regions) = painted_surface(&mesh, &codes).unwrap();
     assert_eq!(painted.vertices, mesh.vertices);
     assert_eq!(painted.triangles, mesh.triangles);
-    let (origins, insertions) = region_specs(&mesh, &codes).unwrap();
+    assert_eq!(regions, region_areas(&mesh, &codes).unwrap());
+    let (origins, insertions) = (regions.origin_specs, regions.insertion_specs);
     assert_eq!(origins, ["group:origin-1"]);
     assert_eq!(insertions, ["group:insertion"]);
     let parse =
