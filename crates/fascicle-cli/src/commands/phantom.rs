@@ -27,7 +27,7 @@ Examples:
   fascicle phantom cylinder --holes 3 --noise 0.3 --seed 7 -o scan.stl")]
 pub struct PhantomArgs {
     /// The shape: cylinder, spindle, lbend, biceps, biceps-whole (uncut, with tendons),
-    /// bipennate or fan.
+    /// bipennate, fan or curved-fan (a deltoid-like fan over a sphere, with a tendon).
     #[arg(value_name = "NAME")]
     pub name: String,
     /// Output surface file (.stl, .obj or .ply; groups are kept in OBJ and PLY).

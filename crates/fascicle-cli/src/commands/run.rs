@@ -58,7 +58,7 @@ pub struct RunArgs {
     #[arg(value_name = "SURFACE", required_unless_present = "phantom")]
     pub input: Option<PathBuf>,
     /// Use a built-in phantom muscle instead of a file: cylinder, spindle, lbend, biceps,
-    /// bipennate or fan.
+    /// biceps-whole, bipennate, fan or curved-fan.
     #[arg(long, value_name = "NAME", conflicts_with = "input")]
     pub phantom: Option<String>,
     /// Tessellation density of the phantom surface.
@@ -239,6 +239,25 @@ fn bc_text(s: &fascicle::field::SolveReport) -> String {
     }
 }
 
+/// Which rule made `auto`'s choice, one line per component ("" without `auto`).
+fn auto_rule_text(a: &fascicle::surface::AttachReport) -> String {
+    let several = a.auto.len() > 1;
+    a.auto
+        .iter()
+        .map(|c| {
+            let which = if several {
+                format!(" (component {})", c.component)
+            } else {
+                String::new()
+            };
+            format!(
+                "          auto{which}: {}\n",
+                crate::flags::render("run", &c.rule)
+            )
+        })
+        .collect()
+}
+
 /// The tendon lines of the summary: what each end holds and why.
 fn tendon_text(t: &fascicle::trace::tendon::TendonReport) -> String {
     let end = |e: &fascicle::trace::tendon::TendonEnd| {
@@ -266,6 +285,7 @@ fn summary_text(r: &RunReport, target: &std::path::Path, verbose: bool) -> Strin
         "{} -> {}\n\
          surface   {} triangles, {} holes filled, {}watertight, volume {:.1}\n\
          attach    origin {} faces ({:.1} mm²), insertion {} faces ({:.1} mm²)\n\
+         {}\
          mesh      {} nodes, {} tets, dihedral {:.1}-{:.1} deg, volume {:+.2}% vs surface\n\
          {}\
          solve     {} in {} iterations, residual {:.1e}; {}\n\
@@ -280,6 +300,7 @@ fn summary_text(r: &RunReport, target: &std::path::Path, verbose: bool) -> Strin
         r.attach.origin_area,
         r.attach.insertion_faces,
         r.attach.insertion_area,
+        auto_rule_text(&r.attach),
         m.nodes,
         m.tets,
         m.min_dihedral_deg,

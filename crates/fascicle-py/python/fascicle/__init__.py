@@ -208,7 +208,7 @@ def read_surface(path: PathLike) -> Surface:
 
 def phantom(name: str, resolution: Optional[int] = None) -> Surface:
     """A built-in phantom muscle surface in millimetres: ``cylinder``, ``spindle``, ``lbend``,
-    ``biceps``, ``biceps-whole``, ``bipennate`` or ``fan`` (see ``fascicle phantom --help``).
+    ``biceps``, ``biceps-whole``, ``bipennate``, ``fan`` or ``curved-fan`` (see ``fascicle phantom --help``).
     ``resolution`` is about how many edges run across the belly."""
     return Surface._wrap(_native.phantom(name, resolution))
 

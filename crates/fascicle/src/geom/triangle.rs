@@ -20,6 +20,18 @@ pub fn unit_normal(a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
     area_vector(a, b, c).normalize_or_zero()
 }
 
+/// The gradient (in the triangle's plane) of the linear interpolant of the corner values `f`,
+/// or zero for a degenerate triangle: `sum f_i grad(lambda_i)`, where the barycentric
+/// coordinate of `a` grows towards `a` as `N x (c - b) / |N|^2` (`N` the area vector).
+pub fn gradient(a: DVec3, b: DVec3, c: DVec3, f: [f64; 3]) -> DVec3 {
+    let n = area_vector(a, b, c);
+    let n2 = n.length_squared();
+    if n2 == 0.0 || !n2.is_finite() {
+        return DVec3::ZERO;
+    }
+    (f[0] * n.cross(c - b) + f[1] * n.cross(a - c) + f[2] * n.cross(b - a)) / n2
+}
+
 /// The point of triangle `abc` closest to `p`, with its barycentric coordinates
 /// `(u, v, w)` such that the point is `u a + v b + w c`.
 ///
@@ -105,6 +117,23 @@ pub fn signed_volume_from_origin(a: DVec3, b: DVec3, c: DVec3) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn gradient_of_a_linear_function_is_exact_in_the_plane() {
+        let (a, b, c) = (
+            DVec3::new(1.0, 0.0, 2.0),
+            DVec3::new(3.0, 1.0, 2.5),
+            DVec3::new(0.5, 2.0, 1.0),
+        );
+        let g = DVec3::new(0.3, -1.2, 0.7);
+        let f = |p: DVec3| 4.0 + g.dot(p);
+        let got = gradient(a, b, c, [f(a), f(b), f(c)]);
+        // The in-plane part of g: g minus its component along the normal.
+        let n = unit_normal(a, b, c);
+        let want = g - g.dot(n) * n;
+        assert!((got - want).length() < 1e-12, "{got} {want}");
+        assert_eq!(gradient(a, a, c, [1.0, 2.0, 3.0]), DVec3::ZERO);
+    }
 
     fn tri() -> (DVec3, DVec3, DVec3) {
         (DVec3::ZERO, DVec3::X, DVec3::Y)

@@ -443,6 +443,46 @@ fn the_whole_biceps_keeps_its_tendons_and_its_fascicles_reach_the_insertion() {
 }
 
 #[test]
+fn the_curved_fan_runs_from_its_whole_border_to_its_tendon_with_defaults() {
+    use crate::surface::phantom::curved_fan::{border, HALF_ANGLE, RADIUS};
+    let (mut surface, _) = input_of(PhantomKind::CurvedFan, PhantomOptions::default().resolution);
+    // As an STL would bring it: no groups, so `auto` decides.
+    surface.face_groups = vec![0; surface.len()];
+    surface.groups = vec![crate::surface::UNNAMED_GROUP.to_string()];
+    let mut config = RunConfig::default();
+    config.trace.seeds = 400;
+    let (labelled, attach) = label_surface_with(&surface, &[], &[], &config.attach).unwrap();
+    assert!(
+        attach.auto[0].rule.contains("a fan"),
+        "{}",
+        attach.auto[0].rule
+    );
+    let (tets, report) = mesh(&labelled, &config.mesh_options(), &Silent).unwrap();
+    assert!(
+        report.min_dihedral_deg >= 10.0,
+        "{}",
+        report.min_dihedral_deg
+    );
+    let (field, _) = solve(tets, &config.solve, &Silent).unwrap();
+    let (fascicles, trace_report) = trace(&field, &config.trace_options(), &Silent).unwrap();
+    let reached = trace_report.terminations.reached_insertion;
+    assert!(reached * 100 >= 99 * 400, "{reached} of 400");
+    // Every fascicle starts at the border and ends on the tendon; together they start from
+    // one corner to the other.
+    let mut phis = Vec::new();
+    for line in &fascicles.lines {
+        let (first, last) = (line.points[0], *line.points.last().unwrap());
+        let (theta, phi) = ((-first.z / first.length()).acos(), first.y.atan2(first.x));
+        assert!(RADIUS * (border(phi) - theta) < 12.0, "starts at {first}");
+        assert!(last.x < -8.0, "ends at {last}");
+        phis.push(phi);
+    }
+    let spread = phis.iter().copied().fold(f64::NEG_INFINITY, f64::max)
+        - phis.iter().copied().fold(f64::INFINITY, f64::min);
+    assert!(spread > 1.8 * (HALF_ANGLE - 5f64.to_radians()), "{spread}");
+}
+
+#[test]
 fn lines_that_cannot_reach_the_insertion_fail_fast() {
     // The whole biceps with a poor choice: the distal tip as the origin and one head's tip as
     // the insertion, seeded by area so that lines start where the flux does not lead to it.

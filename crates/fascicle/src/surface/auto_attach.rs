@@ -25,7 +25,10 @@
 //!    is the border farthest from it (a fan), and so it is when the border farthest from one end
 //!    (within [`AutoOptions::end_distance`] of the largest distance) is one region that holds
 //!    every other tip: those are the corners of a fan's rounded border, not heads (the heads'
-//!    ends are apart, with a fork between them);
+//!    ends are apart, with a fork between them); and so it is when the border that faces a
+//!    narrow end ([`fan`]: inward rays from it run back to that end) is one long region beside
+//!    every other end, as on a fan curved like the deltoid, whose corners are nearer its
+//!    insertion than its middle;
 //! 5. the rules for which side is the origin, in order: a single end between two that flank
 //!    the muscle from opposite sides is the origin (a bipennate muscle's central aponeurosis);
 //!    **the side with more ends is the origin** (the heads of the biceps, triceps, quadriceps
@@ -580,13 +583,13 @@ fn choose_component(
     }
     let (low_is_origin, rule, uncertain) = if method == AutoMethod::TipAndBorder {
         let tip_is_low = ends[low[0]].kind != EndKind::Border;
-        (
-            !tip_is_low,
-            "a fan: its narrow end is the insertion, and its wide origin the border farthest \
-             from it"
-                .to_string(),
-            false,
-        )
+        let border = if tip_is_low {
+            &ends[high[0]]
+        } else {
+            &ends[low[0]]
+        };
+        let rule = border.found_by.unwrap_or(ends::BorderRule::Farthest);
+        (!tip_is_low, rule.words().to_string(), false)
     } else {
         origin_rule(faces, &ends, &low, &high, options)
     };
@@ -687,6 +690,7 @@ fn uncertain_warning(choice: &AutoChoice, component: &str) -> String {
 }
 
 mod ends;
+mod fan;
 pub mod tips;
 
 use ends::{ends_on_the_surface, origin_rule, side_position, End};

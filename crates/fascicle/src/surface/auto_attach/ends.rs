@@ -5,7 +5,7 @@
 use glam::DVec3;
 use serde::Serialize;
 
-use super::{tips, weighted_centroid_normal, AutoOptions, Cap, Faces};
+use super::{fan, tips, weighted_centroid_normal, AutoOptions, Cap, Faces};
 use crate::surface::geodesic::SurfaceGraph;
 use crate::surface::TriMesh;
 
@@ -55,6 +55,39 @@ pub(super) struct End {
     pub(super) length: Option<f64>,
     /// Graph distance from the end to every node (ends found on the graph only).
     pub(super) distances: Option<Vec<f64>>,
+    /// How a border end was found.
+    pub(super) found_by: Option<BorderRule>,
+}
+
+/// How a fan's border was found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum BorderRule {
+    /// The faces farthest from the single other end ([`AutoOptions::end_distance`]).
+    Farthest,
+    /// The border farthest from a narrow end holds every other end.
+    FarthestHoldsTheRest,
+    /// The faces that face the narrow end ([`fan::border_facing`]) hold every other end.
+    Facing,
+}
+
+impl BorderRule {
+    /// Which rule decided, in words for the summary.
+    pub(super) fn words(self) -> &'static str {
+        match self {
+            BorderRule::Farthest => {
+                "a fan: its one end is the insertion, and its origin the border farthest from it"
+            }
+            BorderRule::FarthestHoldsTheRest => {
+                "a fan: its narrow end is the insertion, and its origin the border farthest \
+                 from it, which holds every other end found (the corners of the border)"
+            }
+            BorderRule::Facing => {
+                "a fan: its narrow end is the insertion, and its origin the broad border that \
+                 faces it (inward rays from there run back to the narrow end), which holds \
+                 every other end found"
+            }
+        }
+    }
 }
 
 impl End {
@@ -68,6 +101,7 @@ impl End {
             persistence: None,
             length: None,
             distances: None,
+            found_by: None,
         }
     }
 
@@ -83,6 +117,7 @@ impl End {
             persistence: None,
             length: None,
             distances: None,
+            found_by: None,
         }
     }
 
@@ -206,25 +241,15 @@ pub(super) fn ends_on_the_surface(
                 persistence: Some(tip.persistence),
                 length: Some(tip.length),
                 distances: Some(tip.distances),
+                found_by: None,
             });
         }
     }
-    if ends.len() >= 3 {
-        // A narrow end opposite a long border whose corners are the other tips: a fan.
-        let fan = (0..ends.len()).find_map(|c| {
-            let border = border_opposite(mesh, &graph, list, &ends[c], options)?;
-            let holds_the_rest = (0..ends.len()).filter(|&e| e != c).all(|e| {
-                ends[e]
-                    .faces
-                    .iter()
-                    .any(|t| border.binary_search(t).is_ok())
-            });
-            (holds_the_rest && connected(faces, &border)).then_some((c, border))
-        });
-        if let Some((c, border)) = fan {
-            let tip = ends.swap_remove(c);
-            return (vec![tip, End::of_border(faces, border)], vec![0], vec![1]);
-        }
+    if let Some((c, border, how)) = fan_of(mesh, faces, list, &graph, &ends, options) {
+        let tip = ends.swap_remove(c);
+        let mut border = End::of_border(faces, border);
+        border.found_by = Some(how);
+        return (vec![tip, border], vec![0], vec![1]);
     }
     if ends.len() >= 2 {
         let (a, b) = split_ends(&graph, mesh, &ends);
@@ -235,12 +260,104 @@ pub(super) fn ends_on_the_surface(
     };
     match border_opposite(mesh, &graph, list, only, options) {
         Some(border) => {
-            ends.push(End::of_border(faces, border));
+            let mut border = End::of_border(faces, border);
+            border.found_by = Some(BorderRule::Farthest);
+            ends.push(border);
             (ends, vec![0], vec![1])
         }
         None => (ends, vec![0], Vec::new()),
     }
 }
+
+/// A fan among the ends: a narrow end and one connected border holding every other end. With
+/// three ends or more, the border farthest from an end ([`border_opposite`]) must hold the
+/// rest, or else the border that faces it ([`fan::border_facing`]) must pass within
+/// [`AutoOptions::end_distance`] of the largest distance of every other end (they are its
+/// corners, and join the origin), and it must be long ([`FAN_SPAN`]), else the narrow end and
+/// the other are a fusiform muscle's two ends.
+/// Narrow ends are tried first. Returns the end, the border and the rule.
+fn fan_of(
+    mesh: &TriMesh,
+    faces: &Faces,
+    list: &[u32],
+    graph: &SurfaceGraph,
+    ends: &[End],
+    options: &AutoOptions,
+) -> Option<(usize, Vec<u32>, BorderRule)> {
+    if ends.len() < 2 {
+        return None;
+    }
+    let holds_the_rest = |c: usize, border: &[u32]| {
+        !ends[c]
+            .faces
+            .iter()
+            .any(|t| border.binary_search(t).is_ok())
+            && (0..ends.len()).filter(|&e| e != c).all(|e| {
+                ends[e]
+                    .faces
+                    .iter()
+                    .any(|t| border.binary_search(t).is_ok())
+            })
+    };
+    if ends.len() >= 3 {
+        let farthest = (0..ends.len()).find_map(|c| {
+            let border = border_opposite(mesh, graph, list, &ends[c], options)?;
+            (holds_the_rest(c, &border) && connected(faces, &border)).then_some((c, border))
+        });
+        if let Some((c, border)) = farthest {
+            return Some((c, border, BorderRule::FarthestHoldsTheRest));
+        }
+    }
+    let mut narrow_first: Vec<usize> = (0..ends.len()).collect();
+    narrow_first.sort_by(|&a, &b| {
+        ends[a]
+            .cross_section
+            .total_cmp(&ends[b].cross_section)
+            .then(a.cmp(&b))
+    });
+    narrow_first.into_iter().find_map(|c| {
+        let border = fan::border_facing(mesh, faces, list, graph, &ends[c])?;
+        let far = max_finite(ends[c].distances.as_ref()?);
+        let broad = fan::span(faces, &border) >= FAN_SPAN * far;
+        let reach = options.end_distance * far;
+        let nodes = graph.nodes_of_faces(mesh, &border);
+        let beside = |e: usize| {
+            ends[e].distances.as_ref().is_some_and(|d| {
+                nodes
+                    .iter()
+                    .map(|&n| d[n as usize])
+                    .fold(f64::INFINITY, f64::min)
+                    <= reach
+            })
+        };
+        let clear = !ends[c]
+            .faces
+            .iter()
+            .any(|t| border.binary_search(t).is_ok());
+        let holds = (0..ends.len()).filter(|&e| e != c).all(beside);
+        if !(broad && clear && holds) {
+            return None;
+        }
+        // The other ends are the border's corners and bumps: part of the origin.
+        let mut origin = border;
+        for e in (0..ends.len()).filter(|&e| e != c) {
+            origin.extend_from_slice(&ends[e].faces);
+        }
+        origin.sort_unstable();
+        origin.dedup();
+        let overlaps = ends[c]
+            .faces
+            .iter()
+            .any(|t| origin.binary_search(t).is_ok());
+        (!overlaps).then_some((c, origin, BorderRule::Facing))
+    })
+}
+
+/// A facing border is a fan's when it spans at least this fraction of the largest geodesic
+/// distance from the narrow end (a sector of half-angle 15 degrees spans half its radius; the
+/// rounded, downward-facing end of a fusiform muscle, such as the gastrocnemius' proximal one,
+/// spans a quarter of its length).
+const FAN_SPAN: f64 = 0.5;
 
 /// The border farthest from an end: the faces (sorted) whose geodesic distance from it is
 /// within [`AutoOptions::end_distance`] of the largest; `None` when there are none.
@@ -271,7 +388,7 @@ fn border_opposite(
 }
 
 /// True when the faces (sorted) form one edge-connected region.
-fn connected(faces: &Faces, set: &[u32]) -> bool {
+pub(super) fn connected(faces: &Faces, set: &[u32]) -> bool {
     let Some(&first) = set.first() else {
         return false;
     };

@@ -500,3 +500,60 @@ fn a_fan_without_caps_has_its_insertion_at_the_apex_and_its_origin_along_the_arc
     // The arc runs from x = -69 to 69 (120 sin 35 degrees).
     assert!(lo < -55.0 && hi > 55.0, "{lo} {hi}");
 }
+
+/// The faces of a selection, as their centroids in the unmoved frame.
+fn centroids_of(unmoved: &TriMesh, selected: &[bool]) -> Vec<DVec3> {
+    (0..unmoved.len())
+        .filter(|&t| selected[t])
+        .map(|t| unmoved.corners(t).iter().sum::<DVec3>() / 3.0)
+        .collect()
+}
+
+#[test]
+fn a_curved_fan_has_its_insertion_at_its_tendon_and_its_origin_along_its_whole_border() {
+    use crate::surface::phantom::curved_fan::{border, HALF_ANGLE, RADIUS, TENDON_TIP};
+    let unmoved = clean(PhantomKind::CurvedFan);
+    for seed in [3, 4] {
+        let (m, _) = moved(&unmoved, seed);
+        let s = auto_attachments(&m, &AutoOptions::default()).unwrap();
+        let c = &s.choices[0];
+        assert_eq!(c.method, AutoMethod::TipAndBorder, "{c:#?}");
+        assert!(c.rule.contains("faces it"), "{}", c.rule);
+        assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+        // The insertion: on the tendon, away from the shell.
+        let insertion = centroids_of(&unmoved, &s.insertion);
+        assert!(!insertion.is_empty());
+        assert!(
+            insertion
+                .iter()
+                .all(|p| p.x < -8.0 && p.x >= -TENDON_TIP - 1e-9),
+            "{insertion:?}"
+        );
+        // The origin: within 12 mm of the border along the sphere, from one corner to the
+        // other (the corners are at 55 degrees either side).
+        let origin = centroids_of(&unmoved, &s.origin);
+        let polar = |p: &DVec3| {
+            let r = p.length();
+            ((-p.z / r).acos(), p.y.atan2(p.x))
+        };
+        for p in &origin {
+            let (theta, phi) = polar(p);
+            let off = RADIUS * (border(phi) - theta);
+            assert!(off < 12.0 && phi.abs() <= HALF_ANGLE + 0.1, "{p} {off}");
+        }
+        let (lo, hi) = origin
+            .iter()
+            .map(|p| polar(p).1)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(x), b.max(x))
+            });
+        let corner = HALF_ANGLE - 3f64.to_radians();
+        assert!(lo < -corner && hi > corner, "{lo} {hi}");
+        // One region along the border, not the corners apart.
+        let faces = Faces::new(&m);
+        let list: Vec<u32> = (0..m.len() as u32)
+            .filter(|&t| s.origin[t as usize])
+            .collect();
+        assert!(ends::connected(&faces, &list));
+    }
+}

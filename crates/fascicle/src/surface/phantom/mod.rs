@@ -16,7 +16,8 @@
 //!   `lbend`, `fan`;
 //! - implicit solids clipped by a box whose faces are the caps, polygonised by marching
 //!   tetrahedra on a Kuhn grid and projected onto the implicit surface
-//!   ([`marching_tetrahedra`]): `biceps` (two heads merging), `bipennate`.
+//!   ([`marching_tetrahedra`]): `biceps` (two heads merging), `bipennate`, and without caps
+//!   (their attachments face groups) `biceps-whole` and `curved-fan`.
 //!
 //! Caps are filled by a constrained Delaunay triangulation ([`cap`]). The defects of real scans
 //! are then added on request ([`defects`]): holes, noise, an unwelded soup. All randomness comes
@@ -26,6 +27,7 @@ pub mod biceps;
 pub mod biceps_whole;
 pub mod bipennate;
 pub mod cap;
+pub mod curved_fan;
 pub mod cylinder;
 pub mod defects;
 pub mod fan;
@@ -79,11 +81,13 @@ pub enum PhantomKind {
     Bipennate,
     /// A convergent (fan) muscle: a wide flat origin, a narrow insertion.
     Fan,
+    /// A fan curved over a sphere like a deltoid, its narrow end a tendon, no caps.
+    CurvedFan,
 }
 
 impl PhantomKind {
     /// Every phantom, in CLI order.
-    pub const ALL: [PhantomKind; 7] = [
+    pub const ALL: [PhantomKind; 8] = [
         PhantomKind::Cylinder,
         PhantomKind::Spindle,
         PhantomKind::Lbend,
@@ -91,6 +95,7 @@ impl PhantomKind {
         PhantomKind::BicepsWhole,
         PhantomKind::Bipennate,
         PhantomKind::Fan,
+        PhantomKind::CurvedFan,
     ];
 
     /// The CLI name.
@@ -103,6 +108,7 @@ impl PhantomKind {
             PhantomKind::BicepsWhole => "biceps-whole",
             PhantomKind::Bipennate => "bipennate",
             PhantomKind::Fan => "fan",
+            PhantomKind::CurvedFan => "curved-fan",
         }
     }
 
@@ -116,6 +122,7 @@ impl PhantomKind {
             PhantomKind::BicepsWhole => biceps_whole::info(),
             PhantomKind::Bipennate => bipennate::info(),
             PhantomKind::Fan => fan::info(),
+            PhantomKind::CurvedFan => curved_fan::info(),
         }
     }
 }
@@ -307,6 +314,7 @@ pub fn phantom(kind: PhantomKind, options: &PhantomOptions) -> Result<TriMesh> {
         PhantomKind::BicepsWhole => biceps_whole::build(h)?,
         PhantomKind::Bipennate => bipennate::build(h)?,
         PhantomKind::Fan => fan::build(h)?,
+        PhantomKind::CurvedFan => curved_fan::build(h)?,
     };
     let mut rng = crate::random::SplitMix64::new(options.seed);
     if options.holes > 0 {
