@@ -259,6 +259,11 @@ fn hostile_inputs_exit_1_with_a_message_and_leave_a_good_outdir_untouched() {
         (vec!["cyl.stl", "--resolution", "100000"], "tets"),
         (vec!["cyl.stl", "--max-memory", "1M"], "tets"),
         (vec!["cyl.stl", "--seeds", "1000000000"], "seeds"),
+        // A tendon spec that does not parse, a file that is not there, a tendon that is the
+        // whole muscle.
+        (vec!["cyl.stl", "--tendon", "plane:q>=1"], "--tendon"),
+        (vec!["cyl.stl", "--tendon", "file:none.stl"], "none.stl"),
+        (vec!["cyl.stl", "--tendon", "plane:z>=-1"], "whole muscle"),
     ];
     for (args, needle) in cases.drain(..) {
         let mut full = vec!["run"];

@@ -27,6 +27,7 @@ use crate::surface::attach::{AttachOptions, AttachmentSpec};
 use crate::surface::cut::HalfSpace;
 use crate::surface::repair::{ComponentPolicy, RepairOptions};
 use crate::trace::options::{parse_grid, SeedingMethod, TraceOptions};
+use crate::trace::tendon::given::TendonSpec;
 use crate::trace::tendon::TendonOptions;
 use crate::volume::{Grading, MeshOptions, MesherKind};
 
@@ -677,7 +678,8 @@ pub struct RunSettings {
     pub outputs: Option<Vec<String>>,
     /// The memory the run may use (`8G`, `512M`, bytes; default three quarters of the RAM).
     pub max_memory: Option<String>,
-    /// Tendon and belly: `auto` (thin ends by cross-section, the default) or `off`.
+    /// Tendon and belly: `auto` (thin ends by cross-section, the default), `off`, or the
+    /// tendon's regions: `plane:z>=240,file:PATH` (half-spaces, insides of closed surfaces).
     pub tendon: Option<String>,
     /// The cross-section share under which an end is thin (default 0.1).
     pub tendon_fraction: Option<f64>,
@@ -739,7 +741,7 @@ impl RunSettings {
             let names: Vec<&str> = names.iter().flat_map(|n| n.split(',')).collect();
             config.outputs.select(&names)?;
         }
-        config.tendon = self.tendon_options()?;
+        (config.tendon, config.tendon_given) = self.tendon_options()?;
         if let Some(m) = &self.max_memory {
             config.max_memory_bytes = parse_memory(m).ok_or_else(|| {
                 Error::option(
@@ -752,33 +754,28 @@ impl RunSettings {
         Ok(config)
     }
 
-    /// The tendon classification: `None` when `off`.
-    fn tendon_options(&self) -> Result<Option<TendonOptions>> {
-        let on = match self.tendon.as_deref().map(str::trim) {
-            None | Some("auto") => true,
-            Some("off") => false,
-            Some(other) => {
-                return Err(Error::option(
-                    OptionName::Tendon,
-                    format!("{other:?}: expected auto (thin ends by cross-section) or off"),
-                ))
-            }
+    /// The tendon classification: `None` when `off`; with the regions of a given tendon.
+    fn tendon_options(&self) -> Result<(Option<TendonOptions>, Vec<TendonSpec>)> {
+        let (on, given) = match self.tendon.as_deref().map(str::trim) {
+            None | Some("auto") => (true, Vec::new()),
+            Some("off") => (false, Vec::new()),
+            Some(specs) => (true, crate::trace::tendon::given::parse_specs(specs)?),
         };
+        if self.tendon_fraction.is_some() && (!on || !given.is_empty()) {
+            return Err(Error::option(
+                OptionName::TendonFraction,
+                format!("needs {} auto", OptionName::Tendon),
+            ));
+        }
         if !on {
-            if self.tendon_fraction.is_some() {
-                return Err(Error::option(
-                    OptionName::TendonFraction,
-                    format!("needs {} auto", OptionName::Tendon),
-                ));
-            }
-            return Ok(None);
+            return Ok((None, given));
         }
         let mut o = TendonOptions::default();
         if let Some(f) = self.tendon_fraction {
             o.area_fraction = f;
         }
         o.validate()?;
-        Ok(Some(o))
+        Ok((Some(o), given))
     }
 
     /// Settings from a JSON object of names and values (Python's keyword arguments): unknown

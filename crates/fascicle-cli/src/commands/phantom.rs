@@ -21,6 +21,10 @@ Shapes (millimetres; caps flat, stored as face groups `origin` and `insertion` i
   biceps     two heads with separate proximal caps merging into one belly and a distal cap
   bipennate  a central origin strip and two lateral insertions: pennate fibers
   fan        a convergent muscle: wide origin, narrow insertion
+Without caps (the attachments are face groups in OBJ and PLY; from an STL `auto` finds them):
+  biceps-whole  the biceps uncut: two heads in flat tendons, the belly in a round one
+  curved-fan    a fan curved over a sphere like a deltoid, 6-14 mm thick, a ragged broad
+                border (origin) and a round tendon (insertion at its tip)
 
 Examples:
   fascicle phantom biceps -o biceps.obj

@@ -33,7 +33,8 @@ the origin to the insertion, measure them, and write every output into OUTDIR:
   potential.pos     Gmsh view of the potential on the surface (--pos-volume: every tet)
   streamlines.geo   one Gmsh curve per fascicle
   streamlines.pos   Gmsh view of the fascicles coloured by the potential
-  fascicles.vtp     polylines for ParaView: potential, arc_length; length, termination
+  fascicles.vtp     polylines for ParaView: potential, arc_length; length, muscle_length,
+                    termination
   fascicles.csv     fascicle,point,x,y,z,potential,arc_length,muscle_arc_length
   fibers.stl        closed tubes around up to 100 fascicles (--max-fibers, --no-tubes)
   render.png        front and side views: the attachments painted (a shade per head), the
@@ -126,8 +127,11 @@ pub struct RunArgs {
     /// stays under --tendon-fraction of the belly's, over a cord at least two diameters
     /// long, or inside an attachment that wraps the tendon) and classifies their tets as
     /// Tendon (mesh.msh groups Muscle and Tendon, field.vtu `tendon`, FE element sets) and
-    /// measures each fascicle's muscle length beside its total length; off skips it.
-    #[arg(long, value_name = "auto|off")]
+    /// measures each fascicle's muscle length beside its total length; off skips it. Or give
+    /// the tendon, comma-separated: plane:z>=240 (that half-space; x, y, z, >= or <=) and
+    /// file:TENDON.stl (inside a closed surface); a tet is tendon when its centroid lies in
+    /// one, a fascicle's muscle length is its part outside them.
+    #[arg(long, value_name = "auto|off|SPECS")]
     pub tendon: Option<String>,
     /// The share of the belly's cross-section under which an end is thin [default: 0.1].
     #[arg(long, value_name = "SHARE")]
@@ -267,12 +271,17 @@ fn tendon_text(t: &fascicle::trace::tendon::TendonReport) -> String {
             format!("muscle ({})", e.why)
         }
     };
+    // A given tendon measures no cross-section.
+    let belly = if t.belly_area_mm2 > 0.0 {
+        format!("; belly cross-section {:.0} mm²", t.belly_area_mm2)
+    } else {
+        String::new()
+    };
     format!(
-        "tendon    {} tets, {:.1}% of the volume; belly cross-section {:.0} mm²\n          \
+        "tendon    {} tets, {:.1}% of the volume{belly}\n          \
          origin end: {}\n          insertion end: {}\n",
         t.tendon_tets,
         100.0 * t.tendon_volume_share,
-        t.belly_area_mm2,
         end(&t.origin),
         end(&t.insertion)
     )

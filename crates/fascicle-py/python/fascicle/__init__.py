@@ -498,7 +498,8 @@ def run(
       ``size`` (``"800x600"``), ``color_by``, ``max_lines``, ``precision``, ``compress``,
       ``binary``, ``pos_volume``, ``no_tubes``, ``no_render``, ``no_glb``, ``print``,
       ``outputs`` (names of the files to write), ``max_memory`` (``"8G"``);
-    - tendon and belly: ``tendon`` (``"auto"``, the default, or ``"off"``),
+    - tendon and belly: ``tendon`` (``"auto"``, the default, ``"off"``, or the tendon's
+      regions ``"plane:z>=240,file:tendon.stl"``: half-spaces and insides of closed surfaces),
       ``tendon_fraction`` (the share of the belly's cross-section under which an end is
       thin, 0.1).
 

@@ -11,23 +11,22 @@ use std::path::Path;
 use crate::error::Result;
 use crate::io::text::write_items;
 use crate::io::write_atomic;
-use crate::trace::tendon::muscle_arc_length;
+use crate::trace::tendon::Belly;
 use crate::trace::Fascicles;
 
 /// The header row.
 pub const CSV_HEADER: &str = "fascicle,point,x,y,z,potential,arc_length,muscle_arc_length";
 
 /// Writes the rows of `fascicles` under [`CSV_HEADER`] (fascicles formatted in parallel,
-/// written in order: [`write_items`]), the muscle length measured in the `belly` potential
-/// range when given.
+/// written in order: [`write_items`]), the muscle length measured as `belly` does when given.
 pub fn write_fascicles_csv(
     w: &mut dyn Write,
     fascicles: &Fascicles,
-    belly: Option<[f64; 2]>,
+    belly: Option<&Belly>,
 ) -> io::Result<()> {
     writeln!(w, "{CSV_HEADER}")?;
     write_items(w, &fascicles.lines, |t, k, l| {
-        let muscle = belly.map(|b| muscle_arc_length(&l.points, &l.potential, b));
+        let muscle = belly.map(|b| b.muscle_arc_length(k, l));
         for (i, p) in l.points.iter().enumerate() {
             let u = l.potential.get(i).copied().unwrap_or(f64::NAN);
             let s = l.arc_length.get(i).copied().unwrap_or(f64::NAN);
@@ -44,7 +43,7 @@ pub fn write_fascicles_csv(
 pub fn write_fascicles_csv_file(
     path: &Path,
     fascicles: &Fascicles,
-    belly: Option<[f64; 2]>,
+    belly: Option<&Belly>,
 ) -> Result<()> {
     write_atomic(path, |w| write_fascicles_csv(w, fascicles, belly))
 }
@@ -85,6 +84,7 @@ mod tests {
 
     #[test]
     fn muscle_arc_length_counts_only_the_belly() {
+        use crate::trace::tendon::muscle_arc_length;
         // A straight line from potential 1 down to 0 over 10 mm, the belly 0.2-0.7.
         let points: Vec<glam::DVec3> = (0..=10)
             .map(|i| glam::DVec3::new(0.0, 0.0, i as f64))

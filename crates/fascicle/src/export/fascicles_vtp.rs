@@ -2,8 +2,10 @@
 //! and picture stages start from this file).
 //!
 //! One polyline cell per fascicle, in order, over points numbered consecutively. Point data:
-//! `potential`, `arc_length`. Cell data: `length` (mm), `termination` (UInt8,
-//! [`Termination::code`]), `seed` (Int32, the fascicle's seed index, which is its position).
+//! `potential`, `arc_length`. Cell data: `length` (mm), `muscle_length` (mm, the part in the
+//! belly, when the run told tendon from belly: [`write_fascicles_vtp_with`]), `termination`
+//! (UInt8, [`Termination::code`]), `seed` (Int32, the fascicle's seed index, which is its
+//! position).
 //! Field data: `fascicle_version`. Written through [`crate::io::vtk_xml`] (appended, raw or
 //! zlib), straight from the fascicles without a copy of the points ([`write_fascicles_vtp_to`]).
 //! Points and point and cell values are Float32 by default ([`VtpOptions`]): a
@@ -173,7 +175,29 @@ fn field_data() -> Vec<DataArray> {
 
 /// Writes `fascicles.vtp` to `path` atomically.
 pub fn write_fascicles_vtp(path: &Path, fascicles: &Fascicles, options: &VtpOptions) -> Result<()> {
-    crate::io::write_atomic(path, |w| write_fascicles_vtp_to(w, fascicles, options))
+    write_fascicles_vtp_with(path, fascicles, None, options)
+}
+
+/// [`write_fascicles_vtp`] with each line's muscle length (`muscle`, one per line) as the
+/// cell array `muscle_length` after `length`. Errors: `muscle` of another length than the
+/// lines.
+pub fn write_fascicles_vtp_with(
+    path: &Path,
+    fascicles: &Fascicles,
+    muscle: Option<Vec<f64>>,
+    options: &VtpOptions,
+) -> Result<()> {
+    if let Some(m) = &muscle {
+        if m.len() != fascicles.lines.len() {
+            return Err(Error::input(format!(
+                "{} muscle lengths for {} fascicles",
+                m.len(),
+                fascicles.lines.len()
+            )));
+        }
+    }
+    let mut muscle = muscle;
+    crate::io::write_atomic(path, |w| write_lines(w, fascicles, muscle.take(), options))
 }
 
 /// Writes the fascicles as VTK PolyData to `w` straight from the fascicles, without a
@@ -184,6 +208,16 @@ pub fn write_fascicles_vtp(path: &Path, fascicles: &Fascicles, options: &VtpOpti
 pub fn write_fascicles_vtp_to(
     w: &mut dyn Write,
     fascicles: &Fascicles,
+    options: &VtpOptions,
+) -> io::Result<()> {
+    write_lines(w, fascicles, None, options)
+}
+
+/// [`write_fascicles_vtp_to`] with the muscle lengths when given.
+fn write_lines(
+    w: &mut dyn Write,
+    fascicles: &Fascicles,
+    muscle_lengths: Option<Vec<f64>>,
     options: &VtpOptions,
 ) -> io::Result<()> {
     let lines = &fascicles.lines;
@@ -209,15 +243,18 @@ pub fn write_fascicles_vtp_to(
     let per_line = PerLine {
         counts: &counts,
         lengths: lines.iter().map(|l| l.length()).collect(),
+        muscle_lengths,
         terminations: lines.iter().map(|l| l.termination.code()).collect(),
     };
     write_polylines(w, options, per_line, [&potential, &arc, &points])
 }
 
-/// What the file keeps of each line: its point count, length and termination code.
+/// What the file keeps of each line: its point count, length, muscle length (when measured)
+/// and termination code.
 struct PerLine<'a> {
     counts: &'a [usize],
     lengths: Vec<f64>,
+    muscle_lengths: Option<Vec<f64>>,
     terminations: Vec<u8>,
 }
 
@@ -234,16 +271,23 @@ fn write_polylines(
     let precision = options.precision;
     let (float, width) = (precision.type_name(), precision.width());
     let field = field_data();
-    let lengths = match precision {
-        Precision::F64 => Values::F64(per_line.lengths),
-        Precision::F32 => Values::F32(per_line.lengths.iter().map(|&v| v as f32).collect()),
+    let floats = |v: Vec<f64>| match precision {
+        Precision::F64 => Values::F64(v),
+        Precision::F32 => Values::F32(v.iter().map(|&x| x as f32).collect()),
     };
-    let cell = [
-        DataArray {
-            name: "length".into(),
+    let mut cell = vec![DataArray {
+        name: "length".into(),
+        components: 1,
+        values: floats(per_line.lengths),
+    }];
+    if let Some(m) = per_line.muscle_lengths {
+        cell.push(DataArray {
+            name: "muscle_length".into(),
             components: 1,
-            values: lengths,
-        },
+            values: floats(m),
+        });
+    }
+    cell.extend([
         DataArray {
             name: "termination".into(),
             components: 1,
@@ -254,7 +298,7 @@ fn write_polylines(
             components: 1,
             values: Values::I32((0..n as i32).collect()),
         },
-    ];
+    ]);
     let connectivity = |w: &mut dyn Write| -> io::Result<()> {
         let mut buf = Vec::with_capacity(1 << 16);
         for i in 0..total as i64 {
@@ -397,6 +441,7 @@ impl VtpStream {
         let per_line = PerLine {
             counts: &self.counts,
             lengths: std::mem::take(&mut self.lengths),
+            muscle_lengths: None,
             terminations: std::mem::take(&mut self.terminations),
         };
         let options = self.options;
@@ -709,6 +754,31 @@ mod tests {
             assert_eq!(lines.whole(i).as_ref(), Some(w));
         }
         assert_eq!(lines.whole(full.lines.len()), None);
+    }
+
+    #[test]
+    fn muscle_lengths_are_a_cell_array_when_measured() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("f.vtp");
+        let f = sample();
+        let muscle: Vec<f64> = f.lines.iter().map(|l| 0.5 * l.length()).collect();
+        write_fascicles_vtp_with(&path, &f, Some(muscle.clone()), &EXACT).unwrap();
+        let d = read_dataset_file(&path).unwrap();
+        assert_eq!(
+            d.cell_array("muscle_length").unwrap().values.to_f64(),
+            muscle
+        );
+        // The lines read back as without it; without a belly there is no such array.
+        assert_eq!(fascicles_from_dataset(&d).unwrap(), f);
+        write_fascicles_vtp(&path, &f, &EXACT).unwrap();
+        assert!(read_dataset_file(&path)
+            .unwrap()
+            .cell_array("muscle_length")
+            .is_none());
+        // One muscle length per line, or an error and no file.
+        let other = dir.path().join("g.vtp");
+        assert!(write_fascicles_vtp_with(&other, &f, Some(vec![1.0]), &EXACT).is_err());
+        assert!(!other.exists());
     }
 
     #[test]

@@ -23,7 +23,8 @@ pub mod tubes;
 
 pub use fascicles_csv::{write_fascicles_csv, write_fascicles_csv_file};
 pub use fascicles_vtp::{
-    fascicles_dataset, read_fascicles_vtp, write_fascicles_vtp, Precision, VtpOptions, VtpStream,
+    fascicles_dataset, read_fascicles_vtp, write_fascicles_vtp, write_fascicles_vtp_with,
+    Precision, VtpOptions, VtpStream,
 };
 pub use streamlines_geo::{
     write_streamlines_geo, write_streamlines_geo_file, GeoCurve, GeoOptions,

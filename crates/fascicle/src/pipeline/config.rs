@@ -16,6 +16,7 @@ use crate::surface::repair::RepairOptions;
 use crate::surface::{AttachOptions, AttachmentSpec};
 use crate::trace::metrics::MetricsOptions;
 use crate::trace::options::TraceOptions;
+use crate::trace::tendon::given::TendonSpec;
 use crate::trace::tendon::TendonOptions;
 use crate::volume::MeshOptions;
 
@@ -47,6 +48,9 @@ pub struct RunConfig {
     /// Tendon and belly from the traced field's cross-sections; `None` leaves every tet
     /// muscle.
     pub tendon: Option<TendonOptions>,
+    /// A tendon the user gives (`--tendon plane:z>=240,file:PATH`): when not empty, its
+    /// regions classify the tets instead of the cross-sections (`tendon` must then be on).
+    pub tendon_given: Vec<TendonSpec>,
     pub outputs: OutputOptions,
     /// Memory the run may use, bytes: meshes estimated above it (at [`BYTES_PER_TET`]) and
     /// seed counts whose fascicles would exceed it are refused before any work.
@@ -73,6 +77,7 @@ impl Default for RunConfig {
             trace: TraceOptions::default(),
             metrics: MetricsOptions::default(),
             tendon: Some(TendonOptions::default()),
+            tendon_given: Vec::new(),
             outputs: OutputOptions::default(),
             max_memory_bytes: default_memory_limit(),
         }

@@ -31,7 +31,8 @@ use crate::surface::{
 };
 use crate::trace::locate::LocatorIndex;
 use crate::trace::metrics::MetricsAccumulator;
-use crate::trace::tendon::classify_tendon;
+use crate::trace::tendon::given::GivenTendon;
+use crate::trace::tendon::{classify_tendon, Belly};
 use crate::trace::{trace_indexed, Fascicles};
 use crate::volume::mesh;
 
@@ -67,6 +68,8 @@ pub struct Computed {
     pub fascicles: Fascicles,
     /// The report so far: no outputs, tubes or printing set yet, and the stages' timings.
     pub report: RunReport,
+    /// How the muscle lengths were measured (`None` without tendon classification).
+    pub belly: Option<Belly>,
     /// Seconds from the start of [`compute`] to its end, reading included.
     seconds: f64,
 }
@@ -130,17 +133,21 @@ pub fn compute(
     })?;
     stage_warnings(&mut warnings, "trace", &trace_report.warnings);
     let mut field = field;
-    let tendon = config.tendon.as_ref().map(|options| {
-        let start = Instant::now();
-        let t = classify_tendon(&field, &fascicles, options);
+    let (tendon, belly) = if config.tendon.is_some() {
+        timer.time("tendon", || {
+            classify(&field, &fascicles, config, &mut warnings)
+        })?
+    } else {
+        (None, None)
+    };
+    if let Some(t) = &tendon {
         field.mesh.set_tendon(&t.is_tendon);
-        timer.record("tendon", start.elapsed().as_secs_f64());
-        t.report
-    });
+    }
+    let tendon = tendon.map(|t| t.report);
     let metrics = timer.time("metrics", || {
         let mut m = MetricsAccumulator::new(&field, &config.metrics)?;
-        if let Some(t) = &tendon {
-            m.set_belly(t.belly_potential, t.belly_volume_mm3);
+        if let (Some(t), Some(b)) = (&tendon, &belly) {
+            m.set_belly(b.clone(), t.belly_volume_mm3);
         }
         m.add(&fascicles.lines)?;
         Ok(m.finish())
@@ -180,8 +187,31 @@ pub fn compute(
         field,
         fascicles,
         report,
+        belly,
         seconds,
     })
+}
+
+/// Tendon and belly: from the regions the user gave, else from the cross-sections, else
+/// none; with how the muscle lengths are measured.
+fn classify(
+    field: &Field,
+    fascicles: &Fascicles,
+    config: &RunConfig,
+    warnings: &mut Vec<String>,
+) -> Result<(Option<crate::trace::tendon::Tendon>, Option<Belly>)> {
+    let Some(options) = &config.tendon else {
+        return Ok((None, None));
+    };
+    if config.tendon_given.is_empty() {
+        let t = classify_tendon(field, fascicles, options);
+        let belly = Belly::Potential(t.report.belly_potential);
+        return Ok((Some(t), Some(belly)));
+    }
+    let given = GivenTendon::load(&config.tendon_given)?;
+    let (t, arcs, notes) = given.classify(field, fascicles)?;
+    stage_warnings(warnings, "tendon", &notes);
+    Ok((Some(t), Some(Belly::Measured(std::sync::Arc::new(arcs)))))
 }
 
 /// Writes what [`compute`] computed into the folder `outdir` (replacing an existing one only
@@ -238,7 +268,7 @@ fn write_into(
         field: &computed.field,
         fascicles: &computed.fascicles,
         metrics: &computed.report.fascicles,
-        belly: computed.report.tendon.as_ref().map(|t| t.belly_potential),
+        belly: computed.belly.as_ref(),
         source: &computed.report.input.source,
     };
     let written = outputs::write_all(

@@ -16,7 +16,7 @@ use crate::export::print::print_set;
 use crate::export::threemf::{two_material_file_name, write_two_material_3mf, Form};
 use crate::export::tubes::{tubes, TubeOptions, TubeReport};
 use crate::export::{
-    write_fascicles_csv_file, write_fascicles_vtp, write_streamlines_geo_file,
+    write_fascicles_csv_file, write_fascicles_vtp_with, write_streamlines_geo_file,
     write_streamlines_pos_file,
 };
 use crate::field::vtu::write_field_vtu;
@@ -36,8 +36,9 @@ pub struct Results<'a> {
     pub field: &'a Field,
     pub fascicles: &'a Fascicles,
     pub metrics: &'a FascicleMetrics,
-    /// The belly's potential range, when the tets were classified into belly and tendon.
-    pub belly: Option<[f64; 2]>,
+    /// How the muscle lengths are measured, when the tets were classified into belly and
+    /// tendon.
+    pub belly: Option<&'a crate::trace::tendon::Belly>,
     /// The input's source (report.json's `input.source`), for the picture's caption.
     pub source: &'a str,
 }
@@ -280,7 +281,18 @@ fn write_core_file(
         "potential.pos" => write_potential_pos_file(path, field, options.potential_pos_volume),
         "streamlines.geo" => write_streamlines_geo_file(path, fascicles, &options.geo),
         "streamlines.pos" => write_streamlines_pos_file(path, fascicles),
-        "fascicles.vtp" => write_fascicles_vtp(path, fascicles, &options.vtp),
+        "fascicles.vtp" => {
+            let muscle = results.belly.map(|b| {
+                use rayon::prelude::*;
+                fascicles
+                    .lines
+                    .par_iter()
+                    .enumerate()
+                    .map(|(i, l)| b.muscle_length(i, l))
+                    .collect()
+            });
+            write_fascicles_vtp_with(path, fascicles, muscle, &options.vtp)
+        }
         "fascicles.csv" => write_fascicles_csv_file(path, fascicles, results.belly),
         other => Err(Error::input(format!("no output named {other}"))),
     }

@@ -849,3 +849,58 @@ fn calculix_pulls_the_sheet_of_the_bipennate_phantom_between_the_isotropic_limit
     }
     assert!(reactions[1] < reactions[0], "{reactions:?}");
 }
+
+#[test]
+fn a_given_tendon_classifies_by_its_regions_and_cuts_the_muscle_length_there() {
+    use crate::trace::tendon::given::parse_specs;
+    let (surface, info) = input_of(PhantomKind::Cylinder, PhantomOptions::default().resolution);
+    let mut config = RunConfig::default();
+    config.trace.seeds = 200;
+    config.outputs.render = None;
+    // The cylinder's top 20 mm and bottom 10 mm are tendon: every straight fascicle (z from
+    // 100 down to 0) has 70 mm of muscle, to the bisection's 1/1024 of a step.
+    config.tendon_given = parse_specs("plane:z>=80,plane:z<=10").unwrap();
+    let c = compute(&surface, info.clone(), &config, &Silent).unwrap();
+    let m = c.report.fascicles.muscle_length_mm.unwrap();
+    assert!(
+        (m.mean - 70.0).abs() < 0.01 && m.max - m.min < 0.02,
+        "{m:?}"
+    );
+    let lengths = c.report.fascicles.length_mm.unwrap();
+    assert!((lengths.mean - 100.0).abs() < 1e-3, "{lengths:?}");
+    // The tets by their centroids: about 30% of the volume, both ends tendon.
+    let t = c.report.tendon.as_ref().unwrap();
+    assert!(
+        (t.tendon_volume_share - 0.3).abs() < 0.03,
+        "{}",
+        t.tendon_volume_share
+    );
+    assert!(t.origin.tendon && t.insertion.tendon, "{t:?}");
+    let tendon = c.field.mesh.tendon_tets().unwrap();
+    for (k, tet) in c.field.mesh.tets.iter().enumerate() {
+        let z = tet
+            .iter()
+            .map(|&n| c.field.mesh.nodes[n as usize].z)
+            .sum::<f64>()
+            / 4.0;
+        assert_eq!(tendon[k], z >= 80.0 || z <= 10.0, "tet {k} at z {z}");
+    }
+    // A tendon over the whole muscle is an error that names the option; one outside it a
+    // warning, and every tet muscle.
+    config.tendon_given = parse_specs("plane:z>=-1").unwrap();
+    let Err(e) = compute(&surface, info.clone(), &config, &Silent) else {
+        panic!("a tendon over the whole muscle ran");
+    };
+    let e = e.to_string();
+    assert!(e.contains("`tendon`") && e.contains("whole muscle"), "{e}");
+    config.tendon_given = parse_specs("plane:z>=1000").unwrap();
+    let c = compute(&surface, info, &config, &Silent).unwrap();
+    assert_eq!(c.report.tendon.as_ref().unwrap().tendon_tets, 0);
+    assert!(
+        c.report.warnings.iter().any(|w| w.contains("no tet")),
+        "{:?}",
+        c.report.warnings
+    );
+    let m = c.report.fascicles.muscle_length_mm.unwrap();
+    assert!((m.mean - 100.0).abs() < 1e-3, "{m:?}");
+}

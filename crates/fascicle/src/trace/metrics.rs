@@ -532,7 +532,7 @@ pub struct MetricsAccumulator<'a> {
     terminations: TerminationCounts,
     lengths: Vec<f64>,
     /// The belly's potential range and volume, when classified.
-    belly: Option<([f64; 2], f64)>,
+    belly: Option<(super::tendon::Belly, f64)>,
     muscle_lengths: Vec<f64>,
     pennation: Vec<f64>,
     /// Attachment angles (insertion, origin) per complete line.
@@ -585,10 +585,10 @@ impl<'a> MetricsAccumulator<'a> {
         })
     }
 
-    /// Measures the muscle length of the lines added from now on: the part whose potential lies
-    /// in `range`, a belly of `volume` mm³ (see [`super::tendon`]).
-    pub fn set_belly(&mut self, range: [f64; 2], volume: f64) {
-        self.belly = Some((range, volume));
+    /// Measures the muscle length of the lines added from now on as `belly` does, a belly of
+    /// `volume` mm³ (see [`super::tendon`]).
+    pub fn set_belly(&mut self, belly: super::tendon::Belly, volume: f64) {
+        self.belly = Some((belly, volume));
     }
 
     /// Adds the next `lines`. Errors: a line whose points, potentials and arc lengths differ in
@@ -605,6 +605,7 @@ impl<'a> MetricsAccumulator<'a> {
                 )));
             }
         }
+        let base = self.seen;
         self.seen += lines.len();
         for l in lines {
             self.terminations.count(l.termination);
@@ -616,11 +617,15 @@ impl<'a> MetricsAccumulator<'a> {
         let action = self.action;
         self.lengths
             .par_extend(complete.par_iter().map(|l| l.length()));
-        if let Some((range, _)) = self.belly {
+        if let Some((belly, _)) = &self.belly {
             self.muscle_lengths.par_extend(
-                complete
+                lines
                     .par_iter()
-                    .map(|l| super::tendon::muscle_length(&l.points, &l.potential, range)),
+                    .enumerate()
+                    .filter(|(_, l)| {
+                        l.termination == Termination::ReachedInsertion && l.points.len() >= 2
+                    })
+                    .map(|(i, l)| belly.muscle_length(base + i, l)),
             );
         }
         self.pennation
@@ -662,10 +667,13 @@ impl<'a> MetricsAccumulator<'a> {
         });
         let volume = self.field.mesh.volume();
         let length_mm = Summary::of(&self.lengths);
-        let muscle_length_mm = self.belly.and_then(|_| Summary::of(&self.muscle_lengths));
+        let muscle_length_mm = self
+            .belly
+            .as_ref()
+            .and_then(|_| Summary::of(&self.muscle_lengths));
         let pennation_deg = Summary::of(&self.pennation);
-        let (fibre_volume, fibre_length) = match (self.belly, muscle_length_mm) {
-            (Some((_, v)), Some(m)) => (v, Some(m)),
+        let (fibre_volume, fibre_length) = match (&self.belly, muscle_length_mm) {
+            (Some((_, v)), Some(m)) => (*v, Some(m)),
             _ => (volume, length_mm),
         };
         let pcsa_mm2 = match (fibre_length, pennation_deg) {

@@ -29,6 +29,8 @@ use glam::DVec3;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+pub mod given;
+
 use super::{Fascicle, Fascicles, Termination};
 use crate::field::Field;
 use crate::geom::polyline::median_of_sorted;
@@ -149,6 +151,43 @@ pub struct TendonReport {
 pub struct Tendon {
     pub is_tendon: Vec<bool>,
     pub report: TendonReport,
+}
+
+/// How a fascicle's muscle length is measured: within the belly's potential range (the
+/// thin ends found by [`classify_tendon`]), or as measured against a given tendon
+/// ([`given::GivenTendon`]) per line.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Belly {
+    /// The belly's potential range (low, high).
+    Potential([f64; 2]),
+    /// Every line's muscle arc length, in the order of the lines.
+    Measured(std::sync::Arc<given::MuscleArcs>),
+}
+
+impl Belly {
+    /// The muscle length from the first point to each point of line number `index`.
+    pub fn muscle_arc_length(&self, index: usize, line: &Fascicle) -> Vec<f64> {
+        match self {
+            Belly::Potential(range) => muscle_arc_length(&line.points, &line.potential, *range),
+            Belly::Measured(arcs) => arcs
+                .0
+                .get(index)
+                .cloned()
+                .unwrap_or_else(|| line.arc_length.clone()),
+        }
+    }
+
+    /// The muscle length of line number `index`.
+    pub fn muscle_length(&self, index: usize, line: &Fascicle) -> f64 {
+        match self {
+            Belly::Potential(range) => muscle_length(&line.points, &line.potential, *range),
+            Belly::Measured(arcs) => arcs
+                .0
+                .get(index)
+                .and_then(|a| a.last().copied())
+                .unwrap_or_else(|| line.length()),
+        }
+    }
 }
 
 /// The length (mm) of the part of the polyline `points` (with their `potential`) whose
