@@ -141,6 +141,7 @@ fn main() {
         fascicles: &lines,
         line_values: None,
         labels: None,
+        tendon: None,
         caption: Some(&caption),
     };
     println!("| task | size | time (s) |");

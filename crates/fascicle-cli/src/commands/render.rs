@@ -191,13 +191,13 @@ pub fn run(args: RenderCmdArgs, ctx: &Context) -> Result<()> {
         (Some(dir), None) => Some(dir.join("mesh.msh")).filter(|p| p.is_file()),
         _ => None,
     };
-    let (surface, labels) = match &mesh_path {
+    let (surface, labels, tendon) = match &mesh_path {
         Some(p) => {
             let (tets, _) = fascicle::volume::msh::read_msh_file(p)?;
             let (boundary, labels) = tets.boundary_surface();
-            (boundary, Some(labels))
+            (boundary, Some(labels), tets.tendon_faces())
         }
-        None => (read_surface(&surface_path)?, None),
+        None => (read_surface(&surface_path)?, None, None),
     };
     let fascicles = read_fascicles_vtp(&fascicles_path)?;
     if fascicles.lines.is_empty() && surface.is_empty() {
@@ -216,6 +216,7 @@ pub fn run(args: RenderCmdArgs, ctx: &Context) -> Result<()> {
         fascicles: &fascicles,
         line_values: pennation.as_deref(),
         labels: labels.as_deref(),
+        tendon: tendon.as_deref(),
         caption: Some(&caption),
     };
     let image = render(&scene, &options).map_err(in_file(&fascicles_path))?;

@@ -117,6 +117,7 @@ fn render_lines(
         fascicles: lines,
         line_values: Some(values),
         labels: Some(&labels),
+        tendon: None,
         caption: None,
     };
     render(&scene, &options)

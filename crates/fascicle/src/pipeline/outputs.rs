@@ -319,6 +319,7 @@ pub fn line_values(
 fn render_picture(path: &Path, results: &Results, options: &RenderOptions) -> Result<()> {
     let values = line_values(results.fascicles, results.metrics, options.color_by);
     let (boundary, labels) = results.field.mesh.boundary_surface();
+    let tendon = results.field.mesh.tendon_faces();
     let m = results.metrics;
     let caption = Caption {
         input: Caption::input_name(results.source),
@@ -333,6 +334,7 @@ fn render_picture(path: &Path, results: &Results, options: &RenderOptions) -> Re
         fascicles: results.fascicles,
         line_values: values.as_deref(),
         labels: Some(&labels),
+        tendon: tendon.as_deref(),
         caption: Some(&caption),
     };
     let picture = render(&scene, options)?;

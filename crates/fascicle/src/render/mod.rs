@@ -124,6 +124,9 @@ pub struct Scene<'a> {
     /// [`ORIGIN_COLOR`] and [`INSERTION_COLOR`] (one per connected patch) and named in a key
     /// under the legend (ignored when it does not have one label per triangle).
     pub labels: Option<&'a [Label]>,
+    /// Per surface triangle, whether it bounds tendon: free faces that do are tinted
+    /// [`TENDON_COLOR`] and the key names it (ignored unless one per triangle).
+    pub tendon: Option<&'a [bool]>,
     /// The run's numbers, written under the muscle.
     pub caption: Option<&'a Caption>,
 }
@@ -135,6 +138,10 @@ pub const INSERTION_COLOR: [f32; 3] = [0.15, 0.40, 0.90];
 /// The opacity of attachment faces: they show through the fascicles' ends but stand out from
 /// the veil of the free surface.
 pub const ATTACHMENT_ALPHA: f32 = 0.75;
+/// The colour of free faces over tendon (a pale straw, as the viewer shows it).
+pub const TENDON_COLOR: [f32; 3] = [0.80, 0.72, 0.52];
+/// Their opacity: more than the veil's, less than an attachment's.
+pub const TENDON_ALPHA: f32 = 0.5;
 /// The warning colour: the dot where a line that did not reach the insertion ended.
 pub const WARNING_COLOR: [f32; 3] = [0.90, 0.0, 0.0];
 
@@ -147,6 +154,14 @@ pub const TERMINATION_COLORS: [[f32; 3]; 4] = [
 ];
 
 /// The labels of `scene`'s surface when there is one per triangle.
+/// The tendon flags of the scene when there is one per surface triangle and some are set.
+fn surface_tendon<'a>(scene: &Scene<'a>) -> Option<&'a [bool]> {
+    match (scene.surface, scene.tendon) {
+        (Some(s), Some(t)) if t.len() == s.len() && t.contains(&true) => Some(t),
+        _ => None,
+    }
+}
+
 fn surface_labels<'a>(scene: &Scene<'a>) -> Option<&'a [Label]> {
     match (scene.surface, scene.labels) {
         (Some(s), Some(l)) if l.len() == s.len() => Some(l),
@@ -364,6 +379,9 @@ fn paint(
     if options.color_by == ColorBy::Head {
         key.retain(|e| !e.name.starts_with("ORIGIN"));
     }
+    if surface_tendon(scene).is_some() {
+        key.push(Entry::new("TENDON", TENDON_COLOR));
+    }
     let lines = &scene.fascicles.lines;
     let not_reached = |i: &usize| lines[*i].termination != Termination::ReachedInsertion;
     let failed = drawn.iter().filter(|i| not_reached(i)).count();
@@ -443,7 +461,8 @@ pub fn render(scene: &Scene, options: &RenderOptions) -> Result<image::RgbaImage
             shade: [1.0; 2],
         }));
         if let Some(s) = scene.surface {
-            triangles.extend(shade_surface(s, regions.as_ref(), camera, options));
+            let tendon = surface_tendon(scene);
+            triangles.extend(shade_surface(s, regions.as_ref(), tendon, camera, options));
         }
     }
     let bands = h.div_ceil(BAND_ROWS);
@@ -757,6 +776,7 @@ impl Projection<'_> {
 fn shade_surface(
     s: &TriMesh,
     regions: Option<&Regions>,
+    tendon: Option<&[bool]>,
     camera: &Camera,
     options: &RenderOptions,
 ) -> Vec<ScreenTriangle> {
@@ -795,8 +815,10 @@ fn shade_surface(
                     .flatten()
                     .map(|k| &r.regions[k as usize])
             });
+            let over_tendon = tendon.is_some_and(|f| f[t]);
             let (color, alpha) = match region {
                 Some(r) => (r.color, ATTACHMENT_ALPHA),
+                None if over_tendon => (TENDON_COLOR, TENDON_ALPHA.max(options.surface_alpha)),
                 None => (base, options.surface_alpha),
             };
             let tri = ScreenTriangle {
@@ -917,6 +939,7 @@ mod tests {
             fascicles: &f,
             line_values: None,
             labels: None,
+            tendon: None,
             caption: None,
         };
         let with = |max_lines| RenderOptions {
@@ -947,6 +970,7 @@ mod tests {
             fascicles: &f,
             line_values: None,
             labels: None,
+            tendon: None,
             caption: None,
         };
         let opts = small(View::Front);
@@ -1006,6 +1030,7 @@ mod tests {
             fascicles: &f,
             line_values: None,
             labels: None,
+            tendon: None,
             caption: None,
         };
         let opts = RenderOptions {
@@ -1044,6 +1069,7 @@ mod tests {
             fascicles: &framed,
             line_values: None,
             labels: None,
+            tendon: None,
             caption: None,
         };
         let img = render(&framed_scene, &opts).unwrap();
@@ -1072,6 +1098,7 @@ mod tests {
             fascicles: &f,
             line_values: None,
             labels: None,
+            tendon: None,
             caption: None,
         };
         let pics: Vec<image::RgbaImage> = [View::Front, View::Side, View::Top, View::Iso]
@@ -1118,6 +1145,7 @@ mod tests {
             fascicles: &f,
             line_values: None,
             labels: None,
+            tendon: None,
             caption: None,
         };
         let penn = RenderOptions {
@@ -1167,6 +1195,7 @@ mod tests {
             fascicles: &f,
             line_values: None,
             labels: None,
+            tendon: None,
             caption: None,
         };
         let one = rayon::ThreadPoolBuilder::new()
@@ -1196,6 +1225,7 @@ mod tests {
             fascicles: &empty,
             line_values: None,
             labels: Some(&labels),
+            tendon: None,
             caption: None,
         };
         let options = RenderOptions {
@@ -1251,6 +1281,7 @@ mod tests {
             fascicles: &f,
             line_values: None,
             labels: None,
+            tendon: None,
             caption: None,
         };
         let two = layout(&scene, &RenderOptions::default()).unwrap();
@@ -1321,6 +1352,7 @@ mod tests {
             fascicles: &f,
             line_values: None,
             labels: None,
+            tendon: None,
             caption: None,
         };
         let cued = RenderOptions {
@@ -1357,6 +1389,7 @@ mod tests {
                 fascicles: f,
                 line_values: None,
                 labels: None,
+                tendon: None,
                 caption: None,
             };
             let o = RenderOptions {
@@ -1406,6 +1439,7 @@ mod tests {
             fascicles: &f,
             line_values: None,
             labels: Some(&labels),
+            tendon: None,
             caption: None,
         };
         let options = |color_by| RenderOptions {
@@ -1445,6 +1479,7 @@ mod tests {
             fascicles: &empty,
             line_values: None,
             labels: Some(&labels),
+            tendon: None,
             caption: None,
         };
         let options = RenderOptions {
@@ -1477,5 +1512,49 @@ mod tests {
                 "the cap at z {z} is not covered"
             );
         }
+    }
+
+    #[test]
+    fn tendon_faces_are_tinted_and_named_in_the_key() {
+        let s = capped_cylinder(5.0, 30.0, 24, 4);
+        let labels = cap_labels(&s, Label::Origin, Label::Insertion);
+        // The lower third of the side is tendon.
+        let tendon: Vec<bool> = (0..s.len())
+            .map(|t| s.corners(t).iter().map(|p| p.z).sum::<f64>() / 3.0 < 10.0)
+            .collect();
+        let f = Fascicles::default();
+        let options = RenderOptions {
+            antialias: false,
+            ..small(View::Front)
+        };
+        // The key's swatch: pixels of the tendon's colour itself.
+        let rgb = TENDON_COLOR.map(|v| (v * 255.0).round() as u8);
+        let straw = |img: &image::RgbaImage| img.pixels().filter(|p| p.0[..3] == rgb).count();
+        let draw = |tendon: Option<&[bool]>| {
+            render(
+                &Scene {
+                    surface: Some(&s),
+                    fascicles: &f,
+                    line_values: None,
+                    labels: Some(&labels),
+                    tendon,
+                    caption: None,
+                },
+                &options,
+            )
+            .unwrap()
+        };
+        let (with, without) = (draw(Some(&tendon)), draw(None));
+        assert!(straw(&with) > 20 && straw(&without) == 0);
+        // The tint: many pixels change.
+        let changed: Vec<(u32, u32)> = with
+            .enumerate_pixels()
+            .filter(|(x, y, p)| without.get_pixel(*x, *y) != *p)
+            .map(|(x, y, _)| (x, y))
+            .collect();
+        assert!(changed.len() > 300, "{}", changed.len());
+        // Flags of the wrong count, or none set, change nothing.
+        assert_eq!(draw(Some(&tendon[1..])), without);
+        assert_eq!(draw(Some(&vec![false; s.len()])), without);
     }
 }

@@ -20,7 +20,6 @@ use crate::surface::io::read_surface;
 use crate::surface::{label_surface_with, prepare_surface, AttachOptions, RepairOptions};
 use crate::trace::metrics::{estimated_line_of_action, line_of_action, line_pennations_deg};
 use crate::trace::{Fascicle, Fascicles};
-use crate::volume::TetMesh;
 
 /// A fascicles.csv larger than this is not read for the muscle lengths (the scene goes without
 /// them rather than parse gigabytes).
@@ -210,31 +209,6 @@ fn sheet_scene(boundary: &TriMesh, labels: &[Label], inner: &[bool]) -> Option<S
         regions,
         tendon: None,
     })
-}
-
-/// Per boundary face of `tets`, whether the tet it bounds is tendon (`None` without a Tendon
-/// group). O(T) with a hash of the faces.
-pub fn boundary_tendon(tets: &TetMesh) -> Option<Vec<bool>> {
-    let tendon = tets.tendon_tets()?;
-    let key = |mut k: [u32; 3]| {
-        k.sort_unstable();
-        k
-    };
-    let of_face: std::collections::HashMap<[u32; 3], usize> = tets
-        .faces
-        .iter()
-        .enumerate()
-        .map(|(f, &face)| (key(face), f))
-        .collect();
-    let mut out = vec![false; tets.faces.len()];
-    for (t, &[a, b, c, d]) in tets.tets.iter().enumerate() {
-        for face in [[a, b, c], [a, b, d], [a, c, d], [b, c, d]] {
-            if let Some(&f) = of_face.get(&key(face)) {
-                out[f] = tendon[t];
-            }
-        }
-    }
-    Some(out)
 }
 
 /// The tracts of a compare_points.csv (columns `tract,point,x,y,z,inside,field_angle_deg,
@@ -443,7 +417,7 @@ pub fn open_run(dir: &Path, max_lines: usize) -> Result<(Scene, TriMesh)> {
             .iter()
             .map(|f| of(f).map_or(Label::Free, |f| boundary_labels[f]))
             .collect();
-        let tendon = boundary_tendon(&tets).map(|t| {
+        let tendon = tets.tendon_faces().map(|t| {
             nearest
                 .iter()
                 .map(|f| u8::from(of(f).is_some_and(|f| t[f])))

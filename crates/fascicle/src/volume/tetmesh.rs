@@ -199,6 +199,31 @@ impl TetMesh {
         }
     }
 
+    /// Per boundary face (in the order of `faces`), whether its tet is tendon; `None` when
+    /// no tet is ([`TetMesh::tendon_tets`]). O(tets) with a hash of the faces.
+    pub fn tendon_faces(&self) -> Option<Vec<bool>> {
+        let tendon = self.tendon_tets()?;
+        let key = |mut k: [u32; 3]| {
+            k.sort_unstable();
+            k
+        };
+        let of_face: std::collections::HashMap<[u32; 3], usize> = self
+            .faces
+            .iter()
+            .enumerate()
+            .map(|(f, &face)| (key(face), f))
+            .collect();
+        let mut out = vec![false; self.faces.len()];
+        for (t, &[a, b, c, d]) in self.tets.iter().enumerate() {
+            for face in [[a, b, c], [a, b, d], [a, c, d], [b, c, d]] {
+                if let Some(&f) = of_face.get(&key(face)) {
+                    out[f] = tendon[t];
+                }
+            }
+        }
+        Some(out)
+    }
+
     /// Which tets are in the 3D group named Tendon (`None` when there is no such group).
     pub fn tendon_tets(&self) -> Option<Vec<bool>> {
         let tendon = self
