@@ -59,6 +59,42 @@ fn the_html_page_holds_the_scene_and_no_address() {
     assert_eq!(again.code, 1, "an existing page needs --force");
 }
 
+#[test]
+fn a_run_folders_page_has_the_muscle_lengths_of_its_vtp_without_the_csv() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let run = [
+        "run",
+        "--phantom",
+        "cylinder",
+        "--resolution",
+        "12",
+        "--seeds",
+        "40",
+        "--tendon",
+        "plane:z>=80",
+        "-o",
+        "out",
+        "-q",
+    ];
+    ok(d, &run);
+    std::fs::remove_file(d.join("out/fascicles.csv")).unwrap();
+    ok(d, &["view", "out", "--html", "page.html", "-q"]);
+    let html = std::fs::read_to_string(d.join("page.html")).unwrap();
+    let start = html
+        .find("<script id=\"scene\" type=\"application/json\">")
+        .unwrap();
+    let json = &html[start..];
+    let json = &json[json.find('>').unwrap() + 1..json.find("</script>").unwrap()];
+    let scene: serde_json::Value = serde_json::from_str(json).unwrap();
+    let muscle = scene["lines"]["muscle_length_mm"].as_array().unwrap();
+    assert!(!muscle.is_empty());
+    // Straight fascicles down the cylinder, the top 20 mm tendon: 80 mm of muscle each.
+    for m in muscle {
+        assert!((m.as_f64().unwrap() - 80.0).abs() < 0.05, "{m}");
+    }
+}
+
 /// One HTTP/1.0 request (a plain body, no chunks) to 127.0.0.1:`port`: status code and body.
 fn request(port: u16, method: &str, path: &str, body: &[u8]) -> (u16, Vec<u8>) {
     let mut s = TcpStream::connect(("127.0.0.1", port)).unwrap();

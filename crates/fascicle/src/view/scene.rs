@@ -453,9 +453,18 @@ pub fn open_run(dir: &Path, max_lines: usize) -> Result<(Scene, TriMesh)> {
         let axis = axis
             .or_else(|| estimated_line_of_action(&ends))
             .unwrap_or(DVec3::Z);
-        let muscle = csv_muscle_lengths(&dir.join("fascicles.csv"), ends.lines.len());
+        // fascicles.vtp's own muscle lengths (written since it has them), else the CSV's.
+        let muscle = dataset
+            .cell_array("muscle_length")
+            .map(|a| a.values.to_f64())
+            .filter(|m| m.len() == ends.lines.len())
+            .or_else(|| csv_muscle_lengths(&dir.join("fascicles.csv"), ends.lines.len()));
         if muscle.is_none() {
-            notes.push("muscle lengths need fascicles.csv (under 256 MB)".into());
+            notes.push(
+                "muscle lengths need fascicles.vtp's muscle_length or fascicles.csv (under \
+                 256 MB)"
+                    .into(),
+            );
         }
         drawn_scene(&surface, &labels, &ends, max_lines, axis, muscle, |i| {
             Ok(lines.whole(i))
