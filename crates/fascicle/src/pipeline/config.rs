@@ -252,6 +252,12 @@ impl RunConfig {
         if let Some(t) = &self.tendon {
             t.validate()?;
         }
+        if self.tendon.is_none() && !self.tendon_given.is_empty() {
+            return Err(Error::option(
+                OptionName::Tendon,
+                "a given tendon needs the classification on, not off",
+            ));
+        }
         for tubes in [&self.outputs.tubes, &self.outputs.print]
             .into_iter()
             .flatten()
@@ -285,6 +291,18 @@ impl RunConfig {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_given_tendon_needs_the_classification_on() {
+        let mut config = RunConfig {
+            tendon_given: crate::trace::tendon::given::parse_specs("plane:z>=1").unwrap(),
+            ..RunConfig::default()
+        };
+        config.validate().unwrap();
+        config.tendon = None;
+        let e = config.validate().unwrap_err().to_string();
+        assert!(e.contains("`tendon`") && e.contains("given tendon"), "{e}");
+    }
 
     #[test]
     fn outputs_are_selected_by_name() {
