@@ -38,13 +38,7 @@ fn the_html_page_holds_the_scene_and_no_address() {
     let d = dir.path();
     ok(d, &["phantom", "cylinder", "-o", "cyl.stl", "-q"]);
     ok(d, &["view", "cyl.stl", "--html", "page.html", "-q"]);
-    let html = std::fs::read_to_string(d.join("page.html")).unwrap();
-    let start = html
-        .find("<script id=\"scene\" type=\"application/json\">")
-        .unwrap();
-    let json = &html[start..];
-    let json = &json[json.find('>').unwrap() + 1..json.find("</script>").unwrap()];
-    let scene: serde_json::Value = serde_json::from_str(json).unwrap();
+    let (html, scene) = page_scene(&d.join("page.html"));
     let regions = scene["surface"]["regions"].as_array().unwrap();
     let count = |c: u64| regions.iter().filter(|r| r.as_u64() == Some(c)).count();
     // auto's caps: one origin head and the insertion, the rest free.
@@ -80,19 +74,25 @@ fn a_run_folders_page_has_the_muscle_lengths_of_its_vtp_without_the_csv() {
     ok(d, &run);
     std::fs::remove_file(d.join("out/fascicles.csv")).unwrap();
     ok(d, &["view", "out", "--html", "page.html", "-q"]);
-    let html = std::fs::read_to_string(d.join("page.html")).unwrap();
-    let start = html
-        .find("<script id=\"scene\" type=\"application/json\">")
-        .unwrap();
-    let json = &html[start..];
-    let json = &json[json.find('>').unwrap() + 1..json.find("</script>").unwrap()];
-    let scene: serde_json::Value = serde_json::from_str(json).unwrap();
+    let (_, scene) = page_scene(&d.join("page.html"));
     let muscle = scene["lines"]["muscle_length_mm"].as_array().unwrap();
     assert!(!muscle.is_empty());
     // Straight fascicles down the cylinder, the top 20 mm tendon: 80 mm of muscle each.
     for m in muscle {
         assert!((m.as_f64().unwrap() - 80.0).abs() < 0.05, "{m}");
     }
+}
+
+/// A --html page's text and the scene embedded in it.
+fn page_scene(path: &std::path::Path) -> (String, serde_json::Value) {
+    let html = std::fs::read_to_string(path).unwrap();
+    let start = html
+        .find("<script id=\"scene\" type=\"application/json\">")
+        .unwrap();
+    let json = &html[start..];
+    let json = &json[json.find('>').unwrap() + 1..json.find("</script>").unwrap()];
+    let scene = serde_json::from_str(json).unwrap();
+    (html, scene)
 }
 
 /// One HTTP/1.0 request (a plain body, no chunks) to 127.0.0.1:`port`: status code and body.

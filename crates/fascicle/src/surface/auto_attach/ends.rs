@@ -370,21 +370,22 @@ fn border_opposite(
 ) -> Option<Vec<u32>> {
     let d = end.distances.as_ref()?;
     let far = max_finite(d);
-    let node_distance = |v: u32| d[graph.node_of_vertex[v as usize] as usize];
     let mut border: Vec<u32> = list
         .iter()
         .copied()
-        .filter(|&t| {
-            let mean = mesh.triangles[t as usize]
-                .iter()
-                .map(|&v| node_distance(v))
-                .sum::<f64>()
-                / 3.0;
-            mean >= (1.0 - options.end_distance) * far
-        })
+        .filter(|&t| face_distance(mesh, graph, d, t) >= (1.0 - options.end_distance) * far)
         .collect();
     border.sort_unstable();
     (!border.is_empty()).then_some(border)
+}
+
+/// The mean of a face's corners' graph distances `d` (per node of `graph`).
+pub(super) fn face_distance(mesh: &TriMesh, graph: &SurfaceGraph, d: &[f64], t: u32) -> f64 {
+    mesh.triangles[t as usize]
+        .iter()
+        .map(|&v| d[graph.node_of_vertex[v as usize] as usize])
+        .sum::<f64>()
+        / 3.0
 }
 
 /// True when the faces (sorted) form one edge-connected region.

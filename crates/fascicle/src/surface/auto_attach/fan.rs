@@ -19,7 +19,7 @@
 
 use rayon::prelude::*;
 
-use super::ends::End;
+use super::ends::{face_distance, End};
 use super::Faces;
 use crate::geom::SurfaceIndex;
 use crate::surface::geodesic::SurfaceGraph;
@@ -42,14 +42,10 @@ pub(super) fn border_facing(
     end: &End,
 ) -> Option<Vec<u32>> {
     let d = end.distances.as_ref()?;
-    let face_distance = |t: u32| {
-        mesh.triangles[t as usize]
-            .iter()
-            .map(|&v| d[graph.node_of_vertex[v as usize] as usize])
-            .sum::<f64>()
-            / 3.0
-    };
-    let distance: Vec<f64> = list.iter().map(|&t| face_distance(t)).collect();
+    let distance: Vec<f64> = list
+        .iter()
+        .map(|&t| face_distance(mesh, graph, d, t))
+        .collect();
     let far = distance
         .iter()
         .copied()
