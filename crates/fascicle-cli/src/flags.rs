@@ -108,6 +108,7 @@ pub const FLAGS: &[Binding] = &[
     ),
     on(OptionName::Holes, "--holes", &["phantom"]),
     on(OptionName::Noise, "--noise", &["phantom"]),
+    on(OptionName::PhantomAngle, "--angle", &["phantom"]),
     on(OptionName::Force, "--force", ALL_COMMANDS),
     on(OptionName::DtiConvention, "--dti-convention", &["compare"]),
     on(OptionName::DtiFrame, "--dti-frame", &["compare"]),

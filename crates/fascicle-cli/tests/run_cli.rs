@@ -605,3 +605,82 @@ fn an_origin_below_the_insertion_gives_the_defaults_fascicles() {
         assert!((y[5] - (1.0 - 2.0 * x[5])).abs() < 1e-6, "{x:?} {y:?}");
     }
 }
+
+#[test]
+fn the_sheet_pennate_phantom_writes_its_sheet_and_runs_as_its_summary_says() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path();
+    let r = ok(
+        dir,
+        &[
+            "phantom",
+            "sheet-pennate",
+            "--angle",
+            "35",
+            "-o",
+            "p.obj",
+            "--json",
+        ],
+    );
+    let summary = r.json();
+    let sheet = &summary["sheet"];
+    assert_eq!(sheet["output"], "p-sheet.obj");
+    assert!(dir.join("p.obj").is_file() && dir.join("p-sheet.obj").is_file());
+    let built = sheet["fibre_length_mm"].as_f64().unwrap();
+    assert!((built - 10.0 / 35f64.to_radians().sin()).abs() < 1e-12);
+    // The muscle's walls are its origin group (two walls of 80 x 12 mm each, sheared).
+    let groups = summary["groups"].as_array().unwrap();
+    assert!(groups
+        .iter()
+        .any(|g| g[0] == "origin" && g[1].as_u64() > Some(0)));
+    // The printed command, run as printed (with fewer seeds and only the report).
+    let command = sheet["run"].as_str().unwrap().replace('\'', "");
+    let mut args: Vec<&str> = command.split_whitespace().skip(1).collect();
+    args.extend(["--seeds", "200", "--outputs", "fascicles.csv", "-q"]);
+    ok(dir, &args);
+    let report: serde_json::Value =
+        serde_json::from_slice(&fs::read(dir.join("out/report.json")).unwrap()).unwrap();
+    let f = &report["fascicles"];
+    assert_eq!(f["reached_insertion"], f["seeded"]);
+    let length = f["length_mm"]["mean"].as_f64().unwrap();
+    assert!((length / built - 1.0).abs() < 0.02, "{length} vs {built}");
+    let at_sheet = f["attachment_pennation_deg"]["insertion"]["mean"]
+        .as_f64()
+        .unwrap();
+    assert!((at_sheet - 35.0).abs() < 2.0, "{at_sheet}");
+    // The surface's volume is the muscle's less the sheet's part inside it (1.5 x 12 x 79),
+    // which is what the mesh fills.
+    let mesh = &report["mesh"];
+    let (volume, surface) = (
+        mesh["volume"].as_f64().unwrap(),
+        mesh["surface_volume"].as_f64().unwrap(),
+    );
+    assert!(
+        (volume / surface - 1.0).abs() < 0.002,
+        "{volume} vs {surface}"
+    );
+    // Options of the other phantoms, and theirs elsewhere, are refused.
+    for (args, words) in [
+        (
+            vec!["phantom", "sheet-pennate", "--angle", "5", "-o", "x.stl"],
+            "--angle must be from 10 to 80",
+        ),
+        (
+            vec!["phantom", "sheet-pennate", "--holes", "2", "-o", "x.stl"],
+            "no --holes",
+        ),
+        (
+            vec!["phantom", "cylinder", "--angle", "20", "-o", "x.stl"],
+            "sheet-pennate phantom only",
+        ),
+        (
+            vec!["run", "--phantom", "sheet-pennate", "-o", "o"],
+            "two surfaces",
+        ),
+    ] {
+        let r = fascicle(dir, &args);
+        assert_eq!(r.code, 1, "{args:?}");
+        assert!(r.stderr.contains(words), "{args:?}: {}", r.stderr);
+    }
+    assert!(!dir.join("x.stl").exists() && !dir.join("o").exists());
+}

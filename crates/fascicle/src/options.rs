@@ -109,6 +109,8 @@ pub enum OptionName {
     PhantomResolution,
     /// Holes punched in a phantom's free surface.
     Holes,
+    /// The pennation angle of the sheet-pennate phantom.
+    PhantomAngle,
     /// The jitter of a phantom's free surface.
     Noise,
     /// The memory a run may use (`RunConfig::max_memory_bytes`).
@@ -190,6 +192,7 @@ impl OptionName {
         OptionName::View,
         OptionName::PhantomResolution,
         OptionName::Holes,
+        OptionName::PhantomAngle,
         OptionName::Noise,
         OptionName::MaxMemory,
         OptionName::Outputs,
@@ -257,6 +260,7 @@ impl OptionName {
             OptionName::View => "render.views",
             OptionName::PhantomResolution => "phantom.resolution",
             OptionName::Holes => "phantom.holes",
+            OptionName::PhantomAngle => "phantom.angle",
             OptionName::Noise => "phantom.noise",
             OptionName::MaxMemory => "max_memory_bytes",
             OptionName::Outputs => "outputs.files",
@@ -325,6 +329,7 @@ impl OptionName {
             OptionName::View => "the views",
             OptionName::PhantomResolution => "the phantom resolution",
             OptionName::Holes => "the number of holes",
+            OptionName::PhantomAngle => "the pennation angle",
             OptionName::Noise => "the noise amplitude",
             OptionName::MaxMemory => "the memory limit",
             OptionName::Outputs => "the outputs",

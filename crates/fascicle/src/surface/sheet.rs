@@ -20,7 +20,8 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::geom::{triangle, FastWindingNumber, Label, SurfaceIndex, TriMesh};
+use crate::geom::triangle_intersection::triangles_intersect;
+use crate::geom::{triangle, Aabb, FastWindingNumber, Label, SurfaceIndex, TriMesh};
 use crate::progress::Silent;
 use crate::surface::repair::{repair, ComponentPolicy, RepairOptions};
 use crate::surface::topology::EdgeMap;
@@ -232,6 +233,119 @@ pub fn append_sheets(mesh: &TriMesh, labels: &[Label], sheets: &[Sheet]) -> (Tri
     (out, labels)
 }
 
+/// The volume the combined surface of [`append_sheets`] encloses (mm³): the muscle's volume
+/// less each sheet's part inside it, which is what the mesher fills (a plain signed volume
+/// would also subtract the parts of the sheets outside the muscle). Each sheet's part inside
+/// is the volume of the intersection by the divergence theorem over its two pieces of
+/// boundary, the sheet's faces inside the muscle and the muscle's faces inside the sheet,
+/// each face split where the two cross ([`inside_pieces`]), about a point on the muscle's
+/// faces inside the sheet, so that a flat crossing adds no error. Overlapping sheets are
+/// counted twice. O((m + s) log(m + s)).
+pub fn enclosed_volume(mesh: &TriMesh) -> f64 {
+    let in_sheet = |t: usize| is_sheet_group(&mesh.groups[mesh.face_groups[t] as usize]);
+    let faces = |keep: &dyn Fn(usize) -> bool| -> TriMesh {
+        let triangles = (0..mesh.len())
+            .filter(|&t| keep(t))
+            .map(|t| mesh.triangles[t])
+            .collect();
+        TriMesh::new(mesh.vertices.clone(), triangles)
+    };
+    let muscle = faces(&|t| !in_sheet(t));
+    if muscle.len() == mesh.len() {
+        return mesh.signed_volume();
+    }
+    let muscle_index = SurfaceIndex::new(&muscle);
+    let muscle_fwn = FastWindingNumber::new(&muscle_index, 2.0);
+    let mut volume = muscle.signed_volume();
+    for g in 0..mesh.groups.len() as u32 {
+        if !is_sheet_group(&mesh.groups[g as usize]) {
+            continue;
+        }
+        // Appended inside out: flipped back, it is the sheet's own outward surface.
+        let mut sheet = faces(&|t| mesh.face_groups[t] == g);
+        sheet.flip();
+        let sheet_index = SurfaceIndex::new(&sheet);
+        let sheet_fwn = FastWindingNumber::new(&sheet_index, 2.0);
+        let of_muscle = inside_pieces(&muscle, &sheet_index, &sheet_fwn);
+        let of_sheet = inside_pieces(&sheet, &muscle_index, &muscle_fwn);
+        let area: f64 = of_muscle.iter().map(|(_, n)| n.length()).sum();
+        let about = if area > 0.0 {
+            of_muscle
+                .iter()
+                .map(|(c, n)| *c * n.length())
+                .sum::<DVec3>()
+                / area
+        } else {
+            DVec3::ZERO
+        };
+        let flux: f64 = of_muscle
+            .iter()
+            .chain(&of_sheet)
+            .map(|(c, n)| (*c - about).dot(*n))
+            .sum();
+        volume -= flux / 3.0;
+    }
+    volume
+}
+
+/// How many times [`inside_pieces`] halves a face that crosses the other surface.
+const CROSSING_DEPTH: u32 = 6;
+
+/// The pieces of `mesh`'s faces inside the closed surface of `other` (its index and winding
+/// number), each as its centroid and its area vector: a face that meets none of `other`'s
+/// triangles is wholly in or out by its centroid; one that meets some is split into its
+/// four quarters, and so on down [`CROSSING_DEPTH`] levels, so only a strip of 1/64 of a
+/// face's size along the crossing is judged by the centroids of its pieces.
+fn inside_pieces(
+    mesh: &TriMesh,
+    other: &SurfaceIndex,
+    other_fwn: &FastWindingNumber,
+) -> Vec<(DVec3, DVec3)> {
+    fn crosses(t: [DVec3; 3], other: &SurfaceIndex) -> bool {
+        let mut met = false;
+        other.bvh.for_each_overlapping(&Aabb::from_points(&t), |u| {
+            met = met || triangles_intersect(&t, &other.mesh.corners(u as usize));
+        });
+        met
+    }
+    fn pieces(
+        t: [DVec3; 3],
+        other: &SurfaceIndex,
+        other_fwn: &FastWindingNumber,
+        depth: u32,
+        out: &mut Vec<(DVec3, DVec3)>,
+    ) {
+        let [a, b, c] = t;
+        if depth > 0 && crosses(t, other) {
+            let (ab, bc, ca) = ((a + b) / 2.0, (b + c) / 2.0, (c + a) / 2.0);
+            for quarter in [[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]] {
+                pieces(quarter, other, other_fwn, depth - 1, out);
+            }
+        } else if other_fwn.is_inside((a + b + c) / 3.0) {
+            out.push(((a + b + c) / 3.0, 0.5 * (b - a).cross(c - a)));
+        }
+    }
+    let other_box = faces_box(other.mesh);
+    (0..mesh.len())
+        .into_par_iter()
+        .flat_map_iter(|t| {
+            let corners = mesh.corners(t);
+            let mut out = Vec::new();
+            if Aabb::from_points(&corners).overlaps(&other_box) {
+                pieces(corners, other, other_fwn, CROSSING_DEPTH, &mut out);
+            }
+            out
+        })
+        .collect()
+}
+
+/// The box of the corners of `mesh`'s faces (not of vertices no face uses).
+fn faces_box(mesh: &TriMesh) -> Aabb {
+    (0..mesh.len()).fold(Aabb::empty(), |b, t| {
+        mesh.corners(t).iter().fold(b, |b, &p| b.include_point(p))
+    })
+}
+
 /// The thickness across a sheet at each of its faces in the combined surface: the shape
 /// diameter along the face's outward normal (into the sheet), `INFINITY` for other faces.
 pub fn sheet_gaps(index: &SurfaceIndex) -> Vec<f64> {
@@ -362,6 +476,60 @@ mod tests {
             .filter(|g| g.is_finite())
             .fold(f64::INFINITY, f64::min);
         assert!(side > 3.0 && side < 4.2, "{side}");
+    }
+
+    #[test]
+    fn the_enclosed_volume_leaves_out_only_the_sheets_part_inside_the_muscle() {
+        // A muscle 40 long of radius 10; a sheet of radius 3 from z = 30 to 50, so half of it
+        // pokes out through the top cap (at a ring of its side, z = 40).
+        let muscle = capped_cylinder(10.0, 40.0, 48, 16);
+        let sheet = shifted(
+            capped_cylinder(3.0, 20.0, 24, 8),
+            DVec3::new(0.0, 0.0, 30.0),
+        );
+        let section = sheet.signed_volume() / 20.0;
+        let report = |mesh: &TriMesh| SheetReport {
+            side: "insertion".into(),
+            path: "poke.stl".into(),
+            faces: mesh.len(),
+            area: mesh.area(),
+            volume: mesh.signed_volume(),
+            thickness: 1.0,
+            inside_share: 0.5,
+            reaches_surface: true,
+            thickened_mm: None,
+        };
+        let combined = |sheet: &TriMesh| {
+            let s = Sheet {
+                mesh: sheet.clone(),
+                label: Label::Insertion,
+                report: report(sheet),
+            };
+            append_sheets(&muscle, &vec![Label::Free; muscle.len()], &[s]).0
+        };
+        let want = muscle.signed_volume() - 10.0 * section;
+        let got = enclosed_volume(&combined(&sheet));
+        assert!((got - want).abs() < 1e-9 * want, "{got} vs {want}");
+        // The plain signed volume subtracts the part outside too.
+        let plain = combined(&sheet).signed_volume();
+        assert!((plain - (muscle.signed_volume() - 20.0 * section)).abs() < 1e-6 * want);
+        // Wholly inside: the plain difference; no sheet: the signed volume.
+        let inner = shifted(
+            capped_cylinder(3.0, 20.0, 24, 8),
+            DVec3::new(0.0, 0.0, 10.0),
+        );
+        let got = enclosed_volume(&combined(&inner));
+        assert!((got - (muscle.signed_volume() - 20.0 * section)).abs() < 1e-9 * want);
+        assert_eq!(enclosed_volume(&muscle), muscle.signed_volume());
+        // A crossing in the middle of the sheet's faces (rings 2.5 long, the cap at 1.25 into
+        // one) is split down to a strip of 1/64 of it.
+        let off = shifted(
+            capped_cylinder(3.0, 20.0, 24, 8),
+            DVec3::new(0.0, 0.0, 28.75),
+        );
+        let want = muscle.signed_volume() - 11.25 * section;
+        let got = enclosed_volume(&combined(&off));
+        assert!((got - want).abs() < 0.02 * section, "{got} vs {want}");
     }
 
     #[test]

@@ -167,7 +167,8 @@ pub struct MeshReport {
     pub max_dihedral_deg: f64,
     /// Total tet volume.
     pub volume: f64,
-    /// Volume enclosed by the input surface (signed, from its triangles).
+    /// Volume enclosed by the input surface (signed, from its triangles; with internal sheets
+    /// the muscle's less their parts inside it, [`crate::surface::sheet::enclosed_volume`]).
     pub surface_volume: f64,
     /// Largest distance from a boundary node to the input surface.
     pub max_boundary_distance: f64,
@@ -205,7 +206,7 @@ pub fn mesh(
     let input = &surface.mesh;
     let mut timings = BTreeMap::new();
     let mut warnings = Vec::new();
-    let surface_volume = input.signed_volume();
+    let surface_volume = crate::surface::sheet::enclosed_volume(input);
     let h = cell_size(surface, options)?;
     check_size(surface, options, h)?;
 

@@ -56,6 +56,9 @@ pub const INSERTION_GROUP: &str = "insertion";
 /// Face group of the free muscle surface.
 pub const SURFACE_GROUP: &str = "surface";
 
+/// The name of the [`sheet_pennate`] phantom, a pair of surfaces outside [`PhantomKind`].
+pub const SHEET_PENNATE: &str = "sheet-pennate";
+
 /// The default [`PhantomOptions::resolution`]: about 12k triangles for `biceps`.
 pub const DEFAULT_RESOLUTION: usize = 16;
 /// The smallest accepted resolution.
@@ -137,13 +140,21 @@ impl FromStr for PhantomKind {
     type Err = Error;
 
     fn from_str(s: &str) -> Result<Self> {
+        if s.trim().eq_ignore_ascii_case(SHEET_PENNATE) {
+            return Err(Error::input(format!(
+                "the {SHEET_PENNATE} phantom is two surfaces, a muscle and its aponeurosis \
+                 sheet: `fascicle phantom {SHEET_PENNATE} -o FILE` writes both and prints the \
+                 command that runs them (the library: `sheet_pennate::phantom`)"
+            )));
+        }
         PhantomKind::ALL
             .into_iter()
             .find(|k| k.name().eq_ignore_ascii_case(s.trim()))
             .ok_or_else(|| {
                 let names: Vec<&str> = PhantomKind::ALL.iter().map(|k| k.name()).collect();
                 Error::input(format!(
-                    "unknown phantom '{s}': expected one of {}",
+                    "unknown phantom '{s}': expected one of {}, or {SHEET_PENNATE} (a muscle \
+                     and its aponeurosis as two surfaces, from `fascicle phantom`)",
                     names.join(", ")
                 ))
             })

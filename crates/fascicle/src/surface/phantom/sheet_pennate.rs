@@ -12,10 +12,18 @@
 //! flux on the walls and on the sheet and none elsewhere, the potential in each half is
 //! linear along `d`: every fascicle is straight, `WIDTH / sin(angle)` long, and meets the
 //! sheet at `angle`, except near the web.
+//!
+//! [`phantom`] is the pair as `fascicle phantom sheet-pennate` writes it: welded, the walls
+//! in the face group `origin`.
+
+use std::ops::RangeInclusive;
 
 use glam::DVec3;
 
+use super::{MAX_RESOLUTION, MIN_RESOLUTION, ORIGIN_GROUP, SURFACE_GROUP};
+use crate::error::{Error, Result};
 use crate::geom::TriMesh;
+use crate::options::OptionName;
 
 /// Normal distance from each outer wall to the sheet (mm).
 pub const WIDTH: f64 = 10.0;
@@ -29,6 +37,14 @@ pub const HEIGHT: f64 = 80.0;
 pub const WEB: f64 = 1.0;
 /// How far the sheet reaches out of the muscle (mm).
 const OVERHANG: f64 = 2.0;
+
+/// The pennation angles [`phantom`] builds (degrees).
+pub const ANGLES: RangeInclusive<f64> = 10.0..=80.0;
+/// The pennation angle `fascicle phantom sheet-pennate` builds by default (degrees).
+pub const DEFAULT_ANGLE: f64 = 20.0;
+/// The longest edge [`phantom`] makes at any resolution (mm): the sheet, 1.5 mm thick, keeps
+/// at least one edge across.
+const MAX_EDGE: f64 = 1.0;
 
 /// The fascicles' length for `angle_deg`.
 pub fn fibre_length(angle_deg: f64) -> f64 {
@@ -88,6 +104,43 @@ pub fn build(angle_deg: f64, h: f64) -> (TriMesh, TriMesh) {
     let hi = DVec3::new(t, y1 + OVERHANG, l + OVERHANG);
     sheet.cuboid(lo, hi);
     (muscle, sheet.mesh())
+}
+
+/// The muscle and its sheet for fibres at `angle_deg` to the sheet, welded, edges about
+/// `DEPTH / resolution` (at most 1 mm): the muscle's two outer walls are the face group
+/// `origin`, the rest `surface`; the sheet has no groups. Its runs take the walls as origin
+/// (`plane:x>=WALL_X`, `plane:x<=-WALL_X` or the group) and the sheet as an internal insertion
+/// (`inside:`), with the flux condition.
+pub fn phantom(angle_deg: f64, resolution: usize) -> Result<(TriMesh, TriMesh)> {
+    if !ANGLES.contains(&angle_deg) {
+        let problem = format!(
+            "must be from {} to {} degrees, not {angle_deg}",
+            ANGLES.start(),
+            ANGLES.end()
+        );
+        return Err(Error::option(OptionName::PhantomAngle, problem));
+    }
+    if !(MIN_RESOLUTION..=MAX_RESOLUTION).contains(&resolution) {
+        let problem =
+            format!("must be from {MIN_RESOLUTION} to {MAX_RESOLUTION}, not {resolution}");
+        return Err(Error::option(OptionName::PhantomResolution, problem));
+    }
+    let h = (DEPTH / resolution as f64).min(MAX_EDGE);
+    let (muscle, sheet) = build(angle_deg, h);
+    let (mut muscle, _) = crate::surface::weld::weld(&muscle, 0.0);
+    let (sheet, _) = crate::surface::weld::weld(&sheet, 0.0);
+    muscle.groups = vec![SURFACE_GROUP.to_string(), ORIGIN_GROUP.to_string()];
+    muscle.face_groups = muscle
+        .triangles
+        .iter()
+        .map(|t| {
+            let on_wall = t
+                .iter()
+                .all(|&v| muscle.vertices[v as usize].x.abs() >= WALL_X - 1e-9);
+            u32::from(on_wall)
+        })
+        .collect();
+    Ok((muscle, sheet))
 }
 
 /// Triangles as a soup (the pipeline's repair welds them), each oriented to a normal.
