@@ -109,7 +109,7 @@ def many(binary, workdir, seeds=250000):
     out = os.path.join(workdir, "f.vtp")
     wall, rss, text = timed([binary, "--json", "--force", "trace",
                              os.path.join(field_run, "field.vtu"), "--seeds", str(seeds),
-                             "-o", out])
+                             "--tendon", "off", "-o", out])
     summary = json.loads(text)
     steps = ", ".join(f"{k} {v:.2f}" for k, v in summary["timings_s"].items())
     print(f"{seeds:,} fascicles on the biceps phantom's field, {time.strftime('%Y-%m-%d')}\n")

@@ -578,7 +578,8 @@ fn trace_streams_the_same_file_and_summary_as_in_memory() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     solved_cylinder(d);
-    // Only the VTP: traced, measured and written in batches. With --csv: in memory.
+    // Only the VTP, without tendon and belly: traced, measured and written in batches. With
+    // --csv: in memory.
     let streamed = ok(
         d,
         &[
@@ -586,6 +587,8 @@ fn trace_streams_the_same_file_and_summary_as_in_memory() {
             "field.vtu",
             "--seeds",
             "300",
+            "--tendon",
+            "off",
             "-o",
             "s.vtp",
             "--json",
@@ -598,6 +601,8 @@ fn trace_streams_the_same_file_and_summary_as_in_memory() {
             "field.vtu",
             "--seeds",
             "300",
+            "--tendon",
+            "off",
             "-o",
             "m.vtp",
             "--csv",
@@ -620,4 +625,78 @@ fn trace_streams_the_same_file_and_summary_as_in_memory() {
         .filter(|n| n.ends_with(".part"))
         .collect();
     assert!(left.is_empty(), "{left:?}");
+}
+
+#[test]
+fn trace_tells_tendon_from_belly_as_run_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ok(d, &["phantom", "biceps-whole", "-o", "bw.obj"]);
+    ok(d, &["mesh", "bw.obj", "-o", "bw.msh", "-q"]);
+    ok(d, &["solve", "bw.msh", "-o", "field.vtu", "-q"]);
+    let trace = |extra: &[&str]| {
+        let mut args = vec!["trace", "field.vtu", "--seeds", "200", "--json", "--force"];
+        args.extend_from_slice(extra);
+        ok(d, &args).json()
+    };
+    let auto = trace(&["--csv", "f.csv", "-o", "f.vtp"]);
+    let (total, muscle) = (
+        f(&auto["length_mm"]["mean"]),
+        f(&auto["muscle_length_mm"]["mean"]),
+    );
+    // The heads' tendons (26 mm) and the distal one (33 mm) are left out.
+    assert!(
+        muscle > total - 70.0 && muscle < total - 50.0,
+        "{muscle} of {total}"
+    );
+    assert_eq!(auto["tendon"]["origin"]["tendon"], true);
+    assert_eq!(auto["tendon"]["insertion"]["tendon"], true);
+    let csv = fs::read_to_string(d.join("f.csv")).unwrap();
+    assert!(csv.lines().next().unwrap().ends_with(",muscle_arc_length"));
+    // The same muscle lengths as the whole run of the surface.
+    ok(
+        d,
+        &[
+            "run",
+            "bw.obj",
+            "--seeds",
+            "200",
+            "--outputs",
+            "fascicles.csv",
+            "-o",
+            "run",
+            "-q",
+        ],
+    );
+    let report: serde_json::Value =
+        serde_json::from_slice(&fs::read(d.join("run/report.json")).unwrap()).unwrap();
+    let in_run = f(&report["fascicles"]["muscle_length_mm"]["mean"]);
+    assert!(
+        (in_run / muscle - 1.0).abs() < 0.005,
+        "{in_run} vs {muscle}"
+    );
+    // Off: no tendon and no muscle length; a given tendon: its regions.
+    let off = trace(&["--tendon", "off", "-o", "off.vtp"]);
+    assert!(off["tendon"].is_null() && off["muscle_length_mm"].is_null());
+    let given = trace(&["--tendon", "plane:z>=242.5,plane:z<=-12", "-o", "g.vtp"]);
+    let muscle = f(&given["muscle_length_mm"]["mean"]);
+    assert!((muscle - 254.5).abs() < 3.0, "{muscle}");
+    let r = fascicle(
+        d,
+        &[
+            "trace",
+            "field.vtu",
+            "--tendon",
+            "plane:z>=-1000",
+            "-o",
+            "x.vtp",
+        ],
+    );
+    assert_eq!(r.code, 1);
+    assert!(
+        r.stderr.contains("--tendon") && r.stderr.contains("whole muscle"),
+        "{}",
+        r.stderr
+    );
+    assert!(!d.join("x.vtp").exists());
 }

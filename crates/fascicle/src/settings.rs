@@ -756,26 +756,7 @@ impl RunSettings {
 
     /// The tendon classification: `None` when `off`; with the regions of a given tendon.
     fn tendon_options(&self) -> Result<(Option<TendonOptions>, Vec<TendonSpec>)> {
-        let (on, given) = match self.tendon.as_deref().map(str::trim) {
-            None | Some("auto") => (true, Vec::new()),
-            Some("off") => (false, Vec::new()),
-            Some(specs) => (true, crate::trace::tendon::given::parse_specs(specs)?),
-        };
-        if self.tendon_fraction.is_some() && (!on || !given.is_empty()) {
-            return Err(Error::option(
-                OptionName::TendonFraction,
-                format!("needs {} auto", OptionName::Tendon),
-            ));
-        }
-        if !on {
-            return Ok((None, given));
-        }
-        let mut o = TendonOptions::default();
-        if let Some(f) = self.tendon_fraction {
-            o.area_fraction = f;
-        }
-        o.validate()?;
-        Ok((Some(o), given))
+        tendon_options(self.tendon.as_deref(), self.tendon_fraction)
     }
 
     /// Settings from a JSON object of names and values (Python's keyword arguments): unknown
@@ -784,6 +765,35 @@ impl RunSettings {
     pub fn from_json(text: &str) -> Result<Self> {
         from_json_object(text)
     }
+}
+
+/// The tendon classification of the `tendon` setting (`auto`, the default; `off`, `None`; or
+/// the given tendon's regions) and `tendon_fraction` (auto's area fraction), checked: what
+/// `run` and `trace` take.
+pub fn tendon_options(
+    tendon: Option<&str>,
+    fraction: Option<f64>,
+) -> Result<(Option<TendonOptions>, Vec<TendonSpec>)> {
+    let (on, given) = match tendon.map(str::trim) {
+        None | Some("auto") => (true, Vec::new()),
+        Some("off") => (false, Vec::new()),
+        Some(specs) => (true, crate::trace::tendon::given::parse_specs(specs)?),
+    };
+    if fraction.is_some() && (!on || !given.is_empty()) {
+        return Err(Error::option(
+            OptionName::TendonFraction,
+            format!("needs {} auto", OptionName::Tendon),
+        ));
+    }
+    if !on {
+        return Ok((None, given));
+    }
+    let mut o = TendonOptions::default();
+    if let Some(f) = fraction {
+        o.area_fraction = f;
+    }
+    o.validate()?;
+    Ok((Some(o), given))
 }
 
 /// `T` from a JSON object of its field names and values; each name is checked on its own, so an

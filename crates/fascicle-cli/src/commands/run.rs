@@ -262,31 +262,6 @@ fn auto_rule_text(a: &fascicle::surface::AttachReport) -> String {
         .collect()
 }
 
-/// The tendon lines of the summary: what each end holds and why.
-fn tendon_text(t: &fascicle::trace::tendon::TendonReport) -> String {
-    let end = |e: &fascicle::trace::tendon::TendonEnd| {
-        if e.tendon {
-            format!("tendon ({})", e.why)
-        } else {
-            format!("muscle ({})", e.why)
-        }
-    };
-    // A given tendon measures no cross-section.
-    let belly = if t.belly_area_mm2 > 0.0 {
-        format!("; belly cross-section {:.0} mm²", t.belly_area_mm2)
-    } else {
-        String::new()
-    };
-    format!(
-        "tendon    {} tets, {:.1}% of the volume{belly}\n          \
-         origin end: {}\n          insertion end: {}\n",
-        t.tendon_tets,
-        100.0 * t.tendon_volume_share,
-        end(&t.origin),
-        end(&t.insertion)
-    )
-}
-
 fn summary_text(r: &RunReport, target: &std::path::Path, verbose: bool) -> String {
     let s = &r.surface;
     let m = &r.mesh;
@@ -323,7 +298,7 @@ fn summary_text(r: &RunReport, target: &std::path::Path, verbose: bool) -> Strin
         metrics_table(&r.fascicles),
     );
     if let Some(t) = &r.tendon {
-        out.push_str(&tendon_text(t));
+        out.push_str(&super::trace::tendon_text(t));
     }
     if let Some(t) = &r.tubes {
         out.push_str(&format!(

@@ -8,15 +8,14 @@ use std::time::Instant;
 use anyhow::{Context as _, Result};
 use clap::Args;
 use fascicle::export::{
-    write_fascicles_csv_file, write_fascicles_vtp, write_streamlines_geo_file,
+    write_fascicles_csv_file, write_fascicles_vtp_with, write_streamlines_geo_file,
     write_streamlines_pos_file, GeoOptions, Precision, VtpOptions, VtpStream,
 };
 use fascicle::field::vtu::read_field_vtu;
-use fascicle::settings::{TraceSettings, VtpSettings};
-use fascicle::trace::metrics::{
-    fascicle_metrics, FascicleMetrics, MetricsAccumulator, MetricsOptions,
-};
+use fascicle::settings::{tendon_options, TraceSettings, VtpSettings};
+use fascicle::trace::metrics::{FascicleMetrics, MetricsAccumulator, MetricsOptions};
 use fascicle::trace::options::{SeedingMethod, TraceOptions};
+use fascicle::trace::tendon::{tendon_and_belly, TendonReport};
 use fascicle::trace::{trace, trace_in_batches, Batch, TraceReport};
 use serde::Serialize;
 
@@ -78,9 +77,14 @@ against the line of action (origin centroid to insertion centroid) and against t
 surface, PCSA (volume x cos(pennation) / mean length) and coverage (distance from interior
 points to the nearest fascicle).
 
+Tendon and belly (--tendon, auto by default): the thin ends where the cross-section along the
+fibres is a cord are tendon, and each fascicle's muscle length is its part in the belly; the
+summary says what each end holds and why.
+
 Outputs: FASCICLES.vtp (polylines; point data potential, arc_length; cell data length,
-termination) for ParaView, and when asked --csv (fascicle,point,x,y,z,potential,arc_length),
---geo (Gmsh curves, as the paper's converter wrote) and --pos (a Gmsh view).
+muscle_length when tendon and belly were told apart, termination) for ParaView, and when asked
+--csv (fascicle,point,x,y,z,potential,arc_length[,muscle_arc_length]), --geo (Gmsh curves, as
+the paper's converter wrote) and --pos (a Gmsh view).
 
 Examples:
   fascicle trace field.vtu -o fascicles.vtp
@@ -110,6 +114,19 @@ pub struct TraceCmdArgs {
     pub pos: Option<PathBuf>,
     #[command(flatten)]
     pub vtp: VtpArgs,
+    /// Tendon and belly, as in `fascicle run`: auto finds the thin ends of the muscle (where
+    /// the cross-section along the fibres stays under --tendon-fraction of the belly's over a
+    /// cord at least two diameters long, or inside an attachment that wraps the tendon) and
+    /// measures each fascicle's muscle length beside its total length (fascicles.vtp
+    /// `muscle_length`, --csv `muscle_arc_length`, the summary); off skips it, and then
+    /// fascicles.vtp alone is written in batches as they are traced (memory flat in the
+    /// number of fascicles). Or give the tendon, comma-separated: plane:z>=240 (that
+    /// half-space) and file:TENDON.stl (inside a closed surface).
+    #[arg(long, value_name = "auto|off|SPECS")]
+    pub tendon: Option<String>,
+    /// The share of the belly's cross-section under which an end is thin [default: 0.1].
+    #[arg(long, value_name = "SHARE")]
+    pub tendon_fraction: Option<f64>,
 }
 
 /// How fascicles.vtp is written (shared with `run`).
@@ -141,6 +158,9 @@ struct Summary<'a> {
     #[serde(flatten)]
     metrics: &'a FascicleMetrics,
     trace: &'a TraceReport,
+    /// What tendon and belly were found (absent with `--tendon off`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    tendon: Option<&'a TendonReport>,
     /// Seconds per step (read, trace, metrics, write:...) and `total`.
     timings_s: &'a BTreeMap<String, f64>,
 }
@@ -162,10 +182,13 @@ pub fn run(mut args: TraceCmdArgs, ctx: &Context) -> Result<()> {
         args.trace.trace_tolerance = args.tolerance;
     }
     let options = args.trace.options()?;
+    let (tendon_options, given_tendon) =
+        tendon_options(args.tendon.as_deref(), args.tendon_fraction)?;
     let mut clock = Clock::start();
     let field = read_field_vtu(&args.field)?;
     clock.lap("read");
-    if args.csv.is_none() && args.geo.is_none() && args.pos.is_none() {
+    let only_vtp = args.csv.is_none() && args.geo.is_none() && args.pos.is_none();
+    if only_vtp && tendon_options.is_none() {
         return streamed(&args, &field, &options, clock, ctx);
     }
     let (fascicles, report) =
@@ -173,11 +196,29 @@ pub fn run(mut args: TraceCmdArgs, ctx: &Context) -> Result<()> {
     ctx.finish_progress();
     ctx.warn(&report.warnings);
     clock.lap("trace");
+    let (tendon, belly) = match &tendon_options {
+        Some(o) => {
+            let (t, belly, notes) = tendon_and_belly(&field, &fascicles, o, &given_tendon)
+                .map_err(in_file(&args.field))?;
+            ctx.warn(&notes);
+            (Some(t.report), Some(belly))
+        }
+        None => (None, None),
+    };
+    clock.lap("tendon");
     // The metrics and the file are independent: measured while it is written (writing is
     // mostly waiting on the disk).
+    let muscle = belly.as_ref().map(|b| b.muscle_lengths(&fascicles));
     let (metrics, written) = rayon::join(
-        || fascicle_metrics(&fascicles, &field, &MetricsOptions::default()),
-        || write_fascicles_vtp(&args.output, &fascicles, &args.vtp.options()),
+        || {
+            let mut m = MetricsAccumulator::new(&field, &MetricsOptions::default())?;
+            if let (Some(t), Some(b)) = (&tendon, &belly) {
+                m.set_belly(b.clone(), t.belly_volume_mm3);
+            }
+            m.add(&fascicles.lines)?;
+            Ok::<_, fascicle::Error>(m.finish())
+        },
+        || write_fascicles_vtp_with(&args.output, &fascicles, muscle, &args.vtp.options()),
     );
     written?;
     let metrics = metrics
@@ -185,7 +226,7 @@ pub fn run(mut args: TraceCmdArgs, ctx: &Context) -> Result<()> {
         .context("measuring the fascicles")?;
     clock.lap("metrics+write:vtp");
     if let Some(p) = &args.csv {
-        write_fascicles_csv_file(p, &fascicles, None)?;
+        write_fascicles_csv_file(p, &fascicles, belly.as_ref())?;
         clock.lap("write:csv");
     }
     if let Some(p) = &args.geo {
@@ -196,7 +237,7 @@ pub fn run(mut args: TraceCmdArgs, ctx: &Context) -> Result<()> {
         write_streamlines_pos_file(p, &fascicles)?;
         clock.lap("write:pos");
     }
-    print_summary(&args.output, &metrics, &report, clock, ctx)
+    print_summary(&args.output, &metrics, &report, tendon.as_ref(), clock, ctx)
 }
 
 /// Fascicles traced per batch when only the VTP file is written.
@@ -239,7 +280,7 @@ fn streamed(
     file.finish()?;
     clock.lap("write:vtp");
     let metrics = metrics.finish();
-    print_summary(&args.output, &metrics, &report, clock, ctx)
+    print_summary(&args.output, &metrics, &report, None, clock, ctx)
 }
 
 /// Prints the summary of a trace that wrote `output`.
@@ -247,6 +288,7 @@ fn print_summary(
     output: &std::path::Path,
     metrics: &FascicleMetrics,
     report: &TraceReport,
+    tendon: Option<&TendonReport>,
     clock: Clock,
     ctx: &Context,
 ) -> Result<()> {
@@ -255,6 +297,7 @@ fn print_summary(
         output: output.display().to_string(),
         metrics,
         trace: report,
+        tendon,
         timings_s: &timings_s,
     };
     ctx.print_summary(&summary, || summary_text(&summary, ctx.verbose > 0))
@@ -263,10 +306,38 @@ fn print_summary(
 /// The summary as text: the output, the metrics table and (verbose) the timings.
 fn summary_text(summary: &Summary, verbose: bool) -> String {
     let mut text = format!("{}\n{}", summary.output, metrics_table(summary.metrics));
+    if let Some(t) = summary.tendon {
+        text.push_str(&tendon_text(t));
+    }
     if verbose {
         text.push_str(&format!("time      {}\n", timings_text(summary.timings_s)));
     }
     text
+}
+
+/// The tendon lines of the summary: what each end holds and why (shared with `run`).
+pub fn tendon_text(t: &TendonReport) -> String {
+    let end = |e: &fascicle::trace::tendon::TendonEnd| {
+        if e.tendon {
+            format!("tendon ({})", e.why)
+        } else {
+            format!("muscle ({})", e.why)
+        }
+    };
+    // A given tendon measures no cross-section.
+    let belly = if t.belly_area_mm2 > 0.0 {
+        format!("; belly cross-section {:.0} mm²", t.belly_area_mm2)
+    } else {
+        String::new()
+    };
+    format!(
+        "tendon    {} tets, {:.1}% of the volume{belly}\n          \
+         origin end: {}\n          insertion end: {}\n",
+        t.tendon_tets,
+        100.0 * t.tendon_volume_share,
+        end(&t.origin),
+        end(&t.insertion)
+    )
 }
 
 /// Seconds per step of a command, in the order they ran, and their total.

@@ -31,8 +31,7 @@ use crate::surface::{
 };
 use crate::trace::locate::LocatorIndex;
 use crate::trace::metrics::MetricsAccumulator;
-use crate::trace::tendon::given::GivenTendon;
-use crate::trace::tendon::{classify_tendon, Belly};
+use crate::trace::tendon::{tendon_and_belly, Belly};
 use crate::trace::{trace_indexed, Fascicles};
 use crate::volume::mesh;
 
@@ -192,8 +191,7 @@ pub fn compute(
     })
 }
 
-/// Tendon and belly: from the regions the user gave, else from the cross-sections, else
-/// none; with how the muscle lengths are measured.
+/// Tendon and belly ([`tendon_and_belly`]) when the configuration asks for them.
 fn classify(
     field: &Field,
     fascicles: &Fascicles,
@@ -203,15 +201,9 @@ fn classify(
     let Some(options) = &config.tendon else {
         return Ok((None, None));
     };
-    if config.tendon_given.is_empty() {
-        let t = classify_tendon(field, fascicles, options);
-        let belly = Belly::Potential(t.report.belly_potential);
-        return Ok((Some(t), Some(belly)));
-    }
-    let given = GivenTendon::load(&config.tendon_given)?;
-    let (t, arcs, notes) = given.classify(field, fascicles)?;
+    let (t, belly, notes) = tendon_and_belly(field, fascicles, options, &config.tendon_given)?;
     stage_warnings(warnings, "tendon", &notes);
-    Ok((Some(t), Some(Belly::Measured(std::sync::Arc::new(arcs)))))
+    Ok((Some(t), Some(belly)))
 }
 
 /// Writes what [`compute`] computed into the folder `outdir` (replacing an existing one only

@@ -282,15 +282,7 @@ fn write_core_file(
         "streamlines.geo" => write_streamlines_geo_file(path, fascicles, &options.geo),
         "streamlines.pos" => write_streamlines_pos_file(path, fascicles),
         "fascicles.vtp" => {
-            let muscle = results.belly.map(|b| {
-                use rayon::prelude::*;
-                fascicles
-                    .lines
-                    .par_iter()
-                    .enumerate()
-                    .map(|(i, l)| b.muscle_length(i, l))
-                    .collect()
-            });
+            let muscle = results.belly.map(|b| b.muscle_lengths(fascicles));
             write_fascicles_vtp_with(path, fascicles, muscle, &options.vtp)
         }
         "fascicles.csv" => write_fascicles_csv_file(path, fascicles, results.belly),

@@ -177,6 +177,16 @@ impl Belly {
         }
     }
 
+    /// The muscle length of every line of `fascicles` (those this was measured for), in order.
+    pub fn muscle_lengths(&self, fascicles: &Fascicles) -> Vec<f64> {
+        fascicles
+            .lines
+            .par_iter()
+            .enumerate()
+            .map(|(i, l)| self.muscle_length(i, l))
+            .collect()
+    }
+
     /// The muscle length of line number `index`.
     pub fn muscle_length(&self, index: usize, line: &Fascicle) -> f64 {
         match self {
@@ -188,6 +198,25 @@ impl Belly {
                 .unwrap_or_else(|| line.length()),
         }
     }
+}
+
+/// Tendon and belly of the tets of `field` along the `fascicles` traced in it: the regions
+/// of `given` when there are any ([`given::GivenTendon`]), else the thin ends of the
+/// cross-sections ([`classify_tendon`] with `options`); with how the muscle lengths are
+/// measured and the warnings. Errors: a given tendon that cannot be read or covers every tet.
+pub fn tendon_and_belly(
+    field: &Field,
+    fascicles: &Fascicles,
+    options: &TendonOptions,
+    given: &[given::TendonSpec],
+) -> crate::Result<(Tendon, Belly, Vec<String>)> {
+    if given.is_empty() {
+        let t = classify_tendon(field, fascicles, options);
+        let belly = Belly::Potential(t.report.belly_potential);
+        return Ok((t, belly, Vec::new()));
+    }
+    let (t, arcs, notes) = given::GivenTendon::load(given)?.classify(field, fascicles)?;
+    Ok((t, Belly::Measured(std::sync::Arc::new(arcs)), notes))
 }
 
 /// The length (mm) of the part of the polyline `points` (with their `potential`) whose
