@@ -22,6 +22,7 @@ use std::time::Duration;
 
 use fascicle::field::solve as solve_field;
 use fascicle::pipeline::{self, Computed, InputInfo};
+use fascicle::settings::tendon_options;
 use fascicle::settings::{
     from_json_object, keyword, name_options, AttachSettings, MeshSettings, RepairSettings,
     RunSettings, SolveSettings, TraceSettings,
@@ -31,7 +32,9 @@ use fascicle::surface::label_surface_with;
 use fascicle::surface::phantom::{phantom as make_phantom, PhantomKind, PhantomOptions};
 use fascicle::surface::Label;
 use fascicle::surface::{inspect::inspect as inspect_surface, prepare_surface};
-use fascicle::trace::metrics::{fascicle_metrics, MetricsOptions};
+use fascicle::trace::metrics::{MetricsAccumulator, MetricsOptions};
+use fascicle::trace::tendon::given::TendonSpec;
+use fascicle::trace::tendon::{tendon_and_belly, TendonOptions};
 use fascicle::trace::trace as trace_field;
 use fascicle::volume::mesh as volume_mesh;
 use fascicle::volume::msh::{read_msh_file, relabel};
@@ -651,6 +654,8 @@ struct NativeTraced {
     fascicles: Fascicles,
     metrics: String,
     report: String,
+    /// What tendon and belly were found (`null` with `tendon="off"`).
+    tendon: String,
 }
 
 #[pymethods]
@@ -666,9 +671,39 @@ impl NativeTraced {
     fn report_json(&self) -> String {
         self.report.clone()
     }
+
+    fn tendon_json(&self) -> String {
+        self.tendon.clone()
+    }
 }
 
-/// Traces the fascicles of a field and measures them (trace settings as a JSON object).
+/// The `tendon` and `tendon_fraction` keywords taken out of `options` (a JSON object), checked
+/// ([`tendon_options`]); the rest of the object as JSON.
+fn take_tendon(options: &str) -> PyResult<(Option<TendonOptions>, Vec<TendonSpec>, String)> {
+    let mut map: serde_json::Map<String, serde_json::Value> =
+        serde_json::from_str(options).map_err(fail)?;
+    let tendon = match map.remove("tendon") {
+        None | Some(serde_json::Value::Null) => None,
+        Some(serde_json::Value::String(s)) => Some(s),
+        Some(other) => {
+            return Err(FascicleError::new_err(format!(
+                "tendon: expected \"auto\", \"off\" or the tendon's regions, not {other}"
+            )))
+        }
+    };
+    let fraction = match map.remove("tendon_fraction") {
+        None | Some(serde_json::Value::Null) => None,
+        Some(v) => Some(v.as_f64().ok_or_else(|| {
+            FascicleError::new_err(format!("tendon_fraction: expected a number, not {v}"))
+        })?),
+    };
+    let (o, given) = tendon_options(tendon.as_deref(), fraction).map_err(lib_fail)?;
+    let rest = serde_json::to_string(&map).map_err(fail)?;
+    Ok((o, given, rest))
+}
+
+/// Traces the fascicles of a field and measures them (trace settings and `tendon`,
+/// `tendon_fraction` as a JSON object): tendon and belly as `fascicle trace` tells them.
 #[pyfunction]
 #[pyo3(signature = (field, options, progress=None))]
 fn trace(
@@ -677,19 +712,30 @@ fn trace(
     options: &str,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<NativeTraced> {
-    let options = settings::<TraceSettings>(options)?
+    let (tendon_options, given, options) = take_tendon(options)?;
+    let options = settings::<TraceSettings>(&options)?
         .options()
         .map_err(lib_fail)?;
     let field = &field.field;
-    let (fascicles, report, metrics) = interruptible(py, progress, |p| {
+    let (fascicles, report, metrics, tendon) = interruptible(py, progress, |p| {
         let (fascicles, report) = trace_field(field, &options, p)?;
-        let metrics = fascicle_metrics(&fascicles, field, &MetricsOptions::default())?;
-        Ok((fascicles, report, metrics))
+        let mut metrics = MetricsAccumulator::new(field, &MetricsOptions::default())?;
+        let tendon = match &tendon_options {
+            Some(o) => {
+                let (t, belly, _notes) = tendon_and_belly(field, &fascicles, o, &given)?;
+                metrics.set_belly(belly, t.report.belly_volume_mm3);
+                Some(t.report)
+            }
+            None => None,
+        };
+        metrics.add(&fascicles.lines)?;
+        Ok((fascicles, report, metrics.finish(), tendon))
     })?;
     Ok(NativeTraced {
         fascicles,
         metrics: serde_json::to_string(&metrics).map_err(fail)?,
         report: serde_json::to_string(&report).map_err(fail)?,
+        tendon: serde_json::to_string(&tendon).map_err(fail)?,
     })
 }
 

@@ -245,10 +245,25 @@ def test_the_stages_one_by_one_give_what_run_gives():
     field = fascicle.solve(m)
     assert np.array_equal(field.potential, whole.potential)
     assert field.report["iterations"] > 0
-    traced = fascicle.trace(field, seeds=60)
+    traced = fascicle.trace(field, seeds=60, tendon="off")
     assert np.array_equal(traced.fascicles.points, whole.fascicles.points)
     assert traced.metrics == whole.metrics
     assert traced.report["seeds"] == 60
+    assert traced.tendon is None
+
+
+def test_trace_tells_tendon_from_belly_as_run_does():
+    surface = fascicle.phantom("biceps-whole", resolution=12)
+    whole = fascicle.run(surface, seeds=60)
+    m = fascicle.mesh(surface, resolution=whole.report["parameters"]["mesh"]["resolution"])
+    traced = fascicle.trace(fascicle.solve(m), seeds=60)
+    assert traced.metrics == whole.metrics
+    assert traced.tendon == whole.report["tendon"]
+    assert traced.tendon["origin"]["tendon"] and traced.tendon["insertion"]["tendon"]
+    muscle, total = traced.metrics["muscle_length_mm"]["mean"], traced.metrics["length_mm"]["mean"]
+    assert total - 70 < muscle < total - 50
+    with pytest.raises(fascicle.FascicleError, match="tendon_fraction"):
+        fascicle.trace(fascicle.solve(m), seeds=10, tendon="off", tendon_fraction=0.2)
 
 
 def test_a_mesh_of_your_own_solves_to_the_same_field(tmp_path):
@@ -323,7 +338,7 @@ def test_keywords_are_typed_values_with_the_command_lines_defaults():
             assert run_name in defaults, (function.__name__, name)
             assert p.default == parameters[run_name].default, (function.__name__, name)
             checked += 1
-    assert checked == 8 + 6 + 6 + 4, checked
+    assert checked == 8 + 6 + 8 + 4, checked
 
 
 def test_negative_false_and_bad_values_mean_what_they_say():

@@ -538,13 +538,16 @@ def run(
 
 class Traced:
     """What :func:`trace` made: ``fascicles`` (:class:`Fascicles`), ``metrics`` (the metrics
-    dict of report.json) and ``report`` (the tracer's report: seeds, terminations, ...)."""
+    dict of report.json), ``report`` (the tracer's report: seeds, terminations, ...) and
+    ``tendon`` (report.json's ``tendon``: what each end holds and why; ``None`` with
+    ``tendon="off"``)."""
 
     def __init__(self, native: Any):
         self._native = native
         self.fascicles = Fascicles(native)
         self.metrics: Dict[str, Any] = json.loads(native.metrics_json())
         self.report: Dict[str, Any] = json.loads(native.report_json())
+        self.tendon: Optional[Dict[str, Any]] = json.loads(native.tendon_json())
 
     def __repr__(self) -> str:
         return f"Traced({len(self.fascicles)} fascicles)"
@@ -623,12 +626,16 @@ def trace(
     tolerance: Optional[float] = None,
     max_length: Optional[float] = None,
     random_seed: int = 0,
+    tendon: Optional[str] = None,
+    tendon_fraction: Optional[float] = None,
 ) -> Traced:
     """Traces the fascicles of a solved field from the origin to the insertion and measures
     them, as ``fascicle trace`` does: ``seeds`` (how many), ``grid`` (``"20x30"``: the paper's
     grid seeding), ``seeding`` (``area``, ``flux``, ``grid``, ``volume``), ``tolerance`` (the
     local error of a step, mm), ``max_length`` (mm) and ``random_seed``; ``None`` is
-    automatic."""
+    automatic. ``tendon`` and ``tendon_fraction`` tell tendon from belly as :func:`run` does
+    (``"auto"``, the default, ``"off"``, or the tendon's regions): the metrics then hold the
+    muscle lengths and :attr:`Traced.tendon` what each end holds."""
     options = _options(trace, locals())
     if "tolerance" in options:
         options["trace_tolerance"] = options.pop("tolerance")
