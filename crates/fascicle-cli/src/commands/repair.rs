@@ -262,6 +262,11 @@ fn changes(r: &RepairReport) -> String {
     count(&mut out, r.fins_dropped, "fins dropped from holes' rims");
     count(
         &mut out,
+        r.tangled_rim_triangles_dropped,
+        "triangles peeled from tangled holes' rims",
+    );
+    count(
+        &mut out,
         r.interior_faces_removed,
         "interior (FE element) faces removed",
     );

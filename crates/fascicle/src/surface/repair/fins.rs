@@ -8,10 +8,16 @@
 //! consistently oriented surface turn that much only at a crease, and a crease triangle on a
 //! rim with two free edges has nothing else holding it. Rounds repeat while they drop
 //! something (a strip of fins), at most [`MAX_FIN_ROUNDS`]. O(n log n) per round.
+//!
+//! Tangled rims are peeled ([`peel_tangled_rims`]): where a hole's border is no simple loop
+//! after the fins are gone (it runs into an edge of three or more triangles, or stops short:
+//! a scan's overlapping triangles on the rim), the triangles around that border are dropped,
+//! a ring at a time, until every border is a simple loop that the filling closes; the hole
+//! grows by the peeled rings and the fill spans them.
 
 use super::edit::retain_triangles;
 use crate::geom::triangle;
-use crate::surface::topology::{EdgeKind, EdgeMap};
+use crate::surface::topology::{boundary_loops, EdgeKind, EdgeMap};
 use crate::surface::TriMesh;
 
 /// The fold, between a rim triangle's normal and its one neighbour's, beyond which it is a fin.
@@ -19,6 +25,50 @@ pub const FIN_FOLD_DEG: f64 = 60.0;
 
 /// Rounds of fin dropping.
 pub const MAX_FIN_ROUNDS: usize = 8;
+
+/// Rounds of rim peeling.
+pub const MAX_PEEL_ROUNDS: usize = 4;
+
+/// Peels the rims of holes whose border is not a simple closed loop (module doc): each round
+/// drops every triangle with a corner on such a border or on an edge of three or more
+/// triangles; returns how many were dropped. The borders it cannot untangle in
+/// [`MAX_PEEL_ROUNDS`] are left for the filling to name.
+pub fn peel_tangled_rims(mesh: &mut TriMesh) -> usize {
+    let mut dropped = 0;
+    for _ in 0..MAX_PEEL_ROUNDS {
+        let tangled = tangled_vertices(mesh);
+        if tangled.is_empty() {
+            break;
+        }
+        let keep: Vec<bool> = mesh
+            .triangles
+            .iter()
+            .map(|t| !t.iter().any(|&v| tangled.contains(&v)))
+            .collect();
+        dropped += keep.iter().filter(|&&k| !k).count();
+        retain_triangles(mesh, &keep);
+    }
+    dropped
+}
+
+/// The vertices of borders that are not simple closed loops and of edges with three or more
+/// triangles.
+fn tangled_vertices(mesh: &TriMesh) -> std::collections::HashSet<u32> {
+    let edges = EdgeMap::new(&mesh.triangles);
+    let mut tangled = std::collections::HashSet::new();
+    for l in boundary_loops(&edges) {
+        let distinct: std::collections::HashSet<u32> = l.vertices.iter().copied().collect();
+        if !l.closed || distinct.len() != l.vertices.len() || l.vertices.len() < 3 {
+            tangled.extend(distinct);
+        }
+    }
+    for e in 0..edges.len() {
+        if edges.edge(e).len() > 2 {
+            tangled.extend(edges.vertices(e));
+        }
+    }
+    tangled
+}
 
 /// Drops the fins of `mesh` (consistently oriented); returns how many.
 pub fn drop_fins(mesh: &mut TriMesh) -> usize {
@@ -100,5 +150,40 @@ mod tests {
         m.face_groups.push(0);
         assert_eq!(drop_fins(&mut m), 1);
         assert_eq!(m.triangles, plain.triangles);
+    }
+
+    #[test]
+    fn a_rim_tangled_by_an_overlapping_triangle_is_peeled_and_a_plain_rim_kept() {
+        let mut m = capped_cylinder(20.0, 80.0, 48, 32);
+        let hole: Vec<bool> = (0..m.len()).map(|t| t >= 2).collect();
+        retain_triangles(&mut m, &hole);
+        let plain = m.clone();
+        assert_eq!(peel_tangled_rims(&mut m), 0);
+        assert_eq!(m.triangles, plain.triangles);
+        // A triangle laid over the surface from a rim edge: the rim edge has two triangles
+        // running it the same way, and the overlap's other edge three.
+        let edges = EdgeMap::new(&m.triangles);
+        let e = (0..edges.len())
+            .find(|&e| edges.kind(e) == EdgeKind::Boundary)
+            .unwrap();
+        let h = edges.edge(e)[0];
+        let tri = m.triangles[h.triangle as usize];
+        let (a, b, c) = (
+            tri[h.corner as usize],
+            tri[(h.corner as usize + 1) % 3],
+            tri[(h.corner as usize + 2) % 3],
+        );
+        m.triangles.push([a, b, c]);
+        m.face_groups.push(0);
+        m.triangles.push([c, b, a]);
+        m.face_groups.push(0);
+        assert!(!tangled_vertices(&m).is_empty());
+        let dropped = peel_tangled_rims(&mut m);
+        // Two rounds of the stars of the rim's vertices, not the whole side.
+        assert!(dropped > 2 && dropped < 100, "{dropped}");
+        assert!(tangled_vertices(&m).is_empty());
+        let rims = boundary_loops(&EdgeMap::new(&m.triangles));
+        assert_eq!(rims.len(), 1);
+        assert!(rims[0].closed);
     }
 }

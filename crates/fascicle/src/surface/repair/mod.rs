@@ -158,6 +158,10 @@ pub struct RepairReport {
     /// ([`fins`]; absent from report.json when none).
     #[serde(skip_serializing_if = "is_zero")]
     pub fins_dropped: usize,
+    /// Triangles peeled from holes' rims that were no simple loops (overlapping triangles on
+    /// the rim, [`fins::peel_tangled_rims`]; absent from report.json when none).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub tangled_rim_triangles_dropped: usize,
     /// Faces with solid on both sides removed (finite-element exports).
     pub interior_faces_removed: usize,
     /// Non-manifold edges found after removing interior faces.
@@ -285,6 +289,16 @@ pub fn repair(
 
     if options.fill_holes {
         report.fins_dropped = fins::drop_fins(&mut m);
+        report.tangled_rim_triangles_dropped = fins::peel_tangled_rims(&mut m);
+        if report.tangled_rim_triangles_dropped > 0 {
+            // Peeling may leave specks beside the holes.
+            let (kept, dropped) = components::select_components(&mut m, options.components);
+            report
+                .warnings
+                .extend(components::dropped_warning(&dropped));
+            report.components_kept = kept;
+            report.components_dropped.extend(dropped);
+        }
         let fill = fill_holes::fill_holes(&mut m, &options.holes, progress)?;
         report.holes_filled = fill.holes.len();
         report.filled_area = fill.holes.iter().map(|h| h.patch_area).sum();

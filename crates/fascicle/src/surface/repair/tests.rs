@@ -458,8 +458,8 @@ fn repair_is_identical_for_any_thread_count() {
 
 /// Holes with the defects a scan brings beside them (issue: a peer's test corpus): a hole
 /// whose border passes a vertex twice (two quads touching at a corner), duplicated triangles
-/// beside a hole's rim, and a fin hanging off a rim edge. Each repairs to the clean cylinder's
-/// volume: the fill spans the hole, not the defect.
+/// beside a hole's rim, a fin hanging off a rim edge and a triangle laid over a rim. Each
+/// repairs to the clean cylinder's volume: the fill spans the hole, not the defect.
 #[test]
 fn holes_with_pinched_borders_duplicates_and_fins_repair_to_the_clean_volume() {
     let clean = crate::test_support::capped_cylinder(20.0, 80.0, 48, 32);
@@ -528,28 +528,56 @@ fn holes_with_pinched_borders_duplicates_and_fins_repair_to_the_clean_volume() {
     let x = fin.vertices.len() as u32 - 1;
     fin.triangles.push([a, b, x]);
     fin.face_groups.push(0);
-    for (name, m) in [
-        ("pinched", pinched),
-        ("duplicated", duplicated),
-        ("fin", fin),
+    // A hole with a triangle laid over the surface from its rim (a scan's overlap, as on the
+    // Stanford bunny): on the kept rim triangle's side of the rim edge ba, from b over the
+    // next two triangles around b, running the surface's way. Its edges to the rim and to
+    // the far vertex then have two and three triangles, and the hole's border is no simple
+    // loop until the rim is peeled (before, repair stopped with "not a simple closed chain").
+    let mut overlap = without(&clean, &quads[100]);
+    let removed = clean.triangles[quads[100][0]];
+    let kept_with = |m: &TriMesh, x: u32, y: u32, not: u32| -> Option<u32> {
+        m.triangles
+            .iter()
+            .find(|t| t.contains(&x) && t.contains(&y) && !t.contains(&not))
+            .and_then(|t| t.iter().copied().find(|&v| v != x && v != y))
+    };
+    let (a, b, c) = (0..3)
+        .map(|k| (removed[k], removed[(k + 1) % 3]))
+        .find_map(|(a, b)| {
+            let third = removed.iter().copied().find(|&v| v != a && v != b).unwrap();
+            kept_with(&overlap, a, b, third).map(|c| (a, b, c))
+        })
+        .unwrap();
+    let q = kept_with(&overlap, b, c, a).unwrap();
+    overlap.triangles.push([b, a, q]);
+    overlap.face_groups.push(0);
+    for (name, m, tolerance) in [
+        ("pinched", pinched, 1e-9),
+        ("duplicated", duplicated, 1e-9),
+        ("fin", fin, 1e-9),
+        // The peeled rings are filled over the curved side: within 0.1%, not exactly.
+        ("overlap", overlap, 1e-3),
     ] {
         let (r, report) = run(&m, &RepairOptions::default());
         let i = inspect(&r, &Silent).unwrap();
         assert!(i.watertight, "{name}");
         assert!(
-            (r.signed_volume() / volume - 1.0).abs() < 1e-9,
+            (r.signed_volume() / volume - 1.0).abs() < tolerance,
             "{name}: {} vs {volume}",
             r.signed_volume()
         );
         if name == "fin" {
             assert_eq!(report.fins_dropped, 1);
         }
+        if name == "overlap" {
+            assert!(report.tangled_rim_triangles_dropped > 0);
+        }
     }
 }
 
 mod random_defects {
     //! For random cylinders with random defects of the kinds scans bring (holes, duplicated
-    //! triangles, flipped ones, fins on rims), repair either closes the surface or fails with a
+    //! triangles, flipped ones, fins on rims, triangles laid over the surface), repair either closes the surface or fails with a
     //! message that says where; it never panics.
     use super::*;
     use proptest::prelude::*;
@@ -560,6 +588,7 @@ mod random_defects {
         Duplicate(usize),
         Flip(usize),
         Fin(usize, bool),
+        Overlap(usize),
     }
 
     fn defect() -> impl Strategy<Value = Defect> {
@@ -568,6 +597,7 @@ mod random_defects {
             (0usize..10_000).prop_map(Defect::Duplicate),
             (0usize..10_000).prop_map(Defect::Flip),
             ((0usize..10_000), any::<bool>()).prop_map(|(k, f)| Defect::Fin(k, f)),
+            (0usize..10_000).prop_map(Defect::Overlap),
         ]
     }
 
@@ -598,6 +628,20 @@ mod random_defects {
                     out.vertices.push(tip);
                     out.triangles.push([b, a, out.vertices.len() as u32 - 1]);
                     out.face_groups.push(0);
+                }
+                Defect::Overlap(k) => {
+                    // From edge ab of triangle k to a third vertex of another triangle at a.
+                    let [a, b, _] = out.triangles[k % n];
+                    let q = out
+                        .triangles
+                        .iter()
+                        .filter(|t| t.contains(&a) && !t.contains(&b))
+                        .flat_map(|t| t.iter().copied())
+                        .find(|&v| v != a && v != b);
+                    if let Some(q) = q {
+                        out.triangles.push([a, b, q]);
+                        out.face_groups.push(0);
+                    }
                 }
             }
         }
