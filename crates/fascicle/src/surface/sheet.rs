@@ -289,12 +289,12 @@ pub fn enclosed_volume(mesh: &TriMesh) -> f64 {
 }
 
 /// How many times [`inside_pieces`] halves a face that crosses the other surface.
-const CROSSING_DEPTH: u32 = 6;
+const CROSSING_DEPTH: u32 = 4;
 
 /// The pieces of `mesh`'s faces inside the closed surface of `other` (its index and winding
 /// number), each as its centroid and its area vector: a face that meets none of `other`'s
 /// triangles is wholly in or out by its centroid; one that meets some is split into its
-/// four quarters, and so on down [`CROSSING_DEPTH`] levels, so only a strip of 1/64 of a
+/// four quarters, and so on down [`CROSSING_DEPTH`] levels, so only a strip of 1/16 of a
 /// face's size along the crossing is judged by the centroids of its pieces.
 fn inside_pieces(
     mesh: &TriMesh,
@@ -522,7 +522,7 @@ mod tests {
         assert!((got - (muscle.signed_volume() - 20.0 * section)).abs() < 1e-9 * want);
         assert_eq!(enclosed_volume(&muscle), muscle.signed_volume());
         // A crossing in the middle of the sheet's faces (rings 2.5 long, the cap at 1.25 into
-        // one) is split down to a strip of 1/64 of it.
+        // one) is split down to a strip of 1/16 of it.
         let off = shifted(
             capped_cylinder(3.0, 20.0, 24, 8),
             DVec3::new(0.0, 0.0, 28.75),
