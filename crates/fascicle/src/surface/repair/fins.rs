@@ -160,8 +160,9 @@ mod tests {
         let plain = m.clone();
         assert_eq!(peel_tangled_rims(&mut m), 0);
         assert_eq!(m.triangles, plain.triangles);
-        // A triangle laid over the surface from a rim edge: the rim edge has two triangles
-        // running it the same way, and the overlap's other edge three.
+        // The rim triangle listed twice more, once reversed (an overlap on the rim, here as
+        // exact copies so that no other step would take them): its rim edge then has three
+        // triangles and its other edges four, and the border stops short at them.
         let edges = EdgeMap::new(&m.triangles);
         let e = (0..edges.len())
             .find(|&e| edges.kind(e) == EdgeKind::Boundary)
