@@ -32,7 +32,7 @@ use fascicle::surface::label_surface_with;
 use fascicle::surface::phantom::{phantom as make_phantom, PhantomKind, PhantomOptions};
 use fascicle::surface::Label;
 use fascicle::surface::{inspect::inspect as inspect_surface, prepare_surface};
-use fascicle::trace::metrics::{MetricsAccumulator, MetricsOptions};
+use fascicle::trace::metrics::{fascicle_metrics_with_belly, MetricsOptions};
 use fascicle::trace::tendon::given::TendonSpec;
 use fascicle::trace::tendon::{tendon_and_belly, TendonOptions};
 use fascicle::trace::trace as trace_field;
@@ -718,18 +718,22 @@ fn trace(
         .map_err(lib_fail)?;
     let field = &field.field;
     let (fascicles, report, metrics, tendon) = interruptible(py, progress, |p| {
-        let (fascicles, report) = trace_field(field, &options, p)?;
-        let mut metrics = MetricsAccumulator::new(field, &MetricsOptions::default())?;
-        let tendon = match &tendon_options {
+        let (fascicles, mut report) = trace_field(field, &options, p)?;
+        let (tendon, belly) = match &tendon_options {
             Some(o) => {
-                let (t, belly, _notes) = tendon_and_belly(field, &fascicles, o, &given)?;
-                metrics.set_belly(belly, t.report.belly_volume_mm3);
-                Some(t.report)
+                let (t, belly, notes) = tendon_and_belly(field, &fascicles, o, &given)?;
+                // A given tendon's notes (none of its tets in the muscle) are the trace's.
+                report.warnings.extend(notes);
+                (Some(t.report), Some(belly))
             }
-            None => None,
+            None => (None, None),
         };
-        metrics.add(&fascicles.lines)?;
-        Ok((fascicles, report, metrics.finish(), tendon))
+        let measured = belly
+            .as_ref()
+            .zip(tendon.as_ref().map(|t| t.belly_volume_mm3));
+        let metrics =
+            fascicle_metrics_with_belly(&fascicles, field, &MetricsOptions::default(), measured)?;
+        Ok((fascicles, report, metrics, tendon))
     })?;
     Ok(NativeTraced {
         fascicles,

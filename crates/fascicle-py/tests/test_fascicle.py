@@ -262,6 +262,10 @@ def test_trace_tells_tendon_from_belly_as_run_does():
     assert traced.tendon["origin"]["tendon"] and traced.tendon["insertion"]["tendon"]
     muscle, total = traced.metrics["muscle_length_mm"]["mean"], traced.metrics["length_mm"]["mean"]
     assert total - 70 < muscle < total - 50
+    # A given tendon that holds no tet is a warning of the trace, every tet muscle.
+    nowhere = fascicle.trace(fascicle.solve(m), seeds=10, tendon="plane:z>=10000")
+    assert any("no tet of the muscle lies in the tendon" in w for w in nowhere.report["warnings"])
+    assert nowhere.tendon["tendon_tets"] == 0
     with pytest.raises(fascicle.FascicleError, match="tendon_fraction"):
         fascicle.trace(fascicle.solve(m), seeds=10, tendon="off", tendon_fraction=0.2)
 

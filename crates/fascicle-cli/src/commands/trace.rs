@@ -13,7 +13,9 @@ use fascicle::export::{
 };
 use fascicle::field::vtu::read_field_vtu;
 use fascicle::settings::{tendon_options, TraceSettings, VtpSettings};
-use fascicle::trace::metrics::{FascicleMetrics, MetricsAccumulator, MetricsOptions};
+use fascicle::trace::metrics::{
+    fascicle_metrics_with_belly, FascicleMetrics, MetricsAccumulator, MetricsOptions,
+};
 use fascicle::trace::options::{SeedingMethod, TraceOptions};
 use fascicle::trace::tendon::{tendon_and_belly, TendonReport};
 use fascicle::trace::{trace, trace_in_batches, Batch, TraceReport};
@@ -211,12 +213,10 @@ pub fn run(mut args: TraceCmdArgs, ctx: &Context) -> Result<()> {
     let muscle = belly.as_ref().map(|b| b.muscle_lengths(&fascicles));
     let (metrics, written) = rayon::join(
         || {
-            let mut m = MetricsAccumulator::new(&field, &MetricsOptions::default())?;
-            if let (Some(t), Some(b)) = (&tendon, &belly) {
-                m.set_belly(b.clone(), t.belly_volume_mm3);
-            }
-            m.add(&fascicles.lines)?;
-            Ok::<_, fascicle::Error>(m.finish())
+            let measured = belly
+                .as_ref()
+                .zip(tendon.as_ref().map(|t| t.belly_volume_mm3));
+            fascicle_metrics_with_belly(&fascicles, &field, &MetricsOptions::default(), measured)
         },
         || write_fascicles_vtp_with(&args.output, &fascicles, muscle, &args.vtp.options()),
     );

@@ -30,7 +30,7 @@ use crate::surface::{
     inspect_without_auto, label_surface_with, prepare_surface, PrepareReport, TriMesh,
 };
 use crate::trace::locate::LocatorIndex;
-use crate::trace::metrics::MetricsAccumulator;
+use crate::trace::metrics::fascicle_metrics_with_belly;
 use crate::trace::tendon::{tendon_and_belly, Belly};
 use crate::trace::{trace_indexed, Fascicles};
 use crate::volume::mesh;
@@ -143,13 +143,11 @@ pub fn compute(
         field.mesh.set_tendon(&t.is_tendon);
     }
     let tendon = tendon.map(|t| t.report);
+    let measured_belly = belly
+        .as_ref()
+        .zip(tendon.as_ref().map(|t| t.belly_volume_mm3));
     let metrics = timer.time("metrics", || {
-        let mut m = MetricsAccumulator::new(&field, &config.metrics)?;
-        if let (Some(t), Some(b)) = (&tendon, &belly) {
-            m.set_belly(b.clone(), t.belly_volume_mm3);
-        }
-        m.add(&fascicles.lines)?;
-        Ok(m.finish())
+        fascicle_metrics_with_belly(&fascicles, &field, &config.metrics, measured_belly)
     })?;
     check_cancelled(progress)?;
 

@@ -509,7 +509,22 @@ pub fn fascicle_metrics(
     field: &Field,
     options: &MetricsOptions,
 ) -> Result<FascicleMetrics> {
+    fascicle_metrics_with_belly(fascicles, field, options, None)
+}
+
+/// [`fascicle_metrics`] with the muscle lengths measured as `belly` (the belly and its volume
+/// in mm³, from [`super::tendon::tendon_and_belly`]) measures them, when tendon and belly
+/// were told apart.
+pub fn fascicle_metrics_with_belly(
+    fascicles: &Fascicles,
+    field: &Field,
+    options: &MetricsOptions,
+    belly: Option<(&super::tendon::Belly, f64)>,
+) -> Result<FascicleMetrics> {
     let mut m = MetricsAccumulator::new(field, options)?;
+    if let Some((belly, volume)) = belly {
+        m.set_belly(belly.clone(), volume);
+    }
     m.add(&fascicles.lines)?;
     Ok(m.finish())
 }

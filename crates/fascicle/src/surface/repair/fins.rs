@@ -123,12 +123,28 @@ mod tests {
     use super::*;
     use crate::test_support::capped_cylinder;
 
-    #[test]
-    fn a_fin_on_a_holes_rim_is_dropped_and_a_plain_rim_is_kept() {
+    /// A capped cylinder with a hole (its first two side triangles removed).
+    fn holed_cylinder() -> TriMesh {
         let mut m = capped_cylinder(20.0, 80.0, 48, 32);
-        // A hole: the first two side triangles.
         let hole: Vec<bool> = (0..m.len()).map(|t| t >= 2).collect();
         retain_triangles(&mut m, &hole);
+        m
+    }
+
+    /// The corners of a triangle on the hole's rim, from its rim edge's first vertex on.
+    fn rim_triangle(m: &TriMesh) -> [u32; 3] {
+        let edges = EdgeMap::new(&m.triangles);
+        let e = (0..edges.len())
+            .find(|&e| edges.kind(e) == EdgeKind::Boundary)
+            .unwrap();
+        let h = edges.edge(e)[0];
+        let tri = m.triangles[h.triangle as usize];
+        [0, 1, 2].map(|k| tri[(h.corner as usize + k) % 3])
+    }
+
+    #[test]
+    fn a_fin_on_a_holes_rim_is_dropped_and_a_plain_rim_is_kept() {
+        let mut m = holed_cylinder();
         let plain = m.clone();
         assert_eq!(
             drop_fins(&mut m),
@@ -137,13 +153,7 @@ mod tests {
         );
         assert_eq!(m.len(), plain.len());
         // A fin on a rim edge, pointing at the axis.
-        let edges = EdgeMap::new(&m.triangles);
-        let e = (0..edges.len())
-            .find(|&e| edges.kind(e) == EdgeKind::Boundary)
-            .unwrap();
-        let h = edges.edge(e)[0];
-        let tri = m.triangles[h.triangle as usize];
-        let (a, b) = (tri[h.corner as usize], tri[(h.corner as usize + 1) % 3]);
+        let [a, b, _] = rim_triangle(&m);
         m.vertices.push(glam::DVec3::new(0.0, 0.0, 1.0));
         let x = m.vertices.len() as u32 - 1;
         m.triangles.push([b, a, x]);
@@ -154,26 +164,14 @@ mod tests {
 
     #[test]
     fn a_rim_tangled_by_an_overlapping_triangle_is_peeled_and_a_plain_rim_kept() {
-        let mut m = capped_cylinder(20.0, 80.0, 48, 32);
-        let hole: Vec<bool> = (0..m.len()).map(|t| t >= 2).collect();
-        retain_triangles(&mut m, &hole);
+        let mut m = holed_cylinder();
         let plain = m.clone();
         assert_eq!(peel_tangled_rims(&mut m), 0);
         assert_eq!(m.triangles, plain.triangles);
         // The rim triangle listed twice more, once reversed (an overlap on the rim, here as
         // exact copies so that no other step would take them): its rim edge then has three
         // triangles and its other edges four, and the border stops short at them.
-        let edges = EdgeMap::new(&m.triangles);
-        let e = (0..edges.len())
-            .find(|&e| edges.kind(e) == EdgeKind::Boundary)
-            .unwrap();
-        let h = edges.edge(e)[0];
-        let tri = m.triangles[h.triangle as usize];
-        let (a, b, c) = (
-            tri[h.corner as usize],
-            tri[(h.corner as usize + 1) % 3],
-            tri[(h.corner as usize + 2) % 3],
-        );
+        let [a, b, c] = rim_triangle(&m);
         m.triangles.push([a, b, c]);
         m.face_groups.push(0);
         m.triangles.push([c, b, a]);
