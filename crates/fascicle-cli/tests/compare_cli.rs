@@ -25,10 +25,9 @@ fn tracts_in(run: &Path, tilt: f64, shift: f64) -> Tracts {
     }))
 }
 
-#[test]
-fn compare_scores_a_runs_field_and_writes_its_three_files() {
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
+/// Runs the cylinder phantom into `d/run` with `seeds` fascicles and no tubes.
+fn cylinder_run(d: &Path, seeds: usize) {
+    let seeds = seeds.to_string();
     ok(
         d,
         &[
@@ -38,11 +37,18 @@ fn compare_scores_a_runs_field_and_writes_its_three_files() {
             "-o",
             "run",
             "--seeds",
-            "100",
+            &seeds,
             "--no-tubes",
             "-q",
         ],
     );
+}
+
+#[test]
+fn compare_scores_a_runs_field_and_writes_its_three_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    cylinder_run(d, 100);
     std::fs::write(
         d.join("along.tck"),
         write_tck(&tracts_in(&d.join("run"), 0.0, 0.0)),
@@ -80,20 +86,7 @@ fn compare_scores_a_runs_field_and_writes_its_three_files() {
 fn bad_tracts_exit_1_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    ok(
-        d,
-        &[
-            "run",
-            "--phantom",
-            "cylinder",
-            "-o",
-            "run",
-            "--seeds",
-            "50",
-            "--no-tubes",
-            "-q",
-        ],
-    );
+    cylinder_run(d, 50);
     let good = write_tck(&tracts_in(&d.join("run"), 0.0, 0.0));
     std::fs::write(d.join("empty.tck"), b"").unwrap();
     std::fs::write(d.join("cut.tck"), &good[..good.len() - 30]).unwrap();
@@ -163,20 +156,7 @@ fn dti_along_z(run: &Path, vector: bool) -> Vec<u8> {
 fn compare_scores_a_dti_volume_voxel_by_voxel() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    ok(
-        d,
-        &[
-            "run",
-            "--phantom",
-            "cylinder",
-            "-o",
-            "run",
-            "--seeds",
-            "50",
-            "--no-tubes",
-            "-q",
-        ],
-    );
+    cylinder_run(d, 50);
     std::fs::write(d.join("tensor.nii"), dti_along_z(&d.join("run"), false)).unwrap();
     std::fs::write(d.join("v1.nii"), dti_along_z(&d.join("run"), true)).unwrap();
     let r = ok(
@@ -251,20 +231,7 @@ fn compare_scores_a_dti_volume_voxel_by_voxel() {
 fn bad_dti_volumes_exit_1_and_write_nothing() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    ok(
-        d,
-        &[
-            "run",
-            "--phantom",
-            "cylinder",
-            "-o",
-            "run",
-            "--seeds",
-            "20",
-            "--no-tubes",
-            "-q",
-        ],
-    );
+    cylinder_run(d, 20);
     let good = dti_along_z(&d.join("run"), false);
     std::fs::write(d.join("cut.nii"), &good[..good.len() - 100]).unwrap();
     let mut singular = good.clone();

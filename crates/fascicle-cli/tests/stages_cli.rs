@@ -7,7 +7,7 @@ use std::fs;
 use std::io::Read;
 use std::path::Path;
 
-use common::{fascicle, ok};
+use common::{fascicle, ok, ok_words};
 
 /// `inspect --json` of `file` in `dir`.
 fn inspect(dir: &Path, file: &str) -> serde_json::Value {
@@ -57,30 +57,8 @@ fn cylinder_run(dir: &Path, seeds: usize) {
 fn repair_fills_the_holes_of_a_phantom_to_a_watertight_surface() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    ok(
-        d,
-        &[
-            "phantom",
-            "spindle",
-            "--resolution",
-            "10",
-            "-o",
-            "clean.obj",
-        ],
-    );
-    ok(
-        d,
-        &[
-            "phantom",
-            "spindle",
-            "--resolution",
-            "10",
-            "--holes",
-            "3",
-            "-o",
-            "holes.obj",
-        ],
-    );
+    ok_words(d, "phantom spindle --resolution 10 -o clean.obj");
+    ok_words(d, "phantom spindle --resolution 10 --holes 3 -o holes.obj");
     assert_eq!(inspect(d, "holes.obj")["boundary_loops"], 3);
     let r = ok(d, &["repair", "holes.obj", "-o", "fixed.stl", "--json"]).json();
     assert_eq!(r["repair"]["holes_filled"], 3);
@@ -118,18 +96,7 @@ fn repair_fills_the_holes_of_a_phantom_to_a_watertight_surface() {
         Err(_) => eprintln!("skipped: python3 not found"),
     }
     // --no-fill reports the holes instead of closing them.
-    let open = ok(
-        d,
-        &[
-            "repair",
-            "holes.obj",
-            "--no-fill",
-            "-o",
-            "open.obj",
-            "--json",
-        ],
-    )
-    .json();
+    let open = ok_words(d, "repair holes.obj --no-fill -o open.obj --json").json();
     assert_eq!(open["repair"]["holes_filled"], 0);
     assert_eq!(open["repair"]["watertight"], false);
     assert_eq!(inspect(d, "open.obj")["boundary_loops"], 3);
@@ -170,21 +137,9 @@ fn repair_cut_closes_the_section_with_a_cap_usable_as_origin() {
         "the cap is flat at z = 60: {zmax}"
     );
     // The cap is an attachment: mesh with it as origin.
-    let m = ok(
+    let m = ok_words(
         d,
-        &[
-            "mesh",
-            "cut.obj",
-            "--origin",
-            "cut:1",
-            "--insertion",
-            "bottom",
-            "--resolution",
-            "10",
-            "-o",
-            "m.msh",
-            "--json",
-        ],
+        "mesh cut.obj --origin cut:1 --insertion bottom --resolution 10 -o m.msh --json",
     )
     .json();
     assert!(m["faces"]["origin"].as_u64().unwrap() > 0, "{m}");
@@ -219,23 +174,9 @@ fn trace_reaches_the_insertion_and_its_outputs_read_back() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     solved_cylinder(d);
-    let r = ok(
+    let r = ok_words(
         d,
-        &[
-            "trace",
-            "field.vtu",
-            "--seeds",
-            "30",
-            "-o",
-            "f.vtp",
-            "--csv",
-            "f.csv",
-            "--geo",
-            "f.geo",
-            "--pos",
-            "f.pos",
-            "--json",
-        ],
+        "trace field.vtu --seeds 30 -o f.vtp --csv f.csv --geo f.geo --pos f.pos --json",
     )
     .json();
     assert_eq!(r["seeded"], 30);
@@ -351,23 +292,7 @@ fn tubes_are_closed_with_positive_volume_and_fit_inside() {
         "tube volume {v} vs {expect}"
     );
 
-    let r = ok(
-        d,
-        &[
-            "tubes",
-            "out/fascicles.vtp",
-            "--max-fibers",
-            "5",
-            "--tube-radius",
-            "3",
-            "--fit",
-            "--surface",
-            "out/surface.stl",
-            "-o",
-            "fit.stl",
-            "--json",
-        ],
-    )
+    let r = ok_words(d, "tubes out/fascicles.vtp --max-fibers 5 --tube-radius 3 --fit --surface out/surface.stl -o fit.stl --json")
     .json();
     // The five best-spread lines include the outermost; one that runs too close to the wall
     // for any tube is dropped as too shallow.
@@ -385,19 +310,9 @@ fn tubes_are_closed_with_positive_volume_and_fit_inside() {
         "[tubes]\nfit = true\nfit_mode = \"common\"\nmax_fibers = 3\ntube_radius = 3.0\n",
     )
     .unwrap();
-    let r = ok(
+    let r = ok_words(
         d,
-        &[
-            "tubes",
-            "out/fascicles.vtp",
-            "--config",
-            "t.toml",
-            "--surface",
-            "out/surface.stl",
-            "-o",
-            "cfg.stl",
-            "--json",
-        ],
+        "tubes out/fascicles.vtp --config t.toml --surface out/surface.stl -o cfg.stl --json",
     )
     .json();
     let tubes = r["tubes"].as_u64().unwrap();
@@ -436,19 +351,7 @@ fn render_draws_a_picture_of_the_requested_size() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     cylinder_run(d, 20);
-    let r = ok(
-        d,
-        &[
-            "render",
-            "out",
-            "--size",
-            "320x200",
-            "-o",
-            "front.png",
-            "--json",
-        ],
-    )
-    .json();
+    let r = ok_words(d, "render out --size 320x200 -o front.png --json").json();
     assert_eq!(r["width"], 320);
     assert_eq!(r["height"], 200);
     let front = image::open(d.join("front.png")).unwrap().to_rgba8();
@@ -458,24 +361,7 @@ fn render_draws_a_picture_of_the_requested_size() {
     assert!(fg > total / 20 && fg < total * 9 / 10, "{fg} of {total}");
     // The cylinder stands upright in the middle: the corners are background.
     assert_eq!(front.get_pixel(2, 2).0, [255, 255, 255, 255]);
-    ok(
-        d,
-        &[
-            "render",
-            "--surface",
-            "out/surface.stl",
-            "--fascicles",
-            "out/fascicles.vtp",
-            "--view",
-            "top",
-            "--color-by",
-            "pennation",
-            "--size",
-            "320x200",
-            "-o",
-            "top.png",
-        ],
-    );
+    ok_words(d, "render --surface out/surface.stl --fascicles out/fascicles.vtp --view top --color-by pennation --size 320x200 -o top.png");
     let top = image::open(d.join("top.png")).unwrap().to_rgba8();
     assert_eq!(top.dimensions(), (320, 200));
     assert!(foreground(&top) > 0);
@@ -487,17 +373,7 @@ fn render_and_print_of_incomplete_folders_exit_1_naming_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     fs::create_dir(d.join("out")).unwrap();
-    ok(
-        d,
-        &[
-            "phantom",
-            "cylinder",
-            "--resolution",
-            "8",
-            "-o",
-            "out/surface.stl",
-        ],
-    );
+    ok_words(d, "phantom cylinder --resolution 8 -o out/surface.stl");
     let r = fascicle(d, &["render", "out", "-o", "p.png"]);
     assert_eq!(r.code, 1);
     assert!(r.stderr.contains("fascicles.vtp"), "{}", r.stderr);
@@ -580,35 +456,13 @@ fn trace_streams_the_same_file_and_summary_as_in_memory() {
     solved_cylinder(d);
     // Only the VTP, without tendon and belly: traced, measured and written in batches. With
     // --csv: in memory.
-    let streamed = ok(
+    let streamed = ok_words(
         d,
-        &[
-            "trace",
-            "field.vtu",
-            "--seeds",
-            "300",
-            "--tendon",
-            "off",
-            "-o",
-            "s.vtp",
-            "--json",
-        ],
+        "trace field.vtu --seeds 300 --tendon off -o s.vtp --json",
     );
-    let memory = ok(
+    let memory = ok_words(
         d,
-        &[
-            "trace",
-            "field.vtu",
-            "--seeds",
-            "300",
-            "--tendon",
-            "off",
-            "-o",
-            "m.vtp",
-            "--csv",
-            "m.csv",
-            "--json",
-        ],
+        "trace field.vtu --seeds 300 --tendon off -o m.vtp --csv m.csv --json",
     );
     assert!(fs::read(d.join("s.vtp")).unwrap() == fs::read(d.join("m.vtp")).unwrap());
     let (mut a, mut b) = (streamed.json(), memory.json());
@@ -654,19 +508,9 @@ fn trace_tells_tendon_from_belly_as_run_does() {
     let csv = fs::read_to_string(d.join("f.csv")).unwrap();
     assert!(csv.lines().next().unwrap().ends_with(",muscle_arc_length"));
     // The same muscle lengths as the whole run of the surface.
-    ok(
+    ok_words(
         d,
-        &[
-            "run",
-            "bw.obj",
-            "--seeds",
-            "200",
-            "--outputs",
-            "fascicles.csv",
-            "-o",
-            "run",
-            "-q",
-        ],
+        "run bw.obj --seeds 200 --outputs fascicles.csv -o run -q",
     );
     let report: serde_json::Value =
         serde_json::from_slice(&fs::read(d.join("run/report.json")).unwrap()).unwrap();

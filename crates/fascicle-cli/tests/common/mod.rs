@@ -50,6 +50,12 @@ pub fn ok(dir: &Path, args: &[&str]) -> Run {
     r
 }
 
+/// Runs `fascicle` with a command line of words separated by single spaces (no quoting) and
+/// asserts success.
+pub fn ok_words(dir: &Path, line: &str) -> Run {
+    ok(dir, &line.split(' ').collect::<Vec<_>>())
+}
+
 /// The rows of a CSV table written by `summarize`, by header (quoted fields may hold commas).
 pub fn read_table(path: &Path) -> Vec<BTreeMap<String, String>> {
     let text = std::fs::read_to_string(path).unwrap();

@@ -64,11 +64,7 @@ pub fn write_abaqus(w: &mut dyn Write, field: &Field) -> io::Result<FiberExportS
     )?;
     writeln!(w, "FIBER_AXES")?;
     writeln!(w, "1, 0.")?;
-    Ok(FiberExportSummary {
-        nodes: mesh.nodes.len(),
-        elements: mesh.tets.len(),
-        undefined_fibers: undefined,
-    })
+    Ok(FiberExportSummary::of_mesh(mesh, undefined))
 }
 
 #[cfg(test)]

@@ -423,7 +423,7 @@ impl<'a> FeModel<'a> {
     }
 
     fn midside_tag(&self, a: u32, b: u32) -> u64 {
-        let key = (a.min(b), a.max(b));
+        let key = crate::geom::edges::undirected(a, b);
         let k = self
             .edges
             .binary_search(&key)

@@ -75,11 +75,7 @@ pub fn write_febio(w: &mut dyn Write, field: &Field) -> io::Result<FiberExportSu
     }
     writeln!(w, "\t</MeshData>")?;
     writeln!(w, "</febio_spec>")?;
-    Ok(FiberExportSummary {
-        nodes: mesh.nodes.len(),
-        elements: mesh.tets.len(),
-        undefined_fibers: undefined,
-    })
+    Ok(FiberExportSummary::of_mesh(mesh, undefined))
 }
 
 #[cfg(test)]

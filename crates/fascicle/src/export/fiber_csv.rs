@@ -44,11 +44,7 @@ pub fn write_element_fibers_csv(
             / 4.0;
         row(w, mesh.tet_tags[t], c, fibers[t], u)?;
     }
-    Ok(FiberExportSummary {
-        nodes: mesh.nodes.len(),
-        elements: mesh.tets.len(),
-        undefined_fibers: undefined,
-    })
+    Ok(FiberExportSummary::of_mesh(mesh, undefined))
 }
 
 /// Writes one row per node (see the module documentation). O(nodes).
@@ -59,11 +55,7 @@ pub fn write_node_fibers_csv(w: &mut dyn Write, field: &Field) -> io::Result<Fib
     for (v, p) in mesh.nodes.iter().enumerate() {
         row(w, mesh.node_tags[v], *p, fibers[v], field.potential[v])?;
     }
-    Ok(FiberExportSummary {
-        nodes: mesh.nodes.len(),
-        elements: mesh.tets.len(),
-        undefined_fibers: undefined,
-    })
+    Ok(FiberExportSummary::of_mesh(mesh, undefined))
 }
 
 #[cfg(test)]

@@ -16,6 +16,17 @@ pub struct FiberExportSummary {
     pub undefined_fibers: usize,
 }
 
+impl FiberExportSummary {
+    /// The summary of a file that holds every node and tet of `mesh`.
+    pub fn of_mesh(mesh: &crate::volume::TetMesh, undefined_fibers: usize) -> Self {
+        Self {
+            nodes: mesh.nodes.len(),
+            elements: mesh.tets.len(),
+            undefined_fibers,
+        }
+    }
+}
+
 /// A unit vector orthogonal to the unit vector `f`: the coordinate axis least aligned with `f`
 /// (lowest index on ties), made orthogonal by Gram–Schmidt. Deterministic.
 pub fn orthonormal_to(f: DVec3) -> DVec3 {
@@ -47,31 +58,26 @@ pub fn element_parts(mesh: &crate::volume::TetMesh) -> Vec<(&'static str, Vec<us
 
 /// The unit fiber of every tet (global x where undefined) and the count of undefined ones.
 pub fn element_fibers(field: &Field) -> (Vec<DVec3>, usize) {
-    let mut undefined = 0;
-    let fibers = field
-        .cell_fibers()
-        .into_iter()
-        .map(|f| {
-            if f == DVec3::ZERO {
-                undefined += 1;
-                DVec3::X
-            } else {
-                f
-            }
-        })
-        .collect();
-    (fibers, undefined)
+    defined_or_x(field.cell_fibers())
 }
 
 /// The unit fiber at every node from the recovered gradient (global x where undefined).
 pub fn node_fibers(field: &Field) -> (Vec<DVec3>, usize) {
-    let mut undefined = 0;
     let sign = field.fiber_sign();
-    let fibers = field
-        .gradient
-        .iter()
-        .map(|g| {
-            let f = (-sign * *g).normalize_or_zero();
+    defined_or_x(
+        field
+            .gradient
+            .iter()
+            .map(|g| (-sign * *g).normalize_or_zero()),
+    )
+}
+
+/// The fibers with global x in place of each zero one, and how many were zero.
+fn defined_or_x(fibers: impl IntoIterator<Item = DVec3>) -> (Vec<DVec3>, usize) {
+    let mut undefined = 0;
+    let fibers = fibers
+        .into_iter()
+        .map(|f| {
             if f == DVec3::ZERO {
                 undefined += 1;
                 DVec3::X

@@ -174,10 +174,27 @@ fn assemble_row(input: &AssemblyInput, node_to_free: &[u32], v: usize) -> Row {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::geom::Label;
     use crate::volume::structured::box_mesh;
+    use crate::volume::TetMesh;
+
+    /// The system of `mesh` with per-tet `conductivity`, the `fixed` nodes and no load.
+    pub(crate) fn assemble_unloaded(
+        mesh: &TetMesh,
+        conductivity: &[f64],
+        fixed: &[Option<f64>],
+    ) -> ReducedSystem {
+        assemble(&AssemblyInput {
+            nodes: &mesh.nodes,
+            tets: &mesh.tets,
+            incidence: &NodeTets::new(mesh.nodes.len(), &mesh.tets),
+            conductivity,
+            fixed,
+            load: &[],
+        })
+    }
 
     #[test]
     fn barycentric_gradients_reproduce_linear_functions() {
@@ -201,17 +218,7 @@ mod tests {
         let m = box_mesh(DVec3::ZERO, DVec3::new(1.0, 2.0, 1.5), [3, 4, 2], |_| {
             Label::Free
         });
-        let inc = NodeTets::new(m.nodes.len(), &m.tets);
-        let sigma = vec![1.0; m.tets.len()];
-        let fixed = vec![None; m.nodes.len()];
-        let sys = assemble(&AssemblyInput {
-            nodes: &m.nodes,
-            tets: &m.tets,
-            incidence: &inc,
-            conductivity: &sigma,
-            fixed: &fixed,
-            load: &[],
-        });
+        let sys = assemble_unloaded(&m, &vec![1.0; m.tets.len()], &vec![None; m.nodes.len()]);
         let a = &sys.matrix;
         assert_eq!(a.n, m.nodes.len());
         for i in 0..a.n {
@@ -238,7 +245,6 @@ mod tests {
     #[test]
     fn assembly_is_identical_for_any_thread_count() {
         let m = box_mesh(DVec3::ZERO, DVec3::ONE, [12, 12, 12], |_| Label::Free);
-        let inc = NodeTets::new(m.nodes.len(), &m.tets);
         let sigma = vec![2.0; m.tets.len()];
         let fixed: Vec<Option<f64>> = m
             .nodes
@@ -250,16 +256,7 @@ mod tests {
                 .num_threads(threads)
                 .build()
                 .unwrap()
-                .install(|| {
-                    assemble(&AssemblyInput {
-                        nodes: &m.nodes,
-                        tets: &m.tets,
-                        incidence: &inc,
-                        conductivity: &sigma,
-                        fixed: &fixed,
-                        load: &[],
-                    })
-                })
+                .install(|| assemble_unloaded(&m, &sigma, &fixed))
         };
         let (a, b) = (run(1), run(3));
         assert_eq!(a, b);

@@ -4,7 +4,7 @@
 
 use glam::DVec3;
 
-use super::assembly::{assemble, AssemblyInput};
+use super::assembly::tests::assemble_unloaded;
 use super::gradient::{boundary_nodes, cell_gradients, recover_gradient, Recovery};
 use super::incidence::NodeTets;
 use super::solver::{solve_system, LinearOptions};
@@ -234,16 +234,7 @@ fn manufactured(m: &TetMesh, solver: Solver) -> (Vec<f64>, usize) {
         .zip(&on)
         .map(|(p, &b)| b.then(|| harmonic(*p)))
         .collect();
-    let inc = NodeTets::new(m.nodes.len(), &m.tets);
-    let sigma = vec![1.0; m.tets.len()];
-    let sys = assemble(&AssemblyInput {
-        nodes: &m.nodes,
-        tets: &m.tets,
-        incidence: &inc,
-        conductivity: &sigma,
-        fixed: &fixed,
-        load: &[],
-    });
+    let sys = assemble_unloaded(m, &vec![1.0; m.tets.len()], &fixed);
     let opts = LinearOptions {
         solver,
         tolerance: 1e-12,

@@ -3,6 +3,7 @@
 
 pub mod aabb;
 pub mod bvh;
+pub mod edges;
 pub mod farthest_point;
 pub mod kuhn;
 pub mod label;

@@ -76,7 +76,7 @@ impl<'a> SignedDistance<'a> {
                 let k = c.barycentric.iter().position(|&b| b == 0.0).unwrap_or(0);
                 let (a, b) = (tri[(k + 1) % 3], tri[(k + 2) % 3]);
                 self.edge_normals
-                    .get(&(a.min(b), a.max(b)))
+                    .get(&super::edges::undirected(a, b))
                     .copied()
                     .unwrap_or(self.face_normals[t])
             }

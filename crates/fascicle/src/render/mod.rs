@@ -131,6 +131,21 @@ pub struct Scene<'a> {
     pub caption: Option<&'a Caption>,
 }
 
+impl<'a> Scene<'a> {
+    /// A scene of a surface (or none) and its fascicles, without values, labels, tendon or
+    /// caption (set those with struct update syntax).
+    pub fn new(surface: Option<&'a TriMesh>, fascicles: &'a Fascicles) -> Self {
+        Self {
+            surface,
+            fascicles,
+            line_values: None,
+            labels: None,
+            tendon: None,
+            caption: None,
+        }
+    }
+}
+
 /// The colour of the origin's faces (orange).
 pub const ORIGIN_COLOR: [f32; 3] = [0.95, 0.45, 0.05];
 /// The colour of the insertion's faces (blue).
@@ -934,14 +949,7 @@ mod tests {
     #[test]
     fn max_lines_draws_that_many_well_spread_lines() {
         let (_, f) = scene_parts();
-        let scene = Scene {
-            surface: None,
-            fascicles: &f,
-            line_values: None,
-            labels: None,
-            tendon: None,
-            caption: None,
-        };
+        let scene = Scene::new(None, &f);
         let with = |max_lines| RenderOptions {
             max_lines,
             legend: false,
@@ -965,14 +973,7 @@ mod tests {
     #[test]
     fn background_outside_and_foreground_inside_the_projected_box() {
         let (s, f) = scene_parts();
-        let scene = Scene {
-            surface: Some(&s),
-            fascicles: &f,
-            line_values: None,
-            labels: None,
-            tendon: None,
-            caption: None,
-        };
+        let scene = Scene::new(Some(&s), &f);
         let opts = small(View::Front);
         let img = render(&scene, &opts).unwrap();
         let lay = layout(&scene, &opts).unwrap();
@@ -1025,14 +1026,7 @@ mod tests {
     #[test]
     fn fascicle_pixels_take_colormap_colours() {
         let (_, f) = scene_parts();
-        let scene = Scene {
-            surface: None,
-            fascicles: &f,
-            line_values: None,
-            labels: None,
-            tendon: None,
-            caption: None,
-        };
+        let scene = Scene::new(None, &f);
         let opts = RenderOptions {
             antialias: false,
             legend: false,
@@ -1064,14 +1058,7 @@ mod tests {
                 .lines
                 .push(fascicle(vec![corner], Termination::ReachedInsertion));
         }
-        let framed_scene = Scene {
-            surface: None,
-            fascicles: &framed,
-            line_values: None,
-            labels: None,
-            tendon: None,
-            caption: None,
-        };
+        let framed_scene = Scene::new(None, &framed);
         let img = render(&framed_scene, &opts).unwrap();
         let veiled = render(
             &Scene {
@@ -1093,14 +1080,7 @@ mod tests {
     #[test]
     fn different_views_give_different_pictures() {
         let (s, f) = scene_parts();
-        let scene = Scene {
-            surface: Some(&s),
-            fascicles: &f,
-            line_values: None,
-            labels: None,
-            tendon: None,
-            caption: None,
-        };
+        let scene = Scene::new(Some(&s), &f);
         let pics: Vec<image::RgbaImage> = [View::Front, View::Side, View::Top, View::Iso]
             .iter()
             .map(|&v| render(&scene, &small(v)).unwrap())
@@ -1140,14 +1120,7 @@ mod tests {
     fn per_line_values_and_options_are_checked() {
         let (s, f) = scene_parts();
         let pennation: Vec<f64> = (0..f.lines.len()).map(|k| k as f64).collect();
-        let mut scene = Scene {
-            surface: Some(&s),
-            fascicles: &f,
-            line_values: None,
-            labels: None,
-            tendon: None,
-            caption: None,
-        };
+        let mut scene = Scene::new(Some(&s), &f);
         let penn = RenderOptions {
             color_by: ColorBy::Pennation,
             ..small(View::Front)
@@ -1190,14 +1163,7 @@ mod tests {
     #[test]
     fn pictures_are_identical_for_any_thread_count_and_png_round_trips() {
         let (s, f) = scene_parts();
-        let scene = Scene {
-            surface: Some(&s),
-            fascicles: &f,
-            line_values: None,
-            labels: None,
-            tendon: None,
-            caption: None,
-        };
+        let scene = Scene::new(Some(&s), &f);
         let one = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
             .build()
@@ -1221,12 +1187,8 @@ mod tests {
         let labels = cap_labels(&surface, label, Label::Free);
         let empty = Fascicles::default();
         let scene = Scene {
-            surface: Some(&surface),
-            fascicles: &empty,
-            line_values: None,
             labels: Some(&labels),
-            tendon: None,
-            caption: None,
+            ..Scene::new(Some(&surface), &empty)
         };
         let options = RenderOptions {
             legend: false,
@@ -1276,14 +1238,7 @@ mod tests {
     #[test]
     fn a_long_muscle_gets_a_portrait_canvas_with_a_panel_per_view() {
         let (s, f) = scene_parts();
-        let scene = Scene {
-            surface: Some(&s),
-            fascicles: &f,
-            line_values: None,
-            labels: None,
-            tendon: None,
-            caption: None,
-        };
+        let scene = Scene::new(Some(&s), &f);
         let two = layout(&scene, &RenderOptions::default()).unwrap();
         assert_eq!(two.height, layout::AUTO_HEIGHT);
         assert!(two.width < two.height, "{} x {}", two.width, two.height);
@@ -1347,14 +1302,7 @@ mod tests {
             })
             .collect();
         let f = Fascicles { lines };
-        let scene = Scene {
-            surface: None,
-            fascicles: &f,
-            line_values: None,
-            labels: None,
-            tendon: None,
-            caption: None,
-        };
+        let scene = Scene::new(None, &f);
         let cued = RenderOptions {
             depth_cue: 0.5,
             legend: false,
@@ -1384,14 +1332,7 @@ mod tests {
         let (_, mut f) = scene_parts();
         let is_warning = |p: &image::Rgba<u8>| p.0[0] > 200 && p.0[1] < 40 && p.0[2] < 40;
         let count = |f: &Fascicles, legend: bool| {
-            let scene = Scene {
-                surface: None,
-                fascicles: f,
-                line_values: None,
-                labels: None,
-                tendon: None,
-                caption: None,
-            };
+            let scene = Scene::new(None, f);
             let o = RenderOptions {
                 legend,
                 ..small(View::Front)
@@ -1435,12 +1376,8 @@ mod tests {
             ],
         };
         let scene = Scene {
-            surface: Some(&s),
-            fascicles: &f,
-            line_values: None,
             labels: Some(&labels),
-            tendon: None,
-            caption: None,
+            ..Scene::new(Some(&s), &f)
         };
         let options = |color_by| RenderOptions {
             color_by,
@@ -1475,12 +1412,8 @@ mod tests {
         let labels = cap_labels(&surface, Label::Origin, Label::Insertion);
         let empty = Fascicles::default();
         let scene = Scene {
-            surface: Some(&surface),
-            fascicles: &empty,
-            line_values: None,
             labels: Some(&labels),
-            tendon: None,
-            caption: None,
+            ..Scene::new(Some(&surface), &empty)
         };
         let options = RenderOptions {
             legend: false,

@@ -13,26 +13,20 @@ pub(crate) fn edge_adjacency(mesh: &TriMesh) -> (Vec<u32>, Vec<usize>) {
         for e in 0..3 {
             let (a, b) = (canon[tri[e] as usize], canon[tri[(e + 1) % 3] as usize]);
             if a != b {
-                edges.push(((a.min(b), a.max(b)), t as u32));
+                edges.push((crate::geom::edges::undirected(a, b), t as u32));
             }
         }
     }
     edges.sort_unstable();
     let mut pairs: Vec<(u32, u32)> = Vec::new();
-    let mut i = 0;
-    while i < edges.len() {
-        let mut j = i + 1;
-        while j < edges.len() && edges[j].0 == edges[i].0 {
-            j += 1;
-        }
-        for x in i..j {
-            for y in i..j {
+    for run in edges.chunk_by(|x, y| x.0 == y.0) {
+        for (x, &(_, f)) in run.iter().enumerate() {
+            for (y, &(_, g)) in run.iter().enumerate() {
                 if x != y {
-                    pairs.push((edges[x].1, edges[y].1));
+                    pairs.push((f, g));
                 }
             }
         }
-        i = j;
     }
     pairs.sort_unstable();
     pairs.dedup();

@@ -132,7 +132,7 @@ pub fn taubin_smooth(mesh: &TriMesh, options: &SmoothOptions) -> Result<(TriMesh
         return Ok((out, report));
     }
     let edges = EdgeMap::new(&mesh.triangles);
-    let (starts, adjacent) = adjacency(&edges, mesh.vertices.len());
+    let (starts, adjacent) = edges.vertex_adjacency(mesh.vertices.len());
     let free = free_vertices(mesh, &edges, &options.fixed_groups);
     report.free_vertices = free.iter().filter(|&&f| f).count();
     report.fixed_vertices = free.len() - report.free_vertices;
@@ -163,29 +163,6 @@ pub fn taubin_smooth(mesh: &TriMesh, options: &SmoothOptions) -> Result<(TriMesh
         .map(|(a, b)| a.distance(*b))
         .fold(0.0, f64::max);
     Ok((out, report))
-}
-
-/// Vertex adjacency as CSR arrays.
-fn adjacency(edges: &EdgeMap, n: usize) -> (Vec<u32>, Vec<u32>) {
-    let mut starts = vec![0u32; n + 1];
-    for e in 0..edges.len() {
-        let [a, b] = edges.vertices(e);
-        starts[a as usize + 1] += 1;
-        starts[b as usize + 1] += 1;
-    }
-    for i in 0..n {
-        starts[i + 1] += starts[i];
-    }
-    let mut fill = starts.clone();
-    let mut adjacent = vec![0u32; starts[n] as usize];
-    for e in 0..edges.len() {
-        let [a, b] = edges.vertices(e);
-        adjacent[fill[a as usize] as usize] = b;
-        fill[a as usize] += 1;
-        adjacent[fill[b as usize] as usize] = a;
-        fill[b as usize] += 1;
-    }
-    (starts, adjacent)
 }
 
 /// Per vertex, whether it may move.

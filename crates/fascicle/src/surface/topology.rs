@@ -75,6 +75,30 @@ pub struct EdgeMap {
 }
 
 impl EdgeMap {
+    /// The neighbours of each of `n` vertices as CSR arrays (`starts`, `adjacent`): vertex
+    /// `v`'s are `adjacent[starts[v]..starts[v + 1]]`, in edge order. O(e).
+    pub fn vertex_adjacency(&self, n: usize) -> (Vec<u32>, Vec<u32>) {
+        let mut starts = vec![0u32; n + 1];
+        for e in 0..self.len() {
+            let [a, b] = self.vertices(e);
+            starts[a as usize + 1] += 1;
+            starts[b as usize + 1] += 1;
+        }
+        for i in 0..n {
+            starts[i + 1] += starts[i];
+        }
+        let mut fill = starts.clone();
+        let mut adjacent = vec![0u32; starts[n] as usize];
+        for e in 0..self.len() {
+            let [a, b] = self.vertices(e);
+            adjacent[fill[a as usize] as usize] = b;
+            fill[a as usize] += 1;
+            adjacent[fill[b as usize] as usize] = a;
+            fill[b as usize] += 1;
+        }
+        (starts, adjacent)
+    }
+
     /// Builds the map from triangles: O(n log n), parallel sort.
     pub fn new(triangles: &[[u32; 3]]) -> Self {
         let mut half_edges: Vec<HalfEdge> = triangles

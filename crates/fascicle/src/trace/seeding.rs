@@ -104,7 +104,7 @@ impl OriginFace {
 
 /// Marks the edges of `faces` that no other face of `faces` shares. O(n log n).
 fn mark_border_edges(faces: &mut [OriginFace]) {
-    let key = |a: u32, b: u32| (a.min(b), a.max(b));
+    let key = crate::geom::edges::undirected;
     let mut edges: Vec<((u32, u32), usize, usize)> = faces
         .iter()
         .enumerate()
@@ -502,11 +502,11 @@ mod tests {
         assert!(right_flux > 1.3 * (total - right_flux));
     }
 
-    #[test]
-    fn grid_seeding_keeps_only_points_on_the_origin() {
-        // Origin: only the top faces with x < 10 of a 20 x 10 top.
-        let mesh = box_mesh(DVec3::ZERO, DVec3::new(20.0, 10.0, 30.0), [8, 4, 3], |c| {
-            if c.z > 30.0 - 1e-9 && c.x < 10.0 {
+    /// The linear field `z / 30` on a box of height 30 from the origin to `size`: the origin
+    /// the top faces whose centre passes `on_origin`, the insertion the bottom.
+    fn part_origin_box(size: DVec3, cells: [usize; 3], on_origin: impl Fn(DVec3) -> bool) -> Field {
+        let mesh = box_mesh(DVec3::ZERO, size, cells, |c| {
+            if c.z > 30.0 - 1e-9 && on_origin(c) {
                 Label::Origin
             } else if c.z < 1e-9 {
                 Label::Insertion
@@ -514,7 +514,13 @@ mod tests {
                 Label::Free
             }
         });
-        let f = field_from_function(mesh, |p| p.z / 30.0, |_| DVec3::Z / 30.0);
+        field_from_function(mesh, |p| p.z / 30.0, |_| DVec3::Z / 30.0)
+    }
+
+    #[test]
+    fn grid_seeding_keeps_only_points_on_the_origin() {
+        // Origin: only the top faces with x < 10 of a 20 x 10 top.
+        let f = part_origin_box(DVec3::new(20.0, 10.0, 30.0), [8, 4, 3], |c| c.x < 10.0);
         let loc = Locator::new(&f.mesh).unwrap();
         let seeds = grid_seeds(&loc, 10, 5).unwrap();
         // The grid spans the origin's box [0,10]x[0,10]: all 50 points fall on it.
@@ -522,16 +528,9 @@ mod tests {
         assert!(seeds.iter().all(|s| on_origin(&f.mesh, s.point)));
         assert!((seeds[0].point - DVec3::new(0.5, 1.0, 30.0)).length() < 1e-12);
         // An L-shaped origin: drop the quarter x > 5, y > 5 from the origin.
-        let mesh = box_mesh(DVec3::ZERO, DVec3::new(10.0, 10.0, 30.0), [4, 4, 3], |c| {
-            if c.z > 30.0 - 1e-9 && !(c.x > 5.0 && c.y > 5.0) {
-                Label::Origin
-            } else if c.z < 1e-9 {
-                Label::Insertion
-            } else {
-                Label::Free
-            }
+        let f = part_origin_box(DVec3::new(10.0, 10.0, 30.0), [4, 4, 3], |c| {
+            !(c.x > 5.0 && c.y > 5.0)
         });
-        let f = field_from_function(mesh, |p| p.z / 30.0, |_| DVec3::Z / 30.0);
         let loc = Locator::new(&f.mesh).unwrap();
         let seeds = grid_seeds(&loc, 8, 8).unwrap();
         assert_eq!(seeds.len(), 48);

@@ -186,40 +186,23 @@ impl Features {
             })
             .collect();
         // Undirected edges with their faces.
-        let mut edges: Vec<((u32, u32), u32)> = mesh
-            .triangles
-            .iter()
-            .enumerate()
-            .flat_map(|(t, tri)| {
-                (0..3).map(move |e| {
-                    let (a, b) = (tri[e], tri[(e + 1) % 3]);
-                    ((a.min(b), a.max(b)), t as u32)
-                })
-            })
-            .collect();
-        edges.par_sort_unstable();
+        let edges = crate::geom::edges::edge_faces(&mesh.triangles);
         let length =
             |(a, b): (u32, u32)| mesh.vertices[a as usize].distance(mesh.vertices[b as usize]);
         let mut adjacent = Vec::new();
         let mut boundary_length = vec![0.0; mesh.len()];
-        let mut i = 0;
-        while i < edges.len() {
-            let mut j = i + 1;
-            while j < edges.len() && edges[j].0 == edges[i].0 {
-                j += 1;
-            }
-            if j - i == 2 {
+        for run in edges.chunk_by(|x, y| x.0 == y.0) {
+            if let [(ends, f), (_, g)] = run {
                 adjacent.push(InteriorEdge {
-                    ends: edges[i].0,
-                    faces: [edges[i].1, edges[i + 1].1],
-                    length: length(edges[i].0),
+                    ends: *ends,
+                    faces: [*f, *g],
+                    length: length(*ends),
                 });
             } else {
-                for e in &edges[i..j] {
+                for e in run {
                     boundary_length[e.1 as usize] += length(e.0);
                 }
             }
-            i = j;
         }
         let areas: Vec<f64> = (0..mesh.len())
             .map(|t| {
@@ -674,14 +657,7 @@ impl Editable {
 
     /// Undirected boundary edges, sorted.
     fn boundary_edges(&self) -> Vec<(u32, u32)> {
-        let mut edges: Vec<(u32, u32)> = self
-            .faces
-            .par_iter()
-            .flat_map_iter(|f| {
-                [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])].map(|(a, b)| (a.min(b), a.max(b)))
-            })
-            .collect();
-        edges.par_sort_unstable();
+        let mut edges = crate::geom::edges::sorted_face_edges(&self.faces);
         edges.dedup();
         edges
     }

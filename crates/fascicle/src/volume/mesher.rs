@@ -11,8 +11,6 @@
 use std::collections::BTreeMap;
 use std::time::Instant;
 
-use rayon::prelude::*;
-
 use serde::Serialize;
 
 use super::boundary_labels::{drop_stray_patches, ensure_labels_present, max_boundary_distance};
@@ -280,7 +278,7 @@ pub fn mesh(
              {surface_volume:.6} by more than 5% (holes, soup orientation or a coarse cell size)"
         ));
     }
-    let non_manifold = non_manifold_edges(&tet_mesh.faces);
+    let non_manifold = crate::geom::edges::edges_not_in_two_faces(&tet_mesh.faces).len();
     if non_manifold > 0 {
         warnings.push(format!(
             "{non_manifold} boundary edges are not shared by exactly two boundary faces (a \
@@ -634,30 +632,6 @@ fn graded_lattice(
     let lattice = GradedLattice::new(&octree, &leaves, &touching, &keep);
     timings.insert("lattice".to_string(), clock.elapsed().as_secs_f64());
     Ok((lattice, report))
-}
-
-/// Undirected boundary edges not in exactly two faces: O(f log f).
-fn non_manifold_edges(faces: &[[u32; 3]]) -> usize {
-    let mut edges: Vec<(u32, u32)> = faces
-        .par_iter()
-        .flat_map_iter(|f| {
-            [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])].map(|(a, b)| (a.min(b), a.max(b)))
-        })
-        .collect();
-    edges.par_sort_unstable();
-    let mut bad = 0;
-    let mut i = 0;
-    while i < edges.len() {
-        let mut j = i + 1;
-        while j < edges.len() && edges[j] == edges[i] {
-            j += 1;
-        }
-        if j - i != 2 {
-            bad += 1;
-        }
-        i = j;
-    }
-    bad
 }
 
 /// The enclosed volume used for size estimates: the surface's signed volume when plausible,

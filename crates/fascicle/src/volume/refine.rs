@@ -78,7 +78,7 @@ fn refine_once(mesh: &TetMesh, surface: Option<&SurfaceIndex>) -> (TetMesh, usiz
     let n = mesh.nodes.len() as u32;
     let edges = unique_edges(&mesh.tets);
     let edge_id = |a: u32, b: u32| -> u32 {
-        let key = (a.min(b), a.max(b));
+        let key = crate::geom::edges::undirected(a, b);
         // Every tet edge is in the list by construction.
         n + edges.binary_search(&key).unwrap_or(0) as u32
     };
@@ -165,10 +165,8 @@ pub fn unique_edges(tets: &[[u32; 4]]) -> Vec<(u32, u32)> {
         .par_iter()
         .flat_map_iter(|t| {
             let t = *t;
-            [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)].map(move |(i, j)| {
-                let (a, b) = (t[i], t[j]);
-                (a.min(b), a.max(b))
-            })
+            [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
+                .map(move |(i, j)| crate::geom::edges::undirected(t[i], t[j]))
         })
         .collect();
     edges.par_sort_unstable();

@@ -22,7 +22,7 @@ use std::path::Path;
 use glam::DVec3;
 
 use super::polygon::triangulate_polygon;
-use super::tokens::{bytes_at, parse_f64, parse_i64, show, Endian, Tokens};
+use super::tokens::{parse_f64, parse_i64, show, BinaryScalar as Scalar, Endian, Tokens};
 use super::{describe_foreign, finish_mesh, write_formatted};
 use crate::error::{Error, Result};
 use crate::io::write_atomic;
@@ -72,72 +72,23 @@ impl PlyEncoding {
 }
 
 /// A PLY scalar type.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Scalar {
-    I8,
-    U8,
-    I16,
-    U16,
-    I32,
-    U32,
-    F32,
-    F64,
-}
-
 const TYPE_NAMES: &str =
     "char, uchar, short, ushort, int, uint, float, double, int8, uint8, int16, uint16, int32, \
      uint32, float32, float64";
 
-impl Scalar {
-    fn parse(name: &[u8]) -> Option<Scalar> {
-        Some(match name {
-            b"char" | b"int8" => Scalar::I8,
-            b"uchar" | b"uint8" => Scalar::U8,
-            b"short" | b"int16" => Scalar::I16,
-            b"ushort" | b"uint16" => Scalar::U16,
-            b"int" | b"int32" => Scalar::I32,
-            b"uint" | b"uint32" => Scalar::U32,
-            b"float" | b"float32" => Scalar::F32,
-            b"double" | b"float64" => Scalar::F64,
-            _ => return None,
-        })
-    }
-
-    fn size(self) -> usize {
-        match self {
-            Scalar::I8 | Scalar::U8 => 1,
-            Scalar::I16 | Scalar::U16 => 2,
-            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
-            Scalar::F64 => 8,
-        }
-    }
-
-    fn is_integer(self) -> bool {
-        !matches!(self, Scalar::F32 | Scalar::F64)
-    }
-
-    /// The value at `offset` (every PLY scalar is exact in `f64`).
-    fn decode(self, bytes: &[u8], offset: usize, endian: Endian) -> Option<f64> {
-        macro_rules! num {
-            ($t:ty, $n:literal) => {{
-                let b = bytes_at::<$n>(bytes, offset)?;
-                f64::from(match endian {
-                    Endian::Little => <$t>::from_le_bytes(b),
-                    Endian::Big => <$t>::from_be_bytes(b),
-                })
-            }};
-        }
-        Some(match self {
-            Scalar::I8 => num!(i8, 1),
-            Scalar::U8 => num!(u8, 1),
-            Scalar::I16 => num!(i16, 2),
-            Scalar::U16 => num!(u16, 2),
-            Scalar::I32 => num!(i32, 4),
-            Scalar::U32 => num!(u32, 4),
-            Scalar::F32 => num!(f32, 4),
-            Scalar::F64 => num!(f64, 8),
-        })
-    }
+/// The scalar type of a PLY type name.
+fn ply_scalar(name: &[u8]) -> Option<Scalar> {
+    Some(match name {
+        b"char" | b"int8" => Scalar::I8,
+        b"uchar" | b"uint8" => Scalar::U8,
+        b"short" | b"int16" => Scalar::I16,
+        b"ushort" | b"uint16" => Scalar::U16,
+        b"int" | b"int32" => Scalar::I32,
+        b"uint" | b"uint32" => Scalar::U32,
+        b"float" | b"float32" => Scalar::F32,
+        b"double" | b"float64" => Scalar::F64,
+        _ => return None,
+    })
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -310,7 +261,7 @@ fn group_comment_name(line: &[u8]) -> String {
 
 fn parse_property(words: &[&[u8]]) -> std::result::Result<Property, String> {
     let scalar = |w: &[u8]| {
-        Scalar::parse(w).ok_or_else(|| {
+        ply_scalar(w).ok_or_else(|| {
             format!(
                 "unknown PLY property type '{}'; expected one of {TYPE_NAMES}",
                 show(w)

@@ -159,6 +159,63 @@ pub(crate) enum Endian {
     Big,
 }
 
+/// A binary scalar type of the PLY and legacy VTK formats (each format names them its own way).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum BinaryScalar {
+    I8,
+    U8,
+    I16,
+    U16,
+    I32,
+    U32,
+    I64,
+    U64,
+    F32,
+    F64,
+}
+
+impl BinaryScalar {
+    /// Its size in bytes.
+    pub(crate) fn size(self) -> usize {
+        match self {
+            Self::I8 | Self::U8 => 1,
+            Self::I16 | Self::U16 => 2,
+            Self::I32 | Self::U32 | Self::F32 => 4,
+            Self::I64 | Self::U64 | Self::F64 => 8,
+        }
+    }
+
+    pub(crate) fn is_integer(self) -> bool {
+        !matches!(self, Self::F32 | Self::F64)
+    }
+
+    /// The value at `offset`, as `f64` (exact but for 64-bit integers beyond 2^53, which round:
+    /// no index or label takes such values).
+    pub(crate) fn decode(self, bytes: &[u8], offset: usize, endian: Endian) -> Option<f64> {
+        macro_rules! num {
+            ($t:ty, $n:literal) => {{
+                let b = bytes_at::<$n>(bytes, offset)?;
+                match endian {
+                    Endian::Little => <$t>::from_le_bytes(b),
+                    Endian::Big => <$t>::from_be_bytes(b),
+                }
+            }};
+        }
+        Some(match self {
+            Self::I8 => f64::from(num!(i8, 1)),
+            Self::U8 => f64::from(num!(u8, 1)),
+            Self::I16 => f64::from(num!(i16, 2)),
+            Self::U16 => f64::from(num!(u16, 2)),
+            Self::I32 => f64::from(num!(i32, 4)),
+            Self::U32 => f64::from(num!(u32, 4)),
+            Self::I64 => num!(i64, 8) as f64,
+            Self::U64 => num!(u64, 8) as f64,
+            Self::F32 => f64::from(num!(f32, 4)),
+            Self::F64 => num!(f64, 8),
+        })
+    }
+}
+
 /// `N` bytes at `offset`, or `None` past the end.
 #[inline]
 pub(crate) fn bytes_at<const N: usize>(bytes: &[u8], offset: usize) -> Option<[u8; N]> {

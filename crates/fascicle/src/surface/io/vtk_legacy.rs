@@ -16,7 +16,7 @@ use glam::DVec3;
 
 use super::ply::{label_groups, LABEL_PROPERTIES};
 use super::polygon::triangulate_polygon;
-use super::tokens::{bytes_at, parse_f64, parse_i64, show, Tokens};
+use super::tokens::{parse_f64, parse_i64, show, BinaryScalar as VtkType, Endian, Tokens};
 use super::{finish_mesh, starts_with_ignore_case};
 use crate::error::{Error, Result};
 use crate::surface::{TriMesh, UNNAMED_GROUP};
@@ -90,74 +90,23 @@ fn dataset_advice(dataset: &[u8]) -> String {
     }
 }
 
-/// A VTK numeric type.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum VtkType {
-    I8,
-    U8,
-    I16,
-    U16,
-    I32,
-    U32,
-    I64,
-    U64,
-    F32,
-    F64,
-}
-
-impl VtkType {
-    fn parse(name: &[u8]) -> Option<VtkType> {
-        let lower = name.to_ascii_lowercase();
-        Some(match lower.as_slice() {
-            b"char" | b"signed_char" | b"vtktypeint8" => VtkType::I8,
-            b"unsigned_char" | b"vtktypeuint8" => VtkType::U8,
-            b"short" | b"vtktypeint16" => VtkType::I16,
-            b"unsigned_short" | b"vtktypeuint16" => VtkType::U16,
-            // vtkDataWriter writes vtkIdType arrays as 32-bit int.
-            b"int" | b"vtktypeint32" | b"vtkidtype" => VtkType::I32,
-            b"unsigned_int" | b"vtktypeuint32" => VtkType::U32,
-            b"long" | b"vtktypeint64" => VtkType::I64,
-            b"unsigned_long" | b"vtktypeuint64" => VtkType::U64,
-            b"float" | b"vtktypefloat32" => VtkType::F32,
-            b"double" | b"vtktypefloat64" => VtkType::F64,
-            _ => return None,
-        })
-    }
-
-    fn size(self) -> usize {
-        match self {
-            VtkType::I8 | VtkType::U8 => 1,
-            VtkType::I16 | VtkType::U16 => 2,
-            VtkType::I32 | VtkType::U32 | VtkType::F32 => 4,
-            VtkType::I64 | VtkType::U64 | VtkType::F64 => 8,
-        }
-    }
-
-    fn is_integer(self) -> bool {
-        !matches!(self, VtkType::F32 | VtkType::F64)
-    }
-
-    /// The big-endian value at `offset`, as `f64` (64-bit integers beyond 2^53 round, which
-    /// only matters for values no index or label can take).
-    fn decode_be(self, bytes: &[u8], offset: usize) -> Option<f64> {
-        macro_rules! num {
-            ($t:ty, $n:literal) => {
-                <$t>::from_be_bytes(bytes_at::<$n>(bytes, offset)?)
-            };
-        }
-        Some(match self {
-            VtkType::I8 => f64::from(num!(i8, 1)),
-            VtkType::U8 => f64::from(num!(u8, 1)),
-            VtkType::I16 => f64::from(num!(i16, 2)),
-            VtkType::U16 => f64::from(num!(u16, 2)),
-            VtkType::I32 => f64::from(num!(i32, 4)),
-            VtkType::U32 => f64::from(num!(u32, 4)),
-            VtkType::I64 => num!(i64, 8) as f64,
-            VtkType::U64 => num!(u64, 8) as f64,
-            VtkType::F32 => f64::from(num!(f32, 4)),
-            VtkType::F64 => num!(f64, 8),
-        })
-    }
+/// The scalar type of a legacy VTK type name (any case).
+fn vtk_type(name: &[u8]) -> Option<VtkType> {
+    let lower = name.to_ascii_lowercase();
+    Some(match lower.as_slice() {
+        b"char" | b"signed_char" | b"vtktypeint8" => VtkType::I8,
+        b"unsigned_char" | b"vtktypeuint8" => VtkType::U8,
+        b"short" | b"vtktypeint16" => VtkType::I16,
+        b"unsigned_short" | b"vtktypeuint16" => VtkType::U16,
+        // vtkDataWriter writes vtkIdType arrays as 32-bit int.
+        b"int" | b"vtktypeint32" | b"vtkidtype" => VtkType::I32,
+        b"unsigned_int" | b"vtktypeuint32" => VtkType::U32,
+        b"long" | b"vtktypeint64" => VtkType::I64,
+        b"unsigned_long" | b"vtktypeuint64" => VtkType::U64,
+        b"float" | b"vtktypefloat32" => VtkType::F32,
+        b"double" | b"vtktypefloat64" => VtkType::F64,
+        _ => return None,
+    })
 }
 
 /// Cells of one section: connectivity back to back and each cell's end offset.
@@ -231,7 +180,7 @@ impl<'a> VtkReader<'a> {
 
     fn data_type(&mut self) -> Result<VtkType> {
         let t = self.word("a data type")?;
-        VtkType::parse(t).ok_or_else(|| {
+        vtk_type(t).ok_or_else(|| {
             self.error(format!(
                 "unsupported VTK data type '{}'; expected unsigned_char, char, short, \
                  unsigned_short, int, unsigned_int, long, unsigned_long, float, double or \
@@ -262,7 +211,7 @@ impl<'a> VtkReader<'a> {
             let start = self.tokens.offset();
             let bytes = self.bytes();
             let out: Option<Vec<f64>> = (0..n)
-                .map(|i| t.decode_be(bytes, start + i * t.size()))
+                .map(|i| t.decode(bytes, start + i * t.size(), Endian::Big))
                 .collect();
             self.tokens.seek(start + n * t.size());
             return out.ok_or_else(|| Error::at_byte(start as u64, format!("truncated {what}")));

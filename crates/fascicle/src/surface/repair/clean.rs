@@ -165,7 +165,7 @@ fn split_slivers(mesh: &mut TriMesh, degenerate: &[bool]) -> usize {
 
 /// The index of the undirected edge `{a, b}` in `edges`, by binary search.
 pub(crate) fn find_edge(edges: &EdgeMap, a: u32, b: u32) -> Option<usize> {
-    let key = (a.min(b), a.max(b));
+    let key = crate::geom::edges::undirected(a, b);
     let (mut lo, mut hi) = (0usize, edges.len());
     while lo < hi {
         let mid = (lo + hi) / 2;

@@ -174,30 +174,13 @@ struct SurfaceContext {
 impl SurfaceContext {
     fn new(mesh: &TriMesh, edges: &EdgeMap) -> Self {
         let mut apex = HashMap::new();
-        let mut degree = vec![0u32; mesh.vertices.len() + 1];
         for e in 0..edges.len() {
-            let hs = edges.edge(e);
-            if let [h] = hs {
+            if let [h] = edges.edge(e) {
                 let t = mesh.triangles[h.triangle as usize];
                 apex.insert((h.from(), h.to()), t[(h.corner as usize + 2) % 3]);
             }
-            let [a, b] = edges.vertices(e);
-            degree[a as usize + 1] += 1;
-            degree[b as usize + 1] += 1;
         }
-        for i in 0..mesh.vertices.len() {
-            degree[i + 1] += degree[i];
-        }
-        let starts = degree;
-        let mut fill = starts.clone();
-        let mut adjacent = vec![0u32; starts[mesh.vertices.len()] as usize];
-        for e in 0..edges.len() {
-            let [a, b] = edges.vertices(e);
-            adjacent[fill[a as usize] as usize] = b;
-            fill[a as usize] += 1;
-            adjacent[fill[b as usize] as usize] = a;
-            fill[b as usize] += 1;
-        }
+        let (starts, adjacent) = edges.vertex_adjacency(mesh.vertices.len());
         let comps = connected_components(&mesh.triangles, mesh.vertices.len());
         let mut component_area = vec![0.0; comps.count];
         let mut component_of_vertex = vec![u32::MAX; mesh.vertices.len()];
@@ -334,7 +317,7 @@ fn fill_one(
     let (vertices, apex) = oriented_loop(context, l, positions)?;
     let n = vertices.len();
     let (surface, sigma, bridges) = loop_neighbourhood(context, &vertices, positions);
-    let forbidden = |a: u32, b: u32| bridges.contains(&(a.min(b), a.max(b)));
+    let forbidden = |a: u32, b: u32| bridges.contains(&crate::geom::edges::undirected(a, b));
     let loop_points: Vec<DVec3> = vertices.iter().map(|&v| positions[v as usize]).collect();
     let (mut patch, method) = if n <= options.max_mwt_vertices {
         match minimum_weight_triangulation(&loop_points, &apex, |i, k| {

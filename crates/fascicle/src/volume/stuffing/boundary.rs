@@ -2,6 +2,7 @@
 //! removal of tets that make it non-manifold (tets touching along an edge only).
 
 use super::*;
+use crate::geom::edges::edges_not_in_two_faces;
 
 /// Boundary faces: faces of output tets whose three nodes lie on the surface (zero lattice
 /// vertices or cut points) and that no second tet shares, oriented outward.
@@ -39,30 +40,6 @@ pub(super) fn boundary_faces(tets: &[[u32; 4]], state: &[i8], nv: u32) -> Vec<[u
     faces
 }
 
-/// Undirected boundary edges used by other than two faces, sorted.
-pub(super) fn bad_boundary_edges(faces: &[[u32; 3]]) -> Vec<(u32, u32)> {
-    let mut edges: Vec<(u32, u32)> = faces
-        .par_iter()
-        .flat_map_iter(|f| {
-            [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])].map(|(a, b)| (a.min(b), a.max(b)))
-        })
-        .collect();
-    edges.par_sort_unstable();
-    let mut bad = Vec::new();
-    let mut i = 0;
-    while i < edges.len() {
-        let mut j = i + 1;
-        while j < edges.len() && edges[j] == edges[i] {
-            j += 1;
-        }
-        if j - i != 2 {
-            bad.push(edges[i]);
-        }
-        i = j;
-    }
-    bad
-}
-
 /// Where tets meet along an edge only (the boundary has four or more faces at that edge), keeps
 /// the largest fan of face-connected tets around the edge and removes the others, until every
 /// boundary edge has two faces (at most 8 rounds). Returns the number of removed tets. Runs
@@ -70,7 +47,7 @@ pub(super) fn bad_boundary_edges(faces: &[[u32; 3]]) -> Vec<(u32, u32)> {
 pub(super) fn make_boundary_manifold(tets: &mut Vec<[u32; 4]>, faces: &mut Vec<[u32; 3]>) -> usize {
     let mut removed = 0;
     for _ in 0..8 {
-        let bad = bad_boundary_edges(faces);
+        let bad = edges_not_in_two_faces(faces);
         if bad.is_empty() {
             break;
         }

@@ -145,30 +145,17 @@ pub(in crate::volume) fn bcc_band(fwn: &FastWindingNumber, lattice: &BccLattice)
 /// position so soups count as closed where they are): the holes of the input. O(n log n).
 pub(in crate::volume) fn open_loop_boxes(mesh: &crate::surface::TriMesh) -> Vec<Aabb> {
     let canon = canonical_vertices(&mesh.vertices);
-    let mut edges: Vec<(u32, u32)> = mesh
+    let welded: Vec<[u32; 3]> = mesh
         .triangles
         .iter()
-        .flat_map(|t| {
-            [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])].map(|(a, b)| {
-                let (a, b) = (canon[a as usize], canon[b as usize]);
-                (a.min(b), a.max(b))
-            })
-        })
-        .filter(|(a, b)| a != b)
+        .map(|t| t.map(|v| canon[v as usize]))
         .collect();
-    edges.par_sort_unstable();
-    let mut open = Vec::new();
-    let mut i = 0;
-    while i < edges.len() {
-        let mut j = i + 1;
-        while j < edges.len() && edges[j] == edges[i] {
-            j += 1;
-        }
-        if (j - i) % 2 == 1 {
-            open.push(edges[i]);
-        }
-        i = j;
-    }
+    let edges = crate::geom::edges::sorted_face_edges(&welded);
+    let open: Vec<(u32, u32)> = edges
+        .chunk_by(|a, b| a == b)
+        .filter(|run| run[0].0 != run[0].1 && run.len() % 2 == 1)
+        .map(|run| run[0])
+        .collect();
     if open.is_empty() {
         return Vec::new();
     }
