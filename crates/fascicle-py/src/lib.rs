@@ -13,12 +13,15 @@
 //!   cancels the work) and calls the progress callback. Errors become `FascicleError` (a
 //!   `ValueError`) with the library's message, options named as Python's keywords.
 
+mod arrays;
+mod work;
+
+use arrays::*;
+use work::interruptible;
+
 use std::collections::HashMap;
 use std::fmt::Display;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::Mutex;
-use std::time::Duration;
 
 use fascicle::field::solve as solve_field;
 use fascicle::pipeline::{self, Computed, InputInfo};
@@ -39,7 +42,7 @@ use fascicle::trace::trace as trace_field;
 use fascicle::volume::mesh as volume_mesh;
 use fascicle::volume::msh::{read_msh_file, relabel};
 use fascicle::volume::topology::boundary_faces;
-use fascicle::{Fascicles, Field, Progress, TetMesh, TriMesh};
+use fascicle::{Fascicles, Field, TetMesh, TriMesh};
 use glam::DVec3;
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
@@ -87,193 +90,6 @@ where
     T: Default + Serialize + for<'de> Deserialize<'de>,
 {
     from_json_object(options).map_err(lib_fail)
-}
-
-// ---------------------------------------------------------------------------------------------
-// Arrays as bytes
-
-fn f64s(bytes: &[u8]) -> Vec<f64> {
-    bytes
-        .chunks_exact(8)
-        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
-        .collect()
-}
-
-fn i64s(bytes: &[u8]) -> Vec<i64> {
-    bytes
-        .chunks_exact(8)
-        .map(|c| i64::from_le_bytes(c.try_into().expect("8 bytes")))
-        .collect()
-}
-
-fn points_bytes<'py>(py: Python<'py>, points: &[DVec3]) -> Bound<'py, PyBytes> {
-    let mut out = Vec::with_capacity(points.len() * 24);
-    for p in points {
-        for x in [p.x, p.y, p.z] {
-            out.extend_from_slice(&x.to_le_bytes());
-        }
-    }
-    PyBytes::new(py, &out)
-}
-
-fn float_bytes<'py>(py: Python<'py>, values: impl Iterator<Item = f64>) -> Bound<'py, PyBytes> {
-    let out: Vec<u8> = values.flat_map(f64::to_le_bytes).collect();
-    PyBytes::new(py, &out)
-}
-
-fn index_bytes<'py>(py: Python<'py>, values: impl Iterator<Item = u64>) -> Bound<'py, PyBytes> {
-    let out: Vec<u8> = values.flat_map(|v| (v as i64).to_le_bytes()).collect();
-    PyBytes::new(py, &out)
-}
-
-// ---------------------------------------------------------------------------------------------
-// Meshes, fields and fascicles as bytes
-
-type Arrays<'py, const N: usize> = [Bound<'py, PyBytes>; N];
-type FascicleArrays<'py> = (Arrays<'py, 4>, Vec<String>);
-
-/// Nodes (3 floats each), tets (4 indices each), boundary faces (3 indices each) and per
-/// boundary face its label (0 free, 1 origin, 2 insertion).
-fn mesh_arrays<'py>(py: Python<'py>, mesh: &TetMesh) -> Arrays<'py, 4> {
-    [
-        points_bytes(py, &mesh.nodes),
-        index_bytes(py, mesh.tets.iter().flatten().map(|&v| u64::from(v))),
-        index_bytes(py, mesh.faces.iter().flatten().map(|&v| u64::from(v))),
-        index_bytes(
-            py,
-            mesh.face_label.iter().map(|l| match l {
-                Label::Free => 0,
-                Label::Origin => 1,
-                Label::Insertion => 2,
-            }),
-        ),
-    ]
-}
-
-/// Potential and gradient per node, the tet gradients and fibre directions (unit `-grad u`).
-fn field_arrays<'py>(py: Python<'py>, field: &Field) -> Arrays<'py, 4> {
-    let fibers = field.cell_fibers();
-    [
-        float_bytes(py, field.potential.iter().copied()),
-        points_bytes(py, &field.gradient),
-        points_bytes(py, &field.cell_gradient),
-        points_bytes(py, &fibers),
-    ]
-}
-
-/// Points (3 floats each), potential and arc length per point, offsets (lines + 1 of them),
-/// and per line its termination.
-fn fascicle_arrays<'py>(py: Python<'py>, fascicles: &Fascicles) -> FascicleArrays<'py> {
-    let lines = &fascicles.lines;
-    let points: Vec<DVec3> = lines
-        .iter()
-        .flat_map(|l| l.points.iter().copied())
-        .collect();
-    let mut offsets = vec![0u64];
-    for l in lines {
-        offsets.push(offsets.last().copied().unwrap_or(0) + l.points.len() as u64);
-    }
-    let terminations = lines
-        .iter()
-        .map(|l| l.termination.name().to_string())
-        .collect();
-    (
-        [
-            points_bytes(py, &points),
-            float_bytes(py, lines.iter().flat_map(|l| l.potential.iter().copied())),
-            float_bytes(py, lines.iter().flat_map(|l| l.arc_length.iter().copied())),
-            index_bytes(py, offsets.into_iter()),
-        ],
-        terminations,
-    )
-}
-
-// ---------------------------------------------------------------------------------------------
-// Long work: a worker thread, signals and progress on the calling thread
-
-/// What the worker reports; read by the calling thread.
-#[derive(Default)]
-struct Shared {
-    cancelled: AtomicBool,
-    stage: Mutex<String>,
-    total: AtomicU64,
-    done: AtomicU64,
-    changed: AtomicBool,
-}
-
-impl Progress for Shared {
-    fn begin(&self, stage: &str, total: u64) {
-        *self.stage.lock().unwrap_or_else(|e| e.into_inner()) = stage.to_string();
-        self.total.store(total, Ordering::Relaxed);
-        self.done.store(0, Ordering::Relaxed);
-        self.changed.store(true, Ordering::Release);
-    }
-
-    fn advance(&self, units: u64) {
-        self.done.fetch_add(units, Ordering::Relaxed);
-        self.changed.store(true, Ordering::Release);
-    }
-
-    fn is_cancelled(&self) -> bool {
-        self.cancelled.load(Ordering::Relaxed)
-    }
-}
-
-/// How often the calling thread looks at signals and progress.
-const POLL: Duration = Duration::from_millis(20);
-
-/// Runs `work` on a worker thread without the GIL; meanwhile the calling thread checks for
-/// signals (a pending `KeyboardInterrupt` cancels the work and is raised once it has stopped)
-/// and calls `callback(stage, done, total)` when the progress changed.
-fn interruptible<T: Send>(
-    py: Python<'_>,
-    callback: Option<&Bound<'_, PyAny>>,
-    work: impl FnOnce(&dyn Progress) -> fascicle::Result<T> + Send,
-) -> PyResult<T> {
-    let shared = Shared::default();
-    std::thread::scope(|scope| {
-        let worker = scope.spawn(|| work(&shared));
-        let mut raised: Option<PyErr> = None;
-        while !worker.is_finished() {
-            py.detach(|| {
-                let mut waited = Duration::ZERO;
-                while waited < POLL && !worker.is_finished() {
-                    std::thread::sleep(Duration::from_millis(2));
-                    waited += Duration::from_millis(2);
-                }
-            });
-            if raised.is_some() {
-                continue;
-            }
-            if let Err(e) = py.check_signals() {
-                shared.cancelled.store(true, Ordering::Relaxed);
-                raised = Some(e);
-                continue;
-            }
-            if let Some(cb) = callback {
-                if shared.changed.swap(false, Ordering::Acquire) {
-                    let stage = shared
-                        .stage
-                        .lock()
-                        .unwrap_or_else(|e| e.into_inner())
-                        .clone();
-                    let done = shared.done.load(Ordering::Relaxed);
-                    let total = shared.total.load(Ordering::Relaxed);
-                    if let Err(e) = cb.call1((stage, done, total)) {
-                        shared.cancelled.store(true, Ordering::Relaxed);
-                        raised = Some(e);
-                    }
-                }
-            }
-        }
-        let result = worker
-            .join()
-            .map_err(|_| FascicleError::new_err("internal error: the worker thread panicked"))?;
-        if let Some(e) = raised {
-            return Err(e);
-        }
-        result.map_err(lib_fail)
-    })
 }
 
 // ---------------------------------------------------------------------------------------------

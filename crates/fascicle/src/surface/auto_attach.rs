@@ -519,16 +519,16 @@ fn split_caps(mesh: &TriMesh, list: &[u32], caps: &[Cap], options: &AutoOptions)
     }
 }
 
-/// Finds the two ends of one component and records them in `selection`.
-fn choose_component(
+/// The ends of one component, split into the side toward -axis (`low`) and the other
+/// (`high`): its flat caps when they fall on both sides, else the tips and borders found on
+/// its surface.
+fn component_ends(
     mesh: &TriMesh,
     faces: &Faces,
-    c: usize,
     list: &[u32],
     caps: &[Cap],
     options: &AutoOptions,
-    selection: &mut AutoSelection,
-) -> Result<AutoChoice> {
+) -> ComponentEnds {
     let split = split_caps(mesh, list, caps, options);
     let (ends, low, high, axis, method) = if !split.low.is_empty() && !split.high.is_empty() {
         let ends: Vec<End> = caps.iter().map(|cap| End::of_cap(faces, cap)).collect();
@@ -557,21 +557,89 @@ fn choose_component(
             (ends, a, b, axis, method)
         }
     };
-    let describe = || {
-        let b = list
-            .iter()
-            .flat_map(|&t| mesh.triangles[t as usize])
-            .map(|v| mesh.vertices[v as usize])
-            .fold(Aabb::empty(), Aabb::include_point)
-            .center();
-        format!(
-            "component {c} ({} faces around ({:.3}, {:.3}, {:.3}))",
-            list.len(),
-            b.x,
-            b.y,
-            b.z
-        )
-    };
+    ComponentEnds {
+        ends,
+        low,
+        high,
+        axis,
+        method,
+    }
+}
+
+/// What [`component_ends`] finds.
+struct ComponentEnds {
+    ends: Vec<End>,
+    low: Vec<usize>,
+    high: Vec<usize>,
+    axis: DVec3,
+    method: AutoMethod,
+}
+
+/// A component's name in messages: its number, size and centre.
+fn describe_component(mesh: &TriMesh, c: usize, list: &[u32]) -> String {
+    let b = list
+        .iter()
+        .flat_map(|&t| mesh.triangles[t as usize])
+        .map(|v| mesh.vertices[v as usize])
+        .fold(Aabb::empty(), Aabb::include_point)
+        .center();
+    format!(
+        "component {c} ({} faces around ({:.3}, {:.3}, {:.3}))",
+        list.len(),
+        b.x,
+        b.y,
+        b.z
+    )
+}
+
+/// Records the ends of both sides in `selection` (in order: the origin's, then the
+/// insertion's) and reports each.
+fn record_ends(
+    faces: &Faces,
+    ends: &[End],
+    origin_ends: &[usize],
+    insertion_ends: &[usize],
+    selection: &mut AutoSelection,
+) -> Vec<TipReport> {
+    let mut tips = Vec::new();
+    for (role, side) in [("origin", origin_ends), ("insertion", insertion_ends)] {
+        for &e in side.iter() {
+            let end = &ends[e];
+            selection.ends.push(end.faces.clone());
+            tips.push(TipReport {
+                number: selection.ends.len(),
+                kind: end.kind,
+                position: end.position.to_array(),
+                cross_section: end.cross_section,
+                faces: end.faces.len(),
+                area: end.area(faces),
+                persistence: end.persistence,
+                length: end.length,
+                role: role.to_string(),
+            });
+        }
+    }
+    tips
+}
+
+/// Finds the two ends of one component and records them in `selection`.
+fn choose_component(
+    mesh: &TriMesh,
+    faces: &Faces,
+    c: usize,
+    list: &[u32],
+    caps: &[Cap],
+    options: &AutoOptions,
+    selection: &mut AutoSelection,
+) -> Result<AutoChoice> {
+    let ComponentEnds {
+        ends,
+        low,
+        high,
+        axis,
+        method,
+    } = component_ends(mesh, faces, list, caps, options);
+    let describe = || describe_component(mesh, c, list);
     if low.is_empty() || high.is_empty() {
         return Err(Error::input(format!(
             "auto attachment: {} has no two distinct ends (no flat caps, and at most one tip \
@@ -627,24 +695,7 @@ fn choose_component(
             .filter(|&&e| ends[e].kind == EndKind::Cap)
             .count()
     };
-    let mut tips = Vec::new();
-    for (role, side) in [("origin", origin_ends), ("insertion", insertion_ends)] {
-        for &e in side.iter() {
-            let end = &ends[e];
-            selection.ends.push(end.faces.clone());
-            tips.push(TipReport {
-                number: selection.ends.len(),
-                kind: end.kind,
-                position: end.position.to_array(),
-                cross_section: end.cross_section,
-                faces: end.faces.len(),
-                area: end.area(faces),
-                persistence: end.persistence,
-                length: end.length,
-                role: role.to_string(),
-            });
-        }
-    }
+    let tips = record_ends(faces, &ends, origin_ends, insertion_ends, selection);
     let choice = AutoChoice {
         component: c,
         component_faces: list.len(),

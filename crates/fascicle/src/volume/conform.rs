@@ -37,7 +37,7 @@ use serde::Serialize;
 
 use super::improve::{quality_at, smooth_poor_tets, tet_quality, Freedom, Projection};
 use crate::geom::Label;
-use crate::geom::{Aabb, Bvh, SurfaceIndex};
+use crate::geom::{Aabb, Bvh, SurfaceIndex, TriMesh};
 use crate::surface::LabelledSurface;
 
 /// Neighbouring input triangles whose normals differ by more than this meet at a crease.
@@ -175,6 +175,80 @@ fn planar_facets(
     (region, facet)
 }
 
+/// The input edges between exactly two triangles, and per triangle the length of its other
+/// edges (open or non-manifold). O(n log n).
+fn interior_edges(mesh: &TriMesh) -> (Vec<InteriorEdge>, Vec<f64>) {
+    let edges = crate::geom::edges::edge_faces(&mesh.triangles);
+    let length = |(a, b): (u32, u32)| mesh.vertices[a as usize].distance(mesh.vertices[b as usize]);
+    let mut adjacent = Vec::new();
+    let mut boundary_length = vec![0.0; mesh.len()];
+    for run in edges.chunk_by(|x, y| x.0 == y.0) {
+        if let [(ends, f), (_, g)] = run {
+            adjacent.push(InteriorEdge {
+                ends: *ends,
+                faces: [*f, *g],
+                length: length(*ends),
+            });
+        } else {
+            for e in run {
+                boundary_length[e.1 as usize] += length(e.0);
+            }
+        }
+    }
+    (adjacent, boundary_length)
+}
+
+/// The feature segments between different patches, a BVH of them per patch pair, and the
+/// corners where three or more patches meet ([`Features`]' last three fields).
+#[allow(clippy::type_complexity)]
+fn feature_curves(
+    mesh: &TriMesh,
+    feature: &[((u32, u32), u32, u32, bool)],
+    patch: &[u32],
+) -> (
+    Vec<([DVec3; 2], [u32; 2])>,
+    BTreeMap<[u32; 2], (Bvh, Vec<u32>)>,
+    Vec<(DVec3, Vec<u32>)>,
+) {
+    let mut segments = Vec::new();
+    let mut vertex_patches: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
+    for &((a, b), f, g, _) in feature {
+        let (p, q) = (patch[f as usize], patch[g as usize]);
+        if p == q {
+            continue; // a crease inside one patch (it wraps around): not a border
+        }
+        let pair = [p.min(q), p.max(q)];
+        segments.push(([mesh.vertices[a as usize], mesh.vertices[b as usize]], pair));
+        for v in [a, b] {
+            let e = vertex_patches.entry(v).or_default();
+            e.extend_from_slice(&pair);
+        }
+    }
+    let corners = vertex_patches
+        .into_iter()
+        .filter_map(|(v, mut ps)| {
+            ps.sort_unstable();
+            ps.dedup();
+            (ps.len() >= 3).then(|| (mesh.vertices[v as usize], ps))
+        })
+        .collect();
+    let mut by_pair: BTreeMap<[u32; 2], Vec<u32>> = BTreeMap::new();
+    for (i, (_, pair)) in segments.iter().enumerate() {
+        by_pair.entry(*pair).or_default().push(i as u32);
+    }
+    let curves = by_pair
+        .into_iter()
+        .map(|(pair, ids)| {
+            let boxes: Vec<Aabb> = ids
+                .iter()
+                .map(|&i| Aabb::from_points(&segments[i as usize].0))
+                .collect();
+            (pair, (Bvh::build(&boxes), ids))
+        })
+        .collect();
+    (segments, curves, corners)
+}
+
 impl Features {
     /// The features of `surface` for a mesh whose boundary cells are about `cell` across.
     fn new(surface: &LabelledSurface, cell: f64) -> Self {
@@ -185,25 +259,7 @@ impl Features {
                 crate::geom::triangle::unit_normal(a, b, c)
             })
             .collect();
-        // Undirected edges with their faces.
-        let edges = crate::geom::edges::edge_faces(&mesh.triangles);
-        let length =
-            |(a, b): (u32, u32)| mesh.vertices[a as usize].distance(mesh.vertices[b as usize]);
-        let mut adjacent = Vec::new();
-        let mut boundary_length = vec![0.0; mesh.len()];
-        for run in edges.chunk_by(|x, y| x.0 == y.0) {
-            if let [(ends, f), (_, g)] = run {
-                adjacent.push(InteriorEdge {
-                    ends: *ends,
-                    faces: [*f, *g],
-                    length: length(*ends),
-                });
-            } else {
-                for e in run {
-                    boundary_length[e.1 as usize] += length(e.0);
-                }
-            }
-        }
+        let (adjacent, boundary_length) = interior_edges(mesh);
         let areas: Vec<f64> = (0..mesh.len())
             .map(|t| {
                 let [a, b, c] = mesh.corners(t);
@@ -247,42 +303,7 @@ impl Features {
             });
         smooth_pairs.extend(joined.iter().map(|&(_, f, g, _)| (f, g)));
         let (patch, patch_label) = flood_patches(mesh.len(), &smooth_pairs, &surface.labels);
-        let mut segments = Vec::new();
-        let mut vertex_patches: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
-        for &((a, b), f, g, _) in &feature {
-            let (p, q) = (patch[f as usize], patch[g as usize]);
-            if p == q {
-                continue; // a crease inside one patch (it wraps around): not a border
-            }
-            let pair = [p.min(q), p.max(q)];
-            segments.push(([mesh.vertices[a as usize], mesh.vertices[b as usize]], pair));
-            for v in [a, b] {
-                let e = vertex_patches.entry(v).or_default();
-                e.extend_from_slice(&pair);
-            }
-        }
-        let corners = vertex_patches
-            .into_iter()
-            .filter_map(|(v, mut ps)| {
-                ps.sort_unstable();
-                ps.dedup();
-                (ps.len() >= 3).then(|| (mesh.vertices[v as usize], ps))
-            })
-            .collect();
-        let mut by_pair: BTreeMap<[u32; 2], Vec<u32>> = BTreeMap::new();
-        for (i, (_, pair)) in segments.iter().enumerate() {
-            by_pair.entry(*pair).or_default().push(i as u32);
-        }
-        let curves = by_pair
-            .into_iter()
-            .map(|(pair, ids)| {
-                let boxes: Vec<Aabb> = ids
-                    .iter()
-                    .map(|&i| Aabb::from_points(&segments[i as usize].0))
-                    .collect();
-                (pair, (Bvh::build(&boxes), ids))
-            })
-            .collect();
+        let (segments, curves, corners) = feature_curves(mesh, &feature, &patch);
         Features {
             patch,
             patch_label,

@@ -466,6 +466,78 @@ fn spread(a: f64, b: f64, bins: usize) -> Vec<(usize, f64)> {
 /// At most about this many fascicles give the profile's lengths.
 const PROFILE_LINES: usize = 2000;
 
+/// The verdict on one end of the profile (the high-potential end when `reverse`): whether it
+/// is tendon and why, and how many of the profile's bins it takes.
+fn judge_end(
+    profile: &Profile,
+    belly: f64,
+    enclosed_mm3: f64,
+    reverse: bool,
+    options: &TendonOptions,
+) -> (TendonEnd, usize) {
+    let limit = options.area_fraction * belly;
+    let (count, length, volume, smallest) = profile.thin_run(limit, reverse);
+    let diameter = if length > 0.0 {
+        2.0 * (volume / length / std::f64::consts::PI).sqrt()
+    } else {
+        0.0
+    };
+    let share = if count > 0 { smallest / belly } else { 1.0 };
+    let cord = count > 0 && length >= options.min_aspect * diameter;
+    let tendon = cord || enclosed_mm3 > 0.0;
+    let wrapped = if enclosed_mm3 > 0.0 {
+        format!("the attachment encloses {enclosed_mm3:.0} mm³ (tendon); then ")
+    } else {
+        String::new()
+    };
+    let why = wrapped
+        + &if count == 0 {
+            format!(
+                "its cross-section stays above {:.0}% of the belly's",
+                100.0 * options.area_fraction
+            )
+        } else if cord {
+            format!(
+                "under {:.0}% of the belly's cross-section for {length:.1} mm, a cord \
+                 {diameter:.1} mm across",
+                100.0 * options.area_fraction
+            )
+        } else {
+            format!(
+                "thin for {length:.1} mm at {diameter:.1} mm across: a taper, not a cord of \
+             {} diameters",
+                options.min_aspect
+            )
+        };
+    let (area, kept, tendon_length) = if cord {
+        profile.junction(count, reverse, options.junction_factor)
+    } else {
+        (0.0, 0, 0.0)
+    };
+    let why = if cord {
+        format!(
+            "{why}; the tendon, {tendon_length:.1} mm of {area:.1} mm², ends where the \
+             section exceeds {} times its own",
+            options.junction_factor
+        )
+    } else {
+        why
+    };
+    (
+        TendonEnd {
+            tendon,
+            length_mm: tendon_length,
+            area_mm2: area,
+            diameter_mm: 2.0 * (area / std::f64::consts::PI).sqrt(),
+            thin_length_mm: if count > 0 { length } else { 0.0 },
+            min_area_share: share,
+            enclosed_mm3,
+            why,
+        },
+        kept,
+    )
+}
+
 /// Classifies every tet of `field` as tendon or belly from its traced `fascicles` (those that
 /// reached the insertion; see the module documentation).
 pub fn classify_tendon(field: &Field, fascicles: &Fascicles, options: &TendonOptions) -> Tendon {
@@ -492,7 +564,6 @@ pub fn classify_tendon(field: &Field, fascicles: &Fascicles, options: &TendonOpt
         .collect();
     let profile = Profile::of(field, &ends, &lines, lo, span, bins);
     let belly = profile.belly_area();
-    let limit = options.area_fraction * belly;
     // The origin lies at the high potential when the fibre sign is 1.
     let origin_high = field.fiber_sign() > 0.0;
     let mut enclosed = [0.0f64; 2];
@@ -501,67 +572,13 @@ pub fn classify_tendon(field: &Field, fascicles: &Fascicles, options: &TendonOpt
             enclosed[usize::from(*high)] += field.mesh.tet_volume(t).abs();
         }
     }
-    let end = |reverse: bool| -> (TendonEnd, usize) {
-        let enclosed_mm3 = enclosed[usize::from(reverse)];
-        let (count, length, volume, smallest) = profile.thin_run(limit, reverse);
-        let diameter = if length > 0.0 {
-            2.0 * (volume / length / std::f64::consts::PI).sqrt()
-        } else {
-            0.0
-        };
-        let share = if count > 0 { smallest / belly } else { 1.0 };
-        let cord = count > 0 && length >= options.min_aspect * diameter;
-        let tendon = cord || enclosed_mm3 > 0.0;
-        let wrapped = if enclosed_mm3 > 0.0 {
-            format!("the attachment encloses {enclosed_mm3:.0} mm³ (tendon); then ")
-        } else {
-            String::new()
-        };
-        let why = wrapped
-            + &if count == 0 {
-                format!(
-                    "its cross-section stays above {:.0}% of the belly's",
-                    100.0 * options.area_fraction
-                )
-            } else if cord {
-                format!(
-                    "under {:.0}% of the belly's cross-section for {length:.1} mm, a cord \
-                     {diameter:.1} mm across",
-                    100.0 * options.area_fraction
-                )
-            } else {
-                format!(
-                    "thin for {length:.1} mm at {diameter:.1} mm across: a taper, not a cord of \
-                 {} diameters",
-                    options.min_aspect
-                )
-            };
-        let (area, kept, tendon_length) = if cord {
-            profile.junction(count, reverse, options.junction_factor)
-        } else {
-            (0.0, 0, 0.0)
-        };
-        let why = if cord {
-            format!(
-                "{why}; the tendon, {tendon_length:.1} mm of {area:.1} mm², ends where the \
-                 section exceeds {} times its own",
-                options.junction_factor
-            )
-        } else {
-            why
-        };
-        (
-            TendonEnd {
-                tendon,
-                length_mm: tendon_length,
-                area_mm2: area,
-                diameter_mm: 2.0 * (area / std::f64::consts::PI).sqrt(),
-                thin_length_mm: if count > 0 { length } else { 0.0 },
-                min_area_share: share,
-                enclosed_mm3,
-                why,
-            },
-            kept,
+    let end = |reverse: bool| {
+        judge_end(
+            &profile,
+            belly,
+            enclosed[usize::from(reverse)],
+            reverse,
+            options,
         )
     };
     let (mut low_end, mut low_bins) = end(false);

@@ -49,41 +49,101 @@ fn assemble(raw: Raw) -> Result<(TetMesh, MshReadReport)> {
             .push(format!("skipped {count} elements of type {kind}"));
     }
     if raw.tets.is_empty() {
-        let what = if raw.higher_order_tets > 0 {
-            format!(
-                "it has {} higher-order tetrahedra only",
-                raw.higher_order_tets
-            )
-        } else {
-            "it has no tetrahedra".to_string()
-        };
-        return Err(Error::format(
-            None,
-            format!(
-                "{what}; fascicle reads linear tetrahedra (element type 4) with triangles \
-                 (type 2) on physical surfaces (in Gmsh: Mesh.ElementOrder = 1, then mesh in 3D)"
-            ),
-        ));
+        return Err(no_tets_error(&raw));
     }
     let nodes = NodeIndex::new(&raw.node_tags)?;
-    let index_of = |tag: u64, element: u64| nodes.index(tag, element);
-    // Groups: 3D physicals of tets, 2D physicals of triangles.
-    let mut groups: Vec<PhysicalGroup> = raw
-        .names
+    let mut groups = GroupTable::new(&raw.names);
+    let (tets, tet_group, tet_tags) = oriented_tets(&raw, &nodes, &mut groups)?;
+    crate::volume::topology::face_neighbors(&tets).map_err(|e| Error::format(None, e))?;
+    // Boundary faces and the triangles tagged on them.
+    let boundary = boundary_faces(&tets);
+    let face_physical = face_physicals(&raw, &nodes, &boundary, &mut report)?;
+    let mut faces = Vec::with_capacity(boundary.len());
+    let mut face_group = Vec::with_capacity(boundary.len());
+    for ((f, _), p) in boundary.iter().zip(&face_physical) {
+        faces.push(*f);
+        let g = match p {
+            Some(tag) if *tag != 0 => groups.index(2, *tag),
+            _ => groups.free(),
+        };
+        face_group.push(g);
+    }
+    let groups = groups.groups;
+    let face_label = face_group
         .iter()
-        .filter(|(d, _, _)| *d == 2 || *d == 3)
-        .map(|(d, t, n)| PhysicalGroup {
-            dim: *d,
-            tag: *t,
-            name: n.clone(),
-        })
+        .map(|&g| label_of_group(&groups[g as usize].name))
         .collect();
-    let group_index = |dim: u8, tag: i32, groups: &mut Vec<PhysicalGroup>| -> u32 {
+    report.physical_groups = groups
+        .iter()
+        .map(|g| format!("{} {} \"{}\"", g.dim, g.tag, g.name))
+        .collect();
+    let mesh = TetMesh {
+        nodes: raw.nodes,
+        tets,
+        tet_group,
+        faces,
+        face_group,
+        face_label,
+        groups,
+        node_tags: raw.node_tags,
+        tet_tags,
+    };
+    mesh.validate().map_err(|e| Error::format(None, e))?;
+    Ok((mesh, report))
+}
+
+/// The error for a file without linear tetrahedra.
+fn no_tets_error(raw: &Raw) -> Error {
+    let what = if raw.higher_order_tets > 0 {
+        format!(
+            "it has {} higher-order tetrahedra only",
+            raw.higher_order_tets
+        )
+    } else {
+        "it has no tetrahedra".to_string()
+    };
+    Error::format(
+        None,
+        format!(
+            "{what}; fascicle reads linear tetrahedra (element type 4) with triangles \
+             (type 2) on physical surfaces (in Gmsh: Mesh.ElementOrder = 1, then mesh in 3D)"
+        ),
+    )
+}
+
+/// The mesh's physical groups, built as elements name them: the file's 3D and 2D physical
+/// names first, then each further tag as it is met.
+struct GroupTable<'a> {
+    names: &'a [(u8, i32, String)],
+    groups: Vec<PhysicalGroup>,
+}
+
+impl<'a> GroupTable<'a> {
+    fn new(names: &'a [(u8, i32, String)]) -> Self {
+        let groups = names
+            .iter()
+            .filter(|(d, _, _)| *d == 2 || *d == 3)
+            .map(|(d, t, n)| PhysicalGroup {
+                dim: *d,
+                tag: *t,
+                name: n.clone(),
+            })
+            .collect();
+        Self { names, groups }
+    }
+
+    /// The index of the group of physical `tag` in dimension `dim` (a volume's tag 0, no
+    /// physical, is stored as 1, "Body"), added with its name, or a made-up one, when new.
+    fn index(&mut self, dim: u8, tag: i32) -> u32 {
         let stored = if tag == 0 && dim == 3 { 1 } else { tag };
-        if let Some(i) = groups.iter().position(|g| g.dim == dim && g.tag == stored) {
+        if let Some(i) = self
+            .groups
+            .iter()
+            .position(|g| g.dim == dim && g.tag == stored)
+        {
             return i as u32;
         }
-        let name = raw
+        let name = self
             .names
             .iter()
             .find(|(d, t, _)| *d == dim && *t == tag)
@@ -101,20 +161,48 @@ fn assemble(raw: Raw) -> Result<(TetMesh, MshReadReport)> {
                     format!("Surface {tag}")
                 }
             });
-        groups.push(PhysicalGroup {
+        self.groups.push(PhysicalGroup {
             dim,
             tag: stored,
             name,
         });
-        (groups.len() - 1) as u32
-    };
+        (self.groups.len() - 1) as u32
+    }
+
+    /// The index of the free surface's group, added (with the next free tag) when missing.
+    fn free(&mut self) -> u32 {
+        if let Some(i) = self
+            .groups
+            .iter()
+            .position(|g| g.dim == 2 && g.name.eq_ignore_ascii_case(Label::Free.group_name()))
+        {
+            return i as u32;
+        }
+        let tag = self.groups.iter().map(|g| g.tag).max().unwrap_or(0).max(3) + 1;
+        self.groups.push(PhysicalGroup {
+            dim: 2,
+            tag,
+            name: Label::Free.group_name().to_string(),
+        });
+        (self.groups.len() - 1) as u32
+    }
+}
+
+/// The tets by node index, each turned to positive volume, with their groups and tags; a
+/// flat tet is an error naming its element.
+#[allow(clippy::type_complexity)]
+fn oriented_tets(
+    raw: &Raw,
+    nodes: &NodeIndex,
+    groups: &mut GroupTable,
+) -> Result<(Vec<[u32; 4]>, Vec<u32>, Vec<u64>)> {
     let mut tets = Vec::with_capacity(raw.tets.len());
     let mut tet_group = Vec::with_capacity(raw.tets.len());
     let mut tet_tags = Vec::with_capacity(raw.tets.len());
     for e in &raw.tets {
         let mut t = [0u32; 4];
         for (k, &n) in e.nodes.iter().enumerate() {
-            t[k] = index_of(n, e.tag)?;
+            t[k] = nodes.index(n, e.tag)?;
         }
         let [a, b, c, d] = t.map(|n| raw.nodes[n as usize]);
         let v = tet_signed_volume(a, b, c, d);
@@ -128,12 +216,20 @@ fn assemble(raw: Raw) -> Result<(TetMesh, MshReadReport)> {
             t.swap(2, 3);
         }
         tets.push(t);
-        tet_group.push(group_index(3, e.physical, &mut groups));
+        tet_group.push(groups.index(3, e.physical));
         tet_tags.push(e.tag);
     }
-    crate::volume::topology::face_neighbors(&tets).map_err(|e| Error::format(None, e))?;
-    // Boundary faces and the triangles tagged on them.
-    let boundary = boundary_faces(&tets);
+    Ok((tets, tet_group, tet_tags))
+}
+
+/// Per boundary face, the physical tag of the file's triangle on it (a tagged one over an
+/// untagged duplicate), or `None`; triangles off the boundary and untagged faces are warned.
+fn face_physicals(
+    raw: &Raw,
+    nodes: &NodeIndex,
+    boundary: &[([u32; 3], u32)],
+    report: &mut MshReadReport,
+) -> Result<Vec<Option<i32>>> {
     let mut keys: Vec<([u32; 3], usize)> = boundary
         .iter()
         .enumerate()
@@ -150,7 +246,7 @@ fn assemble(raw: Raw) -> Result<(TetMesh, MshReadReport)> {
     for e in &raw.triangles {
         let mut k = [0u32; 3];
         for (j, &n) in e.nodes[..3].iter().enumerate() {
-            k[j] = index_of(n, e.tag)?;
+            k[j] = nodes.index(n, e.tag)?;
         }
         k.sort_unstable();
         match keys.binary_search_by_key(&k, |x| x.0) {
@@ -180,50 +276,5 @@ fn assemble(raw: Raw) -> Result<(TetMesh, MshReadReport)> {
              surface"
         ));
     }
-    let free_group = |groups: &mut Vec<PhysicalGroup>| -> u32 {
-        if let Some(i) = groups
-            .iter()
-            .position(|g| g.dim == 2 && g.name.eq_ignore_ascii_case(Label::Free.group_name()))
-        {
-            return i as u32;
-        }
-        let tag = groups.iter().map(|g| g.tag).max().unwrap_or(0).max(3) + 1;
-        groups.push(PhysicalGroup {
-            dim: 2,
-            tag,
-            name: Label::Free.group_name().to_string(),
-        });
-        (groups.len() - 1) as u32
-    };
-    let mut faces = Vec::with_capacity(boundary.len());
-    let mut face_group = Vec::with_capacity(boundary.len());
-    for ((f, _), p) in boundary.iter().zip(&face_physical) {
-        faces.push(*f);
-        let g = match p {
-            Some(tag) if *tag != 0 => group_index(2, *tag, &mut groups),
-            _ => free_group(&mut groups),
-        };
-        face_group.push(g);
-    }
-    let face_label = face_group
-        .iter()
-        .map(|&g| label_of_group(&groups[g as usize].name))
-        .collect();
-    report.physical_groups = groups
-        .iter()
-        .map(|g| format!("{} {} \"{}\"", g.dim, g.tag, g.name))
-        .collect();
-    let mesh = TetMesh {
-        nodes: raw.nodes,
-        tets,
-        tet_group,
-        faces,
-        face_group,
-        face_label,
-        groups,
-        node_tags: raw.node_tags,
-        tet_tags,
-    };
-    mesh.validate().map_err(|e| Error::format(None, e))?;
-    Ok((mesh, report))
+    Ok(face_physical)
 }

@@ -37,6 +37,12 @@ use std::borrow::Cow;
 
 use glam::DVec3;
 
+mod crossing;
+mod progress;
+
+use crossing::{AfterCrossing, CurveEnd, CurveStep};
+use progress::ProgressWatch;
+
 use super::attachment::AttachmentFaces;
 use super::boundary_gradient::tangential_boundary_gradient;
 use super::locate::{Locator, SegmentEnd};
@@ -230,27 +236,6 @@ impl Hermite {
             b
         }
     }
-}
-
-/// Chords per step when a step's curve is followed through the mesh.
-const CURVE_CHORDS: usize = 8;
-
-/// Where a step's curve, followed as [`CURVE_CHORDS`] chords, first leaves the mesh.
-#[derive(Debug, Clone, Copy)]
-enum CurveEnd {
-    /// The curve stays inside; `tet` holds its end.
-    Inside { tet: u32 },
-    /// The chord from `a` (curve parameter `lo`) to `b` (parameter `hi`) leaves through local
-    /// face `local_face` of `tet` at fraction `u` of the chord.
-    Crossed {
-        tet: u32,
-        local_face: usize,
-        lo: f64,
-        hi: f64,
-        u: f64,
-        a: DVec3,
-        b: DVec3,
-    },
 }
 
 /// Integrates streamlines of one field (see the module documentation).
@@ -502,123 +487,6 @@ impl<'a> Integrator<'a> {
         }
     }
 
-    /// Follows a step's curve from tet `tet` as [`CURVE_CHORDS`] chords (see [`CurveEnd`]).
-    fn walk_curve(&self, curve: &Hermite, tet: u32) -> CurveEnd {
-        let mut t = tet;
-        let mut a = curve.y0;
-        for k in 0..CURVE_CHORDS {
-            let lo = k as f64 / CURVE_CHORDS as f64;
-            let hi = (k + 1) as f64 / CURVE_CHORDS as f64;
-            let b = if k + 1 == CURVE_CHORDS {
-                curve.y1
-            } else {
-                curve.at(hi)
-            };
-            match self.locator.walk_segment(t, a, b) {
-                SegmentEnd::Inside { tet } => {
-                    t = tet;
-                    a = b;
-                }
-                SegmentEnd::Crossed {
-                    tet,
-                    local_face,
-                    t: u,
-                    ..
-                } => {
-                    return CurveEnd::Crossed {
-                        tet,
-                        local_face: local_face as usize,
-                        lo,
-                        hi,
-                        u,
-                        a,
-                        b,
-                    }
-                }
-            }
-        }
-        CurveEnd::Inside { tet: t }
-    }
-
-    /// Longest edge of local face `i` of tet `t`.
-    fn face_size(&self, t: u32, i: usize) -> f64 {
-        let f = crate::volume::topology::opposite_face(self.field.mesh.tets[t as usize], i);
-        let [a, b, c] = f.map(|v| self.field.mesh.nodes[v as usize]);
-        a.distance(b).max(b.distance(c)).max(c.distance(a))
-    }
-
-    /// After a step's curve left through the free surface at `exit` (on a face of
-    /// `exit_tet` with outward normal `n` and size `reach`), heading for `end`: the rest of
-    /// the step projected onto the face (at most `reach` long), nudged inside. Where that
-    /// projection leaves the mesh across a convex edge of the free surface, it turns there
-    /// onto the next free face ([`Self::turn_at_edge`]), so a line along a faceted wall keeps
-    /// moving; only when neither stays in the mesh is it the exit point itself.
-    fn slide(
-        &self,
-        exit: DVec3,
-        exit_tet: u32,
-        end: DVec3,
-        n: DVec3,
-        reach: f64,
-    ) -> Option<(DVec3, u32)> {
-        let nudge = n * (1e-6 * self.locator.edge_length());
-        let rest = end - exit;
-        let mut tangential = rest - n * rest.dot(n);
-        let len = tangential.length();
-        if len > reach {
-            tangential *= reach / len;
-        }
-        let along = exit + tangential - nudge;
-        match self.locator.walk_segment(exit_tet, exit, along) {
-            SegmentEnd::Inside { tet } => return Some((along, tet)),
-            SegmentEnd::Crossed {
-                tet, local_face, t, ..
-            } => {
-                if let Some(turned) =
-                    self.turn_at_edge(exit, exit_tet, tangential, n, tet, local_face, t)
-                {
-                    return Some(turned);
-                }
-            }
-        }
-        let back = exit - nudge;
-        match self.locator.walk_segment(exit_tet, exit, back) {
-            SegmentEnd::Inside { tet } => Some((back, tet)),
-            SegmentEnd::Crossed { .. } => None,
-        }
-    }
-
-    /// A slide from `exit` along `tangential` (in the plane of a face with normal `n`) that
-    /// crossed free face `local_face` of `tet` at parameter `t`: the rest projected onto that
-    /// face from the crossing, nudged inside both faces, or the crossing point itself.
-    #[allow(clippy::too_many_arguments)]
-    fn turn_at_edge(
-        &self,
-        exit: DVec3,
-        exit_tet: u32,
-        tangential: DVec3,
-        n: DVec3,
-        tet: u32,
-        local_face: u8,
-        t: f64,
-    ) -> Option<(DVec3, u32)> {
-        let local_face = usize::from(local_face);
-        if self.locator.boundary_label(tet, local_face) != Some(Label::Free) {
-            return None;
-        }
-        let (n2, _) = self.locator.face_plane(tet, local_face);
-        let inward = -(n + n2).normalize_or_zero() * (1e-6 * self.locator.edge_length());
-        let corner = exit + tangential * t;
-        let rest = tangential * (1.0 - t);
-        let onward = corner + (rest - n2 * rest.dot(n2));
-        [onward + inward, corner + inward]
-            .into_iter()
-            .find_map(|c| match self.locator.walk_segment(exit_tet, exit, c) {
-                SegmentEnd::Inside { tet } => Some((c, tet)),
-                SegmentEnd::Crossed { .. } => None,
-            })
-    }
-
     /// Integrates the streamline from `start` (inside tet `start_tet`) in direction `dir`
     /// (see the module documentation). The first point is `start`; the last is on the target
     /// attachment for [`Termination::ReachedInsertion`], otherwise where the line stopped.
@@ -701,35 +569,13 @@ impl<'a> Integrator<'a> {
         let mut h = (0.5 * self.locator.edge_length()).clamp(c.min_step, c.max_step);
         let mut attempts = 0usize;
         let mut idle = 0u32;
-        let mut checkpoint = f64::NAN;
-        let mut was_near = false;
-        // Arc length at the last CRAWL_WINDOWS checks, oldest first.
-        let mut s_windows = [0.0f64; CRAWL_WINDOWS];
+        let mut watch = ProgressWatch::default();
         loop {
             if s >= c.max_length || attempts >= c.max_steps {
                 return self.finish(out, x, tet, Termination::TooLong, stats);
             }
-            if attempts % PROGRESS_WINDOW == 0 {
-                // The potential falls monotonically along a downstream line (rises upstream):
-                // a window of steps without progress is a line caught at the wall, a few
-                // windows that advance less than a mean edge are one crawling along it (anywhere: such
-                // a line would spend its whole step budget to fail, which is what made failing
-                // lines slow), and a whole window spent next to the target at its level is one
-                // that has arrived.
-                let u = self.potential_at(x, tet);
-                let near = self.landing_point(x, dir).is_some();
-                let crawling = attempts >= CRAWL_WINDOWS * PROGRESS_WINDOW
-                    && s - s_windows[0] < self.locator.edge_length();
-                s_windows.rotate_left(1);
-                s_windows[CRAWL_WINDOWS - 1] = s;
-                if attempts > 0
-                    && (sign * (u - checkpoint) <= 1e-9 * self.potential_span
-                        || crawling
-                        || (near && was_near && self.at_level(u, dir)))
-                {
-                    return self.finish(out, x, tet, Termination::Stalled, stats);
-                }
-                (checkpoint, was_near) = (u, near);
+            if attempts % PROGRESS_WINDOW == 0 && watch.stalled(self, x, tet, s, attempts, dir) {
+                return self.finish(out, x, tet, Termination::Stalled, stats);
             }
             attempts += 1;
             let Some(trial) = self.step(x, tet, k1, h, sign) else {
@@ -782,77 +628,21 @@ impl<'a> Integrator<'a> {
                     }
                     (x, tet, s, k1, h) = (trial.end, next_tet, s + h, trial.k7, next_h);
                 }
-                CurveEnd::Crossed {
-                    tet: exit_tet,
-                    local_face,
-                    lo,
-                    hi,
-                    u,
-                    a,
-                    b,
-                } => {
-                    let label = self
-                        .locator
-                        .boundary_label(exit_tet, local_face)
-                        .unwrap_or(Label::Free);
-                    let (n, q) = self.locator.face_plane(exit_tet, local_face);
-                    let theta_chord = lo + (hi - lo) * u;
-                    if label == dir.target() {
-                        let theta = curve.crossing(n, q, lo, hi, theta_chord);
-                        self.sample_curve(&mut out, &curve, s, theta, tet);
-                        stats.accepted += 1;
-                        let end = curve.at(theta);
-                        return self.finish(
-                            out,
-                            end,
-                            exit_tet,
-                            Termination::ReachedInsertion,
-                            stats,
-                        );
-                    }
-                    let exit = a.lerp(b, u);
-                    if self.on_target_level(exit_tet, local_face, dir) {
-                        self.sample_curve(&mut out, &curve, s, theta_chord, tet);
-                        stats.accepted += 1;
-                        return self.finish(
-                            out,
-                            exit,
-                            exit_tet,
-                            Termination::ReachedInsertion,
-                            stats,
-                        );
-                    }
-                    let steep = (b - a).normalize_or_zero().dot(n) > c.max_slide_sine;
-                    if label != Label::Free || steep {
-                        self.sample_curve(&mut out, &curve, s, theta_chord, tet);
-                        return self.finish(out, exit, exit_tet, Termination::LeftVolume, stats);
-                    }
-                    let reach = self.face_size(exit_tet, local_face);
+                CurveEnd::Crossed(crossing) => {
+                    let step = CurveStep {
+                        curve: &curve,
+                        s,
+                        tet,
+                        end: trial.end,
+                    };
                     let (next, next_tet, advance) =
-                        match self.slide(exit, exit_tet, trial.end, n, reach) {
-                            Some((next, next_tet)) => {
-                                self.sample_curve(&mut out, &curve, s, theta_chord, tet);
-                                let s_exit = s + theta_chord * h;
-                                self.sample_path(&mut out, &[exit, next], s_exit, exit_tet);
-                                (next, next_tet, theta_chord * h + exit.distance(next))
-                            }
-                            None => {
-                                // Back off to the middle of the curve's inside part.
-                                let half = 0.5 * theta_chord;
-                                let hit = self.locator.locate(curve.at(half), tet);
-                                if !hit.inside {
-                                    self.sample_curve(&mut out, &curve, s, theta_chord, tet);
-                                    return self.finish(
-                                        out,
-                                        exit,
-                                        exit_tet,
-                                        Termination::LeftVolume,
-                                        stats,
-                                    );
-                                }
-                                self.sample_curve(&mut out, &curve, s, half, tet);
-                                (curve.at(half), hit.tet, half * h)
-                            }
+                        match self.after_crossing(&mut out, &mut stats, &step, crossing, dir) {
+                            AfterCrossing::End {
+                                at,
+                                tet,
+                                termination,
+                            } => return self.finish(out, at, tet, termination, stats),
+                            AfterCrossing::Slid { next, tet, advance } => (next, tet, advance),
                         };
                     stats.slides += 1;
                     idle = if advance < IDLE_FRACTION * c.max_step {
