@@ -12,10 +12,19 @@ const LONG_ABOUT: &str = "\
 fascicle computes the fascicle (fiber) arrangement of a skeletal muscle from its 3D surface \
 mesh. It fills the muscle with tetrahedra, solves Laplace's equation between the two tendon \
 attachments (potential 1 on the origin, 0 on the insertion, no flux through the rest of the \
-surface) and traces the streamlines of the gradient: those are the fascicles.
+surface) and traces the streamlines of the gradient: those are the fascicles.";
 
-Surfaces are read from STL, OBJ, PLY, VTK and VTP files in their own units (phantoms are in \
-millimetres).";
+/// The long description with the surface formats the registry lists.
+fn long_about() -> String {
+    format!(
+        "{LONG_ABOUT}\n\nSurfaces are read from {} files in their own units (phantoms are in \
+         millimetres); `fascicle formats` lists every format read and written.",
+        fascicle::formats::extension_list(
+            fascicle::formats::DataKind::Surface,
+            fascicle::formats::Capability::Read
+        )
+    )
+}
 
 const EXAMPLES: &str = "\
 Examples:
@@ -32,6 +41,7 @@ Examples:
   fascicle print out                           printable halves and a two-material 3MF
   fascicle export field.vtu --to calculix     FE fibres; --model: a job ccx runs
   fascicle view out                            the run in the browser; paint attachments
+  fascicle formats                             every file format read and written
 
 Every option can also be set in a TOML file given with --config (keys are the long option \
 names; a [SUBCOMMAND] table applies to one subcommand); options on the command line win.
@@ -55,7 +65,7 @@ pub fn command() -> clap::Command {
 
 /// The `fascicle` command line.
 #[derive(Debug, Parser)]
-#[command(name = "fascicle", version, about = ABOUT, long_about = LONG_ABOUT, after_help = EXAMPLES, args_override_self = true)]
+#[command(name = "fascicle", version, about = ABOUT, long_about = long_about(), after_help = EXAMPLES, args_override_self = true)]
 pub struct Cli {
     #[command(flatten)]
     pub global: GlobalArgs,
@@ -120,6 +130,8 @@ pub enum Command {
     Compare(commands::compare::CompareArgs),
     /// Look at a run (or a surface) in the browser, paint the attachments, save and run.
     View(commands::view::ViewArgs),
+    /// List the file formats fascicle reads and writes, by kind of data.
+    Formats(commands::formats::FormatsArgs),
 }
 
 impl Command {
@@ -140,6 +152,7 @@ impl Command {
             Command::Summarize(_) => "summarize",
             Command::Compare(_) => "compare",
             Command::View(_) => "view",
+            Command::Formats(_) => "formats",
         }
     }
 }

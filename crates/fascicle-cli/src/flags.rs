@@ -24,6 +24,7 @@ const ALL_COMMANDS: &[&str] = &[
     "summarize",
     "compare",
     "view",
+    "formats",
 ];
 
 /// One option's flag on some commands.

@@ -13,6 +13,7 @@ pub mod dti;
 pub mod error;
 pub mod export;
 pub mod field;
+pub mod formats;
 pub mod geom;
 pub mod io;
 pub mod options;

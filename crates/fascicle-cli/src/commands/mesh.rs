@@ -95,9 +95,18 @@ pub struct MeshArgs {
     pub vtu: Option<PathBuf>,
 }
 
-fn is_vtu(path: &Path) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("vtu"))
+/// Whether `path` names a VTU tet mesh (else an MSH one); an extension the formats registry
+/// does not list for writing tet meshes is an error that lists those it does.
+fn is_vtu(path: &Path) -> Result<bool> {
+    use fascicle::formats::{by_extension, extension_list, Capability, DataKind};
+    match by_extension(DataKind::TetMesh, Capability::Write, path) {
+        Some(format) => Ok(format.extensions.contains(&"vtu")),
+        None => anyhow::bail!(
+            "{}: cannot write a tet mesh in this format; the extension must be one of {}",
+            path.display(),
+            extension_list(DataKind::TetMesh, Capability::Write)
+        ),
+    }
 }
 
 /// Runs `fascicle mesh`.
@@ -108,6 +117,12 @@ pub fn run(args: MeshArgs, ctx: &Context) -> Result<()> {
     }
     let options = args.size.options()?;
     let (origin, insertion) = args.attach.specs()?;
+    let output_is_vtu = is_vtu(&args.output)?;
+    if let Some(v) = &args.vtu {
+        if !is_vtu(v)? {
+            anyhow::bail!("{}: --vtu writes a .vtu file", v.display());
+        }
+    }
     let surface = args.input.read(ctx)?;
     let attach_options = args.attach.settings().options()?;
     let (labelled, attach) = label_surface_with(&surface, &origin, &insertion, &attach_options)?;
@@ -115,7 +130,7 @@ pub fn run(args: MeshArgs, ctx: &Context) -> Result<()> {
     let (tets, report) = mesh(&labelled, &options, &ctx.progress)?;
     ctx.finish_progress();
     ctx.warn(&report.warnings);
-    if is_vtu(&args.output) {
+    if output_is_vtu {
         vtu::write_vtu_file(&args.output, &tets)?;
     } else {
         msh::write_msh_file(&args.output, &tets, args.binary)?;

@@ -2,6 +2,7 @@
 
 pub mod compare;
 pub mod export;
+pub mod formats;
 pub mod inspect;
 pub mod mesh;
 pub mod phantom;
@@ -113,7 +114,7 @@ impl Context {
 }
 
 /// Writes to stdout; a closed pipe (`fascicle inspect x --json | head`) is not an error.
-fn write_stdout(text: &str) {
+pub(crate) fn write_stdout(text: &str) {
     use std::io::Write;
     let mut out = std::io::stdout().lock();
     let _ = out.write_all(text.as_bytes()).and_then(|()| out.flush());
@@ -147,14 +148,25 @@ pub fn run(command: Command, ctx: &Context) -> Result<()> {
         Command::Summarize(a) => summarize::run(a, ctx),
         Command::Compare(a) => compare::run(a, ctx),
         Command::View(a) => view::run(a, ctx),
+        Command::Formats(a) => formats::run(a, ctx),
     }
+}
+
+/// The help of a surface file argument: the formats the registry says are read.
+fn surface_file_help() -> String {
+    format!(
+        "The surface file ({}; detected by content, then by extension)",
+        fascicle::formats::extension_list(
+            fascicle::formats::DataKind::Surface,
+            fascicle::formats::Capability::Read
+        )
+    )
 }
 
 /// A surface file argument with its unit scale.
 #[derive(Debug, Args, Clone)]
 pub struct SurfaceInput {
-    /// The surface file (STL, OBJ, PLY, VTK or VTP; detected by content).
-    #[arg(value_name = "SURFACE")]
+    #[arg(value_name = "SURFACE", help = surface_file_help())]
     pub path: PathBuf,
     /// Multiply coordinates by this factor (e.g. 1000 for a file in metres).
     #[arg(long, value_name = "FACTOR")]

@@ -300,9 +300,11 @@ impl TractFormat {
             .into_iter()
             .find(|f| ext.as_deref() == Some(f.extension()))
             .ok_or_else(|| {
-                let names: Vec<&str> = TractFormat::ALL.iter().map(|f| f.name()).collect();
+                let names: Vec<String> = crate::formats::of_kind(crate::formats::DataKind::Tracts)
+                    .map(|f| format!("{} (.{})", f.name, f.extensions[0]))
+                    .collect();
                 Error::input(format!(
-                    "not a tract file fascicle reads (it reads {})",
+                    "not a tract file fascicle reads (by content or extension: {})",
                     names.join(", ")
                 ))
                 .with_path(path)

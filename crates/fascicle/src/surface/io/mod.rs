@@ -22,6 +22,7 @@ use std::path::Path;
 pub use polygon::EAR_CLIPPING_LIMIT;
 
 use crate::error::{Error, Result};
+use crate::formats::{self, Capability, DataKind};
 use crate::io::read_file;
 use crate::surface::{TriMesh, UNNAMED_GROUP};
 
@@ -113,7 +114,7 @@ pub fn detect_format(bytes: &[u8], path: &Path) -> Result<SurfaceFormat> {
         None,
         format!(
             "not a surface mesh file: {content} and its extension is not one of {}",
-            supported_extensions(SurfaceFormat::ALL.iter().copied())
+            formats::extension_list(DataKind::Surface, Capability::Read)
         ),
     )
     .with_path(path))
@@ -212,16 +213,9 @@ pub fn write_surface(path: &Path, mesh: &TriMesh) -> Result<()> {
         _ => Err(Error::input(format!(
             "{}: cannot write this surface format; the extension must be one of {}",
             path.display(),
-            supported_extensions(SurfaceFormat::ALL.into_iter().filter(|f| f.is_writable()))
+            formats::extension_list(DataKind::Surface, Capability::Write)
         ))),
     }
-}
-
-fn supported_extensions(formats: impl Iterator<Item = SurfaceFormat>) -> String {
-    formats
-        .map(|f| format!(".{}", f.extension()))
-        .collect::<Vec<_>>()
-        .join(", ")
 }
 
 /// Checks a mesh a writer is given, as an I/O error (writers run inside
