@@ -34,7 +34,7 @@ use fascicle::surface::attach::AttachmentSpec;
 use fascicle::surface::label_surface_with;
 use fascicle::surface::phantom::{phantom as make_phantom, PhantomKind, PhantomOptions};
 use fascicle::surface::Label;
-use fascicle::surface::{inspect::inspect as inspect_surface, prepare_surface};
+use fascicle::surface::{inspect_with_auto as inspect_surface, prepare_surface};
 use fascicle::trace::metrics::{fascicle_metrics_with_belly, MetricsOptions};
 use fascicle::trace::tendon::given::TendonSpec;
 use fascicle::trace::tendon::{tendon_and_belly, TendonOptions};

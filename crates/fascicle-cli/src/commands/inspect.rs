@@ -6,7 +6,8 @@ use anyhow::Result;
 use clap::Args;
 use fascicle::surface::auto_attach::EndKind;
 use fascicle::surface::auto_summary::AutoAttachmentSummary;
-use fascicle::surface::inspect::{inspect, InspectReport};
+use fascicle::surface::inspect::InspectReport;
+use fascicle::surface::inspect_with_auto as inspect;
 
 use super::{Context, SurfaceInput};
 

@@ -92,21 +92,19 @@ fn caption_of(
     let report = input
         .outdir
         .as_ref()
-        .map(|d| d.join("report.json"))
-        .and_then(|p| std::fs::read(p).ok())
-        .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok());
+        .and_then(|d| fascicle::pipeline::RunFolder::open(d).ok())
+        .and_then(|folder| folder.report().ok());
     if let (Some(r), true) = (&report, from_mesh) {
-        let f = &r["fascicles"];
-        let count = |v: &serde_json::Value| v.as_u64().map(|n| n as usize);
-        if let (Some(seeded), Some(reached)) = (count(&f["seeded"]), count(&f["reached_insertion"]))
-        {
+        let f = &r.fascicles;
+        let count = |v: Option<u64>| v.map(|n| n as usize);
+        if let (Some(seeded), Some(reached)) = (count(f.seeded), count(f.reached_insertion)) {
             return Caption {
-                input: Caption::input_name(r["input"]["source"].as_str().unwrap_or("")),
-                tets: count(&r["mesh"]["tets"]),
+                input: Caption::input_name(&r.input.source),
+                tets: count(r.mesh.tets),
                 seeded,
                 reached,
-                mean_length_mm: f["length_mm"]["mean"].as_f64(),
-                mean_pennation_deg: f["pennation_deg"]["mean"].as_f64(),
+                mean_length_mm: f.length_mm.and_then(|s| s.mean),
+                mean_pennation_deg: f.pennation_deg.and_then(|s| s.mean),
             };
         }
     }

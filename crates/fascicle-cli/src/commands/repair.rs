@@ -7,7 +7,7 @@ use anyhow::Result;
 use clap::Args;
 use fascicle::settings::RepairSettings;
 use fascicle::surface::cut::{cut_group, CutReport, HalfSpace};
-use fascicle::surface::inspect::inspect;
+use fascicle::surface::inspect_with_auto as inspect;
 use fascicle::surface::io::{read_surface, write_surface};
 use fascicle::surface::prepare_surface;
 use fascicle::surface::repair::{ComponentPolicy, RepairOptions, RepairReport};

@@ -10,6 +10,7 @@
 pub mod config;
 pub mod outputs;
 pub mod report;
+pub mod run_folder;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -20,15 +21,14 @@ pub use config::{
     RunConfig, BYTES_PER_TET,
 };
 pub use report::{read_input, InputInfo, PrintSummary, RunReport, SurfaceSummary};
+pub use run_folder::{ReportDigest, RunFolder};
 
 use crate::error::Result;
 use crate::field::solve::solve_beside;
 use crate::field::Field;
 use crate::io::StagedDir;
 use crate::progress::{check_cancelled, Progress};
-use crate::surface::{
-    inspect_without_auto, label_surface_with, prepare_surface, PrepareReport, TriMesh,
-};
+use crate::surface::{inspect, label_surface_with, prepare_surface, PrepareReport, TriMesh};
 use crate::trace::locate::LocatorIndex;
 use crate::trace::metrics::fascicle_metrics_with_belly;
 use crate::trace::tendon::{tendon_and_belly, Belly};
@@ -100,7 +100,7 @@ pub fn compute(
     if let Some(r) = &repair_report {
         stage_warnings(&mut warnings, "repair", &r.warnings);
     }
-    let inspected = timer.time("inspect", || inspect_without_auto(&prepared, progress))?;
+    let inspected = timer.time("inspect", || inspect(&prepared, progress))?;
     if let Some(w) = &inspected.unit_warning {
         stage_warnings(&mut warnings, "inspect", std::slice::from_ref(w));
     }

@@ -126,6 +126,35 @@ fn cylinder_run_writes_every_output_and_they_read_back() {
     assert!(json["fascicles"]["length_mm"]["mean"].is_number());
     assert!(json["timings_s"]["solve"].is_number());
     assert_eq!(json["parameters"]["origin"], serde_json::json!([]));
+
+    // Read back as a run folder, the digest holds the report's numbers.
+    let digest = super::RunFolder::open(&out).unwrap().report().unwrap();
+    assert_eq!(digest.input.source, report.input.source);
+    assert_eq!(digest.input.command_line, report.input.command_line);
+    assert_eq!(digest.mesh.tets, Some(report.mesh.tets as u64));
+    assert_eq!(digest.mesh.nodes, Some(report.mesh.nodes as u64));
+    assert_eq!(digest.fascicles.seeded, Some(50));
+    assert_eq!(digest.fascicles.reached_insertion, Some(50));
+    assert_eq!(digest.fascicles.length_mm.unwrap().mean, Some(length.mean));
+    assert_eq!(digest.fascicles.pcsa_mm2, report.fascicles.pcsa_mm2);
+    assert_eq!(
+        digest.attach.origin_faces,
+        Some(report.attach.origin_faces as u64)
+    );
+    let specs: Vec<(&str, &str)> = digest
+        .attach
+        .specs
+        .iter()
+        .map(|s| (s.side.as_str(), s.spec.as_str()))
+        .collect();
+    let given: Vec<(&str, &str)> = report
+        .attach
+        .specs
+        .iter()
+        .map(|s| (s.side.as_str(), s.spec.as_str()))
+        .collect();
+    assert_eq!(specs, given);
+    assert_eq!(digest.warnings, report.warnings);
 }
 
 #[test]

@@ -6,10 +6,12 @@ use serde::Serialize;
 
 use super::attach::label_surface;
 use super::auto_attach::AutoChoice;
+use super::inspect::{inspect, InspectReport};
 use super::repair::{repair, RepairOptions};
 use super::{Label, TriMesh};
+use crate::error::Result;
 use crate::geom::triangle;
-use crate::progress::Silent;
+use crate::progress::{Progress, Silent};
 
 /// One side of what `auto` would choose, as `inspect` shows it.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -43,7 +45,7 @@ pub struct AutoAttachmentSummary {
 }
 
 impl AutoAttachmentSummary {
-    /// The summary of a report that did not run `auto` ([`super::inspect::inspect_without_auto`]).
+    /// The summary of a report that did not run `auto` ([`super::inspect::inspect`]).
     pub fn not_computed() -> Self {
         AutoAttachmentSummary {
             resolved: Vec::new(),
@@ -54,6 +56,15 @@ impl AutoAttachmentSummary {
             after_repair: false,
         }
     }
+}
+
+/// [`inspect`] of `mesh` with what `auto` would choose on it as `run` sees it
+/// ([`auto_summary_as_run`]): what `fascicle inspect` reports. The inspection itself only
+/// reads; the choice repairs a copy first when the surface is not watertight.
+pub fn inspect_with_auto(mesh: &TriMesh, progress: &dyn Progress) -> Result<InspectReport> {
+    let mut report = inspect(mesh, progress)?;
+    report.auto_attachment = auto_summary_as_run(mesh, report.watertight);
+    Ok(report)
 }
 
 /// What `auto` chooses on `mesh`, repaired first with the default repair options unless

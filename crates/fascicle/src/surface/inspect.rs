@@ -12,7 +12,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::auto_summary::{auto_summary_as_run, AutoAttachmentSummary};
+use super::auto_summary::AutoAttachmentSummary;
 use super::principal_axes::principal_axes;
 use super::topology::{
     boundary_loops, connected_components, pinched_vertices, unreferenced_vertices, EdgeMap,
@@ -173,20 +173,13 @@ pub struct GroupReport {
     pub triangles: usize,
 }
 
-/// Inspects a surface. Fails only for a mesh that breaks the [`TriMesh`] invariants (index out
-/// of range, non-finite coordinate) or when cancelled; every defect of a valid mesh is a finding
-/// of the report. O(n log n) time, O(n + p) memory for p candidate pairs of the BVH.
+/// Inspects a surface: reads it and changes nothing (what `auto` would choose, which needs a
+/// repair first on an open scan, is [`super::auto_summary::inspect_with_auto`]'s; here
+/// `auto_attachment` says it was not computed). Fails only for a mesh that breaks the
+/// [`TriMesh`] invariants (index out of range, non-finite coordinate) or when cancelled; every
+/// defect of a valid mesh is a finding of the report. O(n log n) time, O(n + p) memory for p
+/// candidate pairs of the BVH.
 pub fn inspect(mesh: &TriMesh, progress: &dyn Progress) -> Result<InspectReport> {
-    inspect_with(mesh, progress, true)
-}
-
-/// [`inspect`] without what `auto` would choose (`auto_attachment` says it was not computed):
-/// for `run`, whose attach stage makes that choice itself, so the tips are not found twice.
-pub fn inspect_without_auto(mesh: &TriMesh, progress: &dyn Progress) -> Result<InspectReport> {
-    inspect_with(mesh, progress, false)
-}
-
-fn inspect_with(mesh: &TriMesh, progress: &dyn Progress, auto: bool) -> Result<InspectReport> {
     mesh.validate()
         .map_err(|m| Error::input(format!("cannot inspect the surface: {m}")))?;
     check_index_range(mesh)?;
@@ -254,11 +247,7 @@ fn inspect_with(mesh: &TriMesh, progress: &dyn Progress, auto: bool) -> Result<I
         principal_spread: axes.map_or([0.0; 3], |a| a.spread()),
         extent_along_axis: extent_along(mesh, directions[0]),
         groups: group_reports(mesh),
-        auto_attachment: if auto {
-            auto_summary_as_run(mesh, watertight)
-        } else {
-            AutoAttachmentSummary::not_computed()
-        },
+        auto_attachment: AutoAttachmentSummary::not_computed(),
         unit_warning: unit_warning(bbox.diagonal()),
     })
 }

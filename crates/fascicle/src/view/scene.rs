@@ -14,6 +14,7 @@ use crate::export::fascicles_vtp::DatasetLines;
 use crate::geom::polyline::simplified;
 use crate::geom::{Label, SurfaceIndex, TriMesh};
 use crate::io::vtk_xml::read_dataset_file;
+use crate::pipeline::run_folder::{ReportDigest, RunFolder, StatDigest};
 use crate::render::regions::Regions;
 use crate::render::{drawn_lines, RenderOptions};
 use crate::surface::io::read_surface;
@@ -341,44 +342,37 @@ pub fn csv_muscle_lengths(path: &Path, lines: usize) -> Option<Vec<f64>> {
 }
 
 /// The numbers of a run's report.json worth a line on the page.
-fn report_numbers(report: &serde_json::Value) -> Vec<[String; 2]> {
+fn report_numbers(report: &ReportDigest) -> Vec<[String; 2]> {
     let mut out = Vec::new();
     let mut push = |k: &str, v: Option<String>| {
         if let Some(v) = v {
             out.push([k.to_string(), v]);
         }
     };
-    let f = &report["fascicles"];
-    let stat = |v: &serde_json::Value, unit: &str| {
-        v["mean"]
-            .as_f64()
-            .map(|m| format!("{m:.1} {unit} (sd {:.1})", v["sd"].as_f64().unwrap_or(0.0)))
+    let f = &report.fascicles;
+    let stat = |v: Option<StatDigest>, unit: &str| {
+        let v = v?;
+        v.mean
+            .map(|m| format!("{m:.1} {unit} (sd {:.1})", v.sd.unwrap_or(0.0)))
     };
-    push(
-        "input",
-        report["input"]["source"].as_str().map(String::from),
-    );
-    push(
-        "tets",
-        report["mesh"]["tets"].as_u64().map(|n| n.to_string()),
-    );
-    if let (Some(s), Some(r)) = (f["seeded"].as_u64(), f["reached_insertion"].as_u64()) {
+    push("input", source_of(report).map(String::from));
+    push("tets", report.mesh.tets.map(|n| n.to_string()));
+    if let (Some(s), Some(r)) = (f.seeded, f.reached_insertion) {
         push("reached insertion", Some(format!("{r} of {s}")));
     }
-    push("length", stat(&f["length_mm"], "mm"));
-    push("muscle length", stat(&f["muscle_length_mm"], "mm"));
-    push("pennation", stat(&f["pennation_deg"], "deg"));
-    push(
-        "volume",
-        f["volume_mm3"].as_f64().map(|v| format!("{v:.0} mm³")),
-    );
-    push(
-        "PCSA",
-        f["pcsa_mm2"].as_f64().map(|v| format!("{v:.1} mm²")),
-    );
-    let warnings = report["warnings"].as_array().map_or(0, Vec::len);
+    push("length", stat(f.length_mm, "mm"));
+    push("muscle length", stat(f.muscle_length_mm, "mm"));
+    push("pennation", stat(f.pennation_deg, "deg"));
+    push("volume", f.volume_mm3.map(|v| format!("{v:.0} mm³")));
+    push("PCSA", f.pcsa_mm2.map(|v| format!("{v:.1} mm²")));
+    let warnings = report.warnings.len();
     push("warnings", (warnings > 0).then(|| warnings.to_string()));
     out
+}
+
+/// The report's input source, when it names one.
+fn source_of(report: &ReportDigest) -> Option<&str> {
+    Some(report.input.source.as_str()).filter(|s| !s.is_empty())
 }
 
 /// The name of `source` to show: its file name, or the phantom's name.
@@ -395,9 +389,7 @@ fn title_of(source: &str) -> String {
 pub fn open_run(dir: &Path, max_lines: usize) -> Result<(Scene, TriMesh)> {
     let surface = read_surface(&dir.join("surface.stl"))?;
     let mut notes = Vec::new();
-    let report = std::fs::read(dir.join("report.json"))
-        .ok()
-        .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok());
+    let report = RunFolder::open(dir).and_then(|f| f.report()).ok();
     let mesh_path = dir.join("mesh.msh");
     let (labels, axis, tendon, sheets) = if mesh_path.is_file() {
         let (tets, _) = crate::volume::msh::read_msh_file(&mesh_path)?;
@@ -475,7 +467,7 @@ pub fn open_run(dir: &Path, max_lines: usize) -> Result<(Scene, TriMesh)> {
     };
     let title = report
         .as_ref()
-        .and_then(|r| r["input"]["source"].as_str())
+        .and_then(source_of)
         .map_or_else(|| dir.display().to_string(), title_of);
     let mut numbers = report.as_ref().map(report_numbers).unwrap_or_default();
     numbers.push([
@@ -501,17 +493,17 @@ pub fn open_run(dir: &Path, max_lines: usize) -> Result<(Scene, TriMesh)> {
 /// The labels the run's specs (report.json `attach.specs`) give `surface` again, when every
 /// spec is one that needs only the surface (auto, top, bottom, plane, tip) and the face counts
 /// equal the report's; `None` otherwise.
-fn reattach(surface: &TriMesh, report: &serde_json::Value) -> Option<Vec<Label>> {
+fn reattach(surface: &TriMesh, report: &ReportDigest) -> Option<Vec<Label>> {
     use crate::surface::attach::AttachmentSpec as S;
-    let attach = &report["attach"];
+    let attach = &report.attach;
     let mut sides: [Vec<S>; 2] = [Vec::new(), Vec::new()];
-    for spec in attach["specs"].as_array()? {
-        let parsed: S = spec["spec"].as_str()?.parse().ok()?;
+    for spec in &attach.specs {
+        let parsed: S = spec.spec.parse().ok()?;
         let local = matches!(
             parsed,
             S::Auto | S::Top { .. } | S::Bottom { .. } | S::Plane { .. } | S::Tip(_)
         );
-        let side = match spec["side"].as_str()? {
+        let side = match spec.side.as_str() {
             "origin" => 0,
             "insertion" => 1,
             _ => return None,
@@ -524,8 +516,8 @@ fn reattach(surface: &TriMesh, report: &serde_json::Value) -> Option<Vec<Label>>
     let (labelled, _) =
         label_surface_with(surface, &sides[0], &sides[1], &AttachOptions::default()).ok()?;
     let count = |l: Label| labelled.labels.iter().filter(|&&x| x == l).count() as u64;
-    let agree = attach["origin_faces"].as_u64() == Some(count(Label::Origin))
-        && attach["insertion_faces"].as_u64() == Some(count(Label::Insertion));
+    let agree = attach.origin_faces == Some(count(Label::Origin))
+        && attach.insertion_faces == Some(count(Label::Insertion));
     agree.then_some(labelled.labels)
 }
 

@@ -238,7 +238,7 @@ fn cut_specs_take_the_cut_caps_and_name_the_missing_ones() {
 #[test]
 fn inspect_shows_what_auto_would_choose_or_why_it_fails() {
     let (m, names) = moved(&clean(PhantomKind::Cylinder), 5);
-    let r = crate::surface::inspect::inspect(&m, &crate::progress::Silent).unwrap();
+    let r = crate::surface::inspect_with_auto(&m, &crate::progress::Silent).unwrap();
     let a = &r.auto_attachment;
     assert!(a.error.is_none(), "{a:?}");
     let (o, i) = (a.origin.as_ref().unwrap(), a.insertion.as_ref().unwrap());
@@ -263,7 +263,7 @@ fn inspect_shows_what_auto_would_choose_or_why_it_fails() {
     );
     // With groups, auto takes them.
     let g = clean(PhantomKind::Cylinder);
-    let r = crate::surface::inspect::inspect(&g, &crate::progress::Silent).unwrap();
+    let r = crate::surface::inspect_with_auto(&g, &crate::progress::Silent).unwrap();
     assert_eq!(
         r.auto_attachment.resolved,
         ["group:origin", "group:insertion"]
@@ -272,7 +272,7 @@ fn inspect_shows_what_auto_would_choose_or_why_it_fails() {
     let mut one = g.clone();
     one.triangles.truncate(1);
     one.face_groups.truncate(1);
-    let r = crate::surface::inspect::inspect(&one, &crate::progress::Silent).unwrap();
+    let r = crate::surface::inspect_with_auto(&one, &crate::progress::Silent).unwrap();
     let e = r.auto_attachment.error.as_deref().unwrap_or("");
     assert!(!e.is_empty() && r.auto_attachment.origin.is_none(), "{e}");
 }
