@@ -90,20 +90,12 @@ fn run_on_a_phantom_writes_every_output_and_a_consistent_report() {
         files.keys().cloned().collect::<Vec<_>>().len(),
         listed.len()
     );
-    for name in [
-        "surface.stl",
-        "mesh.msh",
-        "field.vtu",
-        "potential.pos",
-        "streamlines.geo",
-        "streamlines.pos",
-        "fascicles.vtp",
-        "fascicles.csv",
-        "fibers.stl",
-        "render.png",
-        "fibers.glb",
-        "report.json",
-    ] {
+    // The default set: the core files, the tubes, the picture, the glTF and the report.
+    let default_set = ["fibers.stl", "render.png", "fibers.glb", "report.json"];
+    for &name in fascicle::pipeline::outputs::CORE_FILES
+        .iter()
+        .chain(&default_set)
+    {
         assert!(files.contains_key(name), "{name} missing");
         assert!(listed.iter().any(|l| l == name), "{name} not listed");
     }

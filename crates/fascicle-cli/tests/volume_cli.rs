@@ -24,16 +24,11 @@ fn mesh_then_solve_the_cylinder_gives_a_linear_potential() {
         ],
     )
     .json();
-    for key in [
-        "nodes",
-        "tets",
-        "min_dihedral_deg",
-        "max_dihedral_deg",
-        "volume",
-        "surface_volume",
-        "max_boundary_distance",
-    ] {
-        assert!(m.get(key).is_some(), "mesh --json lacks {key}");
+    // The summary is the mesh report: every number of it, as the library names them.
+    let keys = "nodes tets min_dihedral_deg max_dihedral_deg volume surface_volume \
+                max_boundary_distance";
+    for key in keys.split_whitespace() {
+        assert!(m[key].is_number(), "mesh --json lacks {key}: {m}");
     }
     assert!(m["min_dihedral_deg"].as_f64().unwrap() > 10.0);
     assert!(m["max_dihedral_deg"].as_f64().unwrap() < 165.0);

@@ -11,39 +11,8 @@ use fascicle::surface::inspect::inspect;
 use fascicle::surface::phantom::{defects, phantom, PhantomKind, PhantomOptions};
 use fascicle::Silent;
 
-/// Peak resident set size so far, in MiB (0 when /proc is unavailable).
-fn peak_mib() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1))
-                .and_then(|kb| kb.parse::<f64>().ok())
-        })
-        .map_or(0.0, |kb| kb / 1024.0)
-}
-
-/// CPU time (user + system) of the process so far, in seconds, from /proc/self/stat (clock
-/// ticks of 1/100 s on Linux); 0 when unavailable.
-fn cpu_seconds() -> f64 {
-    std::fs::read_to_string("/proc/self/stat")
-        .ok()
-        .and_then(|s| {
-            // Fields after the parenthesised command name; utime and stime are fields 14, 15.
-            let rest = s.rsplit_once(')')?.1;
-            let f: Vec<&str> = rest.split_whitespace().collect();
-            let utime = f.get(11)?.parse::<f64>().ok()?;
-            let stime = f.get(12)?.parse::<f64>().ok()?;
-            Some((utime + stime) / 100.0)
-        })
-        .unwrap_or(0.0)
-}
-
-/// Resets the peak RSS counter to the current RSS (Linux: write "5" to clear_refs).
-fn reset_peak() -> bool {
-    std::fs::write("/proc/self/clear_refs", "5").is_ok()
-}
+mod common;
+use common::{cpu_seconds, peak_mib, reset_peak};
 
 fn main() {
     let resolution = std::env::args()

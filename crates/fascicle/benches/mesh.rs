@@ -15,14 +15,17 @@ use fascicle::volume::{mesh, MeshOptions};
 use fascicle::Silent;
 use glam::DVec3;
 
-fn peak_bytes() -> u64 {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    status
-        .lines()
-        .find(|l| l.starts_with("VmHWM:"))
-        .and_then(|l| l.split_whitespace().nth(1))
-        .and_then(|kb| kb.parse::<u64>().ok())
-        .map_or(0, |kb| kb * 1024)
+mod common;
+use common::peak_mib;
+
+/// Peak resident memory in bytes (0 where unknown).
+fn peak_bytes_now() -> u64 {
+    let mib = peak_mib();
+    if mib.is_finite() {
+        (mib * 1024.0 * 1024.0) as u64
+    } else {
+        0
+    }
 }
 
 fn biceps(resolution: usize) -> TriMesh {
@@ -44,11 +47,11 @@ fn run_mesh(target: usize) {
         target_tets: target,
         ..Default::default()
     };
-    let before = peak_bytes();
+    let before = peak_bytes_now();
     let clock = Instant::now();
     let (m, report) = mesh(&labelled, &options, &Silent).unwrap();
     let seconds = clock.elapsed().as_secs_f64();
-    let peak = peak_bytes().max(before);
+    let peak = peak_bytes_now().max(before);
     println!(
         "| {} | {} | {:.4} | {:.2} | {:.2} | {:.0} | {:.0} | {:.1}–{:.1} |",
         target,

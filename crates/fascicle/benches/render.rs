@@ -15,6 +15,9 @@ use fascicle::render::{render, write_png, Caption, RenderOptions, Scene, View, D
 use fascicle::{Fascicle, Fascicles, Silent, Termination, TriMesh};
 use glam::DVec3;
 
+mod common;
+use common::peak_mib;
+
 /// Radius of the spindle at height z in [0, h].
 fn spindle_radius(z: f64, h: f64) -> f64 {
     let t = z / h;
@@ -110,19 +113,6 @@ fn time<T>(f: impl FnOnce() -> T) -> (T, f64) {
     (r, t.elapsed().as_secs_f64())
 }
 
-fn peak_memory_mb() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines().find(|l| l.starts_with("VmHWM")).and_then(|l| {
-                l.split_whitespace()
-                    .nth(1)
-                    .and_then(|v| v.parse::<f64>().ok())
-            })
-        })
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
-
 fn main() {
     let h = 120.0;
     let surface = spindle(200, 75, h);
@@ -215,5 +205,5 @@ fn main() {
     println!("| clearance between lines | 2,000 lines x 100 points | {t:.3} |");
     let (glb, t) = time(|| glb_bytes(&GltfScene::new(Some(&surface), &lines)).expect("glb"));
     println!("| fibers.glb | {} bytes | {t:.3} |", glb.len());
-    println!("\npeak memory (VmHWM): {:.0} MB", peak_memory_mb());
+    println!("\npeak memory (VmHWM): {:.0} MB", peak_mib());
 }

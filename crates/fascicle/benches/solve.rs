@@ -16,35 +16,11 @@ use fascicle::volume::structured::box_mesh;
 use fascicle::Silent;
 use glam::DVec3;
 
+mod common;
+use common::{cpu_seconds, peak_mib};
+
 /// Cubes per edge for about 100k, 1M and 5M tets (6 tets per cube).
 const SIZES: [usize; 3] = [26, 55, 94];
-
-fn peak_mb() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1))
-                .and_then(|k| k.parse::<f64>().ok())
-        })
-        .map(|kb| kb / 1024.0)
-        .unwrap_or(f64::NAN)
-}
-
-/// CPU seconds (user + system) of this process so far, from /proc/self/stat (clock ticks of
-/// 1/100 s). Reported beside wall time because the benchmark machine is shared.
-fn cpu_seconds() -> f64 {
-    std::fs::read_to_string("/proc/self/stat")
-        .ok()
-        .and_then(|s| {
-            let after = s.rsplit(')').next()?.to_string();
-            let f: Vec<&str> = after.split_whitespace().collect();
-            let ticks = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
-            Some(ticks / 100.0)
-        })
-        .unwrap_or(f64::NAN)
-}
 
 /// Runs one configuration and prints one table row.
 fn child(n: usize, config: &str) {
@@ -99,7 +75,7 @@ fn child(n: usize, config: &str) {
         total,
         r.iterations,
         r.residual,
-        peak_mb()
+        peak_mib()
     );
 }
 
@@ -118,26 +94,21 @@ fn main() {
         if quick && k > 0 {
             break;
         }
+        // Every solver on the two smaller sizes (plain Jacobi only on the smallest, where it
+        // still converges in reasonable time), the two best AMG set-ups on the largest.
+        const SOLVERS: [&str; 8] = [
+            "amg-gs-1",
+            "amg-gs-2",
+            "amg-spai0-1",
+            "amg-spai0-2",
+            "amg-jacobi-2",
+            "cholesky-metis",
+            "cholesky-amd",
+            "jacobi",
+        ];
         let configs: &[&str] = match k {
-            0 => &[
-                "amg-gs-1",
-                "amg-gs-2",
-                "amg-spai0-1",
-                "amg-spai0-2",
-                "amg-jacobi-2",
-                "cholesky-metis",
-                "cholesky-amd",
-                "jacobi",
-            ],
-            1 => &[
-                "amg-gs-1",
-                "amg-gs-2",
-                "amg-spai0-1",
-                "amg-spai0-2",
-                "amg-jacobi-2",
-                "cholesky-metis",
-                "cholesky-amd",
-            ],
+            0 => &SOLVERS,
+            1 => &SOLVERS[..7],
             _ => &["amg-gs-1", "amg-spai0-2"],
         };
         for c in configs {

@@ -14,6 +14,9 @@ use fascicle::surface::io::{obj, stl};
 use fascicle::surface::{default_weld_tolerance, read_surface, read_surface_bytes, weld, TriMesh};
 use glam::DVec3;
 
+mod common;
+use common::{cpu_seconds, peak_mib, reset_peak};
+
 /// A torus (major radius 60, minor 20, mm) of `nu` × `nv` quads split into triangles:
 /// 2 nu nv triangles, nu nv vertices, closed and outward.
 fn torus(nu: usize, nv: usize) -> TriMesh {
@@ -39,37 +42,6 @@ fn torus(nu: usize, nv: usize) -> TriMesh {
         }
     }
     TriMesh::new(vertices, triangles)
-}
-
-/// Resets the peak resident set size (Linux ≥ 4.0); false where not allowed.
-fn reset_peak() -> bool {
-    std::fs::write("/proc/self/clear_refs", "5").is_ok()
-}
-
-/// Peak resident set size in MiB (VmHWM).
-fn peak_mib() -> f64 {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    status
-        .lines()
-        .find(|l| l.starts_with("VmHWM:"))
-        .and_then(|l| l.split_whitespace().nth(1))
-        .and_then(|kb| kb.parse::<f64>().ok())
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
-
-/// CPU time of the process so far (user + system, all threads), from /proc/self/stat.
-fn cpu_seconds() -> f64 {
-    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-    // Fields after the parenthesised command name; utime and stime are fields 14 and 15.
-    let rest = stat.rsplit_once(')').map_or("", |(_, r)| r);
-    let fields: Vec<&str> = rest.split_whitespace().collect();
-    let ticks = |i: usize| {
-        fields
-            .get(i)
-            .and_then(|f| f.parse::<f64>().ok())
-            .unwrap_or(f64::NAN)
-    };
-    (ticks(11) + ticks(12)) / 100.0
 }
 
 struct Row {

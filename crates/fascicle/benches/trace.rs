@@ -12,33 +12,8 @@ use fascicle::trace::{fascicle_metrics, trace, MetricsOptions, TraceOptions};
 use fascicle::{Field, Silent};
 use glam::DVec3;
 
-/// Peak resident set size of this process since the last reset, MB.
-fn peak_mb() -> f64 {
-    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
-    status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmHWM:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<f64>().ok())
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
-
-/// CPU time of this process (all threads), seconds, from /proc/self/stat (100 ticks/s).
-fn cpu_s() -> f64 {
-    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-    let fields: Vec<&str> = stat
-        .rsplit_once(')')
-        .map_or("", |(_, rest)| rest)
-        .split_whitespace()
-        .collect();
-    let ticks = |i: usize| {
-        fields
-            .get(i)
-            .and_then(|v| v.parse::<f64>().ok())
-            .unwrap_or(0.0)
-    };
-    // After the command name: state is field 0, utime 11, stime 12.
-    (ticks(11) + ticks(12)) / 100.0
-}
+mod common;
+use common::{cpu_seconds, peak_mib};
 
 fn case(name: &str, field: &Field, seeds: usize) {
     let options = TraceOptions {
@@ -49,15 +24,15 @@ fn case(name: &str, field: &Field, seeds: usize) {
     let setup = Locator::new(&field.mesh).expect("locator");
     let setup_s = t.elapsed().as_secs_f64();
     drop(setup);
-    let (t, cpu) = (Instant::now(), cpu_s());
+    let (t, cpu) = (Instant::now(), cpu_seconds());
     let (fascicles, report) = trace(field, &options, &Silent).expect("trace");
     let trace_s = t.elapsed().as_secs_f64();
-    let trace_cpu = cpu_s() - cpu;
-    let trace_peak = peak_mb();
-    let (t, cpu) = (Instant::now(), cpu_s());
+    let trace_cpu = cpu_seconds() - cpu;
+    let trace_peak = peak_mib();
+    let (t, cpu) = (Instant::now(), cpu_seconds());
     let metrics = fascicle_metrics(&fascicles, field, &MetricsOptions::default()).expect("metrics");
     let metrics_s = t.elapsed().as_secs_f64();
-    let metrics_cpu = cpu_s() - cpu;
+    let metrics_cpu = cpu_seconds() - cpu;
     let length = metrics.length_mm.map_or(f64::NAN, |l| l.mean);
     println!(
         "| {name} | {} | {seeds} | {:.2} | {trace_cpu:.2} | {setup_s:.2} | {trace_peak:.0} | {:.1} | {} | {:.1} | {:.1} | {:.0} | {:.2} | {metrics_cpu:.2} |",

@@ -22,6 +22,14 @@ fn inputs(target: &str) -> Vec<PathBuf> {
     files
 }
 
+/// 1 for a mesh `file` gave that is valid; a panic naming the file otherwise.
+fn valid<E: std::fmt::Debug>(check: Result<(), E>, file: &Path) -> usize {
+    if let Err(e) = check {
+        panic!("{} gave an invalid mesh: {e:?}", file.display());
+    }
+    1
+}
+
 #[test]
 fn surface_corpus_replays_without_panics() {
     let files = inputs("surface");
@@ -34,12 +42,7 @@ fn surface_corpus_replays_without_panics() {
         };
         let name = NAMES[first as usize % NAMES.len()];
         if let Ok(mesh) = fascicle::surface::read_surface_bytes(rest, Path::new(name)) {
-            assert!(
-                mesh.validate().is_ok(),
-                "{} gave an invalid mesh",
-                f.display()
-            );
-            accepted += 1;
+            accepted += valid(mesh.validate(), f);
         }
     }
     assert!(
@@ -81,12 +84,7 @@ fn msh_corpus_replays_without_panics() {
     for f in &files {
         let data = fs::read(f).unwrap();
         if let Ok((mesh, _)) = fascicle::volume::msh::read_msh(&data) {
-            assert!(
-                mesh.validate().is_ok(),
-                "{} gave an invalid mesh",
-                f.display()
-            );
-            accepted += 1;
+            accepted += valid(mesh.validate(), f);
         }
     }
     assert!(

@@ -10,6 +10,19 @@ pub struct Aabb {
 }
 
 impl Aabb {
+    /// The eight corners: corner `i` takes `max` on x when bit 0 of `i` is set, on y for bit 1,
+    /// on z for bit 2.
+    pub fn corners(&self) -> [DVec3; 8] {
+        std::array::from_fn(|i| {
+            let pick = |bit: usize, lo: f64, hi: f64| if i & bit == 0 { lo } else { hi };
+            DVec3::new(
+                pick(1, self.min.x, self.max.x),
+                pick(2, self.min.y, self.max.y),
+                pick(4, self.min.z, self.max.z),
+            )
+        })
+    }
+
     /// The empty box, neutral for [`Aabb::union`].
     pub fn empty() -> Self {
         Aabb {
@@ -138,6 +151,19 @@ impl Aabb {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_eight_corners_are_distinct_and_bound_the_box() {
+        let b = Aabb::from_points(&[DVec3::new(-1.0, 2.0, 3.0), DVec3::new(4.0, 5.0, 9.0)]);
+        let c = b.corners();
+        assert_eq!(c[0], b.min);
+        assert_eq!(c[7], b.max);
+        assert_eq!(c[5], DVec3::new(4.0, 2.0, 9.0));
+        for i in 0..8 {
+            assert!((i + 1..8).all(|j| c[i] != c[j]));
+        }
+        assert_eq!(Aabb::from_points(&c), b);
+    }
 
     #[test]
     fn union_with_empty_is_identity() {

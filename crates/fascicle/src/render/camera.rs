@@ -78,27 +78,7 @@ impl Camera {
         let corners: Vec<DVec3> = if bounds.is_empty() {
             vec![DVec3::ZERO]
         } else {
-            (0..8)
-                .map(|i| {
-                    DVec3::new(
-                        if i & 1 == 0 {
-                            bounds.min.x
-                        } else {
-                            bounds.max.x
-                        },
-                        if i & 2 == 0 {
-                            bounds.min.y
-                        } else {
-                            bounds.max.y
-                        },
-                        if i & 4 == 0 {
-                            bounds.min.z
-                        } else {
-                            bounds.max.z
-                        },
-                    )
-                })
-                .collect()
+            bounds.corners().to_vec()
         };
         let span = |axis: DVec3| {
             let v: Vec<f64> = corners.iter().map(|c| c.dot(axis)).collect();
@@ -152,24 +132,7 @@ impl Camera {
             f64::NEG_INFINITY,
             f64::NEG_INFINITY,
         ];
-        for i in 0..8 {
-            let c = DVec3::new(
-                if i & 1 == 0 {
-                    bounds.min.x
-                } else {
-                    bounds.max.x
-                },
-                if i & 2 == 0 {
-                    bounds.min.y
-                } else {
-                    bounds.max.y
-                },
-                if i & 4 == 0 {
-                    bounds.min.z
-                } else {
-                    bounds.max.z
-                },
-            );
+        for c in bounds.corners() {
             let s = self.project(c);
             r = [r[0].min(s.x), r[1].min(s.y), r[2].max(s.x), r[3].max(s.y)];
         }
