@@ -115,6 +115,17 @@ fn summarize_reads_every_folder_and_reports_the_ones_that_are_not_runs() {
     let rows = read_table(&d.join("table.csv"));
     assert_eq!(rows.len(), 4);
     check_row(&rows[0], &d.join("good"));
+    // Every number of the row is written as report.json holds it, to the last digit (a read
+    // that lost an ulp printed 1.5725258184957292e-14 for 1.572525818495729e-14).
+    let report = std::fs::read_to_string(d.join("good/report.json")).unwrap();
+    let decimals: Vec<&String> = rows[0]
+        .values()
+        .filter(|v| v.contains('.') && v.parse::<f64>().is_ok())
+        .collect();
+    assert!(decimals.len() > 10, "{:?}", rows[0]);
+    for v in decimals {
+        assert!(report.contains(v.as_str()), "{v} is not in report.json");
+    }
     assert_eq!(rows[1]["status"], "failed");
     assert_eq!(rows[1]["error"], "no tendon tips found");
     assert!(rows[1]["tets"].is_empty());
