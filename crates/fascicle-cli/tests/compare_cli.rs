@@ -4,7 +4,7 @@ mod common;
 
 use std::path::Path;
 
-use common::{fascicle, ok, read_table};
+use common::{fascicle, ok, ok_words, read_table};
 use fascicle::tracts::{write_tck, Tracts};
 use glam::DVec3;
 
@@ -44,6 +44,13 @@ fn cylinder_run(d: &Path, seeds: usize) {
     );
 }
 
+/// The mean angle of `d/run`'s comparison as `summarize` tables it.
+fn summarized_angle(d: &Path) -> f64 {
+    ok(d, &["summarize", "run", "-o", "table.csv", "--force"]);
+    let rows = read_table(&d.join("table.csv"));
+    rows[0]["compare_angle_mean_deg"].parse().unwrap()
+}
+
 #[test]
 fn compare_scores_a_runs_field_and_writes_its_three_files() {
     let dir = tempfile::tempdir().unwrap();
@@ -76,9 +83,7 @@ fn compare_scores_a_runs_field_and_writes_its_three_files() {
         "{j}"
     );
     // summarize carries the comparison.
-    ok(d, &["summarize", "run", "-o", "table.csv"]);
-    let rows = read_table(&d.join("table.csv"));
-    let value: f64 = rows[0]["compare_angle_mean_deg"].parse().unwrap();
+    let value = summarized_angle(d);
     assert!((value - 30.0).abs() < 1e-4, "{value}");
 }
 
@@ -180,40 +185,16 @@ fn compare_scores_a_dti_volume_voxel_by_voxel() {
     assert_eq!(rows.len() as u64, inside);
     assert!(d.join("run").join("compare.png").is_file());
     // The eigenvector map reads the same with its convention, and is refused without it.
-    let j = ok(
-        d,
-        &[
-            "compare",
-            "run",
-            "v1.nii",
-            "--dti-convention",
-            "fsl",
-            "--json",
-            "-o",
-            "v1",
-        ],
-    )
-    .json();
+    let j = ok_words(d, "compare run v1.nii --dti-convention fsl --json -o v1").json();
     assert!(j["field"]["p90_deg"].as_f64().unwrap() < 1e-3, "{j}");
     let r = fascicle(d, &["compare", "run", "v1.nii", "-o", "none"]);
     assert_eq!(r.code, 1);
     assert!(r.stderr.contains("--dti-convention"), "{}", r.stderr);
     assert!(!d.join("none").exists());
     // The wrong frame is far off: world instead of FSL's voxel axes (30 degrees apart).
-    let j = ok(
+    let j = ok_words(
         d,
-        &[
-            "compare",
-            "run",
-            "v1.nii",
-            "--dti-convention",
-            "fsl",
-            "--dti-frame",
-            "world",
-            "--json",
-            "-o",
-            "world",
-        ],
+        "compare run v1.nii --dti-convention fsl --dti-frame world --json -o world",
     )
     .json();
     assert!(
@@ -221,9 +202,7 @@ fn compare_scores_a_dti_volume_voxel_by_voxel() {
         "{j}"
     );
     // summarize reads the voxel comparison like a tract one.
-    ok(d, &["summarize", "run", "-o", "table.csv"]);
-    let table = read_table(&d.join("table.csv"));
-    let value: f64 = table[0]["compare_angle_mean_deg"].parse().unwrap();
+    let value = summarized_angle(d);
     assert!(value < 1e-3, "{value}");
 }
 

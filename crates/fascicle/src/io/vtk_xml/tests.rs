@@ -49,28 +49,24 @@ fn unstructured_grid_round_trips_exactly() {
     assert_eq!(to_bytes(&back), bytes, "writing is deterministic");
 }
 
+/// Little-endian `bytes` of a number in the order asked for.
+fn endian_bytes<const N: usize>(mut bytes: [u8; N], big_endian: bool) -> [u8; N] {
+    if big_endian {
+        bytes.reverse();
+    }
+    bytes
+}
+
 /// Builds a one-tet UnstructuredGrid whose arrays are written by `encode(bytes) -> text`.
 fn encoded_grid(header: &str, encode: impl Fn(&[u8]) -> String, big_endian: bool) -> Vec<u8> {
     let f64s = |v: &[f64]| -> Vec<u8> {
         v.iter()
-            .flat_map(|x| {
-                if big_endian {
-                    x.to_be_bytes()
-                } else {
-                    x.to_le_bytes()
-                }
-            })
+            .flat_map(|x| endian_bytes(x.to_le_bytes(), big_endian))
             .collect()
     };
     let i32s = |v: &[i32]| -> Vec<u8> {
         v.iter()
-            .flat_map(|x| {
-                if big_endian {
-                    x.to_be_bytes()
-                } else {
-                    x.to_le_bytes()
-                }
-            })
+            .flat_map(|x| endian_bytes(x.to_le_bytes(), big_endian))
             .collect()
     };
     let pts = f64s(&[0., 0., 0., 1., 0., 0., 0., 1., 0., 0., 0., 1.]);
@@ -109,23 +105,20 @@ fn check_one_tet(bytes: &[u8]) {
     );
 }
 
+/// `header` then `data`, in base64 as one block.
+fn base64_after(header: &[u8], data: &[u8]) -> String {
+    base64::engine::general_purpose::STANDARD.encode([header, data].concat())
+}
+
 #[test]
 fn inline_base64_uncompressed_uint32_header() {
-    let enc = |b: &[u8]| {
-        let mut all = (b.len() as u32).to_le_bytes().to_vec();
-        all.extend_from_slice(b);
-        base64::engine::general_purpose::STANDARD.encode(all)
-    };
+    let enc = |b: &[u8]| base64_after(&(b.len() as u32).to_le_bytes(), b);
     check_one_tet(&encoded_grid("", enc, false));
 }
 
 #[test]
 fn inline_base64_big_endian() {
-    let enc = |b: &[u8]| {
-        let mut all = (b.len() as u64).to_be_bytes().to_vec();
-        all.extend_from_slice(b);
-        base64::engine::general_purpose::STANDARD.encode(all)
-    };
+    let enc = |b: &[u8]| base64_after(&(b.len() as u64).to_be_bytes(), b);
     check_one_tet(&encoded_grid("header_type=\"UInt64\"", enc, true));
 }
 
