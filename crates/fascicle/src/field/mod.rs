@@ -11,7 +11,7 @@ pub mod components;
 pub mod conductivity;
 pub mod csr;
 pub mod gradient;
-pub use crate::volume::incidence;
+pub use crate::geom::incidence;
 pub mod jacobi_cg;
 pub mod ordering;
 pub mod solve;

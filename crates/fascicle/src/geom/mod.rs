@@ -1,10 +1,12 @@
-//! Geometry core, the ground layer every stage builds on: vectors, bounding boxes, the triangle
-//! mesh type, the triangle BVH and the queries built on it.
+//! Geometry core, the ground layer every stage builds on: vectors, bounding boxes, the mesh
+//! types (triangles: `TriMesh`; tetrahedra: `TetMesh`), their edges and incidence, the
+//! triangle BVH and the queries built on it.
 
 pub mod aabb;
 pub mod bvh;
 pub mod edges;
 pub mod farthest_point;
+pub mod incidence;
 pub mod kuhn;
 pub mod label;
 pub mod polyline;
@@ -12,6 +14,7 @@ pub mod pseudo_normal;
 pub mod segment_triangle;
 pub mod surface_index;
 pub mod symmetric_eigen;
+pub mod tet_mesh;
 pub mod tetrahedron;
 pub mod tri_mesh;
 pub mod triangle;
@@ -23,5 +26,6 @@ pub use bvh::Bvh;
 pub use glam::DVec3;
 pub use label::Label;
 pub use surface_index::{Closest, SurfaceIndex};
+pub use tet_mesh::{PhysicalGroup, TetMesh};
 pub use tri_mesh::{TriMesh, UNNAMED_GROUP};
 pub use winding_number::FastWindingNumber;

@@ -7,7 +7,7 @@ pub mod gmsh_external;
 pub mod graded_lattice;
 pub mod grading;
 pub mod improve;
-pub mod incidence;
+pub use crate::geom::incidence;
 pub mod lattice;
 pub mod mesher;
 pub mod msh;
@@ -18,7 +18,7 @@ pub mod quality;
 pub mod refine;
 pub mod structured;
 pub mod stuffing;
-pub mod tetmesh;
+pub use crate::geom::tet_mesh as tetmesh;
 pub mod topology;
 pub mod vtu;
 
