@@ -36,8 +36,7 @@ use fascicle::surface::phantom::{phantom as make_phantom, PhantomKind, PhantomOp
 use fascicle::surface::Label;
 use fascicle::surface::{inspect_with_auto as inspect_surface, prepare_surface};
 use fascicle::trace::metrics::{fascicle_metrics_with_belly, MetricsOptions};
-use fascicle::trace::tendon::given::TendonSpec;
-use fascicle::trace::tendon::{tendon_and_belly, TendonOptions};
+use fascicle::trace::tendon::tendon_and_belly;
 use fascicle::trace::trace as trace_field;
 use fascicle::volume::mesh as volume_mesh;
 use fascicle::volume::msh::{read_msh_file, relabel};
@@ -493,29 +492,15 @@ impl NativeTraced {
     }
 }
 
-/// The `tendon` and `tendon_fraction` keywords taken out of `options` (a JSON object), checked
-/// ([`tendon_options`]); the rest of the object as JSON.
-fn take_tendon(options: &str) -> PyResult<(Option<TendonOptions>, Vec<TendonSpec>, String)> {
-    let mut map: serde_json::Map<String, serde_json::Value> =
-        serde_json::from_str(options).map_err(fail)?;
-    let tendon = match map.remove("tendon") {
-        None | Some(serde_json::Value::Null) => None,
-        Some(serde_json::Value::String(s)) => Some(s),
-        Some(other) => {
-            return Err(FascicleError::new_err(format!(
-                "tendon: expected \"auto\", \"off\" or the tendon's regions, not {other}"
-            )))
-        }
-    };
-    let fraction = match map.remove("tendon_fraction") {
-        None | Some(serde_json::Value::Null) => None,
-        Some(v) => Some(v.as_f64().ok_or_else(|| {
-            FascicleError::new_err(format!("tendon_fraction: expected a number, not {v}"))
-        })?),
-    };
-    let (o, given) = tendon_options(tendon.as_deref(), fraction).map_err(lib_fail)?;
-    let rest = serde_json::to_string(&map).map_err(fail)?;
-    Ok((o, given, rest))
+/// The settings of `trace`: the trace stage's, and how tendon is told from belly (`tendon`:
+/// `auto`, `off` or the tendon's regions; `None` is the default, `auto`).
+#[derive(Debug, Default, Serialize, Deserialize)]
+#[serde(default)]
+struct TraceCall {
+    #[serde(flatten)]
+    trace: TraceSettings,
+    tendon: Option<String>,
+    tendon_fraction: Option<f64>,
 }
 
 /// Traces the fascicles of a field and measures them (trace settings and `tendon`,
@@ -528,10 +513,10 @@ fn trace(
     options: &str,
     progress: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<NativeTraced> {
-    let (tendon_options, given, options) = take_tendon(options)?;
-    let options = settings::<TraceSettings>(&options)?
-        .options()
-        .map_err(lib_fail)?;
+    let call = settings::<TraceCall>(options)?;
+    let (tendon_options, given) =
+        tendon_options(call.tendon.as_deref(), call.tendon_fraction).map_err(lib_fail)?;
+    let options = call.trace.options().map_err(lib_fail)?;
     let field = &field.field;
     let (fascicles, report, metrics, tendon) = interruptible(py, progress, |p| {
         let (fascicles, mut report) = trace_field(field, &options, p)?;
