@@ -1,4 +1,4 @@
-//! Writing the outputs of a run into its staging folder (see DESIGN.md, "Outputs of `run`").
+//! Writing the outputs of a run into its staging folder (the README's "Outputs of `run`").
 
 use std::path::Path;
 use std::time::Instant;

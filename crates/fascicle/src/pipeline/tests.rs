@@ -110,7 +110,7 @@ fn cylinder_run_writes_every_output_and_they_read_back() {
     assert!((length.mean - 100.0).abs() < 1.0, "{length:?}");
     assert!(report.tubes.as_ref().unwrap().tubes > 0);
 
-    // report.json carries the keys DESIGN.md promises.
+    // report.json carries the keys the README promises.
     let json: serde_json::Value = serde_json::from_slice(&files["report.json"]).unwrap();
     for key in [
         "input",

@@ -44,7 +44,7 @@ const PAIR_CHUNK: usize = 1 << 16;
 /// Triangles per chunk of the deterministic parallel sums.
 const SUM_CHUNK: usize = 1 << 14;
 
-/// The findings of [`inspect`]. Field names are the `--json` keys of DESIGN.md; lengths are in
+/// The findings of [`inspect`]. Field names are the keys of `inspect --json`; lengths are in
 /// the mesh's units, areas in units², volumes in units³.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct InspectReport {

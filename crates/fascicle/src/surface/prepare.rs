@@ -1,7 +1,7 @@
 //! The prepare stage: the surface as read to the closed, outward surface the mesher fills.
 //! First [`repair`] (weld, clean, orient, keep components, fill holes, smooth), then the cuts
 //! in the order given, the cap of cut `k` going into the face group [`cut_group`]`(k)`:
-//! DESIGN.md's order (weld, orient, fill holes, cut). `fascicle repair` and `fascicle run`
+//! weld, orient, fill holes, then cut. `fascicle repair` and `fascicle run`
 //! both prepare through [`prepare_surface`], so `fascicle repair X --cut P -o a.stl` writes
 //! the surface.stl of `fascicle run X --cut P`.
 
