@@ -109,7 +109,8 @@ pub struct InspectReport {
     pub extent_along_axis: f64,
     /// Triangles per face group, in group order.
     pub groups: Vec<GroupReport>,
-    /// What the default attachment specs (`auto`) would choose, or why they fail.
+    /// What the default attachment specs (`auto`) would choose, or why they fail: filled by
+    /// [`super::inspect_with_auto`] ("not computed" from [`inspect`], which only reads).
     pub auto_attachment: AutoAttachmentSummary,
     /// A warning when the size suggests another unit than millimetres ([`unit_warning`]).
     pub unit_warning: Option<String>,
