@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{fascicle, ok};
+use common::{fascicle, ok, ok_words};
 
 #[test]
 fn mesh_then_solve_the_cylinder_gives_a_linear_potential() {
@@ -137,4 +137,43 @@ fn gmsh_style_groups_can_be_chosen_as_attachments() {
         "{}",
         r.stderr
     );
+}
+
+/// A noisy scan's ridge: on the L-bend with 1 mm of noise (as an STL, attachments by `auto`,
+/// finest cells 0.38 mm: 1.27M tets),
+/// the stuffing projects three boundary nodes onto one straight edge of the input, in a line,
+/// and the two tets holding the three are flat (0.0 and 180.0 degrees, which no node's move
+/// can mend: the smoothing left them, and the mesh stage warned of 2 tets outside 10-170).
+/// Removing the interior edge that spans the line takes them away.
+#[test]
+fn flat_tets_on_a_noisy_ridge_are_swapped_out() {
+    let dir = tempfile::tempdir().unwrap();
+    ok_words(dir.path(), "phantom lbend --noise 1 --seed 3 -o bend.stl");
+    let r = ok_words(
+        dir.path(),
+        "mesh bend.stl -o m.msh --min-cell-size 0.6 --json -q",
+    );
+    let report = r.json();
+    let swaps = &report["conform"]["swaps"];
+    assert!(swaps["poor_before"].as_u64().unwrap() >= 1, "{swaps}");
+    assert!(swaps["edges_removed"].as_u64().unwrap() >= 1, "{swaps}");
+    assert_eq!(swaps["poor_after"], 0, "{swaps}");
+    let (lo, hi) = (
+        report["min_dihedral_deg"].as_f64().unwrap(),
+        report["max_dihedral_deg"].as_f64().unwrap(),
+    );
+    assert!(lo >= 10.0 && hi <= 170.0, "dihedrals {lo}-{hi}");
+    let warnings = report["warnings"].as_array().unwrap();
+    assert!(
+        warnings
+            .iter()
+            .all(|w| !w.as_str().unwrap().contains("dihedral")),
+        "{warnings:?}"
+    );
+    // The boundary is the stuffing's: the volume within the noise's reach of the surface's.
+    let (v, s) = (
+        report["volume"].as_f64().unwrap(),
+        report["surface_volume"].as_f64().unwrap(),
+    );
+    assert!((v - s).abs() < 0.01 * s, "{v} vs {s}");
 }

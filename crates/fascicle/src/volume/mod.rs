@@ -18,6 +18,7 @@ pub mod quality;
 pub mod refine;
 pub mod structured;
 pub mod stuffing;
+pub mod swap;
 pub use crate::geom::tet_mesh as tetmesh;
 pub mod topology;
 pub mod vtu;

@@ -20,7 +20,9 @@
 //!    whose nodes share a patch two by two but not all three holds a corner: its node nearest
 //!    to the corner moves onto it, under the same floors.
 //! 4. Poor tets are smoothed ([`super::improve`]): inside vertices move freely, boundary
-//!    nodes slide within their patch or along their curve, corners stay.
+//!    nodes slide within their patch or along their curve, corners stay. Tets still outside
+//!    the FE range (10-170 degrees) are swapped ([`super::swap`]: interior edge removals and
+//!    2-3 flips, which keep the nodes and the boundary faces) and smoothed again.
 //! 5. A boundary face takes the label of the patch all its nodes share (a face along a curve
 //!    the one its centroid projects onto); a face whose nodes share none (a crossing left
 //!    unresolved) takes the label of its centroid's projection.
@@ -35,15 +37,20 @@ use glam::DVec3;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::improve::{quality_at, smooth_poor_tets, tet_quality, Freedom, Projection};
+mod editable;
+
+use super::improve::{quality_at, smooth_poor_tets, Freedom, Projection};
+use super::quality::FE_MIN_DIHEDRAL_DEG;
+use super::swap::{swap_poor_tets, SwapReport};
 use crate::geom::Label;
 use crate::geom::{Aabb, Bvh, SurfaceIndex, TriMesh};
 use crate::surface::LabelledSurface;
+use editable::Editable;
 
 /// Neighbouring input triangles whose normals differ by more than this meet at a crease.
 pub const CREASE_DEGREES: f64 = 60.0;
-/// A snap in the first rounds may not leave a tet whose quality ([`tet_quality`]) is below
-/// that of this dihedral.
+/// A snap in the first rounds may not leave a tet whose quality
+/// ([`tet_quality`](super::improve::tet_quality)) is below that of this dihedral.
 pub const SNAP_FLOOR_DEG: f64 = 10.0;
 /// The floor of the last rounds, for the crossings the first refused: a border off the mesh
 /// costs the exactness of the Dirichlet data, a flatter tet only its share of the
@@ -80,7 +87,11 @@ pub struct ConformReport {
     pub unresolved_edges: usize,
     /// Boundary faces labelled by the projection of their centroid (no shared patch).
     pub faces_by_centroid: usize,
-    /// The dihedral range after snapping and smoothing.
+    /// What edge removals and flips did to the tets still outside the FE range after
+    /// smoothing ([`improve_topology`]); absent when there were none.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub swaps: Option<SwapReport>,
+    /// The dihedral range after snapping, smoothing and swapping.
     pub min_dihedral_deg: f64,
     pub max_dihedral_deg: f64,
 }
@@ -447,22 +458,26 @@ pub fn conform_boundary(
         mesh.finish(nodes, tets, faces);
     }
     report.snapped_nodes = moved.iter().filter(|&&m| m).count() - report.split_edges;
-    if report.snapped_nodes + report.split_edges > 0 {
-        // Boundary nodes slide within their patch or along their curve; corners stay.
-        let freedom: Vec<Freedom> = (0..nodes.len())
+    // Boundary nodes slide within their patch or along their curve; corners stay.
+    let freedom = |count: usize| -> Vec<Freedom> {
+        (0..count)
             .map(|n| match sets.get(&(n as u32)) {
                 None => Freedom::Free,
                 Some(set) if set.len() <= 2 => Freedom::OnSurface,
                 Some(_) => Freedom::Fixed,
             })
-            .collect();
-        let within = WithinPatch {
-            index,
-            features: &features,
-            sets: &sets,
-        };
+            .collect()
+    };
+    let within = WithinPatch {
+        index,
+        features: &features,
+        sets: &sets,
+    };
+    if report.snapped_nodes + report.split_edges > 0 {
+        let freedom = freedom(nodes.len());
         smooth_poor_tets(nodes, tets, &freedom, Some(&within), SMOOTH_AFTER_DEG);
     }
+    report.swaps = improve_topology(nodes, tets, faces, &freedom, &within);
     let labels: Vec<(Label, bool)> = faces
         .par_iter()
         .map(|f| face_label(&features, &sets, nodes, index, f))
@@ -472,6 +487,40 @@ pub fn conform_boundary(
     report.min_dihedral_deg = lo;
     report.max_dihedral_deg = hi;
     (labels.into_iter().map(|x| x.0).collect(), report)
+}
+
+/// Rounds of smoothing and swapping after the first swaps, while they change something.
+const TOPOLOGY_ROUNDS: usize = 4;
+
+/// Swaps the tets outside the FE dihedral range ([`super::swap`]), then smooths around them
+/// and swaps again, for up to [`TOPOLOGY_ROUNDS`] rounds while the swaps change something and
+/// poor tets remain: smoothing cannot mend a tet no single node's move undoes (three boundary
+/// nodes in a line), swapping cannot move a node. `None` when no tet was outside the range.
+fn improve_topology(
+    nodes: &mut [DVec3],
+    tets: &mut Vec<[u32; 4]>,
+    faces: &[[u32; 3]],
+    freedom: &dyn Fn(usize) -> Vec<Freedom>,
+    within: &WithinPatch,
+) -> Option<SwapReport> {
+    let mut report = swap_poor_tets(nodes, tets, faces, FE_MIN_DIHEDRAL_DEG);
+    if report.poor_before == 0 {
+        return None;
+    }
+    let mut changed = report.changed();
+    for _ in 0..TOPOLOGY_ROUNDS {
+        if !changed || report.poor_after == 0 {
+            break;
+        }
+        let freedom = freedom(nodes.len());
+        smooth_poor_tets(nodes, tets, &freedom, Some(within), SMOOTH_AFTER_DEG);
+        let again = swap_poor_tets(nodes, tets, faces, FE_MIN_DIHEDRAL_DEG);
+        report.edges_removed += again.edges_removed;
+        report.faces_flipped += again.faces_flipped;
+        report.poor_after = again.poor_after;
+        changed = again.changed();
+    }
+    Some(report)
 }
 
 /// The boundary edges whose ends share no patch, in order. O(e log e), in parallel.
@@ -632,151 +681,6 @@ fn median_edge_length(nodes: &[DVec3], faces: &[[u32; 3]]) -> f64 {
     }
     let mid = lengths.len() / 2;
     *lengths.select_nth_unstable_by(mid, f64::total_cmp).1
-}
-
-/// The tet mesh being conformed: tets and boundary faces around each node, for local moves
-/// and edge splits.
-struct Editable {
-    nodes: Vec<DVec3>,
-    tets: Vec<[u32; 4]>,
-    faces: Vec<[u32; 3]>,
-    node_tets: Vec<Vec<u32>>,
-    node_faces: BTreeMap<u32, Vec<u32>>,
-}
-
-impl Editable {
-    fn new(nodes: &mut Vec<DVec3>, tets: &mut Vec<[u32; 4]>, faces: &mut Vec<[u32; 3]>) -> Self {
-        let nodes = std::mem::take(nodes);
-        let tets = std::mem::take(tets);
-        let faces = std::mem::take(faces);
-        let mut node_tets = vec![Vec::new(); nodes.len()];
-        for (i, t) in tets.iter().enumerate() {
-            for &n in t {
-                node_tets[n as usize].push(i as u32);
-            }
-        }
-        let mut node_faces: BTreeMap<u32, Vec<u32>> = BTreeMap::new();
-        for (i, f) in faces.iter().enumerate() {
-            for &n in f {
-                node_faces.entry(n).or_default().push(i as u32);
-            }
-        }
-        Editable {
-            nodes,
-            tets,
-            faces,
-            node_tets,
-            node_faces,
-        }
-    }
-
-    fn finish(self, nodes: &mut Vec<DVec3>, tets: &mut Vec<[u32; 4]>, faces: &mut Vec<[u32; 3]>) {
-        *nodes = self.nodes;
-        *tets = self.tets;
-        *faces = self.faces;
-    }
-
-    /// Undirected boundary edges, sorted.
-    fn boundary_edges(&self) -> Vec<(u32, u32)> {
-        let mut edges = crate::geom::edges::sorted_face_edges(&self.faces);
-        edges.dedup();
-        edges
-    }
-
-    /// The boundary faces that hold a corner ([`holds_corner`]).
-    fn corner_faces(&self, sets: &BTreeMap<u32, PatchSet>) -> Vec<u32> {
-        (0..self.faces.len() as u32)
-            .into_par_iter()
-            .filter(|&f| holds_corner(sets, self.faces[f as usize]))
-            .collect()
-    }
-
-    fn has_boundary_edge(&self, u: u32, v: u32) -> bool {
-        self.node_faces
-            .get(&u)
-            .is_some_and(|fs| fs.iter().any(|&f| self.faces[f as usize].contains(&v)))
-    }
-
-    fn worst_quality(&self, tets: impl Iterator<Item = [u32; 4]>) -> f64 {
-        tets.map(|t| {
-            let [a, b, c, d] = t.map(|k| self.nodes[k as usize]);
-            tet_quality(a, b, c, d)
-        })
-        .fold(f64::INFINITY, f64::min)
-    }
-
-    /// Moves node `n` to `q` if every tet around it keeps a quality of at least `floor`.
-    fn try_move(&mut self, n: u32, q: DVec3, floor: f64) -> bool {
-        let old = self.nodes[n as usize];
-        self.nodes[n as usize] = q;
-        let star = &self.node_tets[n as usize];
-        let worst = self.worst_quality(star.iter().map(|&t| self.tets[t as usize]));
-        if worst < floor {
-            self.nodes[n as usize] = old;
-            return false;
-        }
-        true
-    }
-
-    /// Splits edge `uv` at the new node `q` (every tet and boundary face holding it becomes
-    /// two) if every new tet has a quality of at least `floor`; returns the new node.
-    fn try_split(&mut self, u: u32, v: u32, q: DVec3, floor: f64) -> Option<u32> {
-        let around: Vec<u32> = self.node_tets[u as usize]
-            .iter()
-            .copied()
-            .filter(|&t| self.tets[t as usize].contains(&v))
-            .collect();
-        let w = self.nodes.len() as u32;
-        let replace = |t: [u32; 4], from: u32| t.map(|k| if k == from { w } else { k });
-        self.nodes.push(q);
-        let halves = around.iter().flat_map(|&t| {
-            let t = self.tets[t as usize];
-            [replace(t, u), replace(t, v)]
-        });
-        if self.worst_quality(halves) < floor {
-            self.nodes.pop();
-            return None;
-        }
-        self.node_tets.push(Vec::new());
-        for t in around {
-            let old = self.tets[t as usize];
-            let (a, b) = (replace(old, v), replace(old, u));
-            self.tets[t as usize] = a;
-            let new = self.tets.len() as u32;
-            self.tets.push(b);
-            // t no longer holds v; the new tet holds w instead of u.
-            self.node_tets[v as usize].retain(|&x| x != t);
-            self.node_tets[v as usize].push(new);
-            for k in b {
-                if k != u && k != v && k != w {
-                    self.node_tets[k as usize].push(new);
-                }
-            }
-            self.node_tets[w as usize].extend([t, new]);
-        }
-        let faces: Vec<u32> = self.node_faces[&u]
-            .iter()
-            .copied()
-            .filter(|&f| self.faces[f as usize].contains(&v))
-            .collect();
-        for f in faces {
-            let old = self.faces[f as usize];
-            let swap = |from: u32| old.map(|k| if k == from { w } else { k });
-            self.faces[f as usize] = swap(v);
-            let new = self.faces.len() as u32;
-            self.faces.push(swap(u));
-            let vf = self.node_faces.get_mut(&v).expect("v is on the boundary");
-            vf.retain(|&x| x != f);
-            vf.push(new);
-            for k in swap(u) {
-                if k != v && k != w {
-                    self.node_faces.entry(k).or_default().push(new);
-                }
-            }
-            self.node_faces.entry(w).or_default().extend([f, new]);
-        }
-        Some(w)
-    }
 }
 
 /// Projection onto the input surface that keeps a boundary node within its patch.
