@@ -484,10 +484,18 @@ fn labelled_mesh(
 
 /// The warning for tets outside the FE dihedral range.
 fn poor_tets_warning(poor: &super::quality::PoorTets) -> String {
+    let remedy = match poor.fold {
+        // The surface's own angle, split among the tets that share the edge.
+        Some(fold) if fold.angle_deg < 3.0 * super::quality::FE_MIN_DIHEDRAL_DEG => format!(
+            "the worst sits on a fold of the surface of {:.1} degrees that {} tets share: the \
+             surface's own angle, which no cell size widens (smooth or blunt it there)",
+            fold.angle_deg, fold.tets
+        ),
+        _ => format!("a smaller {MinCellSize} or {CellSize} resolves the part they sit in"),
+    };
     format!(
-        "{} tets have a dihedral angle outside {}-{} degrees (the worst {:.1} degrees, at \
-         ({:.2}, {:.2}, {:.2})): an FE solver may refuse them; a smaller {MinCellSize} or \
-         {CellSize} resolves the part they sit in",
+        "{} tets have a dihedral angle outside {}-{} degrees (the worst {:.2} degrees, at \
+         ({:.2}, {:.2}, {:.2})): an FE solver may refuse them; {remedy}",
         poor.count,
         super::quality::FE_MIN_DIHEDRAL_DEG,
         super::quality::FE_MAX_DIHEDRAL_DEG,
@@ -713,6 +721,35 @@ fn check_labels(surface: &LabelledSurface, labels: &[Label], h: f64) -> Result<(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_quality_warning_names_a_sharp_fold_of_the_surface_and_else_the_cell_size() {
+        use crate::volume::quality::{Fold, PoorTets};
+        let mut poor = PoorTets {
+            count: 3,
+            worst_deg: 9.95,
+            at: glam::DVec3::new(1.0, 2.0, 3.0),
+            fold: Some(Fold {
+                angle_deg: 20.0,
+                tets: 2,
+            }),
+        };
+        let w = poor_tets_warning(&poor);
+        assert!(w.starts_with("3 tets have a dihedral angle outside 10-170 degrees (the worst 9.95 degrees, at (1.00, 2.00, 3.00))"), "{w}");
+        assert!(
+            w.contains("a fold of the surface of 20.0 degrees that 2 tets share"),
+            "{w}"
+        );
+        assert!(!w.contains("cell_size"), "{w}");
+        // A blunt fold (or none) is the cell size's to mend.
+        poor.fold = Some(Fold {
+            angle_deg: 90.0,
+            tets: 3,
+        });
+        assert!(poor_tets_warning(&poor).contains("a smaller"), "{w}");
+        poor.fold = None;
+        assert!(poor_tets_warning(&poor).contains("a smaller"), "{w}");
+    }
 
     #[test]
     fn dropping_a_large_piece_is_said_to_be_part_of_the_muscle() {

@@ -112,7 +112,22 @@ pub struct PoorTets {
     pub count: usize,
     pub worst_deg: f64,
     pub at: DVec3,
+    /// When the worst angle lies at an edge of the boundary: the surface's own angle there.
+    pub fold: Option<Fold>,
 }
+
+/// A boundary edge's fold: the angle the surface makes at it inside the mesh (the sum of the
+/// dihedral angles at the edge of the tets around it) and how many tets share it. A fold of
+/// 20 degrees shared by two tets leaves one of them at 10 degrees or less wherever the nodes
+/// go.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Fold {
+    pub angle_deg: f64,
+    pub tets: usize,
+}
+
+/// The corner pairs of a tet's edges, in the order of [`dihedral_angles_deg`].
+const EDGE_CORNERS: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
 
 /// The tets of `mesh` with a dihedral angle outside `min_deg`-`max_deg` (`None` when every
 /// tet holds the range). O(n), parallel; the worst is the lowest-numbered on ties, so the
@@ -136,10 +151,46 @@ pub fn poor_tets(mesh: &TetMesh, min_deg: f64, max_deg: f64) -> Option<PoorTets>
         .iter()
         .min_by(|x, y| y.1.total_cmp(&x.1).then(x.0.cmp(&y.0)))?;
     let [a, b, c, d] = mesh.corners(worst);
+    let angles = dihedral_angles_deg(a, b, c, d);
+    let edge = (0..6).find(|&e| angles[e] == angle).map(|e| {
+        let (i, j) = EDGE_CORNERS[e];
+        (mesh.tets[worst][i], mesh.tets[worst][j])
+    });
     Some(PoorTets {
         count: scored.len(),
         worst_deg: if angle.is_nan() { 0.0 } else { angle },
         at: (a + b + c + d) / 4.0,
+        fold: edge.and_then(|(u, v)| boundary_fold(mesh, u, v)),
+    })
+}
+
+/// The fold of the boundary at edge `uv` ([`Fold`]), or `None` when `uv` is not an edge of a
+/// boundary face. O(t + f), in parallel (asked for one edge, the worst tet's).
+fn boundary_fold(mesh: &TetMesh, u: u32, v: u32) -> Option<Fold> {
+    let on_boundary = mesh
+        .faces
+        .par_iter()
+        .any(|f| f.contains(&u) && f.contains(&v));
+    if !on_boundary {
+        return None;
+    }
+    let angles: Vec<f64> = (0..mesh.tets.len())
+        .into_par_iter()
+        .with_min_len(4096)
+        .filter_map(|t| {
+            let tet = mesh.tets[t];
+            let i = tet.iter().position(|&n| n == u)?;
+            let j = tet.iter().position(|&n| n == v)?;
+            let e = EDGE_CORNERS
+                .iter()
+                .position(|&c| c == (i.min(j), i.max(j)))?;
+            let [a, b, c, d] = mesh.corners(t);
+            Some(dihedral_angles_deg(a, b, c, d)[e])
+        })
+        .collect();
+    Some(Fold {
+        angle_deg: angles.iter().sum(),
+        tets: angles.len(),
     })
 }
 
@@ -293,8 +344,44 @@ mod tests {
         assert!((poor.worst_deg - worst).abs() < 1e-9, "{poor:?} {angles:?}");
         assert!(poor.worst_deg < 5.0 || poor.worst_deg > 175.0);
         assert!((poor.at - DVec3::new(10.5, 0.5, 0.0)).length() < 1e-12);
+        // The sliver is no part of the boundary faces: no fold is named.
+        assert_eq!(poor.fold, None);
         // With a looser range the same tets pass or fail as their angles say.
         assert_eq!(poor_tets(&m, 0.0, 180.0), None);
+    }
+
+    #[test]
+    fn a_poor_tet_on_a_sharp_fold_of_the_boundary_names_the_fold() {
+        // Two tets share the boundary edge from (0, 0, 0) to (0, 0, 1), where the surface
+        // folds to 16 degrees: 8 each.
+        let at = |deg: f64| {
+            let r = deg.to_radians();
+            DVec3::new(r.cos(), r.sin(), 0.5)
+        };
+        let nodes = vec![DVec3::ZERO, DVec3::Z, at(0.0), at(8.0), at(16.0)];
+        let mut tets = vec![[0, 1, 2, 3], [0, 1, 3, 4]];
+        for t in &mut tets {
+            let [a, b, c, d] = t.map(|n| nodes[n as usize]);
+            if crate::volume::tet_signed_volume(a, b, c, d) < 0.0 {
+                t.swap(2, 3);
+            }
+        }
+        let faces = vec![
+            [0, 1, 2],
+            [0, 4, 1],
+            [0, 2, 3],
+            [0, 3, 4],
+            [1, 3, 2],
+            [1, 4, 3],
+        ];
+        let labels = vec![crate::geom::Label::Free; faces.len()];
+        let m = TetMesh::with_labels(nodes, tets, faces, labels);
+        let poor = poor_tets(&m, FE_MIN_DIHEDRAL_DEG, FE_MAX_DIHEDRAL_DEG).unwrap();
+        assert_eq!(poor.count, 2);
+        assert!((poor.worst_deg - 8.0).abs() < 1e-9, "{poor:?}");
+        let fold = poor.fold.unwrap();
+        assert_eq!(fold.tets, 2);
+        assert!((fold.angle_deg - 16.0).abs() < 1e-9, "{fold:?}");
     }
 
     #[test]
