@@ -162,10 +162,15 @@ impl<'a> Swapper<'a> {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// The live tets below `threshold`, in id order.
+    /// The live tets below `threshold`, in id order. O(t), in parallel.
     fn poor_alive(&self, threshold: f64) -> Vec<u32> {
         (0..self.tets.len() as u32)
-            .filter(|&t| self.alive[t as usize] && self.quality(self.tets[t as usize]) < threshold)
+            .into_par_iter()
+            .with_min_len(4096)
+            .filter(|&t| {
+                let [a, b, c, d] = self.tets[t as usize].map(|n| self.nodes[n as usize]);
+                self.alive[t as usize] && quality_below(a, b, c, d, threshold)
+            })
             .collect()
     }
 
