@@ -180,13 +180,17 @@ impl<'a> Swapper<'a> {
         let edges = (0..4).flat_map(|i| (i + 1..4).map(move |j| (tet[i], tet[j])));
         let removals = edges.filter_map(|(a, b)| self.edge_removal(a, b));
         let flips = (0..4).filter_map(|i| self.face_flip(t, i));
-        let mut best: Option<Proposal> = None;
-        for p in removals.chain(flips).collect::<Vec<_>>() {
-            let gains = p.new_worst > 0.0 && p.new_worst >= p.old_worst + MIN_GAIN;
-            if gains && best.as_ref().is_none_or(|b| p.new_worst > b.new_worst) {
-                best = Some(p);
-            }
-        }
+        // The first of the best, in the order tried (edges, then faces).
+        let best = removals
+            .chain(flips)
+            .filter(|p| p.new_worst > 0.0 && p.new_worst >= p.old_worst + MIN_GAIN)
+            .reduce(|best, p| {
+                if p.new_worst > best.new_worst {
+                    p
+                } else {
+                    best
+                }
+            });
         let best = best?;
         let kind = best.kind;
         self.replace(&best.old, &best.new);

@@ -458,26 +458,16 @@ pub fn conform_boundary(
         mesh.finish(nodes, tets, faces);
     }
     report.snapped_nodes = moved.iter().filter(|&&m| m).count() - report.split_edges;
-    // Boundary nodes slide within their patch or along their curve; corners stay.
-    let freedom = |count: usize| -> Vec<Freedom> {
-        (0..count)
-            .map(|n| match sets.get(&(n as u32)) {
-                None => Freedom::Free,
-                Some(set) if set.len() <= 2 => Freedom::OnSurface,
-                Some(_) => Freedom::Fixed,
-            })
-            .collect()
-    };
     let within = WithinPatch {
         index,
         features: &features,
         sets: &sets,
     };
     if report.snapped_nodes + report.split_edges > 0 {
-        let freedom = freedom(nodes.len());
+        let freedom = node_freedom(&sets, nodes.len());
         smooth_poor_tets(nodes, tets, &freedom, Some(&within), SMOOTH_AFTER_DEG);
     }
-    report.swaps = improve_topology(nodes, tets, faces, &freedom, &within);
+    report.swaps = improve_topology(nodes, tets, faces, &within);
     let labels: Vec<(Label, bool)> = faces
         .par_iter()
         .map(|f| face_label(&features, &sets, nodes, index, f))
@@ -487,6 +477,18 @@ pub fn conform_boundary(
     report.min_dihedral_deg = lo;
     report.max_dihedral_deg = hi;
     (labels.into_iter().map(|x| x.0).collect(), report)
+}
+
+/// How each of the first `count` nodes may move in smoothing: inside nodes freely, boundary
+/// nodes within their patch or along their curve (one or two patches), corners not at all.
+fn node_freedom(sets: &BTreeMap<u32, PatchSet>, count: usize) -> Vec<Freedom> {
+    (0..count)
+        .map(|n| match sets.get(&(n as u32)) {
+            None => Freedom::Free,
+            Some(set) if set.len() <= 2 => Freedom::OnSurface,
+            Some(_) => Freedom::Fixed,
+        })
+        .collect()
 }
 
 /// Rounds of smoothing and swapping after the first swaps, while they change something.
@@ -500,7 +502,6 @@ fn improve_topology(
     nodes: &mut [DVec3],
     tets: &mut Vec<[u32; 4]>,
     faces: &[[u32; 3]],
-    freedom: &dyn Fn(usize) -> Vec<Freedom>,
     within: &WithinPatch,
 ) -> Option<SwapReport> {
     let mut report = swap_poor_tets(nodes, tets, faces, FE_MIN_DIHEDRAL_DEG);
@@ -512,7 +513,7 @@ fn improve_topology(
         if !changed || report.poor_after == 0 {
             break;
         }
-        let freedom = freedom(nodes.len());
+        let freedom = node_freedom(within.sets, nodes.len());
         smooth_poor_tets(nodes, tets, &freedom, Some(within), SMOOTH_AFTER_DEG);
         let again = swap_poor_tets(nodes, tets, faces, FE_MIN_DIHEDRAL_DEG);
         report.edges_removed += again.edges_removed;
